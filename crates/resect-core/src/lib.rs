@@ -10,6 +10,8 @@ pub mod metrics;
 pub mod pnp;
 pub mod poly;
 pub mod pose;
+pub mod precision;
+pub mod prior;
 pub mod refine;
 pub mod rigid;
 pub mod rng;

@@ -27,6 +27,7 @@
 use crate::camera::CameraModel;
 use crate::pnp::geometry::{tangent_basis, Similarity};
 use crate::pose::{matrix_from_rvec, Pose};
+use crate::prior::PosePrior;
 use nalgebra::{Matrix2x3, Matrix2x6, Matrix3x6, Matrix6, Vector2, Vector3, Vector6};
 
 /// Residual (pixels, on the first coordinate) of a point that the camera cannot image.
@@ -181,7 +182,7 @@ pub fn refine_reprojection(
     if pixels.len() != object_points.len() {
         return invalid(pose, object_points.len());
     }
-    run(pose, object_points, options, |pose, xs, i| {
+    run(pose, object_points, options, None, |pose, xs, i| {
         reprojection_residual(pose, &xs[i], &pixels[i], camera)
     })
 }
@@ -196,9 +197,36 @@ pub fn refine_bearings(
     if bearings.len() != object_points.len() {
         return invalid(pose, object_points.len());
     }
-    run(pose, object_points, options, |pose, xs, i| {
+    run(pose, object_points, options, None, |pose, xs, i| {
         bearing_residual(pose, &xs[i], &bearings[i])
     })
+}
+
+/// Refine a pose on its observations (pixels or bearings) and the soft terms of a [`PosePrior`], whose rows are
+/// scaled by `image_sigma`, the noise of the observations (see [`crate::prior`]). The cost reported includes the
+/// prior's share; the residuals and rms are the observations' only.
+pub fn refine_with_prior(
+    pose: &Pose,
+    object_points: &[Vector3<f64>],
+    observations: Observations<'_>,
+    prior: &PosePrior,
+    image_sigma: f64,
+    options: &LmOptions,
+) -> LmResult {
+    let prior = Some((prior, image_sigma));
+    match observations {
+        Observations::Pixels(pixels, camera) if pixels.len() == object_points.len() => {
+            run(pose, object_points, options, prior, |pose, xs, i| {
+                reprojection_residual(pose, &xs[i], &pixels[i], camera)
+            })
+        }
+        Observations::Bearings(bearings) if bearings.len() == object_points.len() => {
+            run(pose, object_points, options, prior, |pose, xs, i| {
+                bearing_residual(pose, &xs[i], &bearings[i])
+            })
+        }
+        _ => invalid(pose, object_points.len()),
+    }
 }
 
 fn invalid(pose: &Pose, n: usize) -> LmResult {
@@ -378,6 +406,7 @@ fn run<F>(
     start: &Pose,
     object_points: &[Vector3<f64>],
     options: &LmOptions,
+    prior: Option<(&PosePrior, f64)>,
     residual: F,
 ) -> LmResult
 where
@@ -392,12 +421,20 @@ where
         scale: 1.0,
     });
     let xs = sim.apply_all(object_points);
+    // The prior's rows are added to the observations' (the prior's centre moves with the normalization).
+    let prior = prior.map(|(p, weight)| (p.normalized(&sim), weight));
     let Some((pose, cost, iterations, termination)) = minimize_pose(
         sim.pose_to_normalized(start),
         options,
         true,
-        |p| linearize(p, &xs, &residual),
-        |p| cost_only(p, &xs, &residual),
+        |p| {
+            let (mut cost, mut a, mut g) = linearize(p, &xs, &residual);
+            if let Some((prior, weight)) = &prior {
+                prior.accumulate(p, *weight, &mut cost, &mut a, &mut g);
+            }
+            (cost, a, g)
+        },
+        |p| cost_only(p, &xs, &residual) + prior.map_or(0.0, |(q, w)| q.cost(p, w)),
     ) else {
         return invalid(start, n);
     };
@@ -553,17 +590,7 @@ pub fn pose_covariance(
     observations: Observations<'_>,
     sigma: f64,
 ) -> Option<Matrix6<f64>> {
-    let mut info = Matrix6::zeros();
-    for (i, x) in object_points.iter().enumerate() {
-        let (_, j) = match observations {
-            Observations::Pixels(pixels, camera) => {
-                reprojection_residual(pose, x, &pixels[i], camera)
-            }
-            Observations::Bearings(bearings) => bearing_residual(pose, x, &bearings[i]),
-        };
-        let j = j?;
-        info += j.transpose() * j;
-    }
+    let info = crate::precision::information_matrix(pose, object_points, observations)?;
     info.try_inverse().map(|c| c * (sigma * sigma))
 }
 

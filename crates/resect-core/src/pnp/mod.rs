@@ -22,11 +22,13 @@ pub mod wang_zhao;
 use crate::camera::CameraModel;
 use crate::error::{Error, Result};
 use crate::pose::Pose;
+use crate::precision::{information_matrix, PosePrecision};
+use crate::prior::PosePrior;
 use crate::refine::{
     bearing_residual, refine_bearings, refine_reprojection, reprojection_residual, LmOptions,
     LmResult,
 };
-use crate::refine::{max_rotation_std, pose_covariance, Observations};
+use crate::refine::{max_rotation_std, refine_with_prior, Observations};
 use geometry::{is_coplanar, shape_ratios, Similarity, COLLINEAR_RATIO};
 use nalgebra::{Vector2, Vector3};
 
@@ -228,6 +230,10 @@ pub struct SolveOptions {
     pub ambiguity_angle_deg: f64,
     /// The options of [`Method::WangZhao`].
     pub wang_zhao: wang_zhao::WangZhaoOptions,
+    /// Soft priors on the pose (centre, gravity, attitude): every candidate is refined with them and the lowest
+    /// total cost wins, so they select among the local minima. Their rows are weighted against the observations
+    /// with `noise_sigma` (or its default). Default none.
+    pub prior: Option<PosePrior>,
 }
 
 impl Default for SolveOptions {
@@ -239,6 +245,7 @@ impl Default for SolveOptions {
             ambiguity_significance: 0.05,
             ambiguity_angle_deg: 10.0,
             wang_zhao: wang_zhao::WangZhaoOptions::default(),
+            prior: None,
         }
     }
 }
@@ -266,6 +273,10 @@ pub struct Solution {
     pub candidates: Vec<Pose>,
     /// What the method reports beside the pose (empty for most methods).
     pub stats: Stats,
+    /// The first-order precision of the pose (prior terms included), with `noise_sigma` when given, else the
+    /// a-posteriori variance factor; `None` when it cannot be computed (no redundancy and no sigma, a singular
+    /// normal matrix, a point behind the camera).
+    pub precision: Option<PosePrecision>,
 }
 
 /// Validate the input, solve with `method`, refine, and report the best pose.
@@ -294,6 +305,10 @@ pub fn solve_pnp_all(
     camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
 ) -> Result<Vec<Solution>> {
     validate(object_points, bearings, method, camera.map(|c| c.1))?;
+    let prior = options.prior.filter(|p| !p.is_empty());
+    if let Some(p) = &prior {
+        p.validate()?;
+    }
     let bearings: Vec<Vector3<f64>> = bearings.iter().map(|b| b.normalize()).collect();
     let sim = Similarity::normalizing(object_points, 3f64.sqrt()).ok_or_else(|| {
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
@@ -301,14 +316,28 @@ pub fn solve_pnp_all(
     let normalized = sim.apply_all(object_points);
     let (raw, stats) = method.solve_reporting(&normalized, &bearings, options);
     let candidates: Vec<Pose> = raw.iter().map(|p| sim.pose_to_original(p)).collect();
+    let sigma = options
+        .noise_sigma
+        .unwrap_or(if camera.is_some() { 1.0 } else { 1e-3 });
+    let observations = match camera {
+        Some((model, pixels)) => Observations::Pixels(pixels, model),
+        None => Observations::Bearings(&bearings),
+    };
     let mut results: Vec<LmResult> = candidates
         .iter()
-        .map(|start| match (options.refine, camera) {
-            (true, Some((model, pixels))) => {
+        .map(|start| match (options.refine, camera, &prior) {
+            (true, _, Some(p)) => {
+                refine_with_prior(start, object_points, observations, p, sigma, &options.lm)
+            }
+            (true, Some((model, pixels)), None) => {
                 refine_reprojection(start, object_points, pixels, model, &options.lm)
             }
-            (true, None) => refine_bearings(start, object_points, &bearings, &options.lm),
-            (false, _) => evaluate(start, object_points, &bearings, camera),
+            (true, None, None) => refine_bearings(start, object_points, &bearings, &options.lm),
+            (false, _, _) => {
+                let mut r = evaluate(start, object_points, &bearings, camera);
+                r.cost += prior.map_or(0.0, |p| p.cost(start, sigma));
+                r
+            }
         })
         .filter(|r| is_finite_pose(&r.pose) && r.cost.is_finite())
         .collect();
@@ -335,30 +364,38 @@ pub fn solve_pnp_all(
             object_points.len()
         )));
     }
-    let sigma = options
-        .noise_sigma
-        .unwrap_or(if camera.is_some() { 1.0 } else { 1e-3 });
-    let observations = match camera {
-        Some((model, pixels)) => Observations::Pixels(pixels, model),
-        None => Observations::Bearings(&bearings),
-    };
+    let prior_rows = prior.map_or(0, |p| p.dimension());
     let another_minimum = distinct.iter().skip(1).any(|r| {
         in_front(r)
             && is_explained_by_noise(
                 r.cost,
-                object_points.len(),
+                object_points.len() + prior_rows / 2,
                 sigma,
                 options.ambiguity_significance,
             )
     });
-    let flat =
-        pose_covariance(&distinct[0].pose, object_points, observations, sigma).is_none_or(|c| {
-            AMBIGUITY_STD_FACTOR * max_rotation_std(&c) > options.ambiguity_angle_deg.to_radians()
-        });
+    let precision_of = |r: &LmResult| {
+        let mut info = information_matrix(&r.pose, object_points, observations)?;
+        if let Some(p) = &prior {
+            info += p.information(&r.pose) * (sigma * sigma);
+        }
+        PosePrecision::new(
+            &info,
+            r.cost,
+            2 * object_points.len() + prior_rows,
+            options.noise_sigma,
+        )
+    };
+    let precisions: Vec<Option<PosePrecision>> = distinct.iter().map(precision_of).collect();
+    let flat = precisions[0].is_none_or(|p| {
+        let c = p.with_sigma(sigma).covariance_rotation_translation();
+        AMBIGUITY_STD_FACTOR * max_rotation_std(&c) > options.ambiguity_angle_deg.to_radians()
+    });
     let ambiguous = another_minimum || flat;
     Ok(distinct
         .into_iter()
-        .map(|r| Solution {
+        .zip(precisions)
+        .map(|(r, precision)| Solution {
             pose: r.pose,
             cost: r.cost,
             rms: r.rms,
@@ -368,9 +405,22 @@ pub fn solve_pnp_all(
             method,
             ambiguous,
             candidates: candidates.clone(),
-            stats: stats.clone(),
+            stats: with_precision_stats(stats.clone(), precision.as_ref()),
+            precision,
         })
         .collect())
+}
+
+/// The stats of a pose with the source of its precision: `sigma_source` ("given" or "a-posteriori"), `sigma`,
+/// `sigma_a_posteriori` and `redundancy`.
+pub fn with_precision_stats(mut stats: Stats, precision: Option<&PosePrecision>) -> Stats {
+    if let Some(p) = precision {
+        stats.push(("sigma_source", Stat::Text(p.source.name().into())));
+        stats.push(("sigma", Stat::Value(p.sigma)));
+        stats.push(("sigma_a_posteriori", Stat::Value(p.sigma_a_posteriori)));
+        stats.push(("redundancy", Stat::Count(p.redundancy)));
+    }
+    stats
 }
 
 /// How many standard deviations of the attitude must stay within `ambiguity_angle_deg`.

@@ -1,0 +1,262 @@
+//! First-order precision of an estimated pose: the covariance of a least-squares solution propagated from the
+//! observation noise through the Jacobian at the solution (the Gauss-Markov model of adjustment theory; e.g.
+//! K. R. Koch, "Parameter estimation and hypothesis testing in linear models", Springer 1999, Sections 3.2-3.3;
+//! W. Foerstner, B. P. Wrobel, "Photogrammetric computer vision", Springer 2016, Section 4.2).
+//!
+//! With residuals `r` of the observations, Jacobian `J` at the solution and information `N = J^T J`:
+//! - the covariance of the parameters is `sigma^2 N^-1`;
+//! - `sigma` is either the given noise of the observations (`sigma_px`, or radians for bearings and rays), or the
+//!   a-posteriori estimate `s0^2 = r^T r / (m - 6)` with the redundancy `m - 6` (`m` residual components, prior
+//!   terms included); the estimate is unbiased when the model is right.
+//!
+//! Parametrization. The refinement's is a left rotation increment `w` in the camera frame (`R <- exp([w]x) R`,
+//! radians) and the translation. What is reported is `(w, C)`: the same rotation increment and the camera centre
+//! `C = -R^T t`, with `dC = -R^T [t]x w - R^T dt`. The angles' standard deviations go through the Jacobian of the
+//! Euler conversion (central differences of [`crate::pose::euler_yxz_from_matrix`] and
+//! [`crate::pose::omega_phi_kappa_from_matrix`] of the photogrammetric rotation with respect to `w`).
+
+use crate::pose::{
+    euler_yxz_from_matrix, matrix_from_rvec, omega_phi_kappa_from_matrix, photo_from_cv, Pose,
+};
+use crate::refine::{bearing_residual, reprojection_residual, Observations};
+use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3};
+
+/// `J^T J` of the image residuals at a pose (parametrization `(w, t)`); `None` when a point cannot be imaged.
+pub fn information_matrix(
+    pose: &Pose,
+    object_points: &[Vector3<f64>],
+    observations: Observations<'_>,
+) -> Option<Matrix6<f64>> {
+    let mut info = Matrix6::zeros();
+    for (i, x) in object_points.iter().enumerate() {
+        let (_, j) = match observations {
+            Observations::Pixels(pixels, camera) => {
+                reprojection_residual(pose, x, &pixels[i], camera)
+            }
+            Observations::Bearings(bearings) => bearing_residual(pose, x, &bearings[i]),
+        };
+        let j = j?;
+        info += j.transpose() * j;
+    }
+    Some(info)
+}
+
+/// Where the sigma of a covariance comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SigmaSource {
+    /// The noise of the observations given by the caller.
+    Given,
+    /// The a-posteriori variance factor `s0^2 = r^T r / redundancy`.
+    APosteriori,
+}
+
+impl SigmaSource {
+    /// The label the API reports (`"given"` or `"a-posteriori"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            SigmaSource::Given => "given",
+            SigmaSource::APosteriori => "a-posteriori",
+        }
+    }
+}
+
+/// The first-order precision of a pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PosePrecision {
+    /// `(J^T J)^-1` in the refinement's parametrization `(w, t)`: rotation increment (rad), translation.
+    pub cofactor: Matrix6<f64>,
+    /// The sigma of the observations the covariance uses (pixels, or radians for bearings and rays).
+    pub sigma: f64,
+    /// Whether `sigma` was given or estimated.
+    pub source: SigmaSource,
+    /// Residual components minus the 6 pose parameters (prior terms count as residual components).
+    pub redundancy: usize,
+    /// The a-posteriori `s0 = sqrt(r^T r / redundancy)` (NaN without redundancy).
+    pub sigma_a_posteriori: f64,
+}
+
+/// Step of the central differences of the angle conversions (radians).
+const ANGLE_STEP: f64 = 1e-6;
+
+impl PosePrecision {
+    /// The precision from the information matrix `J^T J` (parametrization `(w, t)`), the cost `0.5 r^T r` at the
+    /// solution and the number of residual components. `sigma = Some(s)` uses the given noise, `None` the
+    /// a-posteriori factor. `None` when `J^T J` is singular, or without redundancy when no sigma is given.
+    pub fn new(
+        information: &Matrix6<f64>,
+        cost: f64,
+        residual_count: usize,
+        sigma: Option<f64>,
+    ) -> Option<Self> {
+        let cofactor = invert_equilibrated(information)?;
+        let redundancy = residual_count.saturating_sub(6);
+        let s0 = if redundancy > 0 {
+            (2.0 * cost / redundancy as f64).sqrt()
+        } else {
+            f64::NAN
+        };
+        let (sigma, source) = match sigma {
+            Some(s) => (s, SigmaSource::Given),
+            None if s0.is_finite() => (s0, SigmaSource::APosteriori),
+            None => return None,
+        };
+        Some(Self {
+            cofactor,
+            sigma,
+            source,
+            redundancy,
+            sigma_a_posteriori: s0,
+        })
+    }
+
+    /// The same precision with a given sigma.
+    pub fn with_sigma(&self, sigma: f64) -> Self {
+        Self {
+            sigma,
+            source: SigmaSource::Given,
+            ..*self
+        }
+    }
+
+    /// The covariance in the refinement's parametrization `(w, t)`.
+    pub fn covariance_rotation_translation(&self) -> Matrix6<f64> {
+        self.cofactor * (self.sigma * self.sigma)
+    }
+
+    /// The covariance of `(w, C)`: the left rotation increment in the camera frame (rad) and the camera centre
+    /// (units of the input).
+    pub fn covariance(&self, pose: &Pose) -> Matrix6<f64> {
+        let t = centre_jacobian(pose);
+        t * self.covariance_rotation_translation() * t.transpose()
+    }
+
+    /// Standard deviations of the camera centre (units of the input).
+    pub fn std_center(&self, pose: &Pose) -> Vector3<f64> {
+        let c = self.covariance(pose);
+        Vector3::new(c[(3, 3)], c[(4, 4)], c[(5, 5)]).map(|v| v.max(0.0).sqrt())
+    }
+
+    /// Standard deviations (degrees) of the crane paper's alpha, beta, gamma.
+    pub fn std_angles_deg(&self, pose: &Pose) -> Vector3<f64> {
+        self.std_of_angles(pose, euler_yxz_from_matrix)
+    }
+
+    /// Standard deviations (degrees) of omega, phi, kappa.
+    pub fn std_omega_phi_kappa_deg(&self, pose: &Pose) -> Vector3<f64> {
+        self.std_of_angles(pose, omega_phi_kappa_from_matrix)
+    }
+
+    fn std_of_angles(&self, pose: &Pose, angles: fn(&Matrix3<f64>) -> [f64; 3]) -> Vector3<f64> {
+        let j = angle_jacobian(pose, angles);
+        let cov_w = self
+            .covariance_rotation_translation()
+            .fixed_view::<3, 3>(0, 0)
+            .into_owned();
+        let cov = j * cov_w * j.transpose();
+        Vector3::new(cov[(0, 0)], cov[(1, 1)], cov[(2, 2)]).map(|v| v.max(0.0).sqrt().to_degrees())
+    }
+}
+
+/// `d(w, C)/d(w, t)` at a pose: `[[I, 0], [-R^T [t]x, -R^T]]`.
+pub fn centre_jacobian(pose: &Pose) -> Matrix6<f64> {
+    let rt = pose.rotation.transpose();
+    let mut t = Matrix6::identity();
+    t.fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&(-rt * pose.translation.cross_matrix()));
+    t.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-rt));
+    t
+}
+
+/// The Jacobian of three angles of the photogrammetric rotation with respect to the left increment `w`, by
+/// central differences (the angles are wrapped to `(-pi, pi]`, so the differences are taken modulo `2 pi`).
+fn angle_jacobian(pose: &Pose, angles: fn(&Matrix3<f64>) -> [f64; 3]) -> Matrix3<f64> {
+    let at = |w: Vector3<f64>| angles(&photo_from_cv(&(matrix_from_rvec(&w) * pose.rotation)));
+    let mut j = Matrix3::zeros();
+    for k in 0..3 {
+        let mut d = Vector3::zeros();
+        d[k] = ANGLE_STEP;
+        let (plus, minus) = (at(d), at(-d));
+        for i in 0..3 {
+            let diff = (plus[i] - minus[i] + std::f64::consts::PI)
+                .rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            j[(i, k)] = diff / (2.0 * ANGLE_STEP);
+        }
+    }
+    j
+}
+
+/// The inverse of a symmetric positive definite matrix after scaling it to a unit diagonal (so that rotation and
+/// translation of very different units keep their precision); `None` when it is singular.
+pub fn invert_equilibrated<const D: usize>(a: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
+    let d = SMatrix::<f64, D, 1>::from_fn(|i, _| {
+        let v = a[(i, i)];
+        if v > 0.0 && v.is_finite() {
+            1.0 / v.sqrt()
+        } else {
+            0.0
+        }
+    });
+    if d.iter().any(|&v| v == 0.0) {
+        return None;
+    }
+    let scaled = SMatrix::<f64, D, D>::from_fn(|i, j| a[(i, j)] * d[i] * d[j]);
+    let inv = scaled.cholesky()?.inverse();
+    let out = SMatrix::<f64, D, D>::from_fn(|i, j| inv[(i, j)] * d[i] * d[j]);
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pose::matrix_from_euler_yxz;
+
+    #[test]
+    fn the_centre_jacobian_matches_finite_differences() {
+        let pose = Pose::new(
+            matrix_from_rvec(&Vector3::new(0.3, -0.7, 1.1)),
+            Vector3::new(2.0, -1.0, 5.0),
+        );
+        let t = centre_jacobian(&pose);
+        for k in 0..6 {
+            let h = 1e-7;
+            let mut s = nalgebra::Vector6::zeros();
+            s[k] = h;
+            let plus = crate::refine::apply_step(&pose, &s).center();
+            s[k] = -h;
+            let minus = crate::refine::apply_step(&pose, &s).center();
+            let col = (plus - minus) / (2.0 * h);
+            for i in 0..3 {
+                assert!((t[(3 + i, k)] - col[i]).abs() < 1e-6, "{k} {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn angle_jacobian_is_the_inverse_of_the_euler_rates() {
+        // A rotation of the increment about the camera's axes moves the angles by J w; going back through the
+        // Euler matrix must give the same rotation to first order.
+        let angles = [0.4, -0.3, 2.0];
+        let pose = Pose::new(photo_from_cv(&matrix_from_euler_yxz(angles)), Vector3::z());
+        let j = angle_jacobian(&pose, euler_yxz_from_matrix);
+        let w = Vector3::new(1e-5, -2e-5, 3e-5);
+        let moved = j * w;
+        let expected =
+            euler_yxz_from_matrix(&photo_from_cv(&(matrix_from_rvec(&w) * pose.rotation)));
+        for i in 0..3 {
+            assert!((angles[i] + moved[i] - expected[i]).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn equilibrated_inverse_of_badly_scaled_matrices() {
+        let mut a = Matrix6::<f64>::identity();
+        a[(0, 0)] = 1e14;
+        a[(5, 5)] = 1e-10;
+        a[(0, 5)] = 1e1;
+        a[(5, 0)] = 1e1;
+        let inv = invert_equilibrated(&a).unwrap();
+        assert!((a * inv - Matrix6::identity()).norm() < 1e-9);
+        assert!(invert_equilibrated(&Matrix6::<f64>::zeros()).is_none());
+    }
+}

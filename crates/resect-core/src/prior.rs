@@ -1,0 +1,321 @@
+//! Soft priors on a camera pose: what a photogrammetrist knows before the photo. An approximate centre (a surveyed
+//! station, GNSS), the direction of gravity in the camera frame (a level, an inertial unit) and an approximate
+//! attitude, each with its standard deviation. They enter the least-squares refinement as extra residual rows
+//! weighted by their sigma (the "observed unknowns" of adjustment theory, e.g. Foerstner & Wrobel, "Photogrammetric
+//! computer vision", Springer 2016, Section 4.2.7), so that a few-point or coplanar problem is pulled towards the
+//! local minimum the prior knowledge agrees with.
+//!
+//! Whitened residuals (divided by their sigma) and their Jacobians under the refinement's parameters
+//! (`R <- exp([w]x) R`, `t <- t + dt`):
+//! - centre: `r = (C - C0) / sigma`, `C = -R^T t`, `dC/dw = -R^T [t]x`, `dC/dt = -R^T`;
+//! - gravity: `v = R g_world` against the measured `g_camera`: `r = 2 (u1 . v, u2 . v) / (1 + g_camera . v) /
+//!   sigma` (twice the tangent of half the angle, along the tangent frame `(u1, u2)` of `g_camera`; zero only when
+//!   the directions agree, about the angle in radians near it), `dv/dw = -[v]x`;
+//! - attitude: `r = log(R R0^T) / sigma`, `dr/dw = J_l^-1(r sigma) / sigma` with `J_l^-1` the inverse left
+//!   Jacobian of SO(3).
+//!
+//! In the refinement the prior rows are scaled by the sigma of the image residuals, so that the whole objective
+//! is `0.5 sigma_img^2 (sum (r_img / sigma_img)^2 + sum r_prior^2)`.
+
+use crate::error::{Error, Result};
+use crate::pnp::geometry::{tangent_basis, Similarity};
+use crate::pose::{rvec_from_matrix, Pose};
+use nalgebra::{Matrix2x3, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
+
+/// An approximate camera centre (world frame) with its standard deviation per axis (world units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CenterPrior {
+    /// The centre.
+    pub center: Vector3<f64>,
+    /// Its standard deviation per axis.
+    pub sigma: f64,
+}
+
+/// The direction of gravity measured in the camera frame (x right, y down, z forward) and the direction it has in
+/// the world (e.g. `(0, 0, -1)` when the world's Z axis points up), with the angular sigma of the measurement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GravityPrior {
+    /// Gravity in the camera frame (any positive length).
+    pub in_camera: Vector3<f64>,
+    /// Gravity in the world frame (any positive length).
+    pub in_world: Vector3<f64>,
+    /// Standard deviation of the measured direction per tangent axis (radians).
+    pub sigma_rad: f64,
+}
+
+/// An approximate attitude (the rotation world -> camera) with its standard deviation about each axis (radians).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudePrior {
+    /// The rotation world -> camera.
+    pub rotation: Matrix3<f64>,
+    /// Standard deviation of the rotation about each axis (radians).
+    pub sigma_rad: f64,
+}
+
+/// The priors of one pose; each part is optional.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PosePrior {
+    /// An approximate centre.
+    pub center: Option<CenterPrior>,
+    /// A measured gravity direction.
+    pub gravity: Option<GravityPrior>,
+    /// An approximate attitude.
+    pub attitude: Option<AttitudePrior>,
+}
+
+/// At most 3 + 2 + 3 prior rows.
+const MAX_ROWS: usize = 8;
+type Rows = (SVector<f64, MAX_ROWS>, SMatrix<f64, MAX_ROWS, 6>, usize);
+
+impl PosePrior {
+    /// Whether no part is set.
+    pub fn is_empty(&self) -> bool {
+        self.dimension() == 0
+    }
+
+    /// The number of residual components the prior adds.
+    pub fn dimension(&self) -> usize {
+        3 * usize::from(self.center.is_some())
+            + 2 * usize::from(self.gravity.is_some())
+            + 3 * usize::from(self.attitude.is_some())
+    }
+
+    /// Finite values, positive sigmas, non-zero directions, a rotation matrix.
+    pub fn validate(&self) -> Result<()> {
+        let bad_sigma = |name: &str, s: f64| {
+            Error::InvalidInput(format!(
+                "prior {name} sigma must be finite and > 0, got {s}"
+            ))
+        };
+        if let Some(c) = &self.center {
+            if !c.center.iter().all(|v| v.is_finite()) {
+                return Err(Error::InvalidInput(format!(
+                    "prior centre ({}, {}, {}) is not finite",
+                    c.center.x, c.center.y, c.center.z
+                )));
+            }
+            if !(c.sigma.is_finite() && c.sigma > 0.0) {
+                return Err(bad_sigma("centre", c.sigma));
+            }
+        }
+        if let Some(g) = &self.gravity {
+            for (name, v) in [("gravity", g.in_camera), ("gravity_world", g.in_world)] {
+                if !(v.iter().all(|x| x.is_finite()) && v.norm() > 0.0) {
+                    return Err(Error::InvalidInput(format!(
+                        "prior {name} ({}, {}, {}) is not a finite non-zero direction",
+                        v.x, v.y, v.z
+                    )));
+                }
+            }
+            if !(g.sigma_rad.is_finite() && g.sigma_rad > 0.0) {
+                return Err(bad_sigma("gravity", g.sigma_rad));
+            }
+        }
+        if let Some(a) = &self.attitude {
+            let r = a.rotation;
+            let orth = (r.transpose() * r - Matrix3::identity()).abs().max();
+            if !(r.iter().all(|v| v.is_finite()) && orth < 1e-6 && r.determinant() > 0.0) {
+                return Err(Error::InvalidInput(format!(
+                    "prior attitude is not a rotation matrix (|R^T R - I| = {orth:.2e})"
+                )));
+            }
+            if !(a.sigma_rad.is_finite() && a.sigma_rad > 0.0) {
+                return Err(bad_sigma("attitude", a.sigma_rad));
+            }
+        }
+        Ok(())
+    }
+
+    /// The prior of the normalized scene `x -> s (x - c)` (the centre and its sigma move with the points).
+    pub fn normalized(&self, sim: &Similarity) -> PosePrior {
+        PosePrior {
+            center: self.center.map(|c| CenterPrior {
+                center: sim.apply(&c.center),
+                sigma: c.sigma * sim.scale,
+            }),
+            ..*self
+        }
+    }
+
+    /// The whitened residuals and their Jacobian rows (the first `count` rows are used).
+    fn rows(&self, pose: &Pose) -> Rows {
+        let mut r = SVector::<f64, MAX_ROWS>::zeros();
+        let mut j = SMatrix::<f64, MAX_ROWS, 6>::zeros();
+        let mut k = 0;
+        if let Some(c) = &self.center {
+            let rt = pose.rotation.transpose();
+            r.fixed_rows_mut::<3>(k)
+                .copy_from(&((pose.center() - c.center) / c.sigma));
+            j.fixed_view_mut::<3, 3>(k, 0)
+                .copy_from(&(-rt * pose.translation.cross_matrix() / c.sigma));
+            j.fixed_view_mut::<3, 3>(k, 3).copy_from(&(-rt / c.sigma));
+            k += 3;
+        }
+        if let Some(g) = &self.gravity {
+            let (res, jac) = gravity_residual(pose, g);
+            r.fixed_rows_mut::<2>(k).copy_from(&res);
+            j.fixed_view_mut::<2, 3>(k, 0).copy_from(&jac);
+            k += 2;
+        }
+        if let Some(a) = &self.attitude {
+            let e = rvec_from_matrix(&(pose.rotation * a.rotation.transpose()));
+            r.fixed_rows_mut::<3>(k).copy_from(&(e / a.sigma_rad));
+            j.fixed_view_mut::<3, 3>(k, 0)
+                .copy_from(&(inverse_left_jacobian(&e) / a.sigma_rad));
+            k += 3;
+        }
+        (r, j, k)
+    }
+
+    /// `0.5 weight^2 |r|^2`: the prior's share of the refinement's cost with image sigma `weight`.
+    pub fn cost(&self, pose: &Pose, weight: f64) -> f64 {
+        let (r, _, _) = self.rows(pose);
+        0.5 * weight * weight * r.norm_squared()
+    }
+
+    /// The prior's share of the cost, of `J^T J` and of `J^T r` (image sigma `weight`), added in place.
+    pub fn accumulate(
+        &self,
+        pose: &Pose,
+        weight: f64,
+        cost: &mut f64,
+        normal: &mut Matrix6<f64>,
+        gradient: &mut Vector6<f64>,
+    ) {
+        let (r, j, _) = self.rows(pose);
+        let w2 = weight * weight;
+        *cost += 0.5 * w2 * r.norm_squared();
+        *normal += j.transpose() * j * w2;
+        *gradient += j.transpose() * r * w2;
+    }
+
+    /// The prior's information `J^T J` of the whitened rows (units of the inverse parameters squared).
+    pub fn information(&self, pose: &Pose) -> Matrix6<f64> {
+        let (_, j, _) = self.rows(pose);
+        j.transpose() * j
+    }
+}
+
+/// The whitened gravity residual and its Jacobian with respect to `w`.
+fn gravity_residual(pose: &Pose, g: &GravityPrior) -> (nalgebra::Vector2<f64>, Matrix2x3<f64>) {
+    let b = g.in_camera.normalize();
+    let v = pose.rotation * g.in_world.normalize();
+    let (u1, u2) = tangent_basis(&b);
+    let a = nalgebra::Vector2::new(u1.dot(&v), u2.dot(&v));
+    let s = (1.0 + b.dot(&v)).max(1e-12);
+    let u = Matrix2x3::from_rows(&[u1.transpose(), u2.transpose()]);
+    let dr_dv = (u / s - a * b.transpose() / (s * s)) * 2.0;
+    let scale = 1.0 / g.sigma_rad;
+    (a * (2.0 / s) * scale, dr_dv * (-v.cross_matrix()) * scale)
+}
+
+/// `J_l^-1(phi) = I - [phi]x / 2 + (1 / theta^2 - (1 + cos theta) / (2 theta sin theta)) [phi]x^2`.
+fn inverse_left_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
+    let theta = phi.norm();
+    let k = phi.cross_matrix();
+    let c = if theta < 1e-6 {
+        1.0 / 12.0 + theta * theta / 720.0
+    } else {
+        1.0 / (theta * theta) - (1.0 + theta.cos()) / (2.0 * theta * theta.sin())
+    };
+    Matrix3::identity() - k * 0.5 + k * k * c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pose::matrix_from_rvec;
+    use crate::refine::apply_step;
+
+    fn full_prior() -> PosePrior {
+        PosePrior {
+            center: Some(CenterPrior {
+                center: Vector3::new(1.0, 2.0, -3.0),
+                sigma: 0.5,
+            }),
+            gravity: Some(GravityPrior {
+                in_camera: Vector3::new(0.1, 0.9, 0.2),
+                in_world: Vector3::new(0.0, 0.0, -1.0),
+                sigma_rad: 0.02,
+            }),
+            attitude: Some(AttitudePrior {
+                rotation: matrix_from_rvec(&Vector3::new(0.5, -1.0, 2.0)),
+                sigma_rad: 0.1,
+            }),
+        }
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let prior = full_prior();
+        let pose = Pose::new(
+            matrix_from_rvec(&Vector3::new(0.4, -1.2, 1.7)),
+            Vector3::new(0.3, 4.0, 9.0),
+        );
+        let (_, j, count) = prior.rows(&pose);
+        assert_eq!(count, 8);
+        assert_eq!(prior.dimension(), 8);
+        for k in 0..6 {
+            let h = 1e-7;
+            let mut s = Vector6::zeros();
+            s[k] = h;
+            let plus = prior.rows(&apply_step(&pose, &s)).0;
+            s[k] = -h;
+            let minus = prior.rows(&apply_step(&pose, &s)).0;
+            let col = (plus - minus) / (2.0 * h);
+            for i in 0..8 {
+                assert!(
+                    (j[(i, k)] - col[i]).abs() < 1e-5 * (1.0 + col[i].abs()),
+                    "row {i} column {k}: {} vs {}",
+                    j[(i, k)],
+                    col[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn residuals_vanish_at_the_prior_and_not_upside_down() {
+        let rotation = matrix_from_rvec(&Vector3::new(0.2, 0.1, -0.4));
+        let pose = Pose::from_center(rotation, Vector3::new(1.0, 2.0, -3.0));
+        let g_world = Vector3::new(0.0, 0.0, -1.0);
+        let prior = PosePrior {
+            center: Some(CenterPrior {
+                center: pose.center(),
+                sigma: 1.0,
+            }),
+            gravity: Some(GravityPrior {
+                in_camera: rotation * g_world,
+                in_world: g_world,
+                sigma_rad: 0.01,
+            }),
+            attitude: Some(AttitudePrior {
+                rotation,
+                sigma_rad: 0.1,
+            }),
+        };
+        assert!(prior.cost(&pose, 1.0) < 1e-20);
+        prior.validate().unwrap();
+        let flipped = PosePrior {
+            gravity: Some(GravityPrior {
+                in_camera: -(rotation * g_world),
+                ..prior.gravity.unwrap()
+            }),
+            ..prior
+        };
+        assert!(flipped.cost(&pose, 1.0) > 1e6);
+    }
+
+    #[test]
+    fn bad_priors_are_input_errors() {
+        let mut p = full_prior();
+        p.center.as_mut().unwrap().sigma = 0.0;
+        assert!(p.validate().is_err());
+        let mut p = full_prior();
+        p.attitude.as_mut().unwrap().rotation[(0, 0)] = 3.0;
+        assert!(p.validate().is_err());
+        let mut p = full_prior();
+        p.gravity.as_mut().unwrap().in_camera = Vector3::zeros();
+        assert!(p.validate().is_err());
+    }
+}
