@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from . import _resect
 from ._validate import as_array
 from .pose import Pose
@@ -16,11 +18,11 @@ def _pose(d: dict) -> Pose:
     stats["point_to_ray_rms"] = d["point_to_ray_rms"]
     stats["angular_rms_rad"] = d["angular_rms_rad"]
     return Pose(d["R"], d["t"], rms=d["angular_rms_rad"], iterations=d["iterations"], converged=d["converged"],
-                method=d["method"], stats=stats)
+                method=d["method"], stats=stats, covariance=d.get("covariance"))
 
 
 def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: int = 100, max_starts: int = 20,
-                   refine: bool = False, seed: int = 0) -> list[Pose]:
+                   refine: bool = False, seed: int = 0, sigma_rad: float | None = None) -> list[Pose]:
     """Every pose the method finds, best first (see :func:`solve_gpnp`)."""
     if not isinstance(rays, Rays):
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
@@ -36,13 +38,16 @@ def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: 
     s = int(seed)
     if s < 0 or s >= 2**64:
         raise _resect.InputError(f"seed must be in [0, 2^64), got {seed}")
+    sigma = None if sigma_rad is None else float(sigma_rad)
+    if sigma is not None and not (np.isfinite(sigma) and sigma > 0):
+        raise _resect.InputError(f"sigma_rad must be finite and > 0, got {sigma_rad}")
     found = _resect.solve_gpnp(obj, rays.origins, rays.directions, name, int(triples), int(max_starts),
-                               bool(refine), s)
+                               bool(refine), s, sigma)
     return [_pose(d) for d in found]
 
 
 def solve_gpnp(object_points, rays: Rays, method: str = "auto", *, triples: int = 100, max_starts: int = 20,
-               refine: bool = False, seed: int = 0) -> Pose:
+               refine: bool = False, seed: int = 0, sigma_rad: float | None = None) -> Pose:
     """The pose world -> device from world points (N, 3) and the rays (device frame) that observe them.
 
     ``method``: one of :data:`GPNP_METHODS`: ``auto`` (Algorithm 1 with exact NP3P triples, multi-start ICP, then
@@ -50,10 +55,12 @@ def solve_gpnp(object_points, rays: Rays, method: str = "auto", *, triples: int 
     ``icp``, ``chen-chang`` (Algorithm 1 + multi-start Algorithm 2, ``max_starts`` restarts, 0 = all),
     ``gauss-newton``, ``levenberg-marquardt`` (the paper's baselines on the point-to-ray objective).
     ``refine``: finish a non-auto method with the angular-error refinement. ``pose.rms`` is the RMS angular error
-    (rad); ``pose.stats`` has both objectives.
+    (rad); ``pose.stats`` has both objectives. ``pose.covariance`` (rotation increment, device origin in the world;
+    see :class:`Pose`) is first order on the angular residuals, with ``sigma_rad`` when given, else the
+    a-posteriori variance factor.
     """
     return solve_gpnp_all(object_points, rays, method, triples=triples, max_starts=max_starts, refine=refine,
-                          seed=seed)[0]
+                          seed=seed, sigma_rad=sigma_rad)[0]
 
 
 def np3p(object_points3, rays3: Rays) -> list[Pose]:

@@ -29,8 +29,13 @@ class Pose:
 
     Attributes ``cost``, ``rms`` (px for pixel problems), ``residuals`` (per point), ``iterations``, ``converged``,
     ``ambiguous`` (another pose explains the data about as well), ``method``, ``inliers`` (bool mask, robust
-    methods), ``stats`` (dict), ``covariance`` (6x6: rotation vector increment [rad], centre) are ``None`` where the
-    producer does not provide them.
+    methods), ``stats`` (dict), ``covariance`` are ``None`` where the producer does not provide them.
+
+    ``covariance`` is the first-order 6x6 covariance of ``(w, C)``: ``w`` the small rotation vector (rad) of the
+    camera frame with ``R_true = exp([w]x) R`` (a left increment, the refinement's parametrization), then the camera
+    centre ``C`` (input units). ``std_center``, ``std_angles_deg`` (alpha beta gamma) and ``std_opk_deg`` (omega
+    phi kappa) derive from it; ``stats["sigma_source"]`` says whether its sigma was given or is the a-posteriori
+    variance factor, with ``stats["redundancy"]``.
     """
 
     __slots__ = ("R", "t", "cost", "rms", "residuals", "iterations", "converged", "ambiguous", "method",
@@ -124,6 +129,26 @@ class Pose:
             return None
         return np.sqrt(np.diag(np.asarray(self.covariance))[3:])
 
+    def _angle_std(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if self.covariance is None:
+            return None
+        cov_w = np.ascontiguousarray(np.asarray(self.covariance, dtype=np.float64)[:3, :3])
+        abg, opk = _resect.angle_std_deg(np.ascontiguousarray(self.R), cov_w)
+        return np.asarray(abg), np.asarray(opk)
+
+    @property
+    def std_angles_deg(self) -> np.ndarray | None:
+        """Standard deviations (deg) of the crane paper's alpha, beta, gamma, through the Jacobian of the Euler
+        conversion, from ``covariance``."""
+        s = self._angle_std()
+        return None if s is None else s[0]
+
+    @property
+    def std_opk_deg(self) -> np.ndarray | None:
+        """Standard deviations (deg) of omega, phi, kappa, from ``covariance``."""
+        s = self._angle_std()
+        return None if s is None else s[1]
+
     # --- algebra ------------------------------------------------------------------------------------------------
     def inverse(self) -> "Pose":
         """The inverse transform camera -> world."""
@@ -162,6 +187,9 @@ class Pose:
             d["stats"] = self.stats
         if self.covariance is not None:
             d["covariance"] = np.asarray(self.covariance).tolist()
+            d["std_center"] = self.std_center.tolist()
+            d["std_angles_deg"] = self.std_angles_deg.tolist()
+            d["std_opk_deg"] = self.std_opk_deg.tolist()
         return d
 
     def __repr__(self) -> str:

@@ -37,16 +37,28 @@ def _options(threshold, confidence, max_iterations, min_iterations, seed, scores
 
 def _pose(d: dict, method: str) -> Pose:
     return Pose(d["R"], d["t"], rms=d["rms"], converged=d["converged"], method=method,
-                inliers=np.asarray(d["inliers"], dtype=bool), stats=d["stats"], iterations=d["stats"]["iterations"])
+                inliers=np.asarray(d["inliers"], dtype=bool), stats=d["stats"], iterations=d["stats"]["iterations"],
+                covariance=d.get("covariance"))
+
+
+def _sigma(value, name: str):
+    if value is None:
+        return None
+    s = as_finite_float(value, name)
+    if s <= 0:
+        raise _resect.InputError(f"{name} must be > 0, got {s}")
+    return s
 
 
 def ransac_pnp(object_points, image_points, camera: Camera, threshold_px: float = 3.5, confidence: float = 0.9999,
-               max_iterations: int = 10000, min_iterations: int = 20, scores=None, seed: int | None = None) -> Pose:
+               max_iterations: int = 10000, min_iterations: int = 20, scores=None, seed: int | None = None,
+               sigma_px: float | None = None) -> Pose:
     """The pose of a central camera from matches with outliers. ``threshold_px``: inlier bound on the
     reprojection error (px; 3.5 keeps 99.8 % of inliers under 1 px Gaussian noise). ``scores``: match qualities
     (higher is better) for PROSAC ordering. ``seed=None`` draws a fresh seed; the same seed gives the same answer.
     The pose carries ``inliers`` (bool mask), ``rms`` over the inliers and ``stats`` (iterations, inliers,
-    refinements, best_score, time_seconds)."""
+    refinements, best_score, time_seconds). ``pose.covariance`` is computed on the inliers, with ``sigma_px`` when
+    given, else the a-posteriori variance factor (see :class:`Pose`)."""
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
     obj = as_array(object_points, "object_points", columns=3)
@@ -54,17 +66,20 @@ def ransac_pnp(object_points, image_points, camera: Camera, threshold_px: float 
     if len(obj) != len(img):
         raise _resect.InputError(f"object_points has {len(obj)} rows but image_points has {len(img)}")
     opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores, len(obj))
-    return _pose(_resect.ransac_pnp(obj, img, camera._core, *opts), "ransac")
+    return _pose(_resect.ransac_pnp(obj, img, camera._core, *opts, _sigma(sigma_px, "sigma_px")), "ransac")
 
 
 def ransac_gpnp(object_points, rays: Rays, threshold: float = 0.01, confidence: float = 0.9999,
-                max_iterations: int = 10000, min_iterations: int = 20, scores=None, seed: int | None = None) -> Pose:
+                max_iterations: int = 10000, min_iterations: int = 20, scores=None, seed: int | None = None,
+                sigma_rad: float | None = None) -> Pose:
     """The pose of a generalized device from point-ray matches with outliers (NP3P samples, angular LM).
-    ``threshold``: inlier bound on the angle between a ray and its point (radians)."""
+    ``threshold``: inlier bound on the angle between a ray and its point (radians). ``pose.covariance`` on the
+    inliers' angular residuals, with ``sigma_rad`` when given, else the a-posteriori variance factor."""
     if not isinstance(rays, Rays):
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
     obj = as_array(object_points, "object_points", columns=3)
     if len(obj) != len(rays):
         raise _resect.InputError(f"object_points has {len(obj)} rows but there are {len(rays)} rays")
     opts = _options(threshold, confidence, max_iterations, min_iterations, seed, scores, len(obj))
-    return _pose(_resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts), "ransac")
+    return _pose(_resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, _sigma(sigma_rad, "sigma_rad")),
+                 "ransac")

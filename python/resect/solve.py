@@ -73,7 +73,8 @@ class WangZhaoOptions:
 
 def _pose_from_dict(d: dict) -> Pose:
     return Pose(d["R"], d["t"], cost=d["cost"], rms=d["rms"], residuals=d["residuals"], iterations=d["iterations"],
-                converged=d["converged"], ambiguous=d["ambiguous"], method=d["method"], stats=d.get("stats") or None)
+                converged=d["converged"], ambiguous=d["ambiguous"], method=d["method"], stats=d.get("stats") or None,
+                covariance=d.get("covariance"))
 
 
 def _inputs(object_points, image_points, camera):
@@ -96,7 +97,8 @@ def _method(method: str) -> str:
 
 def solve_pnp_all(object_points, image_points, camera: Camera, method: str = "auto", *, refine: bool = True,
                   max_iterations: int = 100, sigma_px: float | None = None,
-                  ambiguity_significance: float = 0.05, wang_zhao: WangZhaoOptions | None = None) -> list[Pose]:
+                  ambiguity_significance: float = 0.05, wang_zhao: WangZhaoOptions | None = None,
+                  prior: "_resect.PosePrior | None" = None) -> list[Pose]:
     """Every distinct pose the method finds (each refined by Levenberg-Marquardt on the reprojection error when
     ``refine``), poses with every point in front of the camera first, then by cost."""
     obj, img = _inputs(object_points, image_points, camera)
@@ -109,14 +111,16 @@ def solve_pnp_all(object_points, image_points, camera: Camera, method: str = "au
     if not 0 < alpha < 1:
         raise _resect.InputError(f"ambiguity_significance must be in (0, 1), got {alpha}")
     wz = None if wang_zhao is None else wang_zhao._as_tuple()
+    if prior is not None and not isinstance(prior, _resect.PosePrior):
+        raise _resect.InputError(f"prior must be a resect.PosePrior, got {type(prior).__name__}")
     found = _resect.solve_pnp(obj, img, camera._core, _method(method), bool(refine), int(max_iterations), sigma,
-                              alpha, wz)
+                              alpha, wz, prior)
     return [_pose_from_dict(d) for d in found]
 
 
 def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto", *, refine: bool = True,
               max_iterations: int = 100, sigma_px: float | None = None, ambiguity_significance: float = 0.05,
-              wang_zhao: WangZhaoOptions | None = None) -> Pose:
+              wang_zhao: WangZhaoOptions | None = None, prior: "_resect.PosePrior | None" = None) -> Pose:
     """The pose world -> camera from object points (N, 3) and their pixels (N, 2).
 
     ``method``: one of :data:`PNP_METHODS`. ``refine``: polish with Levenberg-Marquardt on the reprojection error
@@ -124,11 +128,22 @@ def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto",
     ``pose.ambiguous``: another local minimum whose residuals pass the chi-square test
     ``sum r^2 / sigma^2 <= chi2_{1 - significance}(2n - 6)`` makes the pose ambiguous (``solve_pnp_all`` lists
     the alternatives); a pose whose attitude the noise cannot pin down to 10 deg (2 sigma of its first-order
-    covariance) is ambiguous too. ``wang_zhao``: the knobs of that method (also used by ``auto``). Raises InputError (shapes, NaN, counts), DegenerateError (collinear points, a method given
-    the wrong kind of scene) or NoSolutionError.
+    covariance) is ambiguous too. ``wang_zhao``: the knobs of that method (also used by ``auto``).
+
+    ``prior``: a :class:`PosePrior` (approximate centre, gravity direction, attitude with their sigmas): every
+    candidate is refined with it as soft residual terms (weighted against the image residuals with ``sigma_px``,
+    default 1 px) and the lowest total cost wins; ``pose.cost`` then includes the prior's share.
+
+    ``pose.covariance`` (6x6, rotation increment then centre; see :class:`Pose`) uses ``sigma_px`` when given,
+    else the a-posteriori variance factor (``stats["sigma_source"]``, ``stats["redundancy"] = 2n - 6`` plus the
+    prior's rows); it is ``None`` without redundancy and without ``sigma_px``.
+
+    Raises InputError (shapes, NaN, counts), DegenerateError (collinear points, a method given the wrong kind of
+    scene) or NoSolutionError.
     """
     return solve_pnp_all(object_points, image_points, camera, method, refine=refine, max_iterations=max_iterations,
-                         sigma_px=sigma_px, ambiguity_significance=ambiguity_significance, wang_zhao=wang_zhao)[0]
+                         sigma_px=sigma_px, ambiguity_significance=ambiguity_significance, wang_zhao=wang_zhao,
+                         prior=prior)[0]
 
 
 def refine_pose(pose: Pose, object_points, image_points, camera: Camera, *, max_iterations: int = 100) -> Pose:

@@ -19,7 +19,7 @@ use crate::pose::{
     euler_yxz_from_matrix, matrix_from_rvec, omega_phi_kappa_from_matrix, photo_from_cv, Pose,
 };
 use crate::refine::{bearing_residual, reprojection_residual, Observations};
-use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3};
+use nalgebra::{Matrix2x6, Matrix3, Matrix6, SMatrix, Vector2, Vector3};
 
 /// `J^T J` of the image residuals at a pose (parametrization `(w, t)`); `None` when a point cannot be imaged.
 pub fn information_matrix(
@@ -39,6 +39,22 @@ pub fn information_matrix(
         info += j.transpose() * j;
     }
     Some(info)
+}
+
+/// The precision of a pose from its residuals (two components each) and their Jacobians in `(w, t)` at the
+/// solution; `None` when a Jacobian is missing (a point that cannot be imaged) or the normal matrix is singular.
+pub fn precision_of_residuals<I>(residuals: I, sigma: Option<f64>) -> Option<PosePrecision>
+where
+    I: IntoIterator<Item = (Vector2<f64>, Option<Matrix2x6<f64>>)>,
+{
+    let (mut info, mut cost, mut count) = (Matrix6::zeros(), 0.0, 0);
+    for (r, j) in residuals {
+        let j = j?;
+        info += j.transpose() * j;
+        cost += 0.5 * r.norm_squared();
+        count += 2;
+    }
+    PosePrecision::new(&info, cost, count, sigma)
 }
 
 /// Where the sigma of a covariance comes from.
@@ -138,23 +154,47 @@ impl PosePrecision {
 
     /// Standard deviations (degrees) of the crane paper's alpha, beta, gamma.
     pub fn std_angles_deg(&self, pose: &Pose) -> Vector3<f64> {
-        self.std_of_angles(pose, euler_yxz_from_matrix)
+        euler_yxz_std_deg(&pose.rotation, &self.rotation_covariance())
     }
 
     /// Standard deviations (degrees) of omega, phi, kappa.
     pub fn std_omega_phi_kappa_deg(&self, pose: &Pose) -> Vector3<f64> {
-        self.std_of_angles(pose, omega_phi_kappa_from_matrix)
+        omega_phi_kappa_std_deg(&pose.rotation, &self.rotation_covariance())
     }
 
-    fn std_of_angles(&self, pose: &Pose, angles: fn(&Matrix3<f64>) -> [f64; 3]) -> Vector3<f64> {
-        let j = angle_jacobian(pose, angles);
-        let cov_w = self
-            .covariance_rotation_translation()
+    /// The covariance of the rotation increment `w` (rad^2).
+    pub fn rotation_covariance(&self) -> Matrix3<f64> {
+        self.covariance_rotation_translation()
             .fixed_view::<3, 3>(0, 0)
-            .into_owned();
-        let cov = j * cov_w * j.transpose();
-        Vector3::new(cov[(0, 0)], cov[(1, 1)], cov[(2, 2)]).map(|v| v.max(0.0).sqrt().to_degrees())
+            .into_owned()
     }
+}
+
+/// Standard deviations (degrees) of alpha, beta, gamma of a rotation (world -> camera) whose left increment `w`
+/// has the covariance `rotation_covariance` (rad^2).
+pub fn euler_yxz_std_deg(
+    rotation: &Matrix3<f64>,
+    rotation_covariance: &Matrix3<f64>,
+) -> Vector3<f64> {
+    std_of_angles(rotation, rotation_covariance, euler_yxz_from_matrix)
+}
+
+/// Standard deviations (degrees) of omega, phi, kappa, as [`euler_yxz_std_deg`].
+pub fn omega_phi_kappa_std_deg(
+    rotation: &Matrix3<f64>,
+    rotation_covariance: &Matrix3<f64>,
+) -> Vector3<f64> {
+    std_of_angles(rotation, rotation_covariance, omega_phi_kappa_from_matrix)
+}
+
+fn std_of_angles(
+    rotation: &Matrix3<f64>,
+    cov_w: &Matrix3<f64>,
+    angles: fn(&Matrix3<f64>) -> [f64; 3],
+) -> Vector3<f64> {
+    let j = angle_jacobian(rotation, angles);
+    let cov = j * cov_w * j.transpose();
+    Vector3::new(cov[(0, 0)], cov[(1, 1)], cov[(2, 2)]).map(|v| v.max(0.0).sqrt().to_degrees())
 }
 
 /// `d(w, C)/d(w, t)` at a pose: `[[I, 0], [-R^T [t]x, -R^T]]`.
@@ -169,8 +209,8 @@ pub fn centre_jacobian(pose: &Pose) -> Matrix6<f64> {
 
 /// The Jacobian of three angles of the photogrammetric rotation with respect to the left increment `w`, by
 /// central differences (the angles are wrapped to `(-pi, pi]`, so the differences are taken modulo `2 pi`).
-fn angle_jacobian(pose: &Pose, angles: fn(&Matrix3<f64>) -> [f64; 3]) -> Matrix3<f64> {
-    let at = |w: Vector3<f64>| angles(&photo_from_cv(&(matrix_from_rvec(&w) * pose.rotation)));
+fn angle_jacobian(rotation: &Matrix3<f64>, angles: fn(&Matrix3<f64>) -> [f64; 3]) -> Matrix3<f64> {
+    let at = |w: Vector3<f64>| angles(&photo_from_cv(&(matrix_from_rvec(&w) * rotation)));
     let mut j = Matrix3::zeros();
     for k in 0..3 {
         let mut d = Vector3::zeros();
@@ -238,7 +278,7 @@ mod tests {
         // Euler matrix must give the same rotation to first order.
         let angles = [0.4, -0.3, 2.0];
         let pose = Pose::new(photo_from_cv(&matrix_from_euler_yxz(angles)), Vector3::z());
-        let j = angle_jacobian(&pose, euler_yxz_from_matrix);
+        let j = angle_jacobian(&pose.rotation, euler_yxz_from_matrix);
         let w = Vector3::new(1e-5, -2e-5, 3e-5);
         let moved = j * w;
         let expected =
@@ -256,7 +296,12 @@ mod tests {
         a[(0, 5)] = 1e1;
         a[(5, 0)] = 1e1;
         let inv = invert_equilibrated(&a).unwrap();
-        assert!((a * inv - Matrix6::identity()).norm() < 1e-9);
+        let lu = a.try_inverse().unwrap();
+        assert!((inv - lu).norm() < 1e-9 * lu.norm(), "{inv} vs {lu}");
+        // The (0, 5) block inverts in closed form: [[a, b], [b, d]]^-1 = [[d, -b], [-b, a]] / (a d - b^2).
+        let det = 1e14 * 1e-10 - 1e2;
+        assert!((inv[(5, 5)] - 1e14 / det).abs() < 1e-12 * (1e14 / det));
+        assert!((inv[(0, 5)] + 1e1 / det).abs() < 1e-12 * (1e1 / det));
         assert!(invert_equilibrated(&Matrix6::<f64>::zeros()).is_none());
     }
 }

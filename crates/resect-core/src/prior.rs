@@ -63,6 +63,11 @@ pub struct PosePrior {
     pub attitude: Option<AttitudePrior>,
 }
 
+/// `1 + cos` of the angle between measured and predicted gravity below which they count as opposite.
+const OPPOSITE_GRAVITY: f64 = 1e-6;
+/// The gravity residual (before whitening) of opposite directions, beyond `2 tan(theta / 2)` near them.
+const OPPOSITE_GRAVITY_RESIDUAL: f64 = 1e4;
+
 /// At most 3 + 2 + 3 prior rows.
 const MAX_ROWS: usize = 8;
 type Rows = (SVector<f64, MAX_ROWS>, SMatrix<f64, MAX_ROWS, 6>, usize);
@@ -202,10 +207,17 @@ fn gravity_residual(pose: &Pose, g: &GravityPrior) -> (nalgebra::Vector2<f64>, M
     let v = pose.rotation * g.in_world.normalize();
     let (u1, u2) = tangent_basis(&b);
     let a = nalgebra::Vector2::new(u1.dot(&v), u2.dot(&v));
-    let s = (1.0 + b.dot(&v)).max(1e-12);
+    let s = 1.0 + b.dot(&v);
+    let scale = 1.0 / g.sigma_rad;
+    if s < OPPOSITE_GRAVITY {
+        // Upside down: the residual's pole; a constant penalty without Jacobian (as a point behind a camera).
+        return (
+            nalgebra::Vector2::new(OPPOSITE_GRAVITY_RESIDUAL * scale, 0.0),
+            Matrix2x3::zeros(),
+        );
+    }
     let u = Matrix2x3::from_rows(&[u1.transpose(), u2.transpose()]);
     let dr_dv = (u / s - a * b.transpose() / (s * s)) * 2.0;
-    let scale = 1.0 / g.sigma_rad;
     (a * (2.0 / s) * scale, dr_dv * (-v.cross_matrix()) * scale)
 }
 

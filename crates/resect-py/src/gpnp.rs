@@ -7,7 +7,11 @@ use pyo3::types::{PyDict, PyTuple};
 use resect_core::camera::Rays;
 use resect_core::gpnp::{self, GpnpMethod, GpnpOptions, GpnpSolution};
 
-fn solution_dict<'py>(py: Python<'py>, s: &GpnpSolution) -> PyResult<Bound<'py, PyDict>> {
+fn solution_dict<'py>(
+    py: Python<'py>,
+    s: &GpnpSolution,
+    sigma_rad: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("R", array_from_matrix3(py, &s.pose.rotation))?;
     d.set_item("t", array1(py, s.pose.translation.as_slice()))?;
@@ -16,13 +20,20 @@ fn solution_dict<'py>(py: Python<'py>, s: &GpnpSolution) -> PyResult<Bound<'py, 
     d.set_item("iterations", s.iterations)?;
     d.set_item("converged", s.converged)?;
     d.set_item("method", s.method.name())?;
-    d.set_item("stats", crate::convert::stats_dict(py, &s.stats)?)?;
+    crate::precision::set_precision(
+        &d,
+        &s.pose,
+        s.precision.as_ref(),
+        sigma_rad,
+        s.stats.clone(),
+    )?;
     Ok(d)
 }
 
 /// Every pose the generalized method finds, best first, as dicts.
 #[pyfunction]
-#[pyo3(signature = (object_points, origins, directions, method, triples, max_starts, refine, seed))]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (object_points, origins, directions, method, triples, max_starts, refine, seed, sigma_rad=None))]
 pub fn solve_gpnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -33,6 +44,7 @@ pub fn solve_gpnp<'py>(
     max_starts: usize,
     refine: bool,
     seed: u64,
+    sigma_rad: Option<f64>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let obj = points3(&object_points, "object_points")?;
     let rays = Rays::new(
@@ -51,7 +63,10 @@ pub fn solve_gpnp<'py>(
     let found = py
         .detach(|| gpnp::solve_gpnp(&obj, &rays, method, &options))
         .map_err(to_py_err)?;
-    found.iter().map(|s| solution_dict(py, s)).collect()
+    found
+        .iter()
+        .map(|s| solution_dict(py, s, sigma_rad))
+        .collect()
 }
 
 /// The angular-error refinement from a given pose: (R, t, angular rms (rad), iterations, converged).

@@ -8,7 +8,11 @@ use pyo3::types::PyDict;
 use resect_core::camera::Rays;
 use resect_core::robust::{self, RansacOptions, RobustSolution};
 
-fn solution_dict<'py>(py: Python<'py>, s: &RobustSolution) -> PyResult<Bound<'py, PyDict>> {
+fn solution_dict<'py>(
+    py: Python<'py>,
+    s: &RobustSolution,
+    sigma: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("R", array_from_matrix3(py, &s.pose.rotation))?;
     d.set_item("t", array1(py, s.pose.translation.as_slice()))?;
@@ -21,6 +25,14 @@ fn solution_dict<'py>(py: Python<'py>, s: &RobustSolution) -> PyResult<Bound<'py
     stats.set_item("refinements", s.stats.refinements)?;
     stats.set_item("best_score", s.stats.best_score)?;
     stats.set_item("time_seconds", s.stats.time_seconds)?;
+    let precision = PyDict::new(py);
+    crate::precision::set_precision(&precision, &s.pose, s.precision.as_ref(), sigma, Vec::new())?;
+    if let Some(c) = precision.get_item("covariance")? {
+        d.set_item("covariance", c)?;
+    }
+    if let Some(p) = precision.get_item("stats")? {
+        stats.update(p.cast::<PyDict>()?.as_mapping())?;
+    }
     d.set_item("stats", stats)?;
     Ok(d)
 }
@@ -47,7 +59,7 @@ fn options(
 /// Robust central pose from pixels through a camera (threshold in px).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (object_points, image_points, camera, threshold_px, confidence, max_iterations, min_iterations, seed, scores=None))]
+#[pyo3(signature = (object_points, image_points, camera, threshold_px, confidence, max_iterations, min_iterations, seed, scores=None, sigma_px=None))]
 pub fn ransac_pnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -59,6 +71,7 @@ pub fn ransac_pnp<'py>(
     min_iterations: usize,
     seed: u64,
     scores: Option<Vec<f64>>,
+    sigma_px: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let obj = points3(&object_points, "object_points")?;
     let px = points2(&image_points, "image_points")?;
@@ -75,13 +88,13 @@ pub fn ransac_pnp<'py>(
     let s = py
         .detach(|| robust::ransac_pnp(&obj, &bearings, Some((&cam, &px)), &opts))
         .map_err(to_py_err)?;
-    solution_dict(py, &s)
+    solution_dict(py, &s, sigma_px)
 }
 
 /// Robust generalized pose from rays (angular threshold in radians).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (object_points, origins, directions, threshold_rad, confidence, max_iterations, min_iterations, seed, scores=None))]
+#[pyo3(signature = (object_points, origins, directions, threshold_rad, confidence, max_iterations, min_iterations, seed, scores=None, sigma_rad=None))]
 pub fn ransac_gpnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -93,6 +106,7 @@ pub fn ransac_gpnp<'py>(
     min_iterations: usize,
     seed: u64,
     scores: Option<Vec<f64>>,
+    sigma_rad: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let obj = points3(&object_points, "object_points")?;
     let rays = Rays::new(
@@ -111,7 +125,7 @@ pub fn ransac_gpnp<'py>(
     let s = py
         .detach(|| robust::ransac_gpnp(&obj, &rays, &opts))
         .map_err(to_py_err)?;
-    solution_dict(py, &s)
+    solution_dict(py, &s, sigma_rad)
 }
 
 /// Register the functions of this file.

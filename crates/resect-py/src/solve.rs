@@ -41,7 +41,7 @@ fn solution_dict<'py>(py: Python<'py>, s: &Solution) -> PyResult<Bound<'py, PyDi
         s.ambiguous,
     );
     let d = pose_dict(py, &s.pose, r, s.method.name())?;
-    d.set_item("stats", crate::convert::stats_dict(py, &s.stats)?)?;
+    crate::precision::set_precision(&d, &s.pose, s.precision.as_ref(), None, s.stats.clone())?;
     Ok(d)
 }
 
@@ -97,7 +97,8 @@ fn wang_zhao_options(o: WangZhaoTuple) -> WangZhaoOptions {
 
 /// Every pose the method finds, refined, best first, as dicts.
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None))]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None, prior=None))]
 pub fn solve_pnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -109,6 +110,7 @@ pub fn solve_pnp<'py>(
     noise_sigma_px: Option<f64>,
     ambiguity_significance: f64,
     wang_zhao: Option<WangZhaoTuple>,
+    prior: Option<PyRef<'py, crate::precision::PyPosePrior>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let obj = points3(&object_points, "object_points")?;
     let px = points2(&image_points, "image_points")?;
@@ -123,6 +125,7 @@ pub fn solve_pnp<'py>(
         noise_sigma: noise_sigma_px,
         ambiguity_significance,
         wang_zhao: wang_zhao.map(wang_zhao_options).unwrap_or_default(),
+        prior: prior.map(|p| p.inner),
         ..SolveOptions::default()
     };
     let cam = camera.inner;

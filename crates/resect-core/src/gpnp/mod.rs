@@ -238,6 +238,25 @@ pub struct GpnpSolution {
     pub method: GpnpMethod,
     /// What the method reports beside the pose.
     pub stats: Stats,
+    /// The first-order precision of the pose on the angular residuals, with the a-posteriori variance factor
+    /// (rescale with [`crate::precision::PosePrecision::with_sigma`] for a known noise, radians).
+    pub precision: Option<crate::precision::PosePrecision>,
+}
+
+/// The tangent-plane angular residual of point `i` against its ray (radians) and its Jacobian in `(w, t)`.
+pub fn angular_residual(
+    pose: &Pose,
+    points: &[V3],
+    rays: &Rays,
+    i: usize,
+) -> (nalgebra::Vector2<f64>, Option<nalgebra::Matrix2x6<f64>>) {
+    point_to_ray::ray_residual(
+        point_to_ray::Objective::Angular,
+        pose,
+        &points[i],
+        &rays.origins[i],
+        &rays.directions[i],
+    )
 }
 
 fn fmt_point(p: &V3) -> String {
@@ -532,6 +551,10 @@ pub fn solve_gpnp(
         .map(|f| {
             let pose = frame.to_original(&f.pose);
             let angles = angular_errors(&pose, object_points, &rays);
+            let precision = crate::precision::precision_of_residuals(
+                (0..n).map(|i| angular_residual(&pose, object_points, &rays, i)),
+                None,
+            );
             GpnpSolution {
                 pose,
                 point_to_ray_rms: crate::metrics::point_to_ray_rms(&pose, object_points, &rays),
@@ -539,7 +562,8 @@ pub fn solve_gpnp(
                 iterations: f.iterations,
                 converged: f.converged,
                 method,
-                stats: stats.clone(),
+                stats: crate::pnp::with_precision_stats(stats.clone(), precision.as_ref()),
+                precision,
             }
         })
         .collect())

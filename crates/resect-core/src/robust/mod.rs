@@ -13,7 +13,10 @@ pub use ransac::{adaptive_iterations, RansacOptions, RansacResult, RansacStats};
 
 use crate::camera::{CameraModel, Rays};
 use crate::error::{Error, Result};
+use crate::gpnp::angular_residual;
 use crate::pose::Pose;
+use crate::precision::{precision_of_residuals, PosePrecision};
+use crate::refine::{bearing_residual, reprojection_residual};
 use estimators::{CentralPose, CentralResidual, GeneralizedPose};
 use nalgebra::{Vector2, Vector3};
 use ransac::Estimator;
@@ -34,6 +37,9 @@ pub struct RobustSolution {
     pub rms: f64,
     /// Whether the confidence was reached before `max_iterations` and the final refinement converged.
     pub converged: bool,
+    /// The first-order precision of the pose on its inliers, with the a-posteriori variance factor (rescale
+    /// with [`PosePrecision::with_sigma`] for a known noise).
+    pub precision: Option<PosePrecision>,
 }
 
 fn fmt_point(p: &V3) -> String {
@@ -133,6 +139,7 @@ fn finish<E: Estimator<Model = Pose>>(
         stats: r.stats,
         rms,
         converged: r.converged,
+        precision: None,
     })
 }
 
@@ -187,7 +194,20 @@ pub fn ransac_pnp(
         None => CentralResidual::Angular,
     };
     let est = CentralPose::new(object_points, &unit, residual);
-    finish(&est, options, "ransac_pnp")
+    let mut found = finish(&est, options, "ransac_pnp")?;
+    let inliers = (0..n).filter(|&i| found.inliers[i]);
+    let pose = found.pose;
+    found.precision = match camera {
+        Some((model, pixels)) => precision_of_residuals(
+            inliers.map(|i| reprojection_residual(&pose, &object_points[i], &pixels[i], model)),
+            None,
+        ),
+        None => precision_of_residuals(
+            inliers.map(|i| bearing_residual(&pose, &object_points[i], &unit[i])),
+            None,
+        ),
+    };
+    Ok(found)
 }
 
 /// Robust generalized PnP: LO-RANSAC over NP3P samples on the rays of a generalized device.
@@ -206,5 +226,13 @@ pub fn ransac_gpnp(
     let rays = Rays::new(rays.origins.clone(), rays.directions.clone())?;
     validate_options(options, n)?;
     let est = GeneralizedPose::new(object_points, &rays);
-    finish(&est, options, "ransac_gpnp")
+    let mut found = finish(&est, options, "ransac_gpnp")?;
+    let pose = found.pose;
+    found.precision = precision_of_residuals(
+        (0..n)
+            .filter(|&i| found.inliers[i])
+            .map(|i| angular_residual(&pose, object_points, &rays, i)),
+        None,
+    );
+    Ok(found)
 }
