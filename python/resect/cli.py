@@ -93,6 +93,19 @@ def _cmd_bench_paper(args) -> int:
     return 0
 
 
+def _cmd_bench_prior(args) -> int:
+    from .bench import prior
+
+    if args.trials < 1:
+        raise _resect.InputError(f"--trials must be >= 1, got {args.trials}")
+    out = args.out or "bench/results/prior"
+    report = prior.run(trials=args.trials, out_dir=out, seed=args.seed)
+    print(f"wrote {out}/results.json")
+    print(f"\n{report['protocol']}: bad poses (e_att >= 10 deg)")
+    print(prior.table(report))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).")
     parser.add_argument("--version", action="version", version=f"resect {__version__}")
@@ -114,6 +127,11 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument("--methods", default=None, help="comma-separated methods of ours (default: all)")
     paper.add_argument("--no-peers", action="store_true", help="leave OpenCV and PoseLib out")
     paper.set_defaults(func=_cmd_bench_paper)
+    prior = bench_sub.add_parser("prior", help="pose priors on the coplanar n = 4, sigma = 3 px protocol")
+    prior.add_argument("--trials", type=int, default=1000, help="scenes (default 1000)")
+    prior.add_argument("--seed", type=int, default=0, help="seed of the scenes and the priors' noise")
+    prior.add_argument("--out", default=None, help="output folder (default bench/results/prior)")
+    prior.set_defaults(func=_cmd_bench_prior)
     return parser
 
 
