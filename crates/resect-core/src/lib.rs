@@ -6,6 +6,7 @@
 pub mod camera;
 pub mod error;
 pub mod gpnp;
+pub mod intersect;
 pub mod metrics;
 pub mod pnp;
 pub mod poly;
