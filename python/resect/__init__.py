@@ -7,6 +7,7 @@ origin at the centre of the top-left pixel. See ``docs/conventions.md``.
 from ._resect import DegenerateError, InputError, NoSolutionError, PosePrior, ResectError, __version__
 from . import crane, io, metrics, sim
 from .camera import Camera
+from .intersect import IntersectedPoint, intersect
 from .gpnp import GPNP_METHODS, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
 from .pose import Pose
 from .rays import Rays, Rig
@@ -19,5 +20,5 @@ __all__ = [
     "Camera", "Pose", "PosePrior", "WangZhaoOptions", "Rays", "Rig", "solve_pnp", "solve_pnp_all", "refine_pose", "PNP_METHODS",
     "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "RayMap", "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp",
-    "ResectError", "InputError", "DegenerateError", "NoSolutionError", "crane", "io", "metrics", "sim", "__version__",
+    "intersect", "IntersectedPoint", "ResectError", "InputError", "DegenerateError", "NoSolutionError", "crane", "io", "metrics", "sim", "__version__",
 ]

@@ -9,6 +9,7 @@ mod convert;
 mod devices;
 mod errors;
 mod gpnp;
+mod intersect;
 mod precision;
 mod robust;
 mod rotation;
@@ -25,6 +26,7 @@ fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NoSolutionError", py.get_type::<errors::NoSolutionError>())?;
     camera::register(m)?;
     gpnp::register(m)?;
+    intersect::register(m)?;
     precision::register(m)?;
     devices::register(m)?;
     robust::register(m)?;

@@ -1,0 +1,104 @@
+"""Forward intersection: 3D points from two or more posed images (``rs.intersect``), with the covariance of every
+point (the poses' covariances propagated when they carry one) and a test of every observation.
+
+The least squares, the covariance and the outlier test are those of the Rust core (``resect_core::intersect``):
+Gauss-Newton on the image residuals weighted by ``sigma^2 I + A S_pose A^T``; an observation is flagged when
+``r^T Q^+ r > chi2_{1 - significance}(rank Q)``, ``Q`` the covariance of its residual (data snooping, Baarda),
+the worst one removed and the point refitted while three or more images remain (with two, both are flagged).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Hashable, Mapping, Sequence
+
+import numpy as np
+
+from . import _resect
+from ._validate import as_finite_float
+from .camera import Camera
+from .pose import Pose
+
+
+@dataclass(frozen=True)
+class IntersectedPoint:
+    """One intersected point.
+
+    ``point`` (3,), ``covariance`` (3, 3) and ``std`` (3,) in world units; ``images``: the indices of the images
+    that saw it; per image (same order): ``residuals`` (m, 2; px, or rad for rays), ``statistics`` (the test
+    values), ``outlier`` (bool, flagged observations are left out of the point); ``redundancy`` (2 x used images
+    - 3) and ``chi_square`` (the weighted squared residuals of the used images, chi-square with ``redundancy``
+    degrees of freedom when the model holds)."""
+
+    point: np.ndarray
+    covariance: np.ndarray
+    images: tuple[int, ...]
+    residuals: np.ndarray
+    statistics: np.ndarray
+    outlier: np.ndarray
+    redundancy: int
+    chi_square: float
+
+    @property
+    def std(self) -> np.ndarray:
+        """Standard deviations of the coordinates."""
+        return np.sqrt(np.clip(np.diag(self.covariance), 0.0, None))
+
+    def to_dict(self) -> dict:
+        """Plain values (JSON-ready)."""
+        return {"point": self.point.tolist(), "std": self.std.tolist(), "covariance": self.covariance.tolist(),
+                "images": list(self.images), "residuals": self.residuals.tolist(),
+                "statistics": self.statistics.tolist(), "outlier": self.outlier.tolist(),
+                "redundancy": self.redundancy, "chi_square": self.chi_square}
+
+
+def intersect(poses: Sequence[Pose], cameras, observations: Sequence[Mapping[Hashable, Sequence[float]]], *,
+              sigma_px: float = 1.0, sigma_rad: float = 1e-3, significance: float = 0.001,
+              use_pose_covariance: bool = True) -> dict[Hashable, IntersectedPoint]:
+    """Intersect every point seen in two or more images.
+
+    ``poses[i]``: the pose world -> camera of image ``i``; ``cameras``: one :class:`Camera` for all images, or one
+    per image, ``None`` for a generalized device whose observations are rays; ``observations[i]``: a mapping
+    point id -> pixel ``(u, v)`` (or ray ``(ox, oy, oz, dx, dy, dz)`` in the device frame for a ``None`` camera).
+    ``sigma_px`` / ``sigma_rad``: the noise of the observations. With ``use_pose_covariance`` the poses'
+    ``covariance`` (when present) is propagated into the points'. Points seen in fewer than two images are left
+    out of the result. Raises InputError (shapes, counts), DegenerateError (parallel rays)."""
+    k = len(poses)
+    if len(observations) != k:
+        raise _resect.InputError(f"{k} poses but {len(observations)} observation sets; give one per image")
+    if isinstance(cameras, Camera) or cameras is None:
+        cameras = [cameras] * k
+    if len(cameras) != k:
+        raise _resect.InputError(f"{k} poses but {len(cameras)} cameras; give one camera per image (or one)")
+    for i, (pose, cam) in enumerate(zip(poses, cameras)):
+        if not isinstance(pose, Pose):
+            raise _resect.InputError(f"poses[{i}] must be a resect.Pose, got {type(pose).__name__}")
+        if cam is not None and not isinstance(cam, Camera):
+            raise _resect.InputError(f"cameras[{i}] must be a resect.Camera or None, got {type(cam).__name__}")
+    sp, sr = as_finite_float(sigma_px, "sigma_px"), as_finite_float(sigma_rad, "sigma_rad")
+    alpha = as_finite_float(significance, "significance")
+    seen: dict[Hashable, list[int]] = {}
+    for i, obs in enumerate(observations):
+        for pid in obs:
+            seen.setdefault(pid, []).append(i)
+    result = {}
+    for pid, images in seen.items():
+        if len(images) < 2:
+            continue
+        sightings = []
+        for i in images:
+            pose = poses[i]
+            cov = None
+            if use_pose_covariance and pose.covariance is not None:
+                cov = np.ascontiguousarray(pose.covariance, dtype=np.float64)
+            cam = cameras[i]
+            values = [float(v) for v in np.ravel(observations[i][pid])]
+            sightings.append((np.ascontiguousarray(pose.R), np.ascontiguousarray(pose.t), cov,
+                              None if cam is None else cam._core, values))
+        d = _resect.intersect(sightings, sp, sr, alpha)
+        result[pid] = IntersectedPoint(point=np.asarray(d["point"]), covariance=np.asarray(d["covariance"]),
+                                       images=tuple(images), residuals=np.asarray(d["residuals"]),
+                                       statistics=np.asarray(d["statistics"]),
+                                       outlier=np.asarray(d["outlier"], dtype=bool),
+                                       redundancy=int(d["redundancy"]), chi_square=float(d["chi_square"]))
+    return result
