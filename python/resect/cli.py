@@ -1,4 +1,5 @@
-"""The ``resect`` command line: ``resect solve INPUT.json``, ``resect demo``, ``resect --version``.
+"""The ``resect`` command line: ``resect solve INPUT.json``, ``resect measure PROJECT``, ``resect report PROJECT``,
+``resect demo``, ``resect bench ...``, ``resect --version``.
 
 Exit codes: 0 success, 2 bad input (message on stderr, no traceback), 1 no pose found.
 """
@@ -8,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -106,6 +108,32 @@ def _cmd_bench_prior(args) -> int:
     return 0
 
 
+def _cmd_measure(args) -> int:
+    from . import measure
+
+    result = measure.measure(measure.read_project(args.project))
+    out = measure.write_results(result, args.out)
+    print(f"wrote {out}/results.json, poses.csv, points.csv, displacements.csv")
+    sig = [d for d in result.displacements if d.significant]
+    print(f"{len(result.images)} images, {len(result.displacements)} displacements tested "
+          f"(chi-square, 3 dof, threshold {result.threshold:.3f}), {len(sig)} significant")
+    for d in sig:
+        v, s = d.vector, d.std
+        print(f"  {d.epoch} {d.target:<6} d = ({v[0]:.2f}, {v[1]:.2f}, {v[2]:.2f}) +- ({s[0]:.2f}, {s[1]:.2f}, "
+              f"{s[2]:.2f})  T = {d.statistic:.1f}")
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from . import measure, report
+
+    result = measure.measure(measure.read_project(args.project))
+    measure.write_results(result, None if args.out is None else Path(args.out) / "results")
+    path = report.write_report(result, args.out or Path(args.project) / "report")
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).")
     parser.add_argument("--version", action="version", version=f"resect {__version__}")
@@ -117,6 +145,15 @@ def build_parser() -> argparse.ArgumentParser:
     solve.set_defaults(func=_cmd_solve)
     demo = sub.add_parser("demo", help="the crane example of Wang & Zhao 2019: every method against the truth")
     demo.set_defaults(func=_cmd_demo)
+    meas = sub.add_parser("measure", help="poses, intersections and displacements of a measurement project "
+                                          "(docs/formats.md)")
+    meas.add_argument("project", help="project folder (holding project.json)")
+    meas.add_argument("--out", default=None, help="results folder (default PROJECT/results)")
+    meas.set_defaults(func=_cmd_measure)
+    rep = sub.add_parser("report", help="the HTML report of a measurement project")
+    rep.add_argument("project", help="project folder (holding project.json)")
+    rep.add_argument("--out", default=None, help="report folder (default PROJECT/report)")
+    rep.set_defaults(func=_cmd_report)
     bench = sub.add_parser("bench", help="reproducible benchmarks against the peers")
     bench_sub = bench.add_subparsers(dest="bench", required=True)
     paper = bench_sub.add_parser("paper", help="reproduce a paper's simulated experiments")
