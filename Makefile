@@ -19,6 +19,7 @@ develop: $(STAMP)
 
 demo: develop
 	$(VENV)/bin/resect demo
+	$(VENV)/bin/resect report examples/crane-monitoring
 
 lint:
 	$(CARGO) fmt --all -- --check
