@@ -124,7 +124,7 @@ fn residual(s: &Sighting<'_>, x: &V3) -> Option<(Vector2<f64>, Matrix2x3<f64>, M
             let v = direction.normalize();
             let d = p - origin;
             let q = v.dot(&d);
-            if !(q > 0.0) {
+            if !q.is_finite() || q <= 0.0 {
                 return None;
             }
             let (u1, u2) = tangent_basis(&v);
