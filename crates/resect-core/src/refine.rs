@@ -580,20 +580,6 @@ mod tests {
     }
 }
 
-/// The first-order covariance of a pose at a least-squares solution, `sigma^2 (J^T J)^-1`, in the parametrization
-/// of the refinement: a left rotation increment `w` (radians, camera frame: `R <- exp([w]x) R`) then the
-/// translation. `pixels = Some(..)` uses the reprojection residuals through `camera`, `None` the tangent-plane
-/// residuals of `bearings`. `None` when a point cannot be imaged or `J^T J` is singular.
-pub fn pose_covariance(
-    pose: &Pose,
-    object_points: &[Vector3<f64>],
-    observations: Observations<'_>,
-    sigma: f64,
-) -> Option<Matrix6<f64>> {
-    let info = crate::precision::information_matrix(pose, object_points, observations)?;
-    info.try_inverse().map(|c| c * (sigma * sigma))
-}
-
 /// What a pose is measured against: pixels through a camera, or unit bearings.
 #[derive(Clone, Copy)]
 pub enum Observations<'a> {
