@@ -81,3 +81,17 @@ def test_intersect_from_three_crane_stations():
     assert np.all(t1.std > 0) and t1.residuals.shape == (3, 2)
     with pytest.raises(rs.InputError):
         rs.intersect(poses, cam, obs[:2])
+
+
+def test_intersect_rays_of_a_generalized_device_and_attitude_priors_from_lists():
+    target = np.array([0.3, -0.2, 5.0])
+    devices = [rs.Pose(np.eye(3), np.zeros(3)),
+               rs.Pose(rs._resect.matrix_from_rvec(np.array([0.0, 0.3, 0.0])), [-1.5, 0.0, 0.2])]
+    origin = np.array([0.2, 0.1, 0.0])
+    obs = [{"P": np.concatenate([origin, d.transform(target[None])[0] - origin])} for d in devices]
+    p = rs.intersect(devices, None, obs, sigma_rad=1e-4)["P"]
+    np.testing.assert_allclose(p.point, target, atol=1e-9)
+    prior = rs.PosePrior(attitude=np.eye(3).tolist(), attitude_sigma_deg=2.0)
+    assert prior.attitude.shape == (3, 3)
+    with pytest.raises(rs.InputError):
+        rs.PosePrior(attitude=[[1.0, 0.0], [0.0, 1.0]], attitude_sigma_deg=2.0)

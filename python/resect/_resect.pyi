@@ -58,7 +58,7 @@ def solve_gpnp(object_points: _F64, origins: _F64, directions: _F64, method: str
 class PosePrior:
     def __init__(self, center: Sequence[float] | None = None, center_sigma: float | None = None,
                  gravity: Sequence[float] | None = None, gravity_sigma_deg: float | None = None,
-                 attitude: _F64 | None = None, attitude_sigma_deg: float | None = None,
+                 attitude: _F64 | Sequence[Sequence[float]] | None = None, attitude_sigma_deg: float | None = None,
                  gravity_world: Sequence[float] | None = None) -> None: ...
     @property
     def center(self) -> list[float] | None: ...

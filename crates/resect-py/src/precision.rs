@@ -32,6 +32,15 @@ fn vec3(v: Option<Vec<f64>>, name: &str) -> PyResult<Option<Vector3<f64>>> {
     }
 }
 
+fn rows3(a: &[Vec<f64>]) -> PyResult<Matrix3<f64>> {
+    if a.len() != 3 || a.iter().any(|r| r.len() != 3) {
+        return Err(InputError::new_err(
+            "attitude must be a 3 x 3 rotation matrix (world -> camera)",
+        ));
+    }
+    Ok(Matrix3::from_fn(|i, j| a[i][j]))
+}
+
 fn paired<T>(value: Option<T>, sigma: Option<f64>, name: &str) -> PyResult<Option<(T, f64)>> {
     match (value, sigma) {
         (None, None) => Ok(None),
@@ -55,7 +64,7 @@ impl PyPosePrior {
         center_sigma: Option<f64>,
         gravity: Option<Vec<f64>>,
         gravity_sigma_deg: Option<f64>,
-        attitude: Option<PyReadonlyArray2<'_, f64>>,
+        attitude: Option<Vec<Vec<f64>>>,
         attitude_sigma_deg: Option<f64>,
         gravity_world: Option<Vec<f64>>,
     ) -> PyResult<Self> {
@@ -70,7 +79,7 @@ impl PyPosePrior {
             }
         };
         let attitude = match (attitude, attitude_sigma_deg) {
-            (Some(a), Some(s)) => Some((matrix3(&a, "attitude")?, s)),
+            (Some(a), Some(s)) => Some((rows3(&a)?, s)),
             (None, None) => None,
             _ => {
                 return Err(InputError::new_err(

@@ -216,8 +216,8 @@ pub struct SolveOptions {
     /// The refinement's options.
     pub lm: LmOptions,
     /// The standard deviation of the observation noise, in the units of the residuals (pixels per coordinate
-    /// with a camera, radians on the tangent plane without). `None`: 1 px with a camera, 1e-3 rad without. It
-    /// only enters the ambiguity test.
+    /// with a camera, radians on the tangent plane without). `None`: 1 px with a camera, 1e-3 rad without in the
+    /// ambiguity test and as the weight of a prior, and the a-posteriori variance factor in the precision.
     pub noise_sigma: Option<f64>,
     /// Significance level of the ambiguity test (default 0.05): a second local minimum `j` makes the result
     /// `ambiguous` when its residuals pass the chi-square goodness-of-fit test, `sum r_j^2 / sigma^2 <=
