@@ -367,9 +367,9 @@ pub fn solve_pnp_all(
     let prior_rows = prior.map_or(0, |p| p.dimension());
     let another_minimum = distinct.iter().skip(1).any(|r| {
         in_front(r)
-            && is_explained_by_noise(
+            && is_explained_with_dof(
                 r.cost,
-                object_points.len() + prior_rows / 2,
+                (2 * object_points.len() + prior_rows) as i64 - 6,
                 sigma,
                 options.ambiguity_significance,
             )
@@ -429,7 +429,11 @@ const AMBIGUITY_STD_FACTOR: f64 = 2.0;
 /// The chi-square goodness-of-fit test of a local minimum: `2 cost / sigma^2 <= chi2_{1 - alpha}(2n - 6)`.
 /// With no redundancy (n = 3) any exact second solution is explained by the noise.
 pub fn is_explained_by_noise(cost: f64, n: usize, sigma: f64, significance: f64) -> bool {
-    let dof = 2 * n as i64 - 6;
+    is_explained_with_dof(cost, 2 * n as i64 - 6, sigma, significance)
+}
+
+/// The goodness-of-fit test with `dof` degrees of freedom (residual components minus 6; prior rows included).
+fn is_explained_with_dof(cost: f64, dof: i64, sigma: f64, significance: f64) -> bool {
     if dof <= 0 {
         return true;
     }
