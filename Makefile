@@ -5,7 +5,7 @@ PIP     := $(VENV)/bin/pip
 STAMP   := $(VENV)/.deps-installed
 CARGO   ?= cargo
 
-.PHONY: demo test develop lint rust-test py-test fmt clean
+.PHONY: demo test develop lint rust-test py-test docs wheel fmt clean
 
 $(STAMP): requirements-dev.txt
 	python3 -m venv $(VENV)
@@ -32,8 +32,22 @@ py-test: develop
 
 test: lint rust-test py-test
 
+# The user guide and API reference (warnings are errors), with the Rust reference under site/rust/.
+docs: develop
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+	$(CARGO) doc -p resect-core --no-deps
+	rm -rf site/rust && cp -r $${CARGO_TARGET_DIR:-target}/doc site/rust
+
+# An abi3 wheel (release profile, LTO) in dist/, installed into a clean venv and smoke-tested there.
+wheel: $(STAMP)
+	rm -rf dist
+	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin build --release --quiet --out dist
+	rm -rf dist/venv && python3 -m venv dist/venv
+	dist/venv/bin/pip install --quiet dist/*.whl
+	cd dist && venv/bin/python ../tests/wheel_smoke.py
+
 fmt:
 	$(CARGO) fmt --all
 
 clean:
-	rm -rf $(VENV) target
+	rm -rf $(VENV) target site dist

@@ -31,7 +31,7 @@ class Camera:
 
     __slots__ = ("_core",)
 
-    def __init__(self, core: "_resect.Camera"):
+    def __init__(self, core: "_resect.Camera") -> None:
         self._core = core
 
     @classmethod

@@ -18,7 +18,7 @@ class Rays:
 
     __slots__ = ("origins", "directions")
 
-    def __init__(self, origins, directions):
+    def __init__(self, origins, directions) -> None:
         o = as_array(origins, "origins", columns=3)
         d = as_array(directions, "directions", columns=3)
         self.origins, self.directions = _resect.validate_rays(o, d)
@@ -35,7 +35,7 @@ class Rig:
 
     __slots__ = ("cameras", "camera_from_rig", "_core")
 
-    def __init__(self, cameras: Sequence[Camera], camera_from_rig_poses: Sequence[Pose]):
+    def __init__(self, cameras: Sequence[Camera], camera_from_rig_poses: Sequence[Pose]) -> None:
         cameras = list(cameras)
         poses = list(camera_from_rig_poses)
         if not all(isinstance(c, Camera) for c in cameras):

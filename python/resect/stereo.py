@@ -22,7 +22,7 @@ class RayMap:
 
     __slots__ = ("_core",)
 
-    def __init__(self, grid_u, grid_v, inner, outer):
+    def __init__(self, grid_u, grid_v, inner, outer) -> None:
         u = as_array(np.ravel(grid_u), "grid_u")
         v = as_array(np.ravel(grid_v), "grid_v")
         self._core = _resect.RayMap(u.tolist(), v.tolist(), as_array(inner, "inner", columns=3),
@@ -49,7 +49,7 @@ class CatadioptricDevice:
 
     __slots__ = ("_core",)
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._core = _resect.CatadioptricDevice()
 
     def true_rays(self, pixels) -> Rays:
