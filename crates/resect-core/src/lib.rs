@@ -2,6 +2,7 @@
 //!
 //! Layering: camera models turn pixels into bearings (or rays); solvers work on bearings; robust estimation and
 //! refinement sit on top. See the crate's `docs/` for the conventions.
+#![deny(missing_docs)]
 
 pub mod camera;
 pub mod error;
