@@ -39,7 +39,8 @@ class Camera:
                 height: int | None = None, skew: float = 0.0) -> "Camera":
         """A pinhole camera (focal lengths, principal point and skew in px)."""
         vals = [as_finite_float(v, n) for v, n in ((fx, "fx"), (fy, "fy"), (cx, "cx"), (cy, "cy"), (skew, "skew"))]
-        return cls(_resect.Camera.pinhole(*vals, *_size(width, height)))
+        w, h = _size(width, height)
+        return cls(_resect.Camera.pinhole(vals[0], vals[1], vals[2], vals[3], vals[4], w, h))
 
     @classmethod
     def opencv(cls, K, dist: Sequence[float] = (), width: int | None = None, height: int | None = None) -> "Camera":
@@ -80,7 +81,7 @@ class Camera:
         in mm, square pixels of ``pixel_mm``, radial k1 k2, decentering q1 q2, thin prism s1 s2 (Heikkilae 2000),
         the distortion acting on normalized image coordinates."""
         w, h = _size(width, height)
-        if w is None:
+        if w is None or h is None:
             raise _resect.InputError("a photogrammetric camera needs its image width and height")
         vals = [as_finite_float(v, n) for v, n in ((f_mm, "f_mm"), (pixel_mm, "pixel_mm"), (dx_mm, "dx_mm"),
                                                     (dy_mm, "dy_mm"), (k1, "k1"), (k2, "k2"), (q1, "q1"),

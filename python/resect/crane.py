@@ -60,11 +60,12 @@ def synthesize(seed: int = 2019) -> dict[str, dict]:
     camera = Camera.crane_paper()
     pose = aimed_pose()
     rng = np.random.default_rng(seed)
+    last_pixel = np.array([camera.width or 0, camera.height or 0]) - 1.0
     problems = {}
     for name, ids in POINT_SETS.items():
         obj = np.array([CONTROL_POINTS_MM[i] for i in ids])
         exact = camera.project(pose.transform(obj))
-        if not np.all(np.isfinite(exact)) or np.any(exact < 0) or np.any(exact > [camera.width - 1, camera.height - 1]):
+        if not np.all(np.isfinite(exact)) or np.any(exact < 0) or np.any(exact > last_pixel):
             raise RuntimeError(f"crane points of set {name} fall outside the image: {exact}")
         noisy = exact + rng.normal(0.0, NOISE_PX, exact.shape)
         problems[name] = {
@@ -93,14 +94,14 @@ def load(name: str) -> Problem:
     return problem_from_dict(json.loads(text), f"crane_{name}")
 
 
-def evaluate(name: str) -> list[dict]:
+def evaluate(name: str) -> list[dict[str, object]]:
     """Every method on one problem: Delta-O (mm) and Delta-phi (deg) of eq. 26 against the truth."""
     from . import _resect
     from .solve import PNP_METHODS, refine_pose, solve_pnp
 
     p = load(name)
     assert p.pose_true is not None
-    rows = []
+    rows: list[dict[str, object]] = []
     for method in PNP_METHODS:
         try:
             pose = solve_pnp(p.object_points, p.image_points, p.camera, method=method)

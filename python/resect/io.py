@@ -30,7 +30,8 @@ def _pose_from_json(d: dict) -> Pose:
     if "R" in d and "t" in d:
         return Pose(d["R"], d["t"])
     if "center" in d and "euler_yxz_deg" in d:
-        return Pose.from_euler_yxz_deg(*d["euler_yxz_deg"], d["center"])
+        alpha, beta, gamma = d["euler_yxz_deg"]
+        return Pose.from_euler_yxz_deg(alpha, beta, gamma, d["center"])
     if "center" in d and "R" in d:
         return Pose.from_center(d["R"], d["center"])
     raise _resect.InputError("pose_true needs R and t, or center with euler_yxz_deg or R")

@@ -87,8 +87,9 @@ def run_scene(scene, methods: list[str], k: int, poselib_run) -> dict:
 
 def cells(trials: int):
     """(experiment, x, n, w_deg, s_deg, K) of every cell."""
-    out = [("rotation", w, 50, float(w), 0.0, 100) for w in range(20, 141, 20)]
-    out += [("k", k, 50, 50.0, s, k) for s in (0.0, 1.0) for k in (10, 25, 50, 100, 200)]
+    out: list[tuple[str, float, int, float, float, int]] = [
+        ("rotation", float(w), 50, float(w), 0.0, 100) for w in range(20, 141, 20)]
+    out += [("k", float(k), 50, 50.0, s, k) for s in (0.0, 1.0) for k in (10, 25, 50, 100, 200)]
     out += [("noise", s, n, 50.0, s, 100) for n in (4, 6, 10, 50) for s in (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)]
     return out
 

@@ -87,10 +87,12 @@ def run_cell(experiment: str, coplanar: bool, x: float, n: int, sigma: float, ti
     for k in range(trials):
         s = wang_zhao_scene(n=n, noise_px=sigma, coplanar=coplanar, attitude_deg=tilt, seed=seed + k)
         K = np.array([[800.0, 0.0, 319.5], [0.0, 800.0, 239.5], [0.0, 0.0, 1.0]])
+        camera = s.camera
+        assert camera is not None  # a central scene
         for m in ours:
             t0 = time.perf_counter()
             try:
-                pose = solve_pnp(s.object_points, s.image_points, s.camera, method=m)
+                pose = solve_pnp(s.object_points, s.image_points, camera, method=m)
                 e = _errors(s.pose_true, pose.R, pose.t)
             except (_resect.InputError, _resect.DegenerateError):
                 continue  # the method does not apply here (too few points, or the wrong kind of scene)
@@ -105,18 +107,18 @@ def run_cell(experiment: str, coplanar: bool, x: float, n: int, sigma: float, ti
             dt = time.perf_counter() - t0
             cell.add(name, *(_errors(s.pose_true, *r) if r is not None else (np.nan, np.nan)), dt)
         t0 = time.perf_counter()
-        ref = refine_pose(s.pose_true, s.object_points, s.image_points, s.camera)
+        ref = refine_pose(s.pose_true, s.object_points, s.image_points, camera)
         cell.add(REFERENCE, *_errors(s.pose_true, ref.R, ref.t), time.perf_counter() - t0)
     return cell
 
 
 def cells(trials: int) -> list[tuple[str, bool, float, int, float, float | None]]:
     """(experiment, coplanar, x, n, sigma, tilt) of every cell of Figs. 6-10."""
-    out = []
+    out: list[tuple[str, bool, float, int, float, float | None]] = []
     for coplanar in (False, True):
-        out += [("points", coplanar, n, n, 3.0, None) for n in range(4, 16)]
-        out += [("noise", coplanar, s, 4, s, None) for s in np.arange(0.0, 6.01, 0.5)]
-    out += [("tilt", False, a, 4, 2.0, float(a)) for a in range(0, 81, 10)]
+        out += [("points", coplanar, float(n), n, 3.0, None) for n in range(4, 16)]
+        out += [("noise", coplanar, float(s), 4, float(s), None) for s in np.arange(0.0, 6.01, 0.5)]
+    out += [("tilt", False, float(a), 4, 2.0, float(a)) for a in range(0, 81, 10)]
     return out
 
 
