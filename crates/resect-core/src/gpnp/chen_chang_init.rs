@@ -167,6 +167,20 @@ pub fn triple_poses(
         .collect()
 }
 
+/// The point indices ordered by distance from the points' centroid: an order that a permutation of the
+/// correspondences or a similarity of the world does not change, so that the triples drawn (by position in this
+/// order) and hence the answer do not depend on the order the caller lists the points in.
+fn canonical_order(points: &[V3]) -> Vec<usize> {
+    let centroid = points.iter().sum::<V3>() / points.len().max(1) as f64;
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| {
+        (points[a] - centroid)
+            .norm_squared()
+            .total_cmp(&(points[b] - centroid).norm_squared())
+    });
+    order
+}
+
 /// Algorithm 1: every candidate pose of `K` random triples, ranked by eq. (18) over all points. Needs at least
 /// three points and one ray per point (otherwise no candidate).
 pub fn chen_chang_init(points: &[V3], rays: &Rays, options: &InitOptions) -> InitReport {
@@ -182,12 +196,17 @@ pub fn chen_chang_init(points: &[V3], rays: &Rays, options: &InitOptions) -> Ini
         return report;
     }
     let mut rng = Rng::new(options.seed);
+    let order = canonical_order(points);
     let mut kept: Vec<[usize; 3]> = Vec::with_capacity(options.triples);
     for pass in 0..2 {
         let all_rules = pass == 0;
         let draws = if n == 3 { 1 } else { options.triples.max(1) };
         for _ in 0..draws {
-            let t = if n == 3 { [0, 1, 2] } else { draw(&mut rng, n) };
+            let t = if n == 3 {
+                [0, 1, 2]
+            } else {
+                draw(&mut rng, n).map(|m| order[m])
+            };
             report.drawn += 1;
             if options.dropping_rules && dropped_by(points, rays, t, options, all_rules) {
                 report.dropped += 1;
