@@ -563,3 +563,22 @@ fn rig_validation() {
     almost.rotation[(0, 1)] = 1e-8;
     assert!(Rig::new(vec![cam], vec![almost]).is_ok());
 }
+
+/// Found by fuzzing: a pixel so far outside the image that (x, y, 1) overflowed gave a zero or NaN "bearing".
+#[test]
+fn pixels_far_outside_the_image_give_a_unit_bearing_or_an_error() {
+    let far = [1e300, -1e300, 1e308, 5e-324, 1e154];
+    let colmap = Camera::colmap("SIMPLE_PINHOLE", &[500.0, 320.0, 240.0], 640, 480).unwrap();
+    for (name, cam) in all_cameras().into_iter().chain([("simple pinhole", colmap)]) {
+        for &x in &far {
+            for &y in &[0.0, x] {
+                if let Ok(b) = cam.unproject(&Vector2::new(x, y)) {
+                    assert!(
+                        b.iter().all(|v| v.is_finite()) && (b.norm() - 1.0).abs() < 1e-12,
+                        "{name}: pixel ({x}, {y}) gave {b:?}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -474,6 +474,12 @@ impl CameraModel for Camera {
     }
 
     fn unproject(&self, pixel: &Vector2<f64>) -> std::result::Result<Vector3<f64>, UnprojectError> {
-        self.model.unproject(pixel)
+        let bearing = self.model.unproject(pixel)?;
+        // A pixel so far out that its normalized coordinates overflow has no usable bearing.
+        if bearing.iter().all(|v| v.is_finite()) && (bearing.norm() - 1.0).abs() < 1e-9 {
+            Ok(bearing)
+        } else {
+            Err(UnprojectError::NotFinite)
+        }
     }
 }

@@ -82,7 +82,9 @@ pub fn normalize_with_jacobian(p: &Vector3<f64>) -> Option<(Vector2<f64>, Matrix
 
 /// The unit bearing of normalized coordinates.
 pub fn bearing_from_normalized(n: &Vector2<f64>) -> Vector3<f64> {
-    Vector3::new(n.x, n.y, 1.0).normalize()
+    // Scaled first so that (x, y, 1) of a pixel far outside the image does not overflow in the norm.
+    let s = n.x.abs().max(n.y.abs()).max(1.0);
+    Vector3::new(n.x / s, n.y / s, 1.0 / s).normalize()
 }
 
 impl CameraModel for Pinhole {

@@ -1,0 +1,58 @@
+//! The smoke run of the fuzz targets (fuzz/bodies.rs) in the test suite: the checked-in corpus (fuzz/corpus/) and
+//! a fixed number of seeded random inputs per target, so that `make test` exercises what `make fuzz` does at
+//! length.
+
+#[path = "../../../fuzz/bodies.rs"]
+mod bodies;
+
+use resect_core::rng::Rng;
+use std::path::Path;
+
+const RANDOM_INPUTS: usize = 20_000;
+
+fn corpus(target: &str) -> Vec<Vec<u8>> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/corpus")
+        .join(target);
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    entries
+        .filter_map(|e| std::fs::read(e.ok()?.path()).ok())
+        .collect()
+}
+
+fn random_inputs(seed: u64) -> impl Iterator<Item = Vec<u8>> {
+    let mut rng = Rng::new(seed);
+    (0..RANDOM_INPUTS).map(move |_| {
+        let len = rng.below(600);
+        (0..len).map(|_| rng.below(256) as u8).collect()
+    })
+}
+
+fn smoke(target: &str, body: fn(&[u8]), seed: u64) {
+    let saved = corpus(target);
+    for input in saved.iter().cloned().chain(random_inputs(seed)) {
+        body(&input);
+    }
+}
+
+#[test]
+fn pnp() {
+    smoke("pnp", bodies::pnp, 1);
+}
+
+#[test]
+fn gpnp() {
+    smoke("gpnp", bodies::gpnp, 2);
+}
+
+#[test]
+fn ransac() {
+    smoke("ransac", bodies::ransac, 3);
+}
+
+#[test]
+fn camera_models() {
+    smoke("camera_models", bodies::camera_models, 4);
+}
