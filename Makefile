@@ -5,7 +5,7 @@ PIP     := $(VENV)/bin/pip
 STAMP   := $(VENV)/.deps-installed
 CARGO   ?= cargo
 
-.PHONY: demo test develop lint rust-test py-test docs wheel fmt clean
+.PHONY: demo test develop lint rust-test py-test docs wheel fuzz fmt clean
 
 $(STAMP): requirements-dev.txt
 	python3 -m venv $(VENV)
@@ -45,6 +45,16 @@ wheel: $(STAMP)
 	rm -rf dist/venv && python3 -m venv dist/venv
 	dist/venv/bin/pip install --quiet dist/*.whl
 	cd dist && venv/bin/python ../tests/wheel_smoke.py
+
+# libFuzzer on every target for FUZZ_SECONDS each (not part of `make test`, which runs the seeded smoke run).
+FUZZ_SECONDS ?= 300
+FUZZ_TARGETS := pnp gpnp ransac camera_models
+fuzz:
+	test -x .tools/bin/cargo-fuzz || $(CARGO) install cargo-fuzz --locked --root .tools
+	for t in $(FUZZ_TARGETS); do \
+	  RUSTC_BOOTSTRAP=1 PATH=$(abspath .tools/bin):$$PATH $(CARGO) fuzz run $$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) -max_len=2048 || exit 1; \
+	done
 
 fmt:
 	$(CARGO) fmt --all
