@@ -569,7 +569,10 @@ fn rig_validation() {
 fn pixels_far_outside_the_image_give_a_unit_bearing_or_an_error() {
     let far = [1e300, -1e300, 1e308, 5e-324, 1e154];
     let colmap = Camera::colmap("SIMPLE_PINHOLE", &[500.0, 320.0, 240.0], 640, 480).unwrap();
-    for (name, cam) in all_cameras().into_iter().chain([("simple pinhole", colmap)]) {
+    for (name, cam) in all_cameras()
+        .into_iter()
+        .chain([("simple pinhole", colmap)])
+    {
         for &x in &far {
             for &y in &[0.0, x] {
                 if let Ok(b) = cam.unproject(&Vector2::new(x, y)) {

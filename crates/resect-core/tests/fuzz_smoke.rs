@@ -1,6 +1,6 @@
-//! The smoke run of the fuzz targets (fuzz/bodies.rs) in the test suite: the checked-in corpus (fuzz/corpus/) and
-//! a fixed number of seeded random inputs per target, so that `make test` exercises what `make fuzz` does at
-//! length.
+//! The smoke run of the fuzz targets (fuzz/bodies.rs) in the test suite: every input a fuzzer found a crash with
+//! (fuzz/regressions/, checked in), the local corpus of `make fuzz` when there is one (fuzz/corpus/), and a fixed
+//! number of seeded random inputs per target, so that `make test` exercises what `make fuzz` does at length.
 
 #[path = "../../../fuzz/bodies.rs"]
 mod bodies;
@@ -10,9 +10,10 @@ use std::path::Path;
 
 const RANDOM_INPUTS: usize = 20_000;
 
-fn corpus(target: &str) -> Vec<Vec<u8>> {
+fn saved_inputs(folder: &str, target: &str) -> Vec<Vec<u8>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fuzz/corpus")
+        .join("../../fuzz")
+        .join(folder)
         .join(target);
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Vec::new();
@@ -31,8 +32,13 @@ fn random_inputs(seed: u64) -> impl Iterator<Item = Vec<u8>> {
 }
 
 fn smoke(target: &str, body: fn(&[u8]), seed: u64) {
-    let saved = corpus(target);
-    for input in saved.iter().cloned().chain(random_inputs(seed)) {
+    let regressions = saved_inputs("regressions", target);
+    let corpus = saved_inputs("corpus", target);
+    for input in regressions
+        .into_iter()
+        .chain(corpus)
+        .chain(random_inputs(seed))
+    {
         body(&input);
     }
 }

@@ -527,7 +527,7 @@ pub fn solve_gpnp(
             "{method} found no pose for these {n} correspondences; check them or try another method"
         )));
     }
-    Ok(distinct
+    let solutions: Vec<GpnpSolution> = distinct
         .into_iter()
         .map(|f| {
             let pose = frame.to_original(&f.pose);
@@ -542,5 +542,26 @@ pub fn solve_gpnp(
                 stats: stats.clone(),
             }
         })
-        .collect())
+        // Coordinates near the f64 range can overflow on the way back from the normalized frame.
+        .filter(|s| is_finite_pose(&s.pose))
+        .collect();
+    if solutions.is_empty() {
+        return Err(Error::NoSolution(format!(
+            "{method}: the pose overflows in the input's units (coordinates up to {:.1e}); rescale the \
+             points and ray origins",
+            object_points
+                .iter()
+                .chain(rays.origins.iter())
+                .map(|p| p.amax())
+                .fold(0.0, f64::max)
+        )));
+    }
+    Ok(solutions)
+}
+
+fn is_finite_pose(p: &Pose) -> bool {
+    p.rotation
+        .iter()
+        .chain(p.translation.iter())
+        .all(|v| v.is_finite())
 }
