@@ -16,6 +16,8 @@ nav:
       - Choosing a method: methods.md
       - Generalized devices: generalized.md
       - Robust estimation: robust.md
+      - Precision, priors and measurement: measurement.md
+      - Reliability: reliability.md
       - File formats: formats.md
       - Benchmarks: benchmarks.md
       - Migrating from OpenCV and PoseLib: migrating.md
