@@ -29,7 +29,8 @@ def test_bench_rejects_bad_arguments(capsys):
 def test_bench_chen_chang_quick(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "cc"
-    assert main(["bench", "paper", "chen-chang", "--trials", "1", "--out", str(out), "--no-peers"]) == 0
+    assert main(["bench", "paper", "chen-chang", "--quick", "--trials", "1", "--out", str(out), "--no-peers",
+                 "--stages", "rotation,k,noise"]) == 0
     report = json.loads((out / "results.json").read_text())
     assert {c["experiment"] for c in report["cells"]} == {"rotation", "k", "noise"}
     noise = next(c for c in report["cells"] if c["experiment"] == "noise")
@@ -37,3 +38,42 @@ def test_bench_chen_chang_quick(tmp_path, capsys):
     for name in ("fig5_rotation.png", "fig6_7c_k.png", "fig7_noise.png"):
         assert (out / name).stat().st_size > 10_000
     assert "success rate" in capsys.readouterr().out
+    assert "median rotation error" in (out / "tables.md").read_text()
+    assert main(["bench", "paper", "chen-chang", "--stages", "nope", "--out", str(out)]) == 2
+
+
+def test_bench_chen_chang_stereo_quick(tmp_path):
+    """Section 6 in quick mode: exact without noise, and errors within what the image noise allows."""
+    import numpy as np
+
+    import resect as rs
+    from resect.bench import chen_chang_stereo as cs
+
+    out = tmp_path / "cc6"
+    assert main(["bench", "paper", "chen-chang", "--quick", "--stages", "stereo", "--out", str(out)]) == 0
+    report = json.loads((out / "stereo.json").read_text())
+    assert "Section 6 in simulation" in (out / "tables.md").read_text()
+    exps = report["experiments"]
+    assert [(e["slant_deg"], e["sigma_px"]) for e in exps] == [(0, 0), (0, 0.5), (10, 0), (10, 0.5)]
+    # the device's angular size of a pixel, and the triangulation's depth error it gives at the farthest corner
+    dev = rs.CatadioptricDevice(cs.FOCAL_PX)
+    d = dev.true_rays([[100.0, 0.0], [101.0, 0.0]]).directions
+    rad_per_px = np.arccos(np.clip(d[0] @ d[1], -1, 1))
+    for e in exps:
+        angles = np.array(e["right_angles"]["first_trial"])
+        ratios = e["length_ratios"]
+        dist = np.array(e["curve_distances_px"]["median"])
+        if e["sigma_px"] == 0:
+            assert max(e["pose_median_rotation_error_deg"]) < 1e-5
+            assert np.all(np.abs(angles - 90) < 1e-3)
+            assert max(ratios["median_relative_error"]) < 1e-4
+            assert np.all(dist < 0.01)
+        else:
+            depth_err = 300.0**2 * rad_per_px * e["sigma_px"] / cs.BASELINE
+            angle_sd = np.degrees(np.sqrt(2) * depth_err / 50.0)  # arms are at least 50 cm
+            assert np.all(np.abs(angles - 90) < 4 * angle_sd)
+            assert np.all(np.abs(np.array(e["right_angles_median_abs_error_deg"])) > 1e-3)
+            assert max(e["pose_median_rotation_error_deg"]) < 10 * np.degrees(rad_per_px * e["sigma_px"])
+            # a corresponding pixel is off its matching curve by the noise of two images, not more
+            assert np.all(dist < 3 * np.sqrt(2) * e["sigma_px"])
+            assert np.all(dist > 0.01)

@@ -71,10 +71,20 @@ def _cmd_bench_paper(args) -> int:
     if args.paper == "chen-chang":
         from .bench import chen_chang
 
-        report = chen_chang.run(trials=args.trials or 500, out_dir=out, with_peers=not args.no_peers)
-        print(f"wrote {out}/results.json and figures")
-        print("\nsuccess rate (rotation error < 1 deg), W = 50 deg, against S (deg)")
-        print(chen_chang.success_table(report))
+        stages = tuple(args.stages.split(",")) if args.stages else chen_chang.STAGES
+        trials = args.trials or (chen_chang.QUICK_TRIALS if args.quick else 500)
+        stereo_trials = chen_chang.QUICK_STEREO_TRIALS if args.quick else 100
+        report = chen_chang.run(trials=trials, out_dir=out, with_peers=not args.no_peers, stages=stages,
+                                stereo_trials=stereo_trials)
+        print(f"wrote {out}/tables.md, the JSON results and figures")
+        if report.get("cells") and any(c["experiment"] == "noise" for c in report["cells"]):
+            print("\nsuccess rate (rotation error < 1 deg), W = 50 deg, against S (deg)")
+            print(chen_chang.success_table(report))
+        if report.get("stereo"):
+            from .bench.chen_chang_stereo import tables
+
+            print()
+            print(tables(report["stereo"]))
         return 0
     from .bench import wang_zhao
 
@@ -113,6 +123,10 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument("--out", default=None, help="output folder (default bench/results/PAPER)")
     paper.add_argument("--methods", default=None, help="comma-separated methods of ours (default: all)")
     paper.add_argument("--no-peers", action="store_true", help="leave OpenCV and PoseLib out")
+    paper.add_argument("--quick", action="store_true",
+                       help="chen-chang: reduced size for CI (2 devices per cell, 4 stereo noise draws)")
+    paper.add_argument("--stages", default=None,
+                       help="chen-chang: comma-separated stages among rotation,k,noise,stereo (default: all)")
     paper.set_defaults(func=_cmd_bench_paper)
     return parser
 

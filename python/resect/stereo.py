@@ -44,18 +44,25 @@ class RayMap:
 
 
 class CatadioptricDevice:
-    """A simulated non-central catadioptric device: a pinhole camera (f = 500 px) looking at a convex spherical
-    mirror (no single viewpoint), with exact ray tracing and two calibration spheres (radii 5 and 10)."""
+    """A simulated non-central catadioptric device: a pinhole camera (``focal_px``, default 500) looking at a convex
+    spherical mirror of radius 1 at distance 3 (no single viewpoint), with exact ray tracing and two calibration
+    spheres (radii 5 and 10). Its pixels span [-f/5, f/5]^2, about 94 deg around the axis pointing back at the
+    camera; the rays do not depend on ``focal_px``, only how many pixels cover them."""
 
     __slots__ = ("_core",)
 
-    def __init__(self):
-        self._core = _resect.CatadioptricDevice()
+    def __init__(self, focal_px: float = 500.0):
+        self._core = _resect.CatadioptricDevice(as_finite_float(focal_px, "focal_px"))
 
     def true_rays(self, pixels) -> Rays:
         """The exact rays of pixels."""
         o, d = self._core.true_rays(as_array(pixels, "pixels", columns=2))
         return Rays(o, d)
+
+    def project(self, points_device) -> tuple[np.ndarray, np.ndarray]:
+        """For device-frame points (N, 3): the pixel whose true ray passes closest (the exact image through the
+        mirror), and that distance (NaN if none)."""
+        return self._core.project(as_array(points_device, "points_device", columns=3))
 
     def ray_map(self, rows: int, cols: int) -> RayMap:
         """A ray map calibrated on a ``rows`` x ``cols`` grid of marks spanning the device's pixels."""

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use resect_core::camera::catadioptric::{catadioptric_device, CatadioptricDevice};
+use resect_core::camera::catadioptric::{catadioptric_device_with_focal, CatadioptricDevice};
 use resect_core::camera::{RayMap, Rays};
 use resect_core::gpnp::stereo::{self, MatchingCurveOptions};
 use resect_core::Pose;
@@ -82,16 +82,7 @@ impl PyRayMap {
         points: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Projected<'py>> {
         let pts = points3(&points, "points")?;
-        let found: Vec<_> = pts.iter().map(|p| self.inner.project(p)).collect();
-        let px: Vec<_> = found
-            .iter()
-            .map(|f| f.map_or(nalgebra::Vector2::repeat(f64::NAN), |(p, _)| p))
-            .collect();
-        let d: Vec<f64> = found
-            .iter()
-            .map(|f| f.map_or(f64::NAN, |(_, d)| d))
-            .collect();
-        Ok((array_from_points2(py, &px), array1(py, &d)))
+        Ok(projected(py, &pts, |p| self.inner.project(p)))
     }
 
     /// (u_min, u_max, v_min, v_max) of the calibrated grid.
@@ -100,6 +91,27 @@ impl PyRayMap {
         let g = (self.inner.grid_pixels_u(), self.inner.grid_pixels_v());
         (g.0[0], g.0[g.0.len() - 1], g.1[0], g.1[g.1.len() - 1])
     }
+}
+
+/// (pixels, distances) of points through a device's `project` (NaN where it finds no pixel).
+fn projected<'py, F>(
+    py: Python<'py>,
+    points: &[nalgebra::Vector3<f64>],
+    project: F,
+) -> Projected<'py>
+where
+    F: Fn(&nalgebra::Vector3<f64>) -> Option<(nalgebra::Vector2<f64>, f64)>,
+{
+    let found: Vec<_> = points.iter().map(project).collect();
+    let px: Vec<_> = found
+        .iter()
+        .map(|f| f.map_or(nalgebra::Vector2::repeat(f64::NAN), |(p, _)| p))
+        .collect();
+    let d: Vec<f64> = found
+        .iter()
+        .map(|f| f.map_or(f64::NAN, |(_, d)| d))
+        .collect();
+    (array_from_points2(py, &px), array1(py, &d))
 }
 
 /// The simulated non-central catadioptric device (a pinhole camera looking at a spherical mirror).
@@ -111,10 +123,16 @@ pub struct PyCatadioptric {
 #[pymethods]
 impl PyCatadioptric {
     #[new]
-    fn new() -> Self {
-        Self {
-            inner: catadioptric_device(),
+    #[pyo3(signature = (focal_px = 500.0))]
+    fn new(focal_px: f64) -> PyResult<Self> {
+        if !(focal_px.is_finite() && focal_px > 0.0) {
+            return Err(crate::errors::InputError::new_err(format!(
+                "focal_px must be a positive finite number, got {focal_px}"
+            )));
         }
+        Ok(Self {
+            inner: catadioptric_device_with_focal(focal_px),
+        })
     }
 
     /// The exact rays (origins on the mirror, reflected directions) of pixels.
@@ -145,6 +163,17 @@ impl PyCatadioptric {
             array_from_points3(py, &inner),
             array_from_points3(py, &outer),
         ))
+    }
+
+    /// (pixels (N, 2), distances (N,)) of device-frame points: the pixel whose true ray passes closest (exact
+    /// projection through the mirror), NaN if none.
+    fn project<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Projected<'py>> {
+        let pts = points3(&points, "points")?;
+        Ok(projected(py, &pts, |p| self.inner.project(p)))
     }
 
     /// (u_min, u_max, v_min, v_max) of the pixels the device is used on.

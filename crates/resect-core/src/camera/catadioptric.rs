@@ -35,22 +35,29 @@ pub struct CatadioptricDevice {
     pub domain: PixelRect,
 }
 
-/// The default simulated device: f = 500 px, principal point (0, 0), mirror of radius 1 at distance 3 (its
-/// rim at 177 px from the centre of the image), calibration spheres of radii 5 and 10, pixels in
-/// [-100, 100] x [-100, 100] (camera rays up to 16 deg off axis, incidence on the mirror up to 55 deg,
-/// the corners' reflected rays about 94 deg from the centre's, which points back at the camera).
+/// The default simulated device: [`catadioptric_device_with_focal`] at f = 500 px.
 pub fn catadioptric_device() -> CatadioptricDevice {
+    catadioptric_device_with_focal(500.0)
+}
+
+/// The simulated device with a camera of focal length `focal_px` (principal point (0, 0)): a mirror of radius 1 at
+/// distance 3 (its rim at 0.354 f from the centre of the image), calibration spheres of radii 5 and 10, pixels in
+/// [-f/5, f/5]^2 (camera rays up to 16 deg off axis, incidence on the mirror up to 55 deg, the corners'
+/// reflected rays about 94 deg from the centre's, which points back at the camera). The geometry of the rays does
+/// not depend on `f`; a larger `f` gives more pixels over the same rays (finer angular resolution).
+pub fn catadioptric_device_with_focal(focal_px: f64) -> CatadioptricDevice {
+    let half = focal_px / 5.0;
     CatadioptricDevice {
-        camera: Pinhole::new(500.0, 500.0, 0.0, 0.0),
+        camera: Pinhole::new(focal_px, focal_px, 0.0, 0.0),
         mirror_distance: 3.0,
         mirror_radius: 1.0,
         inner_radius: 5.0,
         outer_radius: 10.0,
         domain: PixelRect {
-            u_min: -100.0,
-            u_max: 100.0,
-            v_min: -100.0,
-            v_max: 100.0,
+            u_min: -half,
+            u_max: half,
+            v_min: -half,
+            v_max: half,
         },
     }
 }
