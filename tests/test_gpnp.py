@@ -27,6 +27,41 @@ def test_np3p_contains_the_truth():
         assert min(max(errors(s.pose_true, p)) for p in poses) < 1e-8
 
 
+def _pushbroom(seed):
+    """Three points seen by a linear pushbroom device: view planes z = const, origins on a line crossing them."""
+    rng = np.random.default_rng(seed)
+    truth = rs.Pose.from_rvec(rng.normal(size=3), [rng.uniform(-2, 2), rng.uniform(-2, 2), 10.0])
+    X = rng.normal(size=(3, 3)) * 2
+    Q = truth.transform(X)
+    m = np.array([0.3, -0.2, 1.0]) / np.linalg.norm([0.3, -0.2, 1.0])
+    origins = np.array([m * q[2] / m[2] for q in Q])
+    d = Q - origins
+    return X, rs.Rays(origins, d / np.linalg.norm(d, axis=1)[:, None]), truth
+
+
+def test_np3p_special_cases_closed_form_and_forced():
+    assert rs.NP3P_CASES[0] == "auto" and {"parallel-planes", "linear-pushbroom", "general"} <= set(rs.NP3P_CASES)
+    for seed in range(100):
+        X, rays, truth = _pushbroom(seed)
+        auto = rs.np3p(X, rays)
+        assert auto[0].stats["geometry"] == "linear pushbroom" and len(auto) <= 4
+        for case in ("auto", "linear-pushbroom", "parallel-planes", "general"):
+            poses = rs.np3p(X, rays, case=case)
+            assert min(max(errors(truth, p)) for p in poses) < 1e-9, (seed, case)
+    # moving one origin along its ray leaves the planes but not the line: parallel planes, not a pushbroom
+    X, rays, truth = _pushbroom(0)
+    o = rays.origins.copy()
+    o[1] -= 0.5 * rays.directions[1]
+    moved = rs.Rays(o, rays.directions)
+    assert rs.np3p(X, moved)[0].stats["geometry"] == "parallel planes"
+    with pytest.raises(rs.InputError, match="linear-pushbroom"):
+        rs.np3p(X, moved, case="linear-pushbroom")
+    with pytest.raises(rs.InputError, match="perspective"):
+        rs.np3p(X, rays, case="perspective")
+    with pytest.raises(rs.InputError, match="unknown NP3P case"):
+        rs.np3p(X, rays, case="fisheye")
+
+
 def test_np3p_agrees_with_poselib_gp3p():
     poselib = pytest.importorskip("poselib")
     compared = 0

@@ -7,7 +7,7 @@ origin at the centre of the top-left pixel. See ``docs/conventions.md``.
 from ._resect import DegenerateError, InputError, NoSolutionError, ResectError, __version__
 from . import crane, io, metrics, sim
 from .camera import Camera
-from .gpnp import GPNP_METHODS, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
+from .gpnp import GPNP_METHODS, NP3P_CASES, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
 from .pose import Pose
 from .rays import Rays, Rig
 from .robust import ransac_gpnp, ransac_pnp
@@ -17,7 +17,8 @@ from .solve import PNP_METHODS, WangZhaoOptions, refine_pose, solve_pnp, solve_p
 
 __all__ = [
     "Camera", "Pose", "WangZhaoOptions", "Rays", "Rig", "solve_pnp", "solve_pnp_all", "refine_pose", "PNP_METHODS",
-    "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "RayMap", "CatadioptricDevice",
+    "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "NP3P_CASES", "RayMap",
+    "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp",
     "ResectError", "InputError", "DegenerateError", "NoSolutionError", "crane", "io", "metrics", "sim", "__version__",
 ]

@@ -9,6 +9,8 @@ from .rays import Rays
 
 #: The method names :func:`solve_gpnp` accepts ("auto" first).
 GPNP_METHODS: tuple[str, ...] = tuple(_resect.GPNP_METHODS)
+#: The cases of Chen & Chang's Sections 3.1-3.2 :func:`np3p` can be forced to ("auto" first: detected).
+NP3P_CASES: tuple[str, ...] = tuple(_resect.NP3P_CASES)
 
 
 def _pose(d: dict) -> Pose:
@@ -20,7 +22,7 @@ def _pose(d: dict) -> Pose:
 
 
 def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: int = 100, max_starts: int = 20,
-                   refine: bool = False, seed: int = 0) -> list[Pose]:
+                   refine: bool = False, seed: int = 0, np3p_case: str = "auto") -> list[Pose]:
     """Every pose the method finds, best first (see :func:`solve_gpnp`)."""
     if not isinstance(rays, Rays):
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
@@ -37,7 +39,7 @@ def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: 
     if s < 0 or s >= 2**64:
         raise _resect.InputError(f"seed must be in [0, 2^64), got {seed}")
     found = _resect.solve_gpnp(obj, rays.origins, rays.directions, name, int(triples), int(max_starts),
-                               bool(refine), s)
+                               bool(refine), s, str(np3p_case))
     return [_pose(d) for d in found]
 
 
@@ -56,9 +58,19 @@ def solve_gpnp(object_points, rays: Rays, method: str = "auto", *, triples: int 
                           seed=seed)[0]
 
 
-def np3p(object_points3, rays3: Rays) -> list[Pose]:
-    """Every exact solution (up to 8) of the non-perspective three-point problem (Chen & Chang, Section 3)."""
-    return solve_gpnp_all(object_points3, rays3, "np3p")
+def np3p(object_points3, rays3: Rays, case: str = "auto") -> list[Pose]:
+    """Every exact solution (up to 8) of the non-perspective three-point problem (Chen & Chang, Section 3).
+
+    ``case``: one of :data:`NP3P_CASES`. ``auto`` solves the detected case (``pose.stats["geometry"]`` names it):
+    ``perspective`` (rays through one point: P3P), ``partially-parallel`` (two rays parallel), ``parallel-planes``
+    (the rays in parallel planes) and ``linear-pushbroom`` (also the origins on one line crossing those planes)
+    in closed form (at most 4 solutions), otherwise ``general`` (the eighth-order polynomial). Forcing a case on rays
+    without its geometry raises :class:`InputError`; ``general`` works on every non-singular geometry.
+    """
+    name = str(case).lower().replace("_", "-")
+    if name not in NP3P_CASES:
+        raise _resect.InputError(f"unknown NP3P case {case!r}; choose one of {', '.join(NP3P_CASES)}")
+    return solve_gpnp_all(object_points3, rays3, "np3p", np3p_case=name)
 
 
 def refine_gpnp(pose: Pose, object_points, rays: Rays) -> Pose:

@@ -174,7 +174,7 @@ fn np3p_special_cases() {
     let origins = [0, 1, 2].map(|k| V3::new(-1.0 - k as f64, 0.5 * k as f64, q[k].z));
     let dirs = [0, 1, 2].map(|k| (q[k] - origins[k]).normalize());
     let (poses, g) = np3p_reporting(&pts, (&origins, &dirs));
-    assert_eq!(g, Geometry3::ParallelPlanes);
+    assert!(matches!(g, Geometry3::ParallelPlanes { .. }), "{g:?}");
     assert!(best_error(&truth, &poses) < 1e-9, "{poses:?}");
     // Singular: all rays parallel, collinear points; and NaN.
     let par = [V3::z(); 3];

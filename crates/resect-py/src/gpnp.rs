@@ -5,6 +5,7 @@ use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use resect_core::camera::Rays;
+use resect_core::gpnp::np3p::Np3pCase;
 use resect_core::gpnp::{self, GpnpMethod, GpnpOptions, GpnpSolution};
 
 fn solution_dict<'py>(py: Python<'py>, s: &GpnpSolution) -> PyResult<Bound<'py, PyDict>> {
@@ -22,7 +23,7 @@ fn solution_dict<'py>(py: Python<'py>, s: &GpnpSolution) -> PyResult<Bound<'py, 
 
 /// Every pose the generalized method finds, best first, as dicts.
 #[pyfunction]
-#[pyo3(signature = (object_points, origins, directions, method, triples, max_starts, refine, seed))]
+#[pyo3(signature = (object_points, origins, directions, method, triples, max_starts, refine, seed, np3p_case = "auto"))]
 pub fn solve_gpnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -33,6 +34,7 @@ pub fn solve_gpnp<'py>(
     max_starts: usize,
     refine: bool,
     seed: u64,
+    np3p_case: &str,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let obj = points3(&object_points, "object_points")?;
     let rays = Rays::new(
@@ -44,6 +46,7 @@ pub fn solve_gpnp<'py>(
     let mut options = GpnpOptions {
         max_starts,
         refine,
+        np3p_case: Np3pCase::from_name(np3p_case).map_err(to_py_err)?,
         ..GpnpOptions::default()
     };
     options.init.triples = triples;
@@ -102,6 +105,8 @@ pub fn refine_gpnp_angular<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let names: Vec<&str> = GpnpMethod::ALL.iter().map(|m| m.name()).collect();
     m.add("GPNP_METHODS", PyTuple::new(m.py(), names)?)?;
+    let cases: Vec<&str> = Np3pCase::ALL.iter().map(|c| c.name()).collect();
+    m.add("NP3P_CASES", PyTuple::new(m.py(), cases)?)?;
     m.add_function(wrap_pyfunction!(solve_gpnp, m)?)?;
     m.add_function(wrap_pyfunction!(refine_gpnp_angular, m)?)?;
     Ok(())

@@ -205,6 +205,8 @@ pub struct GpnpOptions {
     pub auto_np3p_triples: usize,
     /// `auto`: how many of the best distinct starts the angular refinement runs from (default 6).
     pub auto_refine_starts: usize,
+    /// `np3p` (and `auto` on 3 points): the case of Sections 3.1-3.2 to solve with (default: detected).
+    pub np3p_case: np3p::Np3pCase,
 }
 
 impl Default for GpnpOptions {
@@ -217,6 +219,7 @@ impl Default for GpnpOptions {
             refine: false,
             auto_np3p_triples: 4,
             auto_refine_starts: 6,
+            np3p_case: np3p::Np3pCase::Auto,
         }
     }
 }
@@ -378,7 +381,7 @@ pub fn solve_gpnp(
         let p = [xs[0], xs[1], xs[2]];
         let c = [nr.origins[0], nr.origins[1], nr.origins[2]];
         let v = [nr.directions[0], nr.directions[1], nr.directions[2]];
-        let (poses, geometry) = np3p::np3p_reporting(&p, (&c, &v));
+        let (poses, geometry) = np3p::np3p_with_case(&p, (&c, &v), options.np3p_case)?;
         stats.push(("geometry", Stat::Text(geometry.label().into())));
         stats.push(("solutions", Stat::Count(poses.len())));
         found.extend(poses.into_iter().map(closed));

@@ -30,13 +30,15 @@
 //!
 //! Degenerate configurations go to [`super::special_cases`]: three rays through one point (the perspective case,
 //! P3P), a pair of parallel rays (partially parallel: the pair becomes `(l_1, l_2)`, `sin th12 = 0`, `B_2` is
-//! constant and the polynomial is of degree four), and the singular cases (collinear points, all rays parallel)
-//! which have infinitely many solutions and give none here.
+//! constant and the polynomial is of degree four), rays in parallel planes and the linear pushbroom device (the
+//! quartic of eq. 13-14), and the singular cases (collinear points, all rays parallel) which have infinitely many
+//! solutions and give none here. [`np3p_with_case`] forces one of the solvers ([`Np3pCase`]).
 //!
 //! The problem is solved in a normalized frame (world points centred, both frames scaled by the inverse of the
 //! longest side, device frame centred on the ray origins), so the result does not depend on the units.
 
 use super::special_cases::{self, Geometry3};
+use crate::error::{Error, Result};
 use crate::poly;
 use crate::pose::{rotation_angle, Pose};
 use crate::rigid::fit_rigid;
@@ -57,6 +59,65 @@ const NEWTON_STEPS: usize = 8;
 /// The most solutions of an NP3P problem (the degree of the polynomial).
 pub const MAX_NP3P_SOLUTIONS: usize = 8;
 
+/// Which solver of Sections 3.1-3.2 [`np3p_with_case`] runs: `Auto` picks it from the detected geometry; the
+/// others force one (and require its geometry).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Np3pCase {
+    /// The case the geometry is detected as ([`special_cases::classify3`]).
+    Auto,
+    /// The eighth-order polynomial of Section 3.1 (any non-singular geometry).
+    General,
+    /// Case 1: two rays parallel (quartic through Section 3.1).
+    PartiallyParallel,
+    /// Case 2: the rays meet in one point (P3P).
+    Perspective,
+    /// Case 3: the rays lie in parallel planes (the quartic of eq. 13-14).
+    ParallelPlanes,
+    /// Case 4: the origins on one line crossing the parallel view planes (the quartic of eq. 13-14 in the motion
+    /// line's parameterization).
+    LinearPushbroom,
+}
+
+impl Np3pCase {
+    /// Every case, `Auto` first.
+    pub const ALL: &'static [Np3pCase] = &[
+        Np3pCase::Auto,
+        Np3pCase::General,
+        Np3pCase::PartiallyParallel,
+        Np3pCase::Perspective,
+        Np3pCase::ParallelPlanes,
+        Np3pCase::LinearPushbroom,
+    ];
+
+    /// The name the API and the Python bindings use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Np3pCase::Auto => "auto",
+            Np3pCase::General => "general",
+            Np3pCase::PartiallyParallel => "partially-parallel",
+            Np3pCase::Perspective => "perspective",
+            Np3pCase::ParallelPlanes => "parallel-planes",
+            Np3pCase::LinearPushbroom => "linear-pushbroom",
+        }
+    }
+
+    /// The case of a name (case-insensitive, `_` or `-`).
+    pub fn from_name(name: &str) -> Result<Np3pCase> {
+        let wanted = name.trim().to_ascii_lowercase().replace('_', "-");
+        Np3pCase::ALL
+            .iter()
+            .copied()
+            .find(|c| c.name() == wanted)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Np3pCase::ALL.iter().map(|c| c.name()).collect();
+                Error::InvalidInput(format!(
+                    "unknown NP3P case {name:?}; choose one of: {}",
+                    names.join(", ")
+                ))
+            })
+    }
+}
+
 /// Every pose (0 to 8) that puts the three world points on the three rays `(origins[k], directions[k])`
 /// (device frame, `s_k > 0`). Degenerate input (non-finite values, zero directions, collinear points, all rays
 /// parallel) gives no pose; nothing here panics.
@@ -66,20 +127,31 @@ pub fn np3p(points: &[V3; 3], rays: (&[V3; 3], &[V3; 3])) -> Vec<Pose> {
 
 /// [`np3p`] and the geometry it detected (which case of Sections 3.1-3.2 solved it).
 pub fn np3p_reporting(points: &[V3; 3], rays: (&[V3; 3], &[V3; 3])) -> (Vec<Pose>, Geometry3) {
+    np3p_with_case(points, rays, Np3pCase::Auto)
+        .unwrap_or_else(|_| (Vec::new(), Geometry3::Invalid))
+}
+
+/// [`np3p_reporting`] with the solver forced to `case`; an `InvalidInput` error when the rays do not have the
+/// geometry the case needs (e.g. `Perspective` on rays that do not meet in one point).
+pub fn np3p_with_case(
+    points: &[V3; 3],
+    rays: (&[V3; 3], &[V3; 3]),
+    case: Np3pCase,
+) -> Result<(Vec<Pose>, Geometry3)> {
     let (origins, directions) = rays;
     let finite = |v: &V3| v.iter().all(|x| x.is_finite());
     if !(points.iter().all(finite) && origins.iter().all(finite) && directions.iter().all(finite)) {
-        return (Vec::new(), Geometry3::Invalid);
+        return Ok((Vec::new(), Geometry3::Invalid));
     }
     let Some(v) = unit3(directions) else {
-        return (Vec::new(), Geometry3::Invalid);
+        return Ok((Vec::new(), Geometry3::Invalid));
     };
     let longest = (points[0] - points[1])
         .norm()
         .max((points[0] - points[2]).norm())
         .max((points[1] - points[2]).norm());
     if !(longest > 0.0 && longest.is_finite()) {
-        return (Vec::new(), Geometry3::CollinearPoints);
+        return Ok((Vec::new(), Geometry3::CollinearPoints));
     }
     // Normalized frame: world centred on the centroid, device centred on the mean origin, both scaled by 1/longest.
     let scale = 1.0 / longest;
@@ -88,20 +160,7 @@ pub fn np3p_reporting(points: &[V3; 3], rays: (&[V3; 3], &[V3; 3])) -> (Vec<Pose
     let p = points.map(|x| (x - cw) * scale);
     let c = origins.map(|x| (x - cd) * scale);
     let geometry = special_cases::classify3(&p, &c, &v);
-    let normalized = match geometry {
-        Geometry3::CollinearPoints | Geometry3::Orthographic | Geometry3::Invalid => Vec::new(),
-        Geometry3::Perspective { centre } => special_cases::perspective3(&p, &c, &v, &centre),
-        Geometry3::PartiallyParallel { pair } => general(&p, &c, &v, pair),
-        Geometry3::General | Geometry3::ParallelPlanes => {
-            // The least parallel pair takes the role of (l_1, l_2).
-            let sine = |i: usize, j: usize| v[i].cross(&v[j]).norm();
-            let pair = [(0, 1), (0, 2), (1, 2)]
-                .into_iter()
-                .max_by(|a, b| sine(a.0, a.1).total_cmp(&sine(b.0, b.1)))
-                .unwrap_or((0, 1));
-            general(&p, &c, &v, pair)
-        }
-    };
+    let normalized = solve_case(&p, &c, &v, geometry, case)?;
     let poses = normalized
         .iter()
         .map(|q| Pose::new(q.rotation, q.translation / scale - q.rotation * cw + cd))
@@ -112,7 +171,73 @@ pub fn np3p_reporting(points: &[V3; 3], rays: (&[V3; 3], &[V3; 3])) -> (Vec<Pose
                 .all(|x| x.is_finite())
         })
         .collect();
-    (dedup(poses), geometry)
+    Ok((dedup(poses), geometry))
+}
+
+/// The solver of `case` (or of the detected `geometry` for `Auto`) on the normalized problem.
+fn solve_case(
+    p: &[V3; 3],
+    c: &[V3; 3],
+    v: &[V3; 3],
+    geometry: Geometry3,
+    case: Np3pCase,
+) -> Result<Vec<Pose>> {
+    if matches!(
+        geometry,
+        Geometry3::CollinearPoints | Geometry3::Orthographic | Geometry3::Invalid
+    ) {
+        return Ok(Vec::new());
+    }
+    let mismatch = |what: &str| {
+        Err(Error::InvalidInput(format!(
+            "NP3P case {:?} needs {what}, but the rays are {}",
+            case.name(),
+            geometry.label()
+        )))
+    };
+    // The least parallel pair takes the role of (l_1, l_2) in the general solver.
+    let sine = |i: usize, j: usize| v[i].cross(&v[j]).norm();
+    let least_parallel = [(0, 1), (0, 2), (1, 2)]
+        .into_iter()
+        .max_by(|a, b| sine(a.0, a.1).total_cmp(&sine(b.0, b.1)))
+        .unwrap_or((0, 1));
+    Ok(match (case, geometry) {
+        (Np3pCase::Auto, Geometry3::Perspective { centre })
+        | (Np3pCase::Perspective, Geometry3::Perspective { centre }) => {
+            special_cases::perspective3(p, c, v, &centre)
+        }
+        (Np3pCase::Perspective, _) => return mismatch("rays through one point"),
+        (Np3pCase::Auto, Geometry3::PartiallyParallel { pair })
+        | (Np3pCase::PartiallyParallel, Geometry3::PartiallyParallel { pair }) => {
+            general(p, c, v, pair)
+        }
+        (Np3pCase::PartiallyParallel, _) => return mismatch("two parallel rays"),
+        (Np3pCase::Auto, Geometry3::ParallelPlanes { normal }) => {
+            special_cases::parallel_planes3(p, c, v, &normal)
+        }
+        (Np3pCase::Auto, Geometry3::LinearPushbroom { normal, motion }) => {
+            special_cases::linear_pushbroom3(p, c, v, &normal, &motion)
+        }
+        (Np3pCase::ParallelPlanes, _) => match special_cases::coplanar_normal(v) {
+            Some(normal) => special_cases::parallel_planes3(p, c, v, &normal),
+            None => return mismatch("rays in parallel planes"),
+        },
+        (Np3pCase::LinearPushbroom, _) => {
+            let line = special_cases::coplanar_normal(v)
+                .and_then(|n| special_cases::motion_line(c, &n).map(|m| (n, m)));
+            match line {
+                Some((normal, motion)) => {
+                    special_cases::linear_pushbroom3(p, c, v, &normal, &motion)
+                }
+                None => {
+                    return mismatch(
+                        "rays in parallel planes with their origins on a line crossing the planes",
+                    )
+                }
+            }
+        }
+        (Np3pCase::Auto, _) | (Np3pCase::General, _) => general(p, c, v, least_parallel),
+    })
 }
 
 fn unit3(d: &[V3; 3]) -> Option<[V3; 3]> {
@@ -223,20 +348,29 @@ fn general(p: &[V3; 3], c: &[V3; 3], v: &[V3; 3], pair: (usize, usize)) -> Vec<P
                     continue;
                 }
                 let s0 = [t1 + f12, t2 + f21, t3 + f31];
-                let Some(s) = polish_ray_parameters(&cs, &vs, &side2, s0) else {
-                    continue;
-                };
-                if s.iter().any(|sk| *sk <= 0.0) {
-                    continue;
-                }
-                let q = [c1 + v1 * s[0], c2 + v2 * s[1], c3 + v3 * s[2]];
-                if let Some(pose) = rigid_from_triangles(&[p1, p2, p3], &q) {
-                    out.push(pose);
-                }
+                out.extend(pose_on_rays(&[p1, p2, p3], &cs, &vs, &side2, s0));
             }
         }
     }
     out
+}
+
+/// The pose that puts the points `p` on the rays `(c, v)` at ray parameters polished from `s0` (Newton on the
+/// side equations, `side2` = the squared sides `|p0 p1|, |p0 p2|, |p1 p2|`); `None` for a spurious start or a
+/// point behind its ray (`s_k <= 0`).
+pub(crate) fn pose_on_rays(
+    p: &[V3; 3],
+    c: &[V3; 3],
+    v: &[V3; 3],
+    side2: &[f64; 3],
+    s0: [f64; 3],
+) -> Option<Pose> {
+    let s = polish_ray_parameters(c, v, side2, s0)?;
+    if s.iter().any(|sk| *sk <= 0.0) {
+        return None;
+    }
+    let q = [c[0] + v[0] * s[0], c[1] + v[1] * s[1], c[2] + v[2] * s[2]];
+    rigid_from_triangles(p, &q)
 }
 
 /// The rigid transform taking the triangle `p` onto the congruent triangle `q`. For three exact pairs this is the
