@@ -95,17 +95,6 @@ def test_noisy_auto_beats_the_paper_objective_and_reports_both():
     assert better >= 18
 
 
-def test_one_camera_rig_agrees_with_solve_pnp():
-    s = rs.sim.wang_zhao_scene(n=10, noise_px=0.5, seed=3)
-    rig = rs.Rig([s.camera], [rs.Pose(np.eye(3), np.zeros(3))])
-    rays = rig.rays(0, s.image_points)
-    g = rs.solve_gpnp(s.object_points, rays)
-    c = rs.solve_pnp(s.object_points, s.image_points, s.camera)
-    # both minimize a reprojection-type error of the same data; they agree to well under the noise
-    assert rs.metrics.rotation_angle_deg(g.R, c.R) < 0.05
-    assert np.linalg.norm(g.center - c.center) < 0.02 * np.linalg.norm(c.center)
-
-
 def test_two_camera_rig_is_posed_exactly():
     cam = rs.Camera.pinhole(600, 600, 320, 240, 640, 480)
     left = rs.Pose(np.eye(3), np.zeros(3))
@@ -142,3 +131,69 @@ def test_bad_input():
     t = np.linspace(0, 1, 10)[:, None]
     with pytest.raises(rs.DegenerateError, match="collinear"):
         rs.solve_gpnp(t * np.array([1.0, 2.0, 3.0]), s.rays)
+
+
+def _rig_scene(n_cameras, seed, sigma_px, points_per_camera=12):
+    """A rig of pinhole cameras looking outwards (yaw spread over 360 deg / n), 0.3 apart from the rig's centre;
+    world points 3-10 in front of each camera; pixels with Gaussian noise."""
+    rng = np.random.default_rng(seed)
+    cam = rs.Camera.pinhole(800, 800, 320, 240, 640, 480)
+    exts = []
+    for i in range(n_cameras):
+        yaw = 2 * np.pi * i / n_cameras + rng.uniform(-0.2, 0.2)
+        R = rs.Pose.from_rvec([0, yaw, 0], [0, 0, 0]).R
+        exts.append(rs.Pose(R, -R @ (0.3 * np.array([np.sin(yaw), 0.0, np.cos(yaw)]))))
+    truth = rs.Pose.from_rvec(rng.uniform(-0.5, 0.5, 3), rng.uniform(-1, 1, 3))
+    X, index, px = [], [], []
+    for i, ext in enumerate(exts):
+        pix = rng.uniform([20, 20], [620, 460], (points_per_camera, 2))
+        Xc = cam.unproject(pix) * rng.uniform(3, 10, points_per_camera)[:, None]
+        X.append(ext.compose(truth).inverse().transform(Xc))
+        px.append(pix + rng.normal(scale=sigma_px, size=pix.shape))
+        index += [i] * points_per_camera
+    return cam, exts, truth, np.vstack(X), np.array(index), px
+
+
+def _rig_rays(rig, px):
+    rays = [rig.rays(i, p) for i, p in enumerate(px)]
+    return rs.Rays(np.vstack([r.origins for r in rays]), np.vstack([r.directions for r in rays]))
+
+
+def test_rig_with_one_camera_agrees_with_solve_pnp():
+    for sigma in (0.0, 1.0):
+        cam, exts, truth, X, _, px = _rig_scene(1, 7, sigma, points_per_camera=20)
+        rig = rs.Rig([cam], exts)
+        pose = rs.solve_gpnp(X, _rig_rays(rig, px))
+        central = exts[0].inverse().compose(rs.solve_pnp(X, px[0], cam))
+        e = rs.metrics.rotation_angle_deg(central.R, pose.R)
+        if sigma == 0:
+            assert e < 1e-8 and rs.metrics.rotation_angle_deg(truth.R, pose.R) < 1e-8
+            assert np.allclose(pose.t, truth.t, atol=1e-8)
+        else:
+            # the angular and the reprojection minimum differ by a fraction of the error itself
+            assert e < 0.2 * rs.metrics.rotation_angle_deg(truth.R, central.R) + 1e-6
+
+
+@pytest.mark.parametrize("n_cameras", [2, 3, 4])
+def test_rig_accuracy_matches_poselib_generalized(n_cameras):
+    poselib = pytest.importorskip("poselib")
+    ours, theirs = [], []
+    for seed in range(30):
+        cam, exts, truth, X, index, px = _rig_scene(n_cameras, 100 + seed, 1.0)
+        rig = rs.Rig([cam] * n_cameras, exts)
+        pose = rs.solve_gpnp(X, _rig_rays(rig, px))
+        ours.append(rs.metrics.rotation_angle_deg(truth.R, pose.R))
+        cams, cexts = [], []
+        for ext in exts:
+            c = poselib.CameraPose()
+            c.q, c.t = ext.quaternion, ext.t
+            cexts.append(c)
+            cams.append({"model": "PINHOLE", "width": 640, "height": 480, "params": [800, 800, 320, 240]})
+        p2 = [p for p in px]
+        p3 = [X[index == i] for i in range(n_cameras)]
+        est, _ = poselib.estimate_generalized_absolute_pose(p2, p3, cexts, cams, {"max_reproj_error": 4.0}, {})
+        theirs.append(rs.metrics.rotation_angle_deg(truth.R, np.asarray(est.R)))
+    # PoseLib minimizes the reprojection error in pixels (the maximum likelihood for pixel noise), we the angle
+    # between rays: for narrow pinhole cameras the two agree to a few percent
+    assert np.median(ours) <= 1.1 * np.median(theirs), (np.median(ours), np.median(theirs))
+    assert np.max(ours) < 0.5

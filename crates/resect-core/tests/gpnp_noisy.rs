@@ -95,3 +95,35 @@ fn auto_reaches_the_angular_minimum_under_noise() {
         );
     }
 }
+
+/// Noise can leave every triple without an exact or approximated solution (n = 4, S = 3 deg: no candidate from
+/// Algorithm 1 nor from the NP3P triples); `auto` then starts from the perspective approximation on all points
+/// and still reaches the angular minimum.
+#[test]
+fn auto_poses_devices_where_no_triple_has_a_solution() {
+    let options = GpnpOptions::default();
+    // Two devices of the benchmark's (n = 4, S = 3 deg) cell where this happens.
+    for seed in [22_041_091u64, 22_041_168] {
+        let s = chen_chang_scene(4, 50.0, 3.0, (10.0, 500.0), seed).unwrap();
+        let found = solve_gpnp(&s.object_points, &s.rays, GpnpMethod::Auto, &options).unwrap();
+        let count = |name: &str| {
+            found[0]
+                .stats
+                .iter()
+                .find(|(k, _)| *k == name)
+                .map(|(_, v)| format!("{v:?}"))
+                .unwrap()
+        };
+        assert_eq!(
+            (count("candidates"), count("np3p_candidates")),
+            ("Count(0)".into(), "Count(0)".into())
+        );
+        assert!(solve_gpnp(&s.object_points, &s.rays, GpnpMethod::ChenChang, &options).is_err());
+        let reference = refine_angular(&s.pose_true, &s.object_points, &s.rays, &options.lm);
+        let angle = |p: &Pose| {
+            let e = resect_core::gpnp::point_to_ray::angular_errors(p, &s.object_points, &s.rays);
+            (e.iter().map(|a| a * a).sum::<f64>() / e.len() as f64).sqrt()
+        };
+        assert!(found[0].angular_rms_rad <= angle(&reference.pose) * (1.0 + 1e-9) + 1e-15);
+    }
+}

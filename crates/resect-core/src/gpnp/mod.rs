@@ -353,6 +353,21 @@ fn np3p_triples(points: &[V3], count: usize, used: &[[usize; 3]]) -> Vec<[usize;
     out
 }
 
+/// Poses from the perspective approximation of Section 4.1 applied to every point at once: the rays replaced by
+/// rays from the virtual `centre` along the same directions, solved by SQPnP ([`crate::pnp::sqpnp::sqpnp`]).
+fn whole_set_perspective_starts(points: &[V3], rays: &Rays, centre: &V3) -> Vec<Pose> {
+    crate::pnp::sqpnp::sqpnp(points, &rays.directions)
+        .into_iter()
+        .map(|q| Pose::new(q.rotation, q.translation + centre))
+        .filter(|q| {
+            q.rotation
+                .iter()
+                .chain(q.translation.iter())
+                .all(|v| v.is_finite())
+        })
+        .collect()
+}
+
 /// Validate, normalize, solve with `method` and report the solutions, best first (never empty).
 ///
 /// Ranking: by the angular error for `auto`, `np3p` and refined results; by eq. (18) otherwise (the objective
@@ -474,6 +489,16 @@ pub fn solve_gpnp(
                     if seeds.len() >= options.auto_refine_starts.max(1) {
                         break;
                     }
+                    if !seeds.iter().any(|q| same_pose(q, &p)) {
+                        seeds.push(p);
+                    }
+                }
+                // The perspective approximation on all the points (eq. 15's virtual centre, SQPnP on the ray
+                // directions): a start that needs no solvable triple, so noise that leaves every exact or
+                // approximated triple without a solution still gives a pose.
+                let central = whole_set_perspective_starts(&xs, &nr, &init.virtual_centre);
+                stats.push(("perspective_starts", Stat::Count(central.len())));
+                for p in central {
                     if !seeds.iter().any(|q| same_pose(q, &p)) {
                         seeds.push(p);
                     }
