@@ -44,6 +44,8 @@ def test_bench_chen_chang_quick(tmp_path, capsys):
 
 def test_bench_chen_chang_stereo_quick(tmp_path):
     """Section 6 in quick mode: exact without noise, and errors within what the image noise allows."""
+    import importlib.util
+
     import numpy as np
 
     import resect as rs
@@ -53,6 +55,8 @@ def test_bench_chen_chang_stereo_quick(tmp_path):
     assert main(["bench", "paper", "chen-chang", "--quick", "--stages", "stereo", "--out", str(out)]) == 0
     report = json.loads((out / "stereo.json").read_text())
     assert "Section 6 in simulation" in (out / "tables.md").read_text()
+    if importlib.util.find_spec("matplotlib"):
+        assert (out / "section6_matching_curves.png").stat().st_size > 10_000
     exps = report["experiments"]
     assert [(e["slant_deg"], e["sigma_px"]) for e in exps] == [(0, 0), (0, 0.5), (10, 0), (10, 0.5)]
     # the device's angular size of a pixel, and the triangulation's depth error it gives at the farthest corner

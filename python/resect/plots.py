@@ -134,3 +134,37 @@ def chen_chang_figures(report: dict, out: Path) -> list[Path]:
     fig.savefig(written[-1], dpi=90)
     plt.close(fig)
     return written
+
+
+def chen_chang_stereo_figure(stereo: dict, out: Path) -> Path:
+    """Figs. 13b / 14c of Chen & Chang 2004 in simulation: the matching curves of five pixels of device A in device
+    B's image, with B's measured pixel of the same point (first noisy draw of each experiment)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    exps = [e for e in stereo["experiments"] if e["sigma_px"] > 0]
+    fig, axes = plt.subplots(1, len(exps), figsize=(5.5 * len(exps), 5.2), squeeze=False)
+    for ax, e in zip(axes[0], exps):
+        for k, c in enumerate(e["first_trial_curves"]):
+            curve = np.asarray(c["curve_b"])
+            if len(curve):
+                ax.plot(curve[:, 0], curve[:, 1], lw=1, color=f"C{k}")
+            d = e["curve_distances_px"]["first_trial"][k]
+            ax.plot(*c["pixel_b"], "x", color=f"C{k}", ms=8, label=f"point {k + 1}: {d:.2f} px from its curve")
+        u0, u1, v0, v1 = e["image_domain_b"]
+        ax.set_xlim(u0, u1)
+        ax.set_ylim(v1, v0)
+        ax.set_aspect("equal")
+        name = "experiment 2, B slanted 10 deg" if e["slant_deg"] else "experiment 1, parallel pair"
+        ax.set_title(f"{name}: matching curves in B, sigma = {e['sigma_px']:g} px", fontsize=9)
+        ax.set_xlabel("u (px)")
+        ax.set_ylabel("v (px)")
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path = out / "section6_matching_curves.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

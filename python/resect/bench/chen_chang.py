@@ -176,6 +176,12 @@ def run(trials: int = 500, out_dir: str | Path = "bench/results/chen-chang", wit
         report["stereo"] = chen_chang_stereo.run(trials=stereo_trials, progress=step)
         bar.close()
         (out / "stereo.json").write_text(json.dumps(report["stereo"], indent=1) + "\n", encoding="utf-8")
+        try:
+            from ..plots import chen_chang_stereo_figure
+
+            chen_chang_stereo_figure(report["stereo"], out)
+        except ImportError:
+            pass
     # tables.md covers both parts: a part not run now comes from the folder's earlier results.
     tables_report = dict(report)
     if not todo and (out / "results.json").exists():

@@ -155,7 +155,7 @@ def run_trial(scene: dict, sigma_px: float, rng) -> dict:
     angles = [_angle_deg(*triangulated(c)) for c in scene["corners"]]
     lengths = [float(np.linalg.norm(np.diff(triangulated(seg), axis=0))) for seg in [scene["line0"], *scene["lines"]]]
     ratios = [x / lengths[0] for x in lengths[1:]]
-    distances = []
+    distances, curves = [], []
     inv_a = est[0].inverse()
     for x in scene["curve_points"]:
         px_a, px_b = measured(x[None], 0), measured(x[None], 1)[0]
@@ -164,7 +164,9 @@ def run_trial(scene: dict, sigma_px: float, rng) -> dict:
         direction = inv_a.R @ ray.directions[0]
         curve = matching_curve(origin, direction, maps[1], est[1], depth_min=50.0, depth_max=2000.0, samples=300)
         distances.append(distance_to_curve(px_b, curve) if len(curve) else float("nan"))
-    return {"pose_errors": pose_err, "angles_deg": angles, "ratios": ratios, "curve_distances_px": distances}
+        curves.append({"curve_b": np.asarray(curve).tolist(), "pixel_b": px_b.tolist()})
+    return {"pose_errors": pose_err, "angles_deg": angles, "ratios": ratios, "curve_distances_px": distances,
+            "curves": curves}
 
 
 def _summary(values: np.ndarray, real) -> dict:
@@ -199,6 +201,8 @@ def run_experiment(slant_deg: float, sigma_px: float, trials: int, seed: int, pr
         "length_ratios": _summary(rat, PAPER_TABLE1["ratios_real"]),
         "curve_distances_px": {"median": np.median(dist, axis=0).tolist(), "first_trial": dist[0].tolist(),
                                "p90": np.quantile(dist, 0.9, axis=0).tolist()},
+        "first_trial_curves": rows[0]["curves"],
+        "image_domain_b": list(scene["devices"][1].domain),
     }
 
 
