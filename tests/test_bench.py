@@ -81,3 +81,19 @@ def test_bench_chen_chang_stereo_quick(tmp_path):
             # a corresponding pixel is off its matching curve by the noise of two images, not more
             assert np.all(dist < 3 * np.sqrt(2) * e["sigma_px"])
             assert np.all(dist > 0.01)
+
+
+def test_per_device_comparison_with_poselib():
+    """A device of the (n = 4, S = 1 deg) cell where PoseLib stops in a wrong minimum and auto does not."""
+    import numpy as np
+
+    pytest.importorskip("poselib")
+    import resect as rs
+    from resect.bench import chen_chang, chen_chang_devices, peers
+
+    index = chen_chang.cells(500).index(("noise", 1.0, 4, 50.0, 1.0, 100))
+    scene = rs.sim.chen_chang_scene(n_rays=4, w_deg=50.0, s_deg=1.0, seed=20040701 + 100_003 * index + 109)
+    rec = chen_chang_devices.compare_device(scene, peers.poselib_generalized(np.radians(3.0)))
+    assert rec["rot_deg"]["auto"] < 1 < rec["rot_deg"]["poselib"]
+    assert rec["auto_to_reference_deg"] < 1e-5 and rec["poselib_refined_to_auto_deg"] < 1e-5
+    assert rec["auto"]["angles2"] < rec["poselib"]["angles2"] and rec["auto"]["tangents2"] < rec["poselib"]["tangents2"]
