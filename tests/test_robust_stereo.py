@@ -91,3 +91,17 @@ def test_ray_map_poses_and_triangulates_the_catadioptric_device():
     assert rs.distance_to_curve(pix_b[i], curve) < 0.5
     with pytest.raises(rs.InputError, match="outside"):
         ray_map.rays([[u1 + 50, v1 + 50]])
+
+
+def test_catadioptric_device_focal_length_and_projection():
+    small, large = rs.CatadioptricDevice(), rs.CatadioptricDevice(focal_px=1500)
+    assert large.domain == tuple(3 * x for x in small.domain)
+    px = np.array([[12.0, -30.0], [80.0, 75.0]])
+    a, b = small.true_rays(px), large.true_rays(3 * px)
+    assert np.allclose(a.directions, b.directions, atol=1e-12)
+    back, dist = large.project(b.origins + 25.0 * b.directions)
+    assert np.allclose(back, 3 * px, atol=1e-6) and np.all(dist < 1e-9)
+    for bad in (0.0, -5.0, float("nan")):
+        with pytest.raises(rs.InputError):
+            rs.CatadioptricDevice(focal_px=bad)
+

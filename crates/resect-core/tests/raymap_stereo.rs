@@ -4,7 +4,9 @@
 //! Run with `--nocapture` to see the error tables.
 
 use nalgebra::{Vector2, Vector3};
-use resect_core::camera::catadioptric::{catadioptric_device, CatadioptricDevice};
+use resect_core::camera::catadioptric::{
+    catadioptric_device, catadioptric_device_with_focal, CatadioptricDevice,
+};
 use resect_core::camera::RayMap;
 use resect_core::gpnp::stereo::{
     distance_to_matching_curve, matching_curve, ray_to_world, triangulate, MatchingCurveOptions,
@@ -92,6 +94,31 @@ fn simulated_device_is_non_central_and_its_marks_lie_on_the_true_rays() {
     let spread = corner.angle(&centre).to_degrees();
     println!("angle between the centre's and a corner's ray: {spread:.1} deg");
     assert!(spread > 90.0);
+}
+
+#[test]
+fn focal_length_scales_the_pixels_not_the_rays() {
+    let (small, large) = (
+        catadioptric_device(),
+        catadioptric_device_with_focal(1500.0),
+    );
+    assert_eq!(large.domain.u_max, 3.0 * small.domain.u_max);
+    for px in [
+        Vector2::new(0.0, 0.0),
+        Vector2::new(37.0, -81.0),
+        Vector2::new(100.0, 100.0),
+    ] {
+        let (o1, d1) = small.true_ray(&px).unwrap();
+        let (o2, d2) = large.true_ray(&(px * 3.0)).unwrap();
+        assert!((o1 - o2).norm() < 1e-12 && (d1 - d2).norm() < 1e-12);
+        // the exact projection inverts the ray
+        let x = o2 + d2 * 40.0;
+        let (back, dist) = large.project(&x).unwrap();
+        assert!(
+            (back - px * 3.0).norm() < 1e-6 && dist < 1e-9,
+            "{back:?} {dist}"
+        );
+    }
 }
 
 #[test]
