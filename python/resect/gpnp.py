@@ -23,7 +23,7 @@ def _pose(d: dict) -> Pose:
 
 def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: int = 100, max_starts: int = 20,
                    refine: bool = False, seed: int = 0, np3p_case: str = "auto") -> list[Pose]:
-    """Every pose the method finds, best first (see :func:`solve_gpnp`)."""
+    """Every pose the method finds, best first (see :func:`solve_gpnp`; ``np3p_case``: see :func:`np3p`)."""
     if not isinstance(rays, Rays):
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
     obj = as_array(object_points, "object_points", columns=3)
