@@ -39,7 +39,7 @@ def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: 
     if s < 0 or s >= 2**64:
         raise _resect.InputError(f"seed must be in [0, 2^64), got {seed}")
     found = _resect.solve_gpnp(obj, rays.origins, rays.directions, name, int(triples), int(max_starts),
-                               bool(refine), s, str(np3p_case))
+                               bool(refine), s, np3p_case=str(np3p_case))
     return [_pose(d) for d in found]
 
 
