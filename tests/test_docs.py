@@ -1,5 +1,6 @@
 """The user guide: the site builds without warnings, and every Python snippet of it runs and prints what its
-comments say (a ``print(...)  # expected`` line checks the printed line)."""
+comments say (a ``print(...)  # expected`` line checks the printed line). Blocks marked ```python run; fragments
+that need the reader's own data are marked ```py."""
 
 from __future__ import annotations
 

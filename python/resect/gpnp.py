@@ -11,6 +11,8 @@ from .rays import Rays
 
 #: The method names :func:`solve_gpnp` accepts ("auto" first).
 GPNP_METHODS: tuple[str, ...] = tuple(_resect.GPNP_METHODS)
+#: The cases of Chen & Chang's Sections 3.1-3.2 :func:`np3p` can be forced to ("auto" first: detected).
+NP3P_CASES: tuple[str, ...] = tuple(_resect.NP3P_CASES)
 
 
 def _pose(d: dict) -> Pose:
@@ -22,8 +24,9 @@ def _pose(d: dict) -> Pose:
 
 
 def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: int = 100, max_starts: int = 20,
-                   refine: bool = False, seed: int = 0, sigma_rad: float | None = None) -> list[Pose]:
-    """Every pose the method finds, best first (see :func:`solve_gpnp`)."""
+                   refine: bool = False, seed: int = 0, sigma_rad: float | None = None,
+                   np3p_case: str = "auto") -> list[Pose]:
+    """Every pose the method finds, best first (see :func:`solve_gpnp`; ``np3p_case``: see :func:`np3p`)."""
     if not isinstance(rays, Rays):
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
     obj = as_array(object_points, "object_points", columns=3)
@@ -42,7 +45,7 @@ def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: 
     if sigma is not None and not (np.isfinite(sigma) and sigma > 0):
         raise _resect.InputError(f"sigma_rad must be finite and > 0, got {sigma_rad}")
     found = _resect.solve_gpnp(obj, rays.origins, rays.directions, name, int(triples), int(max_starts),
-                               bool(refine), s, sigma)
+                               bool(refine), s, sigma, np3p_case=str(np3p_case))
     return [_pose(d) for d in found]
 
 
@@ -63,9 +66,19 @@ def solve_gpnp(object_points, rays: Rays, method: str = "auto", *, triples: int 
                           seed=seed, sigma_rad=sigma_rad)[0]
 
 
-def np3p(object_points3, rays3: Rays) -> list[Pose]:
-    """Every exact solution (up to 8) of the non-perspective three-point problem (Chen & Chang, Section 3)."""
-    return solve_gpnp_all(object_points3, rays3, "np3p")
+def np3p(object_points3, rays3: Rays, case: str = "auto") -> list[Pose]:
+    """Every exact solution (up to 8) of the non-perspective three-point problem (Chen & Chang, Section 3).
+
+    ``case``: one of :data:`NP3P_CASES`. ``auto`` solves the detected case (``pose.stats["geometry"]`` names it):
+    ``perspective`` (rays through one point: P3P), ``partially-parallel`` (two rays parallel), ``parallel-planes``
+    (the rays in parallel planes) and ``linear-pushbroom`` (also the origins on one line crossing those planes)
+    in closed form (at most 4 solutions), otherwise ``general`` (the eighth-order polynomial). Forcing a case on rays
+    without its geometry raises :class:`InputError`; ``general`` works on every non-singular geometry.
+    """
+    name = str(case).lower().replace("_", "-")
+    if name not in NP3P_CASES:
+        raise _resect.InputError(f"unknown NP3P case {case!r}; choose one of {', '.join(NP3P_CASES)}")
+    return solve_gpnp_all(object_points3, rays3, "np3p", np3p_case=name)
 
 
 def refine_gpnp(pose: Pose, object_points, rays: Rays) -> Pose:

@@ -205,6 +205,8 @@ pub struct GpnpOptions {
     pub auto_np3p_triples: usize,
     /// `auto`: how many of the best distinct starts the angular refinement runs from (default 6).
     pub auto_refine_starts: usize,
+    /// `np3p` (and `auto` on 3 points): the case of Sections 3.1-3.2 to solve with (default: detected).
+    pub np3p_case: np3p::Np3pCase,
 }
 
 impl Default for GpnpOptions {
@@ -217,6 +219,7 @@ impl Default for GpnpOptions {
             refine: false,
             auto_np3p_triples: 4,
             auto_refine_starts: 6,
+            np3p_case: np3p::Np3pCase::Auto,
         }
     }
 }
@@ -369,6 +372,21 @@ fn np3p_triples(points: &[V3], count: usize, used: &[[usize; 3]]) -> Vec<[usize;
     out
 }
 
+/// Poses from the perspective approximation of Section 4.1 applied to every point at once: the rays replaced by
+/// rays from the virtual `centre` along the same directions, solved by SQPnP ([`crate::pnp::sqpnp::sqpnp`]).
+fn whole_set_perspective_starts(points: &[V3], rays: &Rays, centre: &V3) -> Vec<Pose> {
+    crate::pnp::sqpnp::sqpnp(points, &rays.directions)
+        .into_iter()
+        .map(|q| Pose::new(q.rotation, q.translation + centre))
+        .filter(|q| {
+            q.rotation
+                .iter()
+                .chain(q.translation.iter())
+                .all(|v| v.is_finite())
+        })
+        .collect()
+}
+
 /// Validate, normalize, solve with `method` and report the solutions, best first (never empty).
 ///
 /// Ranking: by the angular error for `auto`, `np3p` and refined results; by eq. (18) otherwise (the objective
@@ -397,7 +415,7 @@ pub fn solve_gpnp(
         let p = [xs[0], xs[1], xs[2]];
         let c = [nr.origins[0], nr.origins[1], nr.origins[2]];
         let v = [nr.directions[0], nr.directions[1], nr.directions[2]];
-        let (poses, geometry) = np3p::np3p_reporting(&p, (&c, &v));
+        let (poses, geometry) = np3p::np3p_with_case(&p, (&c, &v), options.np3p_case)?;
         stats.push(("geometry", Stat::Text(geometry.label().into())));
         stats.push(("solutions", Stat::Count(poses.len())));
         found.extend(poses.into_iter().map(closed));
@@ -490,6 +508,16 @@ pub fn solve_gpnp(
                     if seeds.len() >= options.auto_refine_starts.max(1) {
                         break;
                     }
+                    if !seeds.iter().any(|q| same_pose(q, &p)) {
+                        seeds.push(p);
+                    }
+                }
+                // The perspective approximation on all the points (eq. 15's virtual centre, SQPnP on the ray
+                // directions): a start that needs no solvable triple, so noise that leaves every exact or
+                // approximated triple without a solution still gives a pose.
+                let central = whole_set_perspective_starts(&xs, &nr, &init.virtual_centre);
+                stats.push(("perspective_starts", Stat::Count(central.len())));
+                for p in central {
                     if !seeds.iter().any(|q| same_pose(q, &p)) {
                         seeds.push(p);
                     }
