@@ -44,3 +44,15 @@ def as_finite_float(value, name: str) -> float:
     if not np.isfinite(x):
         raise InputError(f"{name} must be finite, got {x}")
     return x
+
+
+def as_seed(value, name: str = "seed") -> int:
+    """A seed in [0, 2^64); ``None`` draws one from the operating system's entropy."""
+    if value is None:
+        return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0])
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{name} must be an integer in [0, 2^64) or None, got {value!r}")
+    s = int(value)
+    if not 0 <= s < 2**64:
+        raise InputError(f"{name} must be an integer in [0, 2^64), got {value!r}")
+    return s

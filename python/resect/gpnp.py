@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _resect
-from ._validate import as_array
+from ._validate import as_array, as_seed
 from .pose import Pose
 from .rays import Rays
 
@@ -38,9 +38,7 @@ def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: 
         raise _resect.InputError(f"unknown method {method!r}; choose one of {', '.join(GPNP_METHODS)}")
     if int(triples) < 1 or int(max_starts) < 0:
         raise _resect.InputError(f"triples must be >= 1 and max_starts >= 0, got {triples}, {max_starts}")
-    s = int(seed)
-    if s < 0 or s >= 2**64:
-        raise _resect.InputError(f"seed must be in [0, 2^64), got {seed}")
+    s = as_seed(seed)
     sigma = None if sigma_rad is None else float(sigma_rad)
     if sigma is not None and not (np.isfinite(sigma) and sigma > 0):
         raise _resect.InputError(f"sigma_rad must be finite and > 0, got {sigma_rad}")

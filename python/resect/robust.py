@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _resect
-from ._validate import as_array, as_finite_float
+from ._validate import as_array, as_finite_float, as_seed
 from .camera import Camera
 from .pose import Pose
 from .rays import Rays
@@ -21,11 +21,7 @@ def _options(threshold, confidence, max_iterations, min_iterations, seed, scores
         raise _resect.InputError(f"confidence must be in (0, 1), got {conf}")
     if int(max_iterations) < 1 or int(min_iterations) < 0:
         raise _resect.InputError("max_iterations must be >= 1 and min_iterations >= 0")
-    if seed is None:
-        seed = int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0])
-    s = int(seed)
-    if s < 0 or s >= 2**64 or s != seed:
-        raise _resect.InputError(f"seed must be an integer in [0, 2^64), got {seed!r}")
+    s = as_seed(seed)
     sc = None
     if scores is not None:
         sc = as_array(np.ravel(scores), "scores")

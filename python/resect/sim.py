@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _resect
+from ._validate import as_seed
 from .camera import Camera
 from .pose import Pose
 from .rays import Rays
@@ -37,21 +38,12 @@ class Scene:
         return self.observations  # type: ignore[return-value]
 
 
-def _seed(seed) -> int:
-    if seed is None:
-        return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0])
-    s = int(seed)
-    if s < 0 or s >= 2**64 or s != seed:
-        raise _resect.InputError(f"seed must be an integer in [0, 2^64), got {seed!r}")
-    return s
-
-
 def wang_zhao_scene(n: int = 6, noise_px: float = 0.0, coplanar: bool = False, attitude_deg: float | None = None,
                     seed: int | None = 0) -> Scene:
     """The crane paper's simulated scene: ``n`` control points, pixel noise ``noise_px`` (sigma, px), coplanar
     (z = 0) or not, a random attitude or the given tilt (deg) of the viewing direction (Fig. 10 experiment)."""
     d = _resect.wang_zhao_scene(int(n), float(noise_px), bool(coplanar),
-                                None if attitude_deg is None else float(attitude_deg), _seed(seed))
+                                None if attitude_deg is None else float(attitude_deg), as_seed(seed))
     fx, fy, cx, cy = d["pinhole"]
     w, h = d["image_size"]
     return Scene(object_points=d["object_points"], observations=d["image_points"], pose_true=Pose(d["R"], d["t"]),
@@ -63,7 +55,7 @@ def chen_chang_scene(n_rays: int = 50, w_deg: float = 50.0, s_deg: float = 0.0,
     """Chen & Chang's simulated generalized device: ``n_rays`` rays, rotation Euler angles in [0, w_deg], direction
     noise uniform in [0, s_deg] degrees, points at distance ``depth`` along their rays."""
     d = _resect.chen_chang_scene(int(n_rays), float(w_deg), float(s_deg), (float(depth[0]), float(depth[1])),
-                                 _seed(seed))
+                                 as_seed(seed))
     rays = Rays(d["origins"], d["directions"])
     return Scene(object_points=d["object_points"], observations=rays, pose_true=Pose(d["R"], d["t"]), rays=rays,
                  observations_true=Rays(d["origins"], d["directions_true"]))

@@ -422,7 +422,11 @@ fn constructors_validate() {
     let msg = Camera::pinhole(0.0, 500.0, 320.0, 240.0, 0.0)
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("fx") && msg.contains("zero"), "{msg}");
+    assert!(msg.contains("fx") && msg.contains("positive"), "{msg}");
+    let msg = Camera::pinhole(500.0, -500.0, 320.0, 240.0, 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("fy") && msg.contains("-500"), "{msg}");
     let msg = Camera::fisheye(300.0, 300.0, f64::INFINITY, 0.0, [0.0; 4])
         .unwrap_err()
         .to_string();

@@ -100,6 +100,7 @@ pub fn refine_gpnp_angular<'py>(
             rays.len()
         )));
     }
+    gpnp::check_singular(&obj, &rays).map_err(to_py_err)?;
     let res = py.detach(|| {
         gpnp::point_to_ray::refine_angular(
             &start,

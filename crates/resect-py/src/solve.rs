@@ -157,6 +157,7 @@ pub fn refine_pnp_py<'py>(
             px.len()
         )));
     }
+    resect_core::pnp::geometry::check_not_collinear(&obj).map_err(to_py_err)?;
     let options = LmOptions {
         max_iterations,
         ..LmOptions::default()

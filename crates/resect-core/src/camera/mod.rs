@@ -418,8 +418,7 @@ impl Camera {
         }
     }
 
-    /// Checks that every parameter is finite, the focal lengths are non-zero, pixel sizes and the image size are
-    /// positive.
+    /// Checks that every parameter is finite, the focal lengths, pixel sizes and the image size are positive.
     pub fn validate(&self) -> Result<()> {
         let name = self.model_name();
         for (param, value) in self.param_names().iter().zip(self.params()) {
@@ -435,9 +434,10 @@ impl Camera {
             Model::Fisheye(m) => [("fx", m.fx()), ("fy", m.fy())],
             Model::Photogrammetric(m) => [("focal_mm", m.focal_mm), ("focal_mm", m.focal_mm)],
         };
-        if let Some((param, _)) = focal.iter().find(|(_, f)| *f == 0.0) {
+        if let Some((param, f)) = focal.iter().find(|(_, f)| *f <= 0.0) {
             return Err(Error::InvalidInput(format!(
-                "camera focal length {param} of the {name} model is zero; give the calibrated focal length"
+                "camera focal length {param} of the {name} model is {f}; it must be positive (give the \
+                 calibrated focal length)"
             )));
         }
         if let Model::Photogrammetric(m) = &self.model {

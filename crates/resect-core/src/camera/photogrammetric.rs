@@ -149,7 +149,7 @@ impl Photogrammetric {
             self.s2,
         ];
         values.iter().all(|v| v.is_finite())
-            && self.focal_mm != 0.0
+            && self.focal_mm > 0.0
             && self.pixel_x_mm > 0.0
             && self.pixel_y_mm > 0.0
             && self.width > 0

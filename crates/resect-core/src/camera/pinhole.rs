@@ -61,8 +61,8 @@ impl Pinhole {
         [self.fx, self.fy, self.cx, self.cy, self.skew]
             .iter()
             .all(|v| v.is_finite())
-            && self.fx != 0.0
-            && self.fy != 0.0
+            && self.fx > 0.0
+            && self.fy > 0.0
     }
 }
 

@@ -173,7 +173,8 @@ impl GpnpMethod {
     /// The fewest points the method accepts.
     pub fn min_points(self) -> usize {
         match self {
-            GpnpMethod::Auto | GpnpMethod::Np3p => 3,
+            // Three points have up to 8 exact solutions that fit equally: only np3p, which returns them all.
+            GpnpMethod::Np3p => 3,
             _ => 4,
         }
     }
@@ -267,7 +268,8 @@ fn fmt_point(p: &V3) -> String {
 }
 
 /// Shapes, finiteness, counts and degeneracy; the rays with unit directions.
-fn validate(points: &[V3], rays: &Rays, method: GpnpMethod) -> Result<Rays> {
+/// Counts, finiteness and the singular cases of a generalized problem for `method`; the rays normalized.
+pub(crate) fn validate(points: &[V3], rays: &Rays, method: GpnpMethod) -> Result<Rays> {
     let n = points.len();
     rays.check_count(n)?;
     if let Some(i) = points.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
@@ -289,6 +291,12 @@ fn validate(points: &[V3], rays: &Rays, method: GpnpMethod) -> Result<Rays> {
             actual: n,
         });
     }
+    check_singular(points, &rays)?;
+    Ok(rays)
+}
+
+/// `Degenerate` for the two singular cases: collinear points, or every ray parallel.
+pub fn check_singular(points: &[V3], rays: &Rays) -> Result<()> {
     if special_cases::points_collinear(points) {
         return Err(Error::Degenerate(
             "object points are collinear (the colinear singular case of Chen & Chang, Section 3.1): the rotation \
@@ -303,7 +311,7 @@ fn validate(points: &[V3], rays: &Rays, method: GpnpMethod) -> Result<Rays> {
                 .into(),
         ));
     }
-    Ok(rays)
+    Ok(())
 }
 
 /// Two poses within 1e-7 rad and 1e-7 of the translation's size (normalized frame) count as one.
@@ -411,7 +419,7 @@ pub fn solve_gpnp(
         iterations: 0,
         converged: true,
     };
-    if method == GpnpMethod::Np3p || (method == GpnpMethod::Auto && n == 3) {
+    if method == GpnpMethod::Np3p {
         let p = [xs[0], xs[1], xs[2]];
         let c = [nr.origins[0], nr.origins[1], nr.origins[2]];
         let v = [nr.directions[0], nr.directions[1], nr.directions[2]];

@@ -58,6 +58,18 @@ pub fn shape_ratios(points: &[Vector3<f64>]) -> (f64, f64) {
     }
 }
 
+/// `Degenerate` when the points lie on one line (or coincide): no pose rotates them about that line uniquely.
+pub fn check_not_collinear(points: &[Vector3<f64>]) -> crate::Result<()> {
+    if shape_ratios(points).0 < COLLINEAR_RATIO {
+        return Err(crate::Error::Degenerate(
+            "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their \
+             line is undetermined)"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
 /// Whether the points count as coplanar (see [`COPLANAR_RATIO`]).
 pub fn is_coplanar(points: &[Vector3<f64>]) -> bool {
     shape_ratios(points).1 < COPLANAR_RATIO

@@ -148,8 +148,8 @@ fn finish<E: Estimator<Model = Pose>>(
 /// `bearings[i]` is the direction (any positive length) of `object_points[i]` in the camera frame. With
 /// `camera = Some((model, pixels))` the residual is the reprojection error in pixels (`options.threshold` in
 /// pixels) and the refinements are on the pixels; without, the residual is the angle between the bearing and the
-/// transformed point (`options.threshold` in radians) and the refinements are on the bearings. Needs 3 or more
-/// correspondences.
+/// transformed point (`options.threshold` in radians) and the refinements are on the bearings. Needs 4 or more
+/// correspondences, not collinear.
 pub fn ransac_pnp(
     object_points: &[V3],
     bearings: &[V3],
@@ -177,7 +177,9 @@ pub fn ransac_pnp(
             )));
         }
     }
-    validate_points(object_points, 3, "ransac_pnp")?;
+    // Three points fit up to four poses exactly: nothing to tell inliers from outliers.
+    validate_points(object_points, 4, "ransac_pnp")?;
+    crate::pnp::geometry::check_not_collinear(object_points)?;
     if let Some(i) = bearings
         .iter()
         .position(|b| !(b.iter().all(|v| v.is_finite()) && b.norm() > 0.0))
@@ -213,8 +215,8 @@ pub fn ransac_pnp(
 /// Robust generalized PnP: LO-RANSAC over NP3P samples on the rays of a generalized device.
 ///
 /// Ray `i` of `rays` observes `object_points[i]`; the residual is the angle between the ray's direction and the
-/// direction from its origin to the transformed point (`options.threshold` in radians). Needs 3 or more
-/// correspondences.
+/// direction from its origin to the transformed point (`options.threshold` in radians). Needs 4 or more
+/// correspondences, not collinear, and rays in more than one direction.
 pub fn ransac_gpnp(
     object_points: &[V3],
     rays: &Rays,
@@ -222,8 +224,8 @@ pub fn ransac_gpnp(
 ) -> Result<RobustSolution> {
     let n = object_points.len();
     rays.check_count(n)?;
-    validate_points(object_points, 3, "ransac_gpnp")?;
-    let rays = Rays::new(rays.origins.clone(), rays.directions.clone())?;
+    validate_points(object_points, 4, "ransac_gpnp")?;
+    let rays = crate::gpnp::validate(object_points, rays, crate::gpnp::GpnpMethod::Auto)?;
     validate_options(options, n)?;
     let est = GeneralizedPose::new(object_points, &rays);
     let mut found = finish(&est, options, "ransac_gpnp")?;
