@@ -6,6 +6,7 @@ origin at the centre of the top-left pixel. See ``docs/conventions.md``.
 
 from ._resect import DegenerateError, InputError, NoSolutionError, ResectError, __version__
 from . import crane, io, metrics, sim
+from .batch import BatchResult, pack_problems, solve_pnp_batch
 from .camera import Camera
 from .gpnp import GPNP_METHODS, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
 from .pose import Pose
@@ -19,5 +20,6 @@ __all__ = [
     "Camera", "Pose", "WangZhaoOptions", "Rays", "Rig", "solve_pnp", "solve_pnp_all", "refine_pose", "PNP_METHODS",
     "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "RayMap", "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp",
+    "solve_pnp_batch", "pack_problems", "BatchResult",
     "ResectError", "InputError", "DegenerateError", "NoSolutionError", "crane", "io", "metrics", "sim", "__version__",
 ]

@@ -1,4 +1,5 @@
-"""The ``resect`` command line: ``resect solve INPUT.json``, ``resect demo``, ``resect --version``.
+"""The ``resect`` command line: ``resect solve INPUT.json``, ``resect batch INPUT``, ``resect demo``,
+``resect --version``.
 
 Exit codes: 0 success, 2 bad input (message on stderr, no traceback), 1 no pose found.
 """
@@ -93,6 +94,24 @@ def _cmd_bench_paper(args) -> int:
     return 0
 
 
+def _cmd_batch(args) -> int:
+    from .dataset import run_batch
+
+    if args.threads is not None and args.threads < 1:
+        raise _resect.InputError(f"--threads must be >= 1, got {args.threads}")
+    s = run_batch(args.input, args.cameras, args.out, method=args.method, threads=args.threads,
+                  chunk_rows=args.chunk_rows, max_problems=args.max_problems, progress=not args.quiet, seed=args.seed)
+    rate = (s.solved_now + s.failed_now) / s.seconds if s.seconds > 0 else float("nan")
+    print(f"{s.solved_now} solved, {s.failed_now} failed, {s.skipped} done before; {s.problems} problems "
+          f"({'contiguous' if s.contiguous else 'grouped by spilling'}) in {s.seconds:.1f} s ({rate:,.0f}/s)")
+    if s.finished:
+        print(f"wrote {args.out}")
+    else:
+        print(f"stopped after {s.solved_now + s.failed_now} problems; partial results in {args.out}.parts, "
+              "run the same command again to resume")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).")
     parser.add_argument("--version", action="version", version=f"resect {__version__}")
@@ -102,6 +121,19 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--method", default="auto", choices=PNP_METHODS, help="solver (default: auto)")
     solve.add_argument("--json", action="store_true", help="print the result as JSON")
     solve.set_defaults(func=_cmd_solve)
+    batch = sub.add_parser("batch", help="solve every problem of an observation table (Parquet or CSV, "
+                                         "docs/formats.md) on all cores; reruns resume")
+    batch.add_argument("input", help="observations: problem_id, camera_id, X, Y, Z, u, v (.parquet or .csv)")
+    batch.add_argument("--cameras", required=True, help="camera table: camera_id, model, width, height, params")
+    batch.add_argument("--out", required=True, help="results, one row per problem (.parquet or .csv)")
+    batch.add_argument("--method", default="auto", choices=("auto", "ransac"), help="solver (default: auto)")
+    batch.add_argument("--threads", type=int, default=None, help="threads (default: all cores)")
+    batch.add_argument("--chunk-rows", type=int, default=262_144, help="rows read at a time (default 262144)")
+    batch.add_argument("--max-problems", type=int, default=None,
+                       help="stop after this many problems (a rerun resumes)")
+    batch.add_argument("--seed", type=int, default=0, help="RANSAC seed; problem p uses seed + p (default 0)")
+    batch.add_argument("--quiet", action="store_true", help="no progress bar")
+    batch.set_defaults(func=_cmd_batch)
     demo = sub.add_parser("demo", help="the crane example of Wang & Zhao 2019: every method against the truth")
     demo.set_defaults(func=_cmd_demo)
     bench = sub.add_parser("bench", help="reproducible benchmarks against the peers")

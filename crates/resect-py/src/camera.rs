@@ -193,16 +193,24 @@ pub fn unproject_all(
     camera: &core::Camera,
     pixels: &[Vector2<f64>],
 ) -> PyResult<Vec<Vector3<f64>>> {
+    try_unproject_all(camera, pixels).map_err(InputError::new_err)
+}
+
+/// Bearings of every pixel, or the message naming the first pixel that cannot be undistorted (no GIL needed).
+pub fn try_unproject_all(
+    camera: &core::Camera,
+    pixels: &[Vector2<f64>],
+) -> Result<Vec<Vector3<f64>>, String> {
     pixels
         .iter()
         .enumerate()
         .map(|(i, p)| {
             camera.unproject(p).map_err(|e| {
-                InputError::new_err(format!(
+                format!(
                     "pixel {i} ({}, {}) cannot be turned into a bearing ({e:?}): the distortion model is not \
                      invertible there; check the calibration or drop the point",
                     p.x, p.y
-                ))
+                )
             })
         })
         .collect()

@@ -4,6 +4,7 @@
 
 use pyo3::prelude::*;
 
+mod batch;
 mod camera;
 mod convert;
 mod devices;
@@ -22,6 +23,7 @@ fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", py.get_type::<errors::InputError>())?;
     m.add("DegenerateError", py.get_type::<errors::DegenerateError>())?;
     m.add("NoSolutionError", py.get_type::<errors::NoSolutionError>())?;
+    batch::register(m)?;
     camera::register(m)?;
     gpnp::register(m)?;
     devices::register(m)?;

@@ -25,7 +25,7 @@ fn solution_dict<'py>(py: Python<'py>, s: &RobustSolution) -> PyResult<Bound<'py
     Ok(d)
 }
 
-fn options(
+pub(crate) fn options(
     threshold: f64,
     confidence: f64,
     max_iterations: usize,

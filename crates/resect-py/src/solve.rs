@@ -48,7 +48,7 @@ fn solution_dict<'py>(py: Python<'py>, s: &Solution) -> PyResult<Bound<'py, PyDi
 /// The Wang-Zhao options as the Python layer passes them: (paper threshold or None for the chi-square test,
 /// sigma_rad, significance, tolerance, max_iterations, try_all_candidates, flip_behind, try_gamma_flip,
 /// rerun_coplanar, gauss_newton, require_stationary).
-type WangZhaoTuple = (
+pub(crate) type WangZhaoTuple = (
     Option<f64>,
     f64,
     f64,
@@ -62,7 +62,7 @@ type WangZhaoTuple = (
     bool,
 );
 
-fn wang_zhao_options(o: WangZhaoTuple) -> WangZhaoOptions {
+pub(crate) fn wang_zhao_options(o: WangZhaoTuple) -> WangZhaoOptions {
     let (
         paper,
         sigma_rad,

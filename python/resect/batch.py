@@ -1,0 +1,183 @@
+"""Many PnP problems in one call: columnar input (all points in one array, problem ``i`` owning rows
+``offsets[i]:offsets[i+1]``), solved in parallel by the core (rayon, the GIL released) with exactly the code of
+:func:`resect.solve_pnp` and :func:`resect.ransac_pnp`, columnar results. A problem that fails gets its error text
+and never stops the batch.
+
+The same per-problem results come from the dataset files of ``resect batch`` (:mod:`resect.dataset`) and from
+Dask dataframes (:mod:`resect.dask`): RANSAC seeds derive from the problem id, not from a problem's position.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from . import _resect
+from ._validate import as_finite_float
+from .camera import Camera
+from .pose import Pose
+from .solve import WangZhaoOptions, _method
+
+#: The result columns of the batch format (docs/formats.md), in order.
+RESULT_COLUMNS: tuple[str, ...] = ("problem_id", "qw", "qx", "qy", "qz", "tx", "ty", "tz", "cx", "cy", "cz", "rms",
+                                   "cost", "num_points", "num_inliers", "converged", "ambiguous", "error")
+
+#: The methods of :func:`solve_pnp_batch`: every PnP method and ``ransac``.
+BATCH_METHODS: tuple[str, ...] = (*_resect.PNP_METHODS, "ransac")
+
+
+@dataclass(frozen=True)
+class RansacOptions:
+    """The options of :func:`resect.ransac_pnp` for ``method="ransac"`` (same defaults)."""
+
+    threshold_px: float = 3.5
+    confidence: float = 0.9999
+    max_iterations: int = 10000
+    min_iterations: int = 20
+
+    def _as_tuple(self):
+        thr = as_finite_float(self.threshold_px, "threshold_px")
+        conf = as_finite_float(self.confidence, "confidence")
+        if thr <= 0 or not 0 < conf < 1:
+            raise _resect.InputError(f"RANSAC needs threshold_px > 0 and confidence in (0, 1), got {thr}, {conf}")
+        if int(self.max_iterations) < 1 or int(self.min_iterations) < 0:
+            raise _resect.InputError("RANSAC needs max_iterations >= 1 and min_iterations >= 0")
+        return thr, conf, int(self.max_iterations), int(self.min_iterations)
+
+
+@dataclass
+class BatchResult:
+    """One entry per problem: ``quaternion`` (P, 4: w, x, y, z), ``translation`` (P, 3), ``center`` (P, 3),
+    ``rms``, ``cost`` (P,), ``num_points``, ``num_inliers`` (P,), ``converged``, ``ambiguous`` (P,) and ``error``
+    (list of P texts, ``""`` where the problem was solved; else ``"ErrorClass: message"`` with the exception one
+    call would raise). Failed problems hold NaN, 0 inliers and False."""
+
+    quaternion: np.ndarray
+    translation: np.ndarray
+    center: np.ndarray
+    rms: np.ndarray
+    cost: np.ndarray
+    num_points: np.ndarray
+    num_inliers: np.ndarray
+    converged: np.ndarray
+    ambiguous: np.ndarray
+    error: list[str]
+
+    def __len__(self) -> int:
+        return len(self.error)
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Which problems were solved."""
+        return np.array([e == "" for e in self.error], dtype=bool)
+
+    def pose(self, i: int) -> Pose:
+        """The pose of problem ``i`` (raises the problem's error when it failed)."""
+        if self.error[i]:
+            kind, _, message = self.error[i].partition(": ")
+            raise getattr(_resect, kind, _resect.ResectError)(message)
+        return Pose.from_quaternion(self.quaternion[i], self.translation[i])
+
+    def columns(self, problem_ids) -> dict[str, np.ndarray]:
+        """The result table of docs/formats.md as a dict of columns (``RESULT_COLUMNS``)."""
+        cols: dict = {"problem_id": np.asarray(problem_ids)}
+        for name, array, k in (("q", self.quaternion, "wxyz"), ("t", self.translation, "xyz"),
+                               ("c", self.center, "xyz")):
+            for j, axis in enumerate(k):
+                cols[name + axis] = array[:, j]
+        cols.update(rms=self.rms, cost=self.cost, num_points=self.num_points, num_inliers=self.num_inliers,
+                    converged=self.converged, ambiguous=self.ambiguous, error=np.asarray(self.error, dtype=object))
+        return cols
+
+
+def _float_rows(value, name: str, columns: int) -> np.ndarray:
+    """(N, columns) float64, C-contiguous; non-finite values are left to each problem's own validation."""
+    a = np.ascontiguousarray(value, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != columns:
+        raise _resect.InputError(f"{name} has shape {a.shape}; expected (N, {columns})")
+    return a
+
+
+def _int_vector(value, name: str, length: int | None = None, dtype=np.int64) -> np.ndarray:
+    a = np.asarray(value)
+    if a.ndim != 1 or not (np.issubdtype(a.dtype, np.integer) or a.size == 0):
+        raise _resect.InputError(f"{name} must be a 1-D integer array, got dtype {a.dtype} and shape {a.shape}")
+    if length is not None and len(a) != length:
+        raise _resect.InputError(f"{name} has {len(a)} entries; expected {length} (one per problem)")
+    return np.ascontiguousarray(a.astype(dtype, copy=False))
+
+
+def seeds_from_ids(problem_ids, seed: int = 0) -> np.ndarray:
+    """The RANSAC seed of each problem: ``seed + problem_id`` modulo 2^64 (independent of batching)."""
+    ids = np.asarray(problem_ids, dtype=np.int64).view(np.uint64)
+    with np.errstate(over="ignore"):
+        return (ids + np.uint64(int(seed) % 2**64)).astype(np.uint64)
+
+
+def solve_pnp_batch(object_points, image_points, offsets, cameras: Camera | Sequence[Camera], camera_index=None,
+                    method: str = "auto", *, threads: int | None = None, seeds=None, refine: bool = True,
+                    max_iterations: int = 100, sigma_px: float | None = None, ambiguity_significance: float = 0.05,
+                    wang_zhao: WangZhaoOptions | None = None, ransac: RansacOptions | None = None) -> BatchResult:
+    """Solve P problems at once.
+
+    ``object_points`` (N, 3) and ``image_points`` (N, 2) hold every problem's rows; ``offsets`` (P + 1,) cuts them
+    (problem ``i`` is rows ``offsets[i]:offsets[i+1]``); ``cameras`` is one camera or a list, ``camera_index``
+    (P,) picks each problem's camera (default 0). ``method``: one of :data:`BATCH_METHODS`; every PnP method runs
+    as :func:`resect.solve_pnp` with the same options (``refine``, ``max_iterations``, ``sigma_px``,
+    ``ambiguity_significance``, ``wang_zhao``), ``ransac`` as :func:`resect.ransac_pnp` with ``ransac`` options
+    and the per-problem ``seeds`` (default ``0, 1, ..., P - 1``). ``threads``: the number of threads (default all
+    cores). Use :func:`pack_problems` to turn a list of problems into these arrays.
+    """
+    obj = _float_rows(object_points, "object_points", 3)
+    img = _float_rows(image_points, "image_points", 2)
+    off = _int_vector(offsets, "offsets")
+    p = max(len(off) - 1, 0)
+    cams = [cameras] if isinstance(cameras, Camera) else list(cameras)
+    for c in cams:
+        if not isinstance(c, Camera):
+            raise _resect.InputError(f"cameras must be resect.Camera objects, got {type(c).__name__}")
+    idx = np.zeros(p, dtype=np.int64) if camera_index is None else _int_vector(camera_index, "camera_index", p)
+    sd = (np.arange(p, dtype=np.uint64) if seeds is None
+          else _int_vector(seeds, "seeds", p, dtype=np.uint64))
+    if threads is not None and int(threads) < 1:
+        raise _resect.InputError(f"threads must be >= 1 (or None for all cores), got {threads}")
+    name = str(method).lower().replace("_", "-")
+    name = name if name == "ransac" else _method(name)
+    if int(max_iterations) < 1:
+        raise _resect.InputError(f"max_iterations must be >= 1, got {max_iterations}")
+    sigma = None if sigma_px is None else as_finite_float(sigma_px, "sigma_px")
+    if sigma is not None and sigma <= 0:
+        raise _resect.InputError(f"sigma_px must be > 0, got {sigma}")
+    alpha = as_finite_float(ambiguity_significance, "ambiguity_significance")
+    if not 0 < alpha < 1:
+        raise _resect.InputError(f"ambiguity_significance must be in (0, 1), got {alpha}")
+    wz = None if wang_zhao is None else wang_zhao._as_tuple()
+    ro = (ransac or RansacOptions())._as_tuple()
+    d = _resect.solve_pnp_batch(obj, img, off, idx, [c._core for c in cams], sd, name,
+                                None if threads is None else int(threads), bool(refine), int(max_iterations), sigma,
+                                alpha, wz, ro)
+    return BatchResult(**d)
+
+
+def pack_problems(problems) -> dict:
+    """Problems given as ``(object_points, image_points, camera)`` triples as the keyword arguments of
+    :func:`solve_pnp_batch` (``solve_pnp_batch(**pack_problems(problems))``)."""
+    objs, imgs, sizes, cams, index, seen = [], [], [0], [], [], {}
+    for obj, img, cam in problems:
+        obj = _float_rows(np.reshape(obj, (-1, 3)), "object_points", 3)
+        img = _float_rows(np.reshape(img, (-1, 2)), "image_points", 2)
+        if len(obj) != len(img):
+            raise _resect.InputError(f"a problem has {len(obj)} object points but {len(img)} image points")
+        if id(cam) not in seen:
+            seen[id(cam)] = len(cams)
+            cams.append(cam)
+        index.append(seen[id(cam)])
+        objs.append(obj)
+        imgs.append(img)
+        sizes.append(len(obj))
+    return {"object_points": np.concatenate(objs) if objs else np.zeros((0, 3)),
+            "image_points": np.concatenate(imgs) if imgs else np.zeros((0, 2)),
+            "offsets": np.cumsum(sizes, dtype=np.int64), "cameras": cams,
+            "camera_index": np.asarray(index, dtype=np.int64)}
