@@ -1,0 +1,209 @@
+"""``resect bench batch``: throughput of :func:`resect.solve_pnp_batch` (problems per second) for n = 10 and 100 on
+1 and 2 threads and on a Dask LocalCluster, and ``resect batch`` on a large generated observation table with its
+memory peak (the ru_maxrss of the subprocess that runs it).
+
+The problems come from a vectorized generator (numpy, seeded): a pinhole camera (f = 800 px, 640 x 480), ``n``
+points at random pixels and depths 4..8 in front of a camera of random attitude and position, Gaussian pixel noise
+of ``sigma`` px and, optionally, a fraction of outliers uniform in the image.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: The camera of the generated problems (COLMAP PINHOLE parameters, COLMAP's pixel origin).
+CAMERA = {"camera_id": 1, "model": "PINHOLE", "width": 640, "height": 480, "params": [800.0, 800.0, 320.0, 240.0]}
+
+
+def _random_rotations(rng, count: int) -> np.ndarray:
+    """(count, 3, 3) rotations from uniform unit quaternions."""
+    q = rng.normal(size=(count, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1),
+    ], axis=1)
+
+
+def synthetic_problems(problems: int, n: int, seed: int = 0, sigma_px: float = 1.0, outliers: float = 0.0,
+                       first_id: int = 0) -> dict[str, np.ndarray]:
+    """The observation columns (docs/formats.md) of ``problems`` problems of ``n`` points each, camera_id 1."""
+    rng = np.random.default_rng(seed)
+    f, w, h = 800.0, 640, 480
+    cx, cy = (w - 1) / 2, (h - 1) / 2
+    uv = rng.uniform([0, 0], [w - 1, h - 1], size=(problems, n, 2))
+    depth = rng.uniform(4.0, 8.0, size=(problems, n, 1))
+    cam_pts = np.concatenate([(uv - [cx, cy]) / f, np.ones((problems, n, 1))], axis=2) * depth
+    R = _random_rotations(rng, problems)
+    t = rng.uniform(-2.0, 2.0, size=(problems, 3))
+    world = np.einsum("pji,pnj->pni", R, cam_pts - t[:, None, :])  # X = R^T (X_c - t)
+    pixels = uv + rng.normal(scale=sigma_px, size=uv.shape)
+    if outliers > 0:
+        bad = rng.random((problems, n)) < outliers
+        pixels[bad] = rng.uniform([0, 0], [w - 1, h - 1], size=(int(bad.sum()), 2))
+    ids = np.repeat(np.arange(first_id, first_id + problems, dtype=np.int64), n)
+    world, pixels = world.reshape(-1, 3), pixels.reshape(-1, 2)
+    return {"problem_id": ids, "camera_id": np.ones(len(ids), dtype=np.int64), "X": world[:, 0], "Y": world[:, 1],
+            "Z": world[:, 2], "u": pixels[:, 0], "v": pixels[:, 1]}
+
+
+def write_cameras(path) -> None:
+    """The camera table of the generated problems (Parquet or CSV by extension)."""
+    import pyarrow as pa
+    import pyarrow.csv
+    import pyarrow.parquet
+
+    if str(path).endswith(".csv"):
+        Path(path).write_text("camera_id,model,width,height,params\n"
+                              f"1,PINHOLE,640,480,{' '.join(str(v) for v in CAMERA['params'])}\n")
+        return
+    pa.parquet.write_table(pa.table({k: [v] for k, v in CAMERA.items()}), path)
+
+
+def write_observations(path, problems: int, n: int, seed: int = 0, block: int = 20_000, **kw) -> int:
+    """A Parquet observation table written ``block`` problems at a time (bounded memory); returns the rows."""
+    import pyarrow as pa
+    import pyarrow.parquet
+
+    writer = None
+    rows = 0
+    for k, start in enumerate(range(0, problems, block)):
+        cols = synthetic_problems(min(block, problems - start), n, seed=seed + k, first_id=start, **kw)
+        table = pa.table(cols)
+        writer = writer or pa.parquet.ParquetWriter(path, table.schema)
+        writer.write_table(table)
+        rows += table.num_rows
+    if writer is not None:
+        writer.close()
+    return rows
+
+
+def _packed(problems: int, n: int, seed: int, outliers: float = 0.0):
+    from ..camera import Camera
+
+    cols = synthetic_problems(problems, n, seed=seed, outliers=outliers)
+    obj = np.column_stack([cols["X"], cols["Y"], cols["Z"]])
+    img = np.column_stack([cols["u"], cols["v"]])
+    offsets = np.arange(problems + 1, dtype=np.int64) * n
+    cam = Camera.colmap(CAMERA["model"], CAMERA["params"], CAMERA["width"], CAMERA["height"])
+    return obj, img, offsets, cam, cols
+
+
+def _rate(fn, problems: int, repeats: int) -> float:
+    """The median problems per second of ``repeats`` runs."""
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return problems / float(np.median(times))
+
+
+def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto") -> dict:
+    """Problems per second of solve_pnp_batch on 1 and 2 threads (median of ``repeats``)."""
+    from ..batch import solve_pnp_batch
+
+    obj, img, off, cam, _ = _packed(problems, n, seed=n, outliers=0.3 if method == "ransac" else 0.0)
+    out = {}
+    for threads in (1, 2):
+        out[f"threads_{threads}"] = _rate(lambda: solve_pnp_batch(obj, img, off, cam, method=method,
+                                                                  threads=threads), problems, repeats)
+    out["speedup"] = out["threads_2"] / out["threads_1"]
+    return out
+
+
+def cluster_throughput(n: int, problems: int, repeats: int, partitions: int = 8) -> float:
+    """Problems per second of resect.dask.solve_pnp on a LocalCluster of 2 single-thread worker processes."""
+    import dask.dataframe as dd
+    import pandas as pd
+    from dask.distributed import Client, LocalCluster
+
+    from .. import dask as rdask
+
+    _, _, _, _, cols = _packed(problems, n, seed=n)
+    ddf = dd.from_pandas(pd.DataFrame(cols).set_index("problem_id"), npartitions=partitions)
+    ddf = ddf.persist()
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        ddf = client.persist(ddf)
+        return _rate(lambda: rdask.solve_pnp(ddf, [CAMERA], threads=1).compute(), problems, repeats)
+
+
+def large_run(workdir, rows: int, n: int, threads: int | None = None) -> dict:
+    """``resect batch`` on a generated table of ``rows`` rows in a subprocess: time and memory peak."""
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    obs, cams, out = workdir / "observations.parquet", workdir / "cameras.parquet", workdir / "results.parquet"
+    problems = rows // n
+    t = time.perf_counter()
+    rows = write_observations(obs, problems, n, seed=7)
+    generate = time.perf_counter() - t
+    write_cameras(cams)
+    for p in (out, Path(str(out) + ".parts")):
+        if p.is_dir():
+            import shutil
+
+            shutil.rmtree(p)
+        elif p.exists():
+            p.unlink()
+    cmd = [sys.executable, "-m", "resect", "batch", str(obs), "--cameras", str(cams), "--out", str(out), "--quiet"]
+    if threads:
+        cmd += ["--threads", str(threads)]
+    t = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+    _, status, usage = os.wait4(proc.pid, 0)
+    seconds = time.perf_counter() - t
+    log = proc.stdout.read() if proc.stdout else ""
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"resect batch failed: {log}")
+    import pyarrow.parquet as pq
+
+    res = pq.read_table(out, columns=["error"]).column(0).to_pylist()
+    return {"rows": rows, "n": n, "problems": problems, "generate_seconds": generate, "seconds": seconds,
+            "problems_per_second": problems / seconds, "maxrss_mib": usage.ru_maxrss / 1024,
+            "failed": sum(1 for e in res if e), "input_mib": obs.stat().st_size / 2**20, "log": log.strip()}
+
+
+def run(out_dir="bench/results/batch", problems: int | None = None, repeats: int = 3, large_rows: int = 10_000_000,
+        large_n: int = 50, with_cluster: bool = True) -> dict:
+    """The whole benchmark; writes ``out_dir/results.json``."""
+    report: dict = {"machine": {"cpus": os.cpu_count()}, "throughput": {}, "cluster": {}}
+    for n in (10, 100):
+        count = problems or (4000 if n == 10 else 1000)
+        report["throughput"][f"n={n}"] = {"problems": count, **threads_throughput(n, count, repeats)}
+        report["throughput"][f"n={n} ransac 30% outliers"] = {
+            "problems": count // 4, **threads_throughput(n, count // 4, repeats, method="ransac")}
+        if with_cluster:
+            report["cluster"][f"n={n}"] = {"problems": count, "problems_per_second":
+                                           cluster_throughput(n, count, repeats)}
+    report["maxrss_mib_after_throughput"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    if large_rows:
+        report["large"] = large_run(Path(out_dir) / "work", large_rows, large_n)
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    (Path(out_dir) / "results.json").write_text(json.dumps(report, indent=2))
+    return report
+
+
+def table(report: dict) -> str:
+    """The figures as a text table."""
+    lines = ["case                         problems   1 thread/s  2 threads/s  speedup  cluster/s"]
+    for key, r in report["throughput"].items():
+        c = report["cluster"].get(key, {}).get("problems_per_second")
+        lines.append(f"{key:<28} {r['problems']:>8} {r['threads_1']:>12,.0f} {r['threads_2']:>12,.0f} "
+                     f"{r['speedup']:>8.2f} {'' if c is None else f'{c:>10,.0f}'}")
+    if "large" in report:
+        g = report["large"]
+        lines.append(f"\nresect batch on {g['rows']:,} rows (n = {g['n']}, {g['problems']:,} problems): "
+                     f"{g['seconds']:.1f} s, {g['problems_per_second']:,.0f} problems/s, "
+                     f"peak resident {g['maxrss_mib']:.0f} MiB, {g['failed']} failed")
+    return "\n".join(lines)
