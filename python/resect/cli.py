@@ -112,6 +112,16 @@ def _cmd_batch(args) -> int:
     return 0
 
 
+def _cmd_bench_batch(args) -> int:
+    from .bench import batch as bench_batch
+
+    report = bench_batch.run(out_dir=args.out, problems=args.problems, repeats=args.repeats,
+                             large_rows=args.rows, large_n=args.n, with_cluster=not args.no_cluster)
+    print(bench_batch.table(report))
+    print(f"wrote {args.out}/results.json")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).")
     parser.add_argument("--version", action="version", version=f"resect {__version__}")
@@ -146,6 +156,15 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument("--methods", default=None, help="comma-separated methods of ours (default: all)")
     paper.add_argument("--no-peers", action="store_true", help="leave OpenCV and PoseLib out")
     paper.set_defaults(func=_cmd_bench_paper)
+    bbatch = bench_sub.add_parser("batch", help="batch throughput (1 and 2 threads, LocalCluster) and a large run")
+    bbatch.add_argument("--problems", type=int, default=None, help="problems per throughput case "
+                        "(default 4000 for n = 10, 1000 for n = 100)")
+    bbatch.add_argument("--repeats", type=int, default=3, help="runs per case; the median is reported")
+    bbatch.add_argument("--rows", type=int, default=10_000_000, help="rows of the large run (0: none)")
+    bbatch.add_argument("--n", type=int, default=50, help="points per problem of the large run")
+    bbatch.add_argument("--no-cluster", action="store_true", help="leave the Dask LocalCluster out")
+    bbatch.add_argument("--out", default="bench/results/batch", help="output folder")
+    bbatch.set_defaults(func=_cmd_bench_batch)
     return parser
 
 

@@ -99,14 +99,23 @@ def _packed(problems: int, n: int, seed: int, outliers: float = 0.0):
     return obj, img, offsets, cam, cols
 
 
-def _rate(fn, problems: int, repeats: int) -> float:
-    """The median problems per second of ``repeats`` runs."""
-    times = []
+def _cpu_seconds() -> float:
+    u = resource.getrusage(resource.RUSAGE_SELF)
+    return u.ru_utime + u.ru_stime
+
+
+def _rate(fn, problems: int, repeats: int, warmup: bool = False) -> tuple[float, float]:
+    """The median problems per second of ``repeats`` runs, and the median CPU seconds of this process per
+    problem (which shows whether a slower wall time comes from extra work or from a busy machine)."""
+    if warmup:
+        fn()
+    times, cpu = [], []
     for _ in range(repeats):
-        t = time.perf_counter()
+        c, t = _cpu_seconds(), time.perf_counter()
         fn()
         times.append(time.perf_counter() - t)
-    return problems / float(np.median(times))
+        cpu.append(_cpu_seconds() - c)
+    return problems / float(np.median(times)), float(np.median(cpu)) / problems
 
 
 def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto") -> dict:
@@ -116,9 +125,12 @@ def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto"
     obj, img, off, cam, _ = _packed(problems, n, seed=n, outliers=0.3 if method == "ransac" else 0.0)
     out = {}
     for threads in (1, 2):
-        out[f"threads_{threads}"] = _rate(lambda: solve_pnp_batch(obj, img, off, cam, method=method,
-                                                                  threads=threads), problems, repeats)
+        rate, cpu = _rate(lambda: solve_pnp_batch(obj, img, off, cam, method=method, threads=threads), problems,
+                          repeats)
+        out[f"threads_{threads}"] = rate
+        out[f"cpu_us_per_problem_{threads}"] = 1e6 * cpu
     out["speedup"] = out["threads_2"] / out["threads_1"]
+    out["load_average"] = os.getloadavg()[0]
     return out
 
 
@@ -136,7 +148,8 @@ def cluster_throughput(n: int, problems: int, repeats: int, partitions: int = 8)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         ddf = client.persist(ddf)
-        return _rate(lambda: rdask.solve_pnp(ddf, [CAMERA], threads=1).compute(), problems, repeats)
+        return _rate(lambda: rdask.solve_pnp(ddf, [CAMERA], threads=1).compute(), problems, repeats,
+                     warmup=True)[0]
 
 
 def large_run(workdir, rows: int, n: int, threads: int | None = None) -> dict:
@@ -149,13 +162,6 @@ def large_run(workdir, rows: int, n: int, threads: int | None = None) -> dict:
     rows = write_observations(obs, problems, n, seed=7)
     generate = time.perf_counter() - t
     write_cameras(cams)
-    for p in (out, Path(str(out) + ".parts")):
-        if p.is_dir():
-            import shutil
-
-            shutil.rmtree(p)
-        elif p.exists():
-            p.unlink()
     cmd = [sys.executable, "-m", "resect", "batch", str(obs), "--cameras", str(cams), "--out", str(out), "--quiet"]
     if threads:
         cmd += ["--threads", str(threads)]
@@ -188,7 +194,10 @@ def run(out_dir="bench/results/batch", problems: int | None = None, repeats: int
                                            cluster_throughput(n, count, repeats)}
     report["maxrss_mib_after_throughput"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     if large_rows:
-        report["large"] = large_run(Path(out_dir) / "work", large_rows, large_n)
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="resect-batch-") as work:  # the generated table stays out of the tree
+            report["large"] = large_run(work, large_rows, large_n)
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     (Path(out_dir) / "results.json").write_text(json.dumps(report, indent=2))
     return report
@@ -196,11 +205,13 @@ def run(out_dir="bench/results/batch", problems: int | None = None, repeats: int
 
 def table(report: dict) -> str:
     """The figures as a text table."""
-    lines = ["case                         problems   1 thread/s  2 threads/s  speedup  cluster/s"]
+    lines = ["case                         problems   1 thread/s  2 threads/s  speedup  cpu us/problem (1, 2)  "
+             "cluster/s  load"]
     for key, r in report["throughput"].items():
         c = report["cluster"].get(key, {}).get("problems_per_second")
         lines.append(f"{key:<28} {r['problems']:>8} {r['threads_1']:>12,.0f} {r['threads_2']:>12,.0f} "
-                     f"{r['speedup']:>8.2f} {'' if c is None else f'{c:>10,.0f}'}")
+                     f"{r['speedup']:>8.2f}  {r['cpu_us_per_problem_1']:>9.0f} {r['cpu_us_per_problem_2']:>9.0f}    "
+                     f"{'' if c is None else f'{c:>10,.0f}'}  {r['load_average']:.1f}")
     if "large" in report:
         g = report["large"]
         lines.append(f"\nresect batch on {g['rows']:,} rows (n = {g['n']}, {g['problems']:,} problems): "
