@@ -258,3 +258,14 @@ def test_dask_local_cluster_matches_local_batch():
         got = got.sort_values("problem_id").reset_index(drop=True)
         _assert_frames_equal(got, want)
     assert want.error[0].startswith("InputError") and (want.error[1:] == "").all()
+
+
+def test_generated_problems_are_exact_without_noise():
+    cols = synthetic_problems(30, 10, seed=2, sigma_px=0.0)
+    obj = np.column_stack([cols["X"], cols["Y"], cols["Z"]])
+    img = np.column_stack([cols["u"], cols["v"]])
+    cam = rs.Camera.colmap(CAMERA["model"], CAMERA["params"], 640, 480)
+    res = rs.solve_pnp_batch(obj, img, np.arange(31) * 10, cam)
+    assert res.ok.all() and (res.rms < 1e-9).all()
+    for i in range(30):
+        assert (res.pose(i).transform(obj[10 * i:10 * i + 10])[:, 2] > 0).all()

@@ -323,7 +323,6 @@ class ResultParts:
 
     def done_ids(self) -> np.ndarray:
         """The problem ids already solved, from the parts (or the finished output)."""
-        pa = _arrow()
         sources = self.parts() or ([self.out] if self.out.exists() else [])
         ids = [_ids(b) for p in sources for b in iter_chunks(p, 1 << 20, columns=("problem_id",))]
         return np.unique(np.concatenate(ids)) if ids else np.zeros(0, dtype=np.int64)

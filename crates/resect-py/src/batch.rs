@@ -121,14 +121,20 @@ impl Problems {
         catch_unwind(AssertUnwindSafe(|| {
             solve_one(obj, px, camera, task, self.seeds[i])
         }))
-        .unwrap_or_else(|_| Err(format!("internal error: the solver panicked on problem {i}")))
+        .unwrap_or_else(|_| {
+            Err(format!(
+                "internal error: the solver panicked on problem {i}"
+            ))
+        })
     }
 }
 
 fn offsets_from(offsets: &[i64], rows: usize) -> PyResult<Vec<usize>> {
     let bad = |msg: String| Err(InputError::new_err(msg));
     if offsets.first() != Some(&0) {
-        return bad("offsets must start with 0 (problem i owns rows offsets[i]..offsets[i+1])".into());
+        return bad(
+            "offsets must start with 0 (problem i owns rows offsets[i]..offsets[i+1])".into(),
+        );
     }
     if offsets.windows(2).any(|w| w[1] < w[0]) {
         return bad("offsets must be non-decreasing".into());
@@ -267,14 +273,14 @@ pub fn solve_pnp_batch<'py>(
         )));
     }
     if threads == Some(0) {
-        return Err(InputError::new_err("threads must be >= 1 (or None for all cores)"));
+        return Err(InputError::new_err(
+            "threads must be >= 1 (or None for all cores)",
+        ));
     }
     let task = match (method, ransac) {
-        ("ransac", Some((threshold, confidence, max_iter, min_iter))) => {
-            Task::Ransac(crate::robust::options(
-                threshold, confidence, max_iter, min_iter, 0, None,
-            ))
-        }
+        ("ransac", Some((threshold, confidence, max_iter, min_iter))) => Task::Ransac(
+            crate::robust::options(threshold, confidence, max_iter, min_iter, 0, None),
+        ),
         ("ransac", None) => return Err(InputError::new_err("method ransac needs its options")),
         (name, _) => Task::Direct(
             Method::from_name(name).map_err(crate::convert::to_py_err)?,

@@ -129,6 +129,7 @@ def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto"
                           repeats)
         out[f"threads_{threads}"] = rate
         out[f"cpu_us_per_problem_{threads}"] = 1e6 * cpu
+        out[f"cores_used_{threads}"] = cpu * rate  # CPU seconds per wall second: < threads on a busy machine
     out["speedup"] = out["threads_2"] / out["threads_1"]
     out["load_average"] = os.getloadavg()[0]
     return out
@@ -206,11 +207,12 @@ def run(out_dir="bench/results/batch", problems: int | None = None, repeats: int
 def table(report: dict) -> str:
     """The figures as a text table."""
     lines = ["case                         problems   1 thread/s  2 threads/s  speedup  cpu us/problem (1, 2)  "
-             "cluster/s  load"]
+             "cores used (1, 2)  cluster/s  load"]
     for key, r in report["throughput"].items():
         c = report["cluster"].get(key, {}).get("problems_per_second")
         lines.append(f"{key:<28} {r['problems']:>8} {r['threads_1']:>12,.0f} {r['threads_2']:>12,.0f} "
                      f"{r['speedup']:>8.2f}  {r['cpu_us_per_problem_1']:>9.0f} {r['cpu_us_per_problem_2']:>9.0f}    "
+                     f"{r['cores_used_1']:>8.2f} {r['cores_used_2']:>6.2f}     "
                      f"{'' if c is None else f'{c:>10,.0f}'}  {r['load_average']:.1f}")
     if "large" in report:
         g = report["large"]
