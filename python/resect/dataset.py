@@ -138,7 +138,8 @@ def iter_chunks(path, chunk_rows: int, columns=OBSERVATION_COLUMNS, id_type=None
     pa = _arrow()
     columns = list(columns)
     if file_format(path) == "parquet":
-        f = pa.parquet.ParquetFile(path)
+        # no pre-buffering: it keeps every column chunk read so far, and memory would grow with the file
+        f = pa.parquet.ParquetFile(path, pre_buffer=False, buffer_size=1 << 22)
         _check_columns(f.schema_arrow.names, columns, path)
         yield from f.iter_batches(batch_size=chunk_rows, columns=columns)
         return

@@ -1,6 +1,6 @@
 """``resect bench batch``: throughput of :func:`resect.solve_pnp_batch` (problems per second) for n = 10 and 100 on
 1 and 2 threads and on a Dask LocalCluster, and ``resect batch`` on a large generated observation table with its
-memory peak (the ru_maxrss of the subprocess that runs it).
+memory peak (the VmHWM of the subprocess that runs it).
 
 The problems come from a vectorized generator (numpy, seeded): a pinhole camera (f = 800 px, 640 x 480), ``n``
 points at random pixels and depths 4..8 in front of a camera of random attitude and position, Gaussian pixel noise
@@ -70,8 +70,10 @@ def write_cameras(path) -> None:
     pa.parquet.write_table(pa.table({k: [v] for k, v in CAMERA.items()}), path)
 
 
-def write_observations(path, problems: int, n: int, seed: int = 0, block: int = 20_000, **kw) -> int:
-    """A Parquet observation table written ``block`` problems at a time (bounded memory); returns the rows."""
+def write_observations(path, problems: int, n: int, seed: int = 0, block: int = 20_000, interleaved: bool = False,
+                       **kw) -> int:
+    """A Parquet observation table written ``block`` problems at a time (bounded memory); returns the rows.
+    ``interleaved``: within each block, row k of every problem, then row k + 1, ... (problems not contiguous)."""
     import pyarrow as pa
     import pyarrow.parquet
 
@@ -80,6 +82,9 @@ def write_observations(path, problems: int, n: int, seed: int = 0, block: int = 
     for k, start in enumerate(range(0, problems, block)):
         cols = synthetic_problems(min(block, problems - start), n, seed=seed + k, first_id=start, **kw)
         table = pa.table(cols)
+        if interleaved:
+            count = table.num_rows // n
+            table = table.take(pa.array(np.arange(count * n).reshape(count, n).T.ravel()))
         writer = writer or pa.parquet.ParquetWriter(path, table.schema)
         writer.write_table(table)
         rows += table.num_rows
@@ -153,32 +158,45 @@ def cluster_throughput(n: int, problems: int, repeats: int, partitions: int = 8)
                      warmup=True)[0]
 
 
-def large_run(workdir, rows: int, n: int, threads: int | None = None) -> dict:
+def large_run(workdir, rows: int, n: int, threads: int | None = None, method: str = "auto",
+              interleaved: bool = False) -> dict:
     """``resect batch`` on a generated table of ``rows`` rows in a subprocess: time and memory peak."""
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     obs, cams, out = workdir / "observations.parquet", workdir / "cameras.parquet", workdir / "results.parquet"
     problems = rows // n
     t = time.perf_counter()
-    rows = write_observations(obs, problems, n, seed=7)
+    rows = write_observations(obs, problems, n, seed=7, interleaved=interleaved,
+                              outliers=0.2 if method == "ransac" else 0.0)
     generate = time.perf_counter() - t
     write_cameras(cams)
-    cmd = [sys.executable, "-m", "resect", "batch", str(obs), "--cameras", str(cams), "--out", str(out), "--quiet"]
+    args = [str(obs), "--cameras", str(cams), "--out", str(out), "--quiet", "--method", method]
     if threads:
-        cmd += ["--threads", str(threads)]
+        args += ["--threads", str(threads)]
     t = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
-    _, status, usage = os.wait4(proc.pid, 0)
+    proc = subprocess.run([sys.executable, "-c", _PEAK_REPORTING_BATCH, *args], capture_output=True, text=True)
     seconds = time.perf_counter() - t
-    log = proc.stdout.read() if proc.stdout else ""
-    if os.waitstatus_to_exitcode(status) != 0:
-        raise RuntimeError(f"resect batch failed: {log}")
+    if proc.returncode != 0:
+        raise RuntimeError(f"resect batch failed: {proc.stdout}{proc.stderr}")
+    log, _, peak_kib = proc.stdout.strip().rpartition("\n")
     import pyarrow.parquet as pq
 
     res = pq.read_table(out, columns=["error"]).column(0).to_pylist()
-    return {"rows": rows, "n": n, "problems": problems, "generate_seconds": generate, "seconds": seconds,
-            "problems_per_second": problems / seconds, "maxrss_mib": usage.ru_maxrss / 1024,
-            "failed": sum(1 for e in res if e), "input_mib": obs.stat().st_size / 2**20, "log": log.strip()}
+    return {"rows": rows, "n": n, "problems": problems, "method": method, "interleaved": interleaved,
+            "generate_seconds": generate, "seconds": seconds, "problems_per_second": problems / seconds,
+            "peak_resident_mib": int(peak_kib) / 1024, "failed": sum(1 for e in res if e),
+            "input_mib": obs.stat().st_size / 2**20, "log": log.strip()}
+
+
+# ``resect batch`` that prints its own peak resident set (VmHWM, KiB) last: the rusage of a child would also count
+# the pages of this process at fork time.
+_PEAK_REPORTING_BATCH = """
+import sys
+from resect.cli import main
+rc = main(["batch", *sys.argv[1:]])
+print(next(l.split()[1] for l in open("/proc/self/status") if l.startswith("VmHWM")))
+sys.exit(rc)
+"""
 
 
 def run(out_dir="bench/results/batch", problems: int | None = None, repeats: int = 3, large_rows: int = 10_000_000,
@@ -197,8 +215,9 @@ def run(out_dir="bench/results/batch", problems: int | None = None, repeats: int
     if large_rows:
         import tempfile
 
-        with tempfile.TemporaryDirectory(prefix="resect-batch-") as work:  # the generated table stays out of the tree
-            report["large"] = large_run(work, large_rows, large_n)
+        for key, method, interleaved in (("large", "auto", False), ("large_interleaved_ransac", "ransac", True)):
+            with tempfile.TemporaryDirectory(prefix="resect-batch-") as work:  # the table stays out of the tree
+                report[key] = large_run(work, large_rows, large_n, method=method, interleaved=interleaved)
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     (Path(out_dir) / "results.json").write_text(json.dumps(report, indent=2))
     return report
@@ -214,9 +233,11 @@ def table(report: dict) -> str:
                      f"{r['speedup']:>8.2f}  {r['cpu_us_per_problem_1']:>9.0f} {r['cpu_us_per_problem_2']:>9.0f}    "
                      f"{r['cores_used_1']:>8.2f} {r['cores_used_2']:>6.2f}     "
                      f"{'' if c is None else f'{c:>10,.0f}'}  {r['load_average']:.1f}")
-    if "large" in report:
-        g = report["large"]
-        lines.append(f"\nresect batch on {g['rows']:,} rows (n = {g['n']}, {g['problems']:,} problems): "
-                     f"{g['seconds']:.1f} s, {g['problems_per_second']:,.0f} problems/s, "
-                     f"peak resident {g['maxrss_mib']:.0f} MiB, {g['failed']} failed")
+    for key in ("large", "large_interleaved_ransac"):
+        if key in report:
+            g = report[key]
+            lines.append(f"\nresect batch --method {g['method']} on {g['rows']:,} rows "
+                         f"({'interleaved' if g['interleaved'] else 'contiguous'}, n = {g['n']}, "
+                         f"{g['problems']:,} problems): {g['seconds']:.1f} s, {g['problems_per_second']:,.0f} "
+                         f"problems/s, peak resident {g['peak_resident_mib']:.0f} MiB, {g['failed']} failed")
     return "\n".join(lines)
