@@ -235,13 +235,15 @@ def _spilled_problems(path, chunk_rows: int, layout: Layout, workdir: Path, id_t
     try:
         for batch in iter_chunks(path, chunk_rows, id_type=id_type):
             ids = _ids(batch.select(["problem_id"]))
-            keep = ~np.isin(ids, done) if len(done) else np.ones(len(ids), dtype=bool)
-            which = _bucket_of(ids, buckets)
-            for b in np.unique(which[keep]):
-                part = batch.filter(pa.array(keep & (which == b)))
+            rows = np.flatnonzero(~np.isin(ids, done)) if len(done) else np.arange(len(ids))
+            which = _bucket_of(ids[rows], buckets)
+            order = np.argsort(which, kind="stable")  # rows grouped by bucket, in file order within one
+            grouped = batch.take(pa.array(rows[order]))
+            bounds = np.searchsorted(which[order], np.arange(buckets + 1))
+            for b in np.flatnonzero(np.diff(bounds)):
                 if b not in writers:
                     writers[b] = pa.ipc.new_file(str(spill / f"bucket-{b:04d}.arrow"), batch.schema)
-                writers[b].write_batch(part)
+                writers[b].write_batch(grouped.slice(bounds[b], bounds[b + 1] - bounds[b]))
         for w in writers.values():
             w.close()
         for b in sorted(writers):
