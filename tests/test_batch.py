@@ -269,3 +269,19 @@ def test_generated_problems_are_exact_without_noise():
     assert res.ok.all() and (res.rms < 1e-9).all()
     for i in range(30):
         assert (res.pose(i).transform(obj[10 * i:10 * i + 10])[:, 2] > 0).all()
+
+
+def test_batch_text_camera_ids(tmp_path):
+    cols = synthetic_problems(10, 8, seed=1)
+    cols["camera_id"] = np.where(cols["problem_id"] % 2 == 0, "left", "nope").astype(object)
+    pa.csv.write_csv(pa.table(cols), tmp_path / "obs.csv")
+    pq.write_table(pa.table(cols), tmp_path / "obs.parquet")
+    (tmp_path / "cams.csv").write_text("camera_id,model,width,height,params\nleft,PINHOLE,640,480,800 800 320 240\n")
+    for obs in ("obs.csv", "obs.parquet"):
+        out = tmp_path / f"{obs}.out.parquet"
+        s = dataset.run_batch(tmp_path / obs, tmp_path / "cams.csv", out, progress=False)
+        assert s.solved_now == 5 and s.failed_now == 5
+        got = _read(out)
+        assert (got.error[1::2] == [f"InputError: camera_id 'nope' of problem {p} is not in the camera table"
+                                    for p in range(1, 10, 2)]).all()
+        assert (got.error[::2] == "").all() and (got.rms[::2] < 5).all()
