@@ -22,7 +22,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// How every problem of a batch is solved.
 enum Task {
     /// `pnp::solve_pnp` with one method and its options.
-    Direct(Method, SolveOptions),
+    Direct(Method, Box<SolveOptions>),
     /// `robust::ransac_pnp`; the seed of each problem replaces `options.seed`.
     Ransac(RansacOptions),
 }
@@ -284,7 +284,7 @@ pub fn solve_pnp_batch<'py>(
         ("ransac", None) => return Err(InputError::new_err("method ransac needs its options")),
         (name, _) => Task::Direct(
             Method::from_name(name).map_err(crate::convert::to_py_err)?,
-            SolveOptions {
+            Box::new(SolveOptions {
                 refine,
                 lm: LmOptions {
                     max_iterations,
@@ -294,7 +294,7 @@ pub fn solve_pnp_batch<'py>(
                 ambiguity_significance,
                 wang_zhao: wang_zhao.map(wang_zhao_options).unwrap_or_default(),
                 ..SolveOptions::default()
-            },
+            }),
         ),
     };
     let cams: Vec<Camera> = cameras.iter().map(|c| c.inner).collect();
