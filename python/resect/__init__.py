@@ -6,6 +6,7 @@ origin at the centre of the top-left pixel. See ``docs/conventions.md``.
 
 from ._resect import DegenerateError, InputError, NoSolutionError, PosePrior, ResectError, __version__
 from . import crane, io, metrics, sim
+from .batch import BatchResult, pack_problems, solve_pnp_batch
 from .camera import Camera
 from .intersect import IntersectedPoint, intersect
 from .gpnp import GPNP_METHODS, NP3P_CASES, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
@@ -21,5 +22,6 @@ __all__ = [
     "PNP_METHODS", "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "NP3P_CASES", "RayMap",
     "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp",
+    "solve_pnp_batch", "pack_problems", "BatchResult",
     "intersect", "IntersectedPoint", "ResectError", "InputError", "DegenerateError", "NoSolutionError", "crane", "io", "metrics", "sim", "__version__",
 ]

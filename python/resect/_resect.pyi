@@ -126,6 +126,11 @@ def matching_curve(origin: _F64, direction: _F64, device_b: RayMap, r_b: _F64, t
 def ransac_pnp(object_points: _F64, image_points: _F64, camera: Camera, threshold_px: float, confidence: float,
                max_iterations: int, min_iterations: int, seed: int, scores: list[float] | None = None,
                sigma_px: float | None = None) -> dict[str, Any]: ...
+def solve_pnp_batch(object_points: _F64, image_points: _F64, offsets: npt.NDArray[np.int64],
+                    camera_index: npt.NDArray[np.int64], cameras: list[Camera], seeds: npt.NDArray[np.uint64],
+                    method: str, threads: int | None, refine: bool, max_iterations: int, noise_sigma_px: float | None,
+                    ambiguity_significance: float, wang_zhao: tuple[Any, ...] | None = None,
+                    ransac: tuple[float, float, int, int] | None = None) -> dict[str, Any]: ...
 def ransac_gpnp(object_points: _F64, origins: _F64, directions: _F64, threshold_rad: float, confidence: float,
                 max_iterations: int, min_iterations: int, seed: int, scores: list[float] | None = None,
                 sigma_rad: float | None = None) -> dict[str, Any]: ...

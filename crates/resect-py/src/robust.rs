@@ -37,7 +37,7 @@ fn solution_dict<'py>(
     Ok(d)
 }
 
-fn options(
+pub(crate) fn options(
     threshold: f64,
     confidence: f64,
     max_iterations: usize,
