@@ -224,9 +224,6 @@ def build_parser() -> argparse.ArgumentParser:
     prior.add_argument("--seed", type=int, default=0, help="seed of the scenes and the priors' noise")
     prior.add_argument("--out", default=None, help="output folder (default bench/results/prior)")
     prior.set_defaults(func=_cmd_bench_prior)
-    return 0
-
-
     bbatch = bench_sub.add_parser("batch", help="batch throughput (1 and 2 threads, LocalCluster) and a large run")
     bbatch.add_argument("--problems", type=int, default=None, help="problems per throughput case "
                         "(default 4000 for n = 10, 1000 for n = 100)")
