@@ -15,7 +15,7 @@ $(STAMP): requirements-dev.txt
 
 # Build the extension in release mode and install the package into .venv.
 develop: $(STAMP)
-	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin develop --release --quiet
+	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin develop --release --quiet --features test-panic
 
 demo: develop
 	$(VENV)/bin/resect demo

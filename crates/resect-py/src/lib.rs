@@ -35,5 +35,7 @@ fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
     rotation::register(m)?;
     sim::register(m)?;
     solve::register(m)?;
+    #[cfg(feature = "test-panic")]
+    m.add_function(pyo3::wrap_pyfunction!(errors::_panic_for_tests, m)?)?;
     Ok(())
 }
