@@ -164,7 +164,10 @@ def solve_pnp_batch(object_points, image_points, offsets, cameras: Camera | Sequ
 def pack_problems(problems) -> dict:
     """Problems given as ``(object_points, image_points, camera)`` triples as the keyword arguments of
     :func:`solve_pnp_batch` (``solve_pnp_batch(**pack_problems(problems))``)."""
-    objs, imgs, sizes, cams, index, seen = [], [], [0], [], [], {}
+    objs: list[np.ndarray] = []
+    imgs: list[np.ndarray] = []
+    sizes, cams, index = [0], [], []
+    seen: dict[int, int] = {}
     for obj, img, cam in problems:
         obj = _float_rows(np.reshape(obj, (-1, 3)), "object_points", 3)
         img = _float_rows(np.reshape(img, (-1, 2)), "image_points", 2)
