@@ -8,6 +8,7 @@
 
 pub mod ansar;
 pub mod auto;
+pub mod auto_fast;
 pub mod dlt;
 pub mod epnp;
 pub mod geometry;
@@ -299,17 +300,81 @@ pub fn solve_pnp_all(
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
     })?;
     let normalized = sim.apply_all(object_points);
-    let (raw, stats) = method.solve_reporting(&normalized, &bearings, options);
-    let candidates: Vec<Pose> = raw.iter().map(|p| sim.pose_to_original(p)).collect();
-    let mut results: Vec<LmResult> = candidates
-        .iter()
-        .map(|start| match (options.refine, camera) {
-            (true, Some((model, pixels))) => {
-                refine_reprojection(start, object_points, pixels, model, &options.lm)
+    let refine_start = |start: &Pose| match (options.refine, camera) {
+        (true, Some((model, pixels))) => {
+            refine_reprojection(start, object_points, pixels, model, &options.lm)
+        }
+        (true, None) => refine_bearings(start, object_points, &bearings, &options.lm),
+        (false, _) => evaluate(start, object_points, &bearings, camera),
+    };
+    let report = |candidates: Vec<Pose>, stats: Stats| {
+        let results: Vec<LmResult> = candidates.iter().map(refine_start).collect();
+        rank_minima(results, candidates, stats, method, options, object_points, &bearings, camera)
+    };
+    if method == Method::Auto && options.refine && !is_coplanar(&normalized) {
+        let keep = if normalized.len() <= auto_fast::ALL_TRIPLES_UP_TO {
+            auto_fast::REFINED_SMALL
+        } else {
+            auto_fast::REFINED_LARGE
+        };
+        let starts = auto_fast::fast_starts(&normalized, &bearings, keep);
+        let count = starts.len();
+        let candidates: Vec<Pose> = starts.iter().map(|p| sim.pose_to_original(p)).collect();
+        let stats = vec![
+            ("starts", Stat::Count(count)),
+            ("path", Stat::Text("fast".into())),
+        ];
+        if let Ok(found) = report(candidates, stats) {
+            if is_easy(&found[0], object_points, options, camera.is_some()) {
+                return Ok(found);
             }
-            (true, None) => refine_bearings(start, object_points, &bearings, &options.lm),
-            (false, _) => evaluate(start, object_points, &bearings, camera),
-        })
+        }
+    }
+    let (raw, mut stats) = method.solve_reporting(&normalized, &bearings, options);
+    if method == Method::Auto {
+        stats.push(("path", Stat::Text("full".into())));
+    }
+    report(raw.iter().map(|p| sim.pose_to_original(p)).collect(), stats)
+}
+
+/// Whether the fast answer of `auto` can stand: unambiguous, every point in front, and a cost the noise explains
+/// at [`auto_fast::FIT_SIGNIFICANCE`].
+fn is_easy(
+    best: &Solution,
+    object_points: &[Vector3<f64>],
+    options: &SolveOptions,
+    pixels: bool,
+) -> bool {
+    let sigma = options
+        .noise_sigma
+        .unwrap_or(if pixels { 1.0 } else { 1e-3 });
+    !best.ambiguous
+        && object_points
+            .iter()
+            .all(|x| best.pose.transform(x).z > 0.0)
+        && is_explained_by_noise(
+            best.cost,
+            object_points.len(),
+            sigma,
+            auto_fast::FIT_SIGNIFICANCE,
+        )
+}
+
+/// The refined starts as the method's distinct minima: poses that put every point in front of the camera first,
+/// then by cost; near-duplicates merged; each flagged `ambiguous` when another minimum in front passes the noise
+/// test or the attitude of the best is not pinned down (see [`SolveOptions`]).
+fn rank_minima(
+    results: Vec<LmResult>,
+    candidates: Vec<Pose>,
+    stats: Stats,
+    method: Method,
+    options: &SolveOptions,
+    object_points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+    camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
+) -> Result<Vec<Solution>> {
+    let mut results: Vec<LmResult> = results
+        .into_iter()
         .filter(|r| is_finite_pose(&r.pose) && r.cost.is_finite())
         .collect();
     // Poses that put every point in front of the camera first, then by cost.
@@ -340,7 +405,7 @@ pub fn solve_pnp_all(
         .unwrap_or(if camera.is_some() { 1.0 } else { 1e-3 });
     let observations = match camera {
         Some((model, pixels)) => Observations::Pixels(pixels, model),
-        None => Observations::Bearings(&bearings),
+        None => Observations::Bearings(bearings),
     };
     let another_minimum = distinct.iter().skip(1).any(|r| {
         in_front(r)

@@ -539,7 +539,7 @@ pub fn p3p_many(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose>
 
 /// A triple of large area: the point farthest from the centroid, the point farthest from it, and the point
 /// farthest from the line through both.
-fn widest_triple(points: &[Vector3<f64>]) -> [usize; 3] {
+pub(crate) fn widest_triple(points: &[Vector3<f64>]) -> [usize; 3] {
     let centroid = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
     let farthest = |score: &dyn Fn(&Vector3<f64>) -> f64, skip: &[usize]| {
         (0..points.len())

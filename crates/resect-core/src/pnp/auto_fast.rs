@@ -1,0 +1,99 @@
+//! The fast path of `auto`: a few Lambda Twist P3P starts (Persson & Nordberg, ECCV 2018) ranked on the data,
+//! the best of them refined by Levenberg-Marquardt, and a cheap test of whether the answer can be trusted.
+//!
+//! Starts: every triple of up to [`ALL_TRIPLES_UP_TO`] points, else the widest triple and a few seeded random
+//! ones. Each P3P pose is scored by the angular cost ([`bearing_cost`]) on at most [`SCORE_POINTS`] evenly spread
+//! points, and the best [`REFINED_SMALL`] (small n) or [`REFINED_LARGE`] distinct starts are refined.
+//!
+//! The answer is kept only when the problem is easy: non-coplanar points, every point in front of the camera, a
+//! cost the noise explains (the chi-square test of [`super::is_explained_by_noise`] at [`FIT_SIGNIFICANCE`]) and
+//! no ambiguity (no other refined minimum the noise explains, an attitude the noise pins down). Otherwise `auto`
+//! runs its full multi-start ([`super::auto::auto_starts`]), so the hard problems get the same answer as before.
+
+use super::geometry::bearing_cost;
+use super::p3p::{p3p, widest_triple};
+use crate::pose::{rotation_angle, Pose};
+use crate::rng::Rng;
+use nalgebra::Vector3;
+
+/// Up to this many points the fast path solves P3P on every triple (C(5, 3) = 10).
+pub const ALL_TRIPLES_UP_TO: usize = 5;
+/// Random triples beside the widest one above [`ALL_TRIPLES_UP_TO`] points.
+const RANDOM_TRIPLES: usize = 3;
+/// The most points a start is scored on.
+const SCORE_POINTS: usize = 24;
+/// Distinct starts refined for up to [`ALL_TRIPLES_UP_TO`] points.
+pub const REFINED_SMALL: usize = 4;
+/// Distinct starts refined for more points.
+pub const REFINED_LARGE: usize = 2;
+/// Starts closer than this (radians) in attitude count as one.
+const DISTINCT_ANGLE: f64 = 0.02;
+/// Significance of the fit test of the fast answer: a cost the noise explains at this level is accepted.
+pub const FIT_SIGNIFICANCE: f64 = 1e-3;
+
+/// The starts of the fast path (poses of the normalized scene), best score first, at most `keep` of them, each
+/// at least [`DISTINCT_ANGLE`] from the ones before it in attitude.
+pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usize) -> Vec<Pose> {
+    let n = points.len();
+    if n < 3 || bearings.len() != n {
+        return Vec::new();
+    }
+    let mut triples: Vec<[usize; 3]> = Vec::with_capacity(10);
+    if n <= ALL_TRIPLES_UP_TO {
+        for i in 0..n {
+            for j in i + 1..n {
+                for k in j + 1..n {
+                    triples.push([i, j, k]);
+                }
+            }
+        }
+    } else {
+        triples.push(widest_triple(points));
+        let mut rng = Rng::new(0x5eed_f00d ^ n as u64);
+        for _ in 0..RANDOM_TRIPLES {
+            let i = rng.below(n);
+            let j = (i + 1 + rng.below(n - 1)) % n;
+            let mut k = rng.below(n);
+            while k == i || k == j {
+                k = (k + 1) % n;
+            }
+            triples.push([i, j, k]);
+        }
+    }
+    let (sub_points, sub_bearings) = score_subset(points, bearings);
+    let mut scored: Vec<(f64, Pose)> = Vec::with_capacity(4 * triples.len());
+    for t in triples {
+        let p = [points[t[0]], points[t[1]], points[t[2]]];
+        let b = [bearings[t[0]], bearings[t[1]], bearings[t[2]]];
+        for pose in p3p(&p, &b).iter() {
+            let score = bearing_cost(pose, &sub_points, &sub_bearings);
+            if score.is_finite() {
+                scored.push((score, *pose));
+            }
+        }
+    }
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<Pose> = Vec::with_capacity(keep);
+    for (_, pose) in scored {
+        if out.len() >= keep {
+            break;
+        }
+        if !out
+            .iter()
+            .any(|q| rotation_angle(&q.rotation, &pose.rotation) < DISTINCT_ANGLE)
+        {
+            out.push(pose);
+        }
+    }
+    out
+}
+
+/// At most [`SCORE_POINTS`] points and their bearings, evenly strided over the input.
+fn score_subset(
+    points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    let n = points.len();
+    let m = n.min(SCORE_POINTS);
+    (0..m).map(|k| (points[k * n / m], bearings[k * n / m])).unzip()
+}
