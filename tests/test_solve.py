@@ -202,7 +202,10 @@ def test_wang_zhao_reports_its_path_and_takes_typed_options():
         rs.solve_pnp(s.object_points, s.image_points, s.camera, method="wang-zhao",
                      wang_zhao=rs.WangZhaoOptions(max_iterations=0))
     auto = rs.solve_pnp(s.object_points, s.image_points, s.camera)
-    assert auto.stats["starts"] >= 3
+    assert auto.stats["path"] == "fast" and auto.stats["starts"] >= 1
+    flat = rs.sim.wang_zhao_scene(n=6, noise_px=1.0, coplanar=True, seed=23)
+    full = rs.solve_pnp(flat.object_points, flat.image_points, flat.camera)
+    assert full.stats["path"] == "full" and full.stats["starts"] >= 3
 
 
 def test_ambiguity_on_a_coplanar_four_point_scene_lists_the_alternatives():

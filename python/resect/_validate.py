@@ -35,6 +35,16 @@ def as_array(value, name: str, *, columns: int | None = None, shape: tuple[int, 
     return array
 
 
+def as_points(value, name: str, columns: int) -> np.ndarray:
+    """An (N, columns) array for the core: a C-contiguous float64 array of that shape passes through untouched (the
+    core checks its values and names the argument and index of a NaN or inf); anything else goes through
+    :func:`as_array`."""
+    if (type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 2 and value.shape[1] == columns
+            and value.flags.c_contiguous):
+        return value
+    return as_array(value, name, columns=columns)
+
+
 def as_finite_float(value, name: str) -> float:
     """A finite scalar."""
     try:

@@ -52,6 +52,18 @@ class Pose:
         self.stats = stats
         self.covariance = covariance
 
+    @classmethod
+    def _from_core(cls, R: np.ndarray, t: np.ndarray, *, cost=None, rms=None, residuals=None, iterations: int = 0,
+                   converged: bool = True, ambiguous: bool = False, method=None, inliers=None, stats=None,
+                   covariance=None) -> "Pose":
+        """A pose from arrays the core made (a float64 rotation and translation, already checked there): no copy
+        and no validation, the fast path of the solvers."""
+        pose = object.__new__(cls)
+        pose.R, pose.t, pose.cost, pose.rms, pose.residuals = R, t, cost, rms, residuals
+        pose.iterations, pose.converged, pose.ambiguous, pose.method = iterations, converged, ambiguous, method
+        pose.inliers, pose.stats, pose.covariance = inliers, stats, covariance
+        return pose
+
     # --- constructors -------------------------------------------------------------------------------------------
     @classmethod
     def from_center(cls, R, center) -> "Pose":

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _resect
-from ._validate import as_array, as_finite_float
+from ._validate import as_array, as_finite_float, as_points
 from .camera import Camera
 from .pose import Pose
 
@@ -76,11 +76,17 @@ def _pose_from_dict(d: dict) -> Pose:
                 converged=d["converged"], ambiguous=d["ambiguous"], method=d["method"], stats=d.get("stats") or None)
 
 
+def _pose_from_core(found: tuple) -> Pose:
+    R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats = found
+    return Pose._from_core(R, t, cost=cost, rms=rms, residuals=residuals, iterations=iterations, converged=converged,
+                           ambiguous=ambiguous, method=method, stats=stats or None)
+
+
 def _inputs(object_points, image_points, camera):
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
-    obj = as_array(object_points, "object_points", columns=3)
-    img = as_array(image_points, "image_points", columns=2)
+    obj = as_points(object_points, "object_points", 3)
+    img = as_points(image_points, "image_points", 2)
     if len(obj) != len(img):
         raise _resect.InputError(f"object_points has {len(obj)} rows but image_points has {len(img)}; "
                                  "give one image point per object point")
@@ -94,24 +100,37 @@ def _method(method: str) -> str:
     return name
 
 
+def _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px, ambiguity_significance,
+           wang_zhao, first_only: bool) -> list[Pose]:
+    obj, img = _inputs(object_points, image_points, camera)
+    max_iterations = int(max_iterations)
+    if max_iterations < 1:
+        raise _resect.InputError(f"max_iterations must be >= 1, got {max_iterations}")
+    sigma = None if sigma_px is None else as_finite_float(sigma_px, "sigma_px")
+    if sigma is not None and sigma <= 0:
+        raise _resect.InputError(f"sigma_px must be > 0, got {sigma}")
+    alpha = ambiguity_significance
+    if alpha.__class__ is not float or not 0 < alpha < 1:
+        alpha = as_finite_float(ambiguity_significance, "ambiguity_significance")
+        if not 0 < alpha < 1:
+            raise _resect.InputError(f"ambiguity_significance must be in (0, 1), got {alpha}")
+    wz = None if wang_zhao is None else wang_zhao._as_tuple()
+    name = method if method in _METHOD_SET else _method(method)
+    found = _resect.solve_pnp(obj, img, camera._core, name, bool(refine), max_iterations, sigma, alpha, wz,
+                              first_only)
+    return [_pose_from_core(f) for f in found]
+
+
+_METHOD_SET = frozenset(PNP_METHODS)
+
+
 def solve_pnp_all(object_points, image_points, camera: Camera, method: str = "auto", *, refine: bool = True,
                   max_iterations: int = 100, sigma_px: float | None = None,
                   ambiguity_significance: float = 0.05, wang_zhao: WangZhaoOptions | None = None) -> list[Pose]:
     """Every distinct pose the method finds (each refined by Levenberg-Marquardt on the reprojection error when
     ``refine``), poses with every point in front of the camera first, then by cost."""
-    obj, img = _inputs(object_points, image_points, camera)
-    if int(max_iterations) < 1:
-        raise _resect.InputError(f"max_iterations must be >= 1, got {max_iterations}")
-    sigma = None if sigma_px is None else as_finite_float(sigma_px, "sigma_px")
-    if sigma is not None and sigma <= 0:
-        raise _resect.InputError(f"sigma_px must be > 0, got {sigma}")
-    alpha = as_finite_float(ambiguity_significance, "ambiguity_significance")
-    if not 0 < alpha < 1:
-        raise _resect.InputError(f"ambiguity_significance must be in (0, 1), got {alpha}")
-    wz = None if wang_zhao is None else wang_zhao._as_tuple()
-    found = _resect.solve_pnp(obj, img, camera._core, _method(method), bool(refine), int(max_iterations), sigma,
-                              alpha, wz)
-    return [_pose_from_dict(d) for d in found]
+    return _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
+                  ambiguity_significance, wang_zhao, False)
 
 
 def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto", *, refine: bool = True,
@@ -119,7 +138,10 @@ def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto",
               wang_zhao: WangZhaoOptions | None = None) -> Pose:
     """The pose world -> camera from object points (N, 3) and their pixels (N, 2).
 
-    ``method``: one of :data:`PNP_METHODS`. ``refine``: polish with Levenberg-Marquardt on the reprojection error
+    ``method``: one of :data:`PNP_METHODS`. ``auto`` first tries a fast path (P3P starts on a few triples, the
+    best refined) and keeps it when the answer is unambiguous and its residuals fit the noise; otherwise, and for
+    coplanar points, it refines the starts of every applicable solver and ranks the minima (``pose.stats["path"]``
+    says which ran). ``refine``: polish with Levenberg-Marquardt on the reprojection error
     through the full camera model. ``sigma_px`` (default 1 px) and ``ambiguity_significance`` set the test behind
     ``pose.ambiguous``: another local minimum whose residuals pass the chi-square test
     ``sum r^2 / sigma^2 <= chi2_{1 - significance}(2n - 6)`` makes the pose ambiguous (``solve_pnp_all`` lists
@@ -127,8 +149,8 @@ def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto",
     covariance) is ambiguous too. ``wang_zhao``: the knobs of that method (also used by ``auto``). Raises InputError (shapes, NaN, counts), DegenerateError (collinear points, a method given
     the wrong kind of scene) or NoSolutionError.
     """
-    return solve_pnp_all(object_points, image_points, camera, method, refine=refine, max_iterations=max_iterations,
-                         sigma_px=sigma_px, ambiguity_significance=ambiguity_significance, wang_zhao=wang_zhao)[0]
+    return _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
+                  ambiguity_significance, wang_zhao, True)[0]
 
 
 def refine_pose(pose: Pose, object_points, image_points, camera: Camera, *, max_iterations: int = 100) -> Pose:

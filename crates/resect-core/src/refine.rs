@@ -27,7 +27,7 @@
 use crate::camera::CameraModel;
 use crate::pnp::geometry::{tangent_basis, Similarity};
 use crate::pose::{matrix_from_rvec, Pose};
-use nalgebra::{Matrix2x3, Matrix2x6, Matrix3x6, Matrix6, Vector2, Vector3, Vector6};
+use nalgebra::{Matrix2x3, Matrix2x6, Matrix6, Vector2, Vector3, Vector6};
 
 /// Residual (pixels, on the first coordinate) of a point that the camera cannot image.
 pub const BEHIND_CAMERA_RESIDUAL_PX: f64 = 1e6;
@@ -115,13 +115,18 @@ pub struct LmResult {
     pub termination: Termination,
 }
 
-/// `dp/d(w, t)` for `p = R X + t` under `R <- exp([w]x) R`, `t <- t + dt`: `[-[R X]x | I]`.
-fn point_jacobian(rx: &Vector3<f64>) -> Matrix3x6<f64> {
-    let mut j = Matrix3x6::zeros();
-    j.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(-rx.cross_matrix()));
-    j.fixed_view_mut::<3, 3>(0, 3)
-        .copy_from(&nalgebra::Matrix3::identity());
+/// `d r/d p * dp/d(w, t)` without the 3 x 6 product: a row `a` of `d r/d p` gives the row `[rx x a, a]`
+/// (`a^T (-[rx]x) = (rx x a)^T`).
+fn chain_point_jacobian(dr_dp: &Matrix2x3<f64>, rx: &Vector3<f64>) -> Matrix2x6<f64> {
+    let mut j = Matrix2x6::zeros();
+    for k in 0..2 {
+        let a = Vector3::new(dr_dp[(k, 0)], dr_dp[(k, 1)], dr_dp[(k, 2)]);
+        let w = rx.cross(&a);
+        for c in 0..3 {
+            j[(k, c)] = w[c];
+            j[(k, c + 3)] = a[c];
+        }
+    }
     j
 }
 
@@ -137,9 +142,22 @@ pub fn reprojection_residual(
     let p = rx + pose.translation;
     match camera.project_with_jacobian(&p) {
         Some((px, jp)) if px.iter().chain(jp.iter()).all(|v| v.is_finite()) => {
-            (px - pixel, Some(jp * point_jacobian(&rx)))
+            (px - pixel, Some(chain_point_jacobian(&jp, &rx)))
         }
         _ => (Vector2::new(BEHIND_CAMERA_RESIDUAL_PX, 0.0), None),
+    }
+}
+
+/// The pixel residual of one point alone (what [`reprojection_residual`] gives, without the Jacobian).
+pub fn reprojection_error(
+    pose: &Pose,
+    point: &Vector3<f64>,
+    pixel: &Vector2<f64>,
+    camera: &dyn CameraModel,
+) -> Vector2<f64> {
+    match camera.project(&pose.transform(point)) {
+        Some(px) if px.iter().all(|v| v.is_finite()) => px - pixel,
+        _ => Vector2::new(BEHIND_CAMERA_RESIDUAL_PX, 0.0),
     }
 }
 
@@ -167,7 +185,7 @@ pub fn bearing_residual(
     let d1 = u1 / q - b * (a1 * iq2);
     let d2 = u2 / q - b * (a2 * iq2);
     let dr_dp = Matrix2x3::from_rows(&[d1.transpose(), d2.transpose()]);
-    (r, Some(dr_dp * point_jacobian(&rx)))
+    (r, Some(chain_point_jacobian(&dr_dp, &rx)))
 }
 
 /// Refine a pose on the pixel reprojection error through `camera` (`pixels[i]` observes `object_points[i]`).
@@ -181,9 +199,13 @@ pub fn refine_reprojection(
     if pixels.len() != object_points.len() {
         return invalid(pose, object_points.len());
     }
-    run(pose, object_points, options, |pose, xs, i| {
-        reprojection_residual(pose, &xs[i], &pixels[i], camera)
-    })
+    run(
+        pose,
+        object_points,
+        options,
+        |pose, xs, i| reprojection_residual(pose, &xs[i], &pixels[i], camera),
+        |pose, xs, i| reprojection_error(pose, &xs[i], &pixels[i], camera),
+    )
 }
 
 /// Refine a pose on the tangent-plane error of unit bearings (`bearings[i]` observes `object_points[i]`).
@@ -196,9 +218,13 @@ pub fn refine_bearings(
     if bearings.len() != object_points.len() {
         return invalid(pose, object_points.len());
     }
-    run(pose, object_points, options, |pose, xs, i| {
-        bearing_residual(pose, &xs[i], &bearings[i])
-    })
+    run(
+        pose,
+        object_points,
+        options,
+        |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]),
+        |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]).0,
+    )
 }
 
 fn invalid(pose: &Pose, n: usize) -> LmResult {
@@ -218,24 +244,70 @@ fn linearize<F>(pose: &Pose, xs: &[Vector3<f64>], residual: &F) -> (f64, Matrix6
 where
     F: Fn(&Pose, &[Vector3<f64>], usize) -> (Vector2<f64>, Option<Matrix2x6<f64>>),
 {
-    let (mut cost, mut a, mut g) = (0.0, Matrix6::zeros(), Vector6::zeros());
+    let (mut cost, mut sums) = (0.0, NormalSums::new());
     for i in 0..xs.len() {
         let (r, j) = residual(pose, xs, i);
         cost += 0.5 * r.norm_squared();
         if let Some(j) = j {
-            a += j.transpose() * j;
-            g += j.transpose() * r;
+            sums.add(&j, &r);
         }
     }
+    let (a, g) = sums.matrices();
     (cost, a, g)
 }
 
-fn cost_only<F>(pose: &Pose, xs: &[Vector3<f64>], residual: &F) -> f64
+/// The upper triangle of `J^T J` (21 entries, row by row) and `J^T r`, summed over points.
+#[derive(Clone, Copy)]
+pub(crate) struct NormalSums {
+    upper: [f64; 21],
+    gradient: [f64; 6],
+}
+
+impl NormalSums {
+    pub(crate) fn new() -> Self {
+        Self {
+            upper: [0.0; 21],
+            gradient: [0.0; 6],
+        }
+    }
+
+    /// Add the two rows of one point.
+    #[inline]
+    pub(crate) fn add(&mut self, j: &Matrix2x6<f64>, r: &Vector2<f64>) {
+        for k in 0..2 {
+            let v: [f64; 6] = std::array::from_fn(|c| j[(k, c)]);
+            let mut idx = 0;
+            for c in 0..6 {
+                self.gradient[c] += v[c] * r[k];
+                for d in c..6 {
+                    self.upper[idx] += v[c] * v[d];
+                    idx += 1;
+                }
+            }
+        }
+    }
+
+    /// `(J^T J, J^T r)`.
+    pub(crate) fn matrices(&self) -> (Matrix6<f64>, Vector6<f64>) {
+        let mut a = Matrix6::zeros();
+        let mut idx = 0;
+        for c in 0..6 {
+            for d in c..6 {
+                a[(c, d)] = self.upper[idx];
+                a[(d, c)] = self.upper[idx];
+                idx += 1;
+            }
+        }
+        (a, Vector6::from(self.gradient))
+    }
+}
+
+fn cost_only<E>(pose: &Pose, xs: &[Vector3<f64>], error: &E) -> f64
 where
-    F: Fn(&Pose, &[Vector3<f64>], usize) -> (Vector2<f64>, Option<Matrix2x6<f64>>),
+    E: Fn(&Pose, &[Vector3<f64>], usize) -> Vector2<f64>,
 {
     (0..xs.len())
-        .map(|i| 0.5 * residual(pose, xs, i).0.norm_squared())
+        .map(|i| 0.5 * error(pose, xs, i).norm_squared())
         .sum()
 }
 
@@ -374,14 +446,16 @@ where
     Some((pose, cost, iterations, termination))
 }
 
-fn run<F>(
+fn run<F, E>(
     start: &Pose,
     object_points: &[Vector3<f64>],
     options: &LmOptions,
     residual: F,
+    error: E,
 ) -> LmResult
 where
     F: Fn(&Pose, &[Vector3<f64>], usize) -> (Vector2<f64>, Option<Matrix2x6<f64>>),
+    E: Fn(&Pose, &[Vector3<f64>], usize) -> Vector2<f64>,
 {
     let n = object_points.len();
     if n == 0 {
@@ -397,11 +471,11 @@ where
         options,
         true,
         |p| linearize(p, &xs, &residual),
-        |p| cost_only(p, &xs, &residual),
+        |p| cost_only(p, &xs, &error),
     ) else {
         return invalid(start, n);
     };
-    let residuals: Vec<f64> = (0..n).map(|i| residual(&pose, &xs, i).0.norm()).collect();
+    let residuals: Vec<f64> = (0..n).map(|i| error(&pose, &xs, i).norm()).collect();
     let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt();
     LmResult {
         pose: sim.pose_to_original(&pose),

@@ -28,24 +28,36 @@ fn expect_columns(shape: &[usize], cols: usize, name: &str) -> PyResult<()> {
     Ok(())
 }
 
-/// An (N, 3) float64 array as points.
-pub fn points3(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector3<f64>>> {
-    expect_columns(a.shape(), 3, name)?;
-    Ok(a.as_array()
-        .rows()
-        .into_iter()
-        .map(|r| Vector3::new(r[0], r[1], r[2]))
-        .collect())
+/// The rows of an (N, C) float64 array, each made into a point by `make`; InputError (naming the argument and the
+/// index) for a wrong shape or a NaN or infinite value.
+fn rows_of<const C: usize, T>(
+    a: &PyReadonlyArray2<'_, f64>,
+    name: &str,
+    make: impl Fn([f64; C]) -> T,
+) -> PyResult<Vec<T>> {
+    expect_columns(a.shape(), C, name)?;
+    let view = a.as_array();
+    let mut out = Vec::with_capacity(view.nrows());
+    for (i, r) in view.rows().into_iter().enumerate() {
+        let v: [f64; C] = std::array::from_fn(|k| r[k]);
+        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            return Err(InputError::new_err(format!(
+                "{name} holds a non-finite value (NaN or inf) at index ({i}, {k})"
+            )));
+        }
+        out.push(make(v));
+    }
+    Ok(out)
 }
 
-/// An (N, 2) float64 array as points.
+/// An (N, 3) float64 array of finite values as points.
+pub fn points3(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector3<f64>>> {
+    rows_of::<3, _>(a, name, Vector3::from)
+}
+
+/// An (N, 2) float64 array of finite values as points.
 pub fn points2(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector2<f64>>> {
-    expect_columns(a.shape(), 2, name)?;
-    Ok(a.as_array()
-        .rows()
-        .into_iter()
-        .map(|r| Vector2::new(r[0], r[1]))
-        .collect())
+    rows_of::<2, _>(a, name, Vector2::from)
 }
 
 /// A (3, 3) float64 array as a matrix.

@@ -3,7 +3,7 @@
 use crate::camera::{unproject_all, PyCamera};
 use crate::convert::{array1, array_from_matrix3, matrix3, points2, points3, to_py_err, vector};
 use nalgebra::Vector3;
-use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use resect_core::pnp::wang_zhao::{Threshold, WangZhaoOptions};
@@ -28,20 +28,6 @@ fn pose_dict<'py>(
     d.set_item("converged", converged)?;
     d.set_item("ambiguous", ambiguous)?;
     d.set_item("method", method)?;
-    Ok(d)
-}
-
-fn solution_dict<'py>(py: Python<'py>, s: &Solution) -> PyResult<Bound<'py, PyDict>> {
-    let r = (
-        s.cost,
-        s.rms,
-        s.residuals.as_slice(),
-        s.iterations,
-        s.converged,
-        s.ambiguous,
-    );
-    let d = pose_dict(py, &s.pose, r, s.method.name())?;
-    d.set_item("stats", crate::convert::stats_dict(py, &s.stats)?)?;
     Ok(d)
 }
 
@@ -95,9 +81,40 @@ fn wang_zhao_options(o: WangZhaoTuple) -> WangZhaoOptions {
     }
 }
 
-/// Every pose the method finds, refined, best first, as dicts.
+/// A solution as the tuple `resect.Pose._from_core` reads: (R, t, cost, rms, residuals, iterations, converged,
+/// ambiguous, method, stats).
+type SolutionTuple<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    f64,
+    f64,
+    Bound<'py, PyArray1<f64>>,
+    usize,
+    bool,
+    bool,
+    &'static str,
+    Bound<'py, PyDict>,
+);
+
+fn solution_tuple<'py>(py: Python<'py>, s: &Solution) -> PyResult<SolutionTuple<'py>> {
+    Ok((
+        array_from_matrix3(py, &s.pose.rotation),
+        array1(py, s.pose.translation.as_slice()),
+        s.cost,
+        s.rms,
+        array1(py, &s.residuals),
+        s.iterations,
+        s.converged,
+        s.ambiguous,
+        s.method.name(),
+        crate::convert::stats_dict(py, &s.stats)?,
+    ))
+}
+
+/// Every pose the method finds (only the best with `first_only`), refined, best first, as tuples (see
+/// [`SolutionTuple`]).
 #[pyfunction]
-#[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None))]
+#[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None, first_only=false))]
 pub fn solve_pnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -109,9 +126,17 @@ pub fn solve_pnp<'py>(
     noise_sigma_px: Option<f64>,
     ambiguity_significance: f64,
     wang_zhao: Option<WangZhaoTuple>,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    first_only: bool,
+) -> PyResult<Vec<SolutionTuple<'py>>> {
     let obj = points3(&object_points, "object_points")?;
     let px = points2(&image_points, "image_points")?;
+    if obj.len() != px.len() {
+        return Err(crate::errors::InputError::new_err(format!(
+            "object_points has {} rows but image_points has {}; give one image point per object point",
+            obj.len(),
+            px.len()
+        )));
+    }
     let method = Method::from_name(method).map_err(to_py_err)?;
     let bearings = unproject_all(&camera.inner, &px)?;
     let options = SolveOptions {
@@ -129,7 +154,11 @@ pub fn solve_pnp<'py>(
     let solutions = py
         .detach(|| pnp::solve_pnp_all(&obj, &bearings, method, &options, Some((&cam, &px))))
         .map_err(to_py_err)?;
-    solutions.iter().map(|s| solution_dict(py, s)).collect()
+    let keep = if first_only { 1 } else { solutions.len() };
+    solutions[..keep]
+        .iter()
+        .map(|s| solution_tuple(py, s))
+        .collect()
 }
 
 /// Levenberg-Marquardt on the reprojection error from a given pose.

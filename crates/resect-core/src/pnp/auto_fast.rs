@@ -25,14 +25,18 @@ const SCORE_POINTS: usize = 24;
 /// Distinct starts refined for up to [`ALL_TRIPLES_UP_TO`] points.
 pub const REFINED_SMALL: usize = 4;
 /// Distinct starts refined for more points.
-pub const REFINED_LARGE: usize = 2;
+pub const REFINED_LARGE: usize = 1;
+/// Above [`ALL_TRIPLES_UP_TO`] points, a start whose score exceeds the best one's by this factor is not refined
+/// (a P3P pose in the basin of another minimum of a well-determined problem scores far worse).
+const SCORE_RATIO: f64 = 10.0;
 /// Starts closer than this (radians) in attitude count as one.
 const DISTINCT_ANGLE: f64 = 0.02;
 /// Significance of the fit test of the fast answer: a cost the noise explains at this level is accepted.
 pub const FIT_SIGNIFICANCE: f64 = 1e-3;
 
 /// The starts of the fast path (poses of the normalized scene), best score first, at most `keep` of them, each
-/// at least [`DISTINCT_ANGLE`] from the ones before it in attitude.
+/// at least [`DISTINCT_ANGLE`] from the ones before it in attitude, and above [`ALL_TRIPLES_UP_TO`] points none
+/// scoring beyond [`SCORE_RATIO`] times the best.
 pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usize) -> Vec<Pose> {
     let n = points.len();
     if n < 3 || bearings.len() != n {
@@ -73,9 +77,13 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
         }
     }
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let bound = match scored.first() {
+        Some((best, _)) if n > ALL_TRIPLES_UP_TO => best * SCORE_RATIO,
+        _ => f64::INFINITY,
+    };
     let mut out: Vec<Pose> = Vec::with_capacity(keep);
-    for (_, pose) in scored {
-        if out.len() >= keep {
+    for (score, pose) in scored {
+        if out.len() >= keep || score > bound {
             break;
         }
         if !out

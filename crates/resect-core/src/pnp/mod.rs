@@ -448,8 +448,8 @@ pub fn is_explained_by_noise(cost: f64, n: usize, sigma: f64, significance: f64)
     if dof <= 0 {
         return true;
     }
-    2.0 * cost / (sigma * sigma)
-        <= crate::stats::chi_square_quantile(1.0 - significance, dof as f64)
+    // F(x) <= 1 - alpha is x <= chi2_{1 - alpha}: one evaluation of the CDF instead of a quantile search
+    crate::stats::chi_square_cdf(2.0 * cost / (sigma * sigma), dof as f64) <= 1.0 - significance
 }
 
 fn is_finite_pose(p: &Pose) -> bool {
@@ -613,7 +613,7 @@ fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
     let extent = points.iter().map(|p| p.abs().max()).fold(0.0, f64::max);
     let tol = 1e-12 * extent;
     let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
+    order.sort_unstable_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
     let mut found: Option<(usize, usize)> = None;
     for (k, &i) in order.iter().enumerate() {
         for &j in &order[k + 1..] {

@@ -542,21 +542,19 @@ pub fn p3p_many(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose>
 pub(crate) fn widest_triple(points: &[Vector3<f64>]) -> [usize; 3] {
     let centroid = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
     let farthest = |score: &dyn Fn(&Vector3<f64>) -> f64, skip: &[usize]| {
-        (0..points.len())
-            .filter(|i| !skip.contains(i))
-            .max_by(|&i, &j| score(&points[i]).total_cmp(&score(&points[j])))
-            .unwrap_or(0)
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (i, p) in points.iter().enumerate() {
+            let s = score(p);
+            if s > best.0 && !skip.contains(&i) {
+                best = (s, i);
+            }
+        }
+        best.1
     };
     let i = farthest(&|p| (p - centroid).norm_squared(), &[]);
     let j = farthest(&|p| (p - points[i]).norm_squared(), &[i]);
-    let k = farthest(
-        &|p| {
-            (points[j] - points[i])
-                .cross(&(p - points[i]))
-                .norm_squared()
-        },
-        &[i, j],
-    );
+    let edge = points[j] - points[i];
+    let k = farthest(&|p| edge.cross(&(p - points[i])).norm_squared(), &[i, j]);
     [i, j, k]
 }
 
