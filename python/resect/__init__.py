@@ -8,6 +8,7 @@ from ._resect import DegenerateError, InputError, NoSolutionError, ResectError, 
 from . import crane, io, metrics, sim
 from .camera import Camera
 from .gpnp import GPNP_METHODS, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
+from .minimal import p3p
 from .pose import Pose
 from .rays import Rays, Rig
 from .robust import ransac_gpnp, ransac_pnp
@@ -18,6 +19,6 @@ from .solve import PNP_METHODS, WangZhaoOptions, refine_pose, solve_pnp, solve_p
 __all__ = [
     "Camera", "Pose", "WangZhaoOptions", "Rays", "Rig", "solve_pnp", "solve_pnp_all", "refine_pose", "PNP_METHODS",
     "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "RayMap", "CatadioptricDevice",
-    "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp",
+    "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp", "p3p",
     "ResectError", "InputError", "DegenerateError", "NoSolutionError", "crane", "io", "metrics", "sim", "__version__",
 ]

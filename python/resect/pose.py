@@ -16,6 +16,9 @@ from . import _resect
 from ._validate import as_array
 
 
+_new = object.__new__
+
+
 def _rotation(value, name: str = "R") -> np.ndarray:
     r = as_array(value, name, shape=(3, 3))
     err = np.abs(r.T @ r - np.eye(3)).max()
@@ -53,15 +56,15 @@ class Pose:
         self.covariance = covariance
 
     @classmethod
-    def _from_core(cls, R: np.ndarray, t: np.ndarray, *, cost=None, rms=None, residuals=None, iterations: int = 0,
-                   converged: bool = True, ambiguous: bool = False, method=None, inliers=None, stats=None,
+    def _from_core(cls, R: np.ndarray, t: np.ndarray, cost=None, rms=None, residuals=None, iterations: int = 0,
+                   converged: bool = True, ambiguous: bool = False, method=None, stats=None, inliers=None,
                    covariance=None) -> "Pose":
         """A pose from arrays the core made (a float64 rotation and translation, already checked there): no copy
         and no validation, the fast path of the solvers."""
-        pose = object.__new__(cls)
+        pose = _new(cls)
         pose.R, pose.t, pose.cost, pose.rms, pose.residuals = R, t, cost, rms, residuals
         pose.iterations, pose.converged, pose.ambiguous, pose.method = iterations, converged, ambiguous, method
-        pose.inliers, pose.stats, pose.covariance = inliers, stats, covariance
+        pose.stats, pose.inliers, pose.covariance = stats, inliers, covariance
         return pose
 
     # --- constructors -------------------------------------------------------------------------------------------

@@ -77,9 +77,8 @@ def _pose_from_dict(d: dict) -> Pose:
 
 
 def _pose_from_core(found: tuple) -> Pose:
-    R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats = found
-    return Pose._from_core(R, t, cost=cost, rms=rms, residuals=residuals, iterations=iterations, converged=converged,
-                           ambiguous=ambiguous, method=method, stats=stats or None)
+    # (R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats), in Pose._from_core's order
+    return Pose._from_core(*found[:9], found[9] or None)
 
 
 def _inputs(object_points, image_points, camera):

@@ -102,12 +102,17 @@ pub fn array_from_points2<'py>(py: Python<'py>, pts: &[Vector2<f64>]) -> Bound<'
 
 /// A matrix as a (3, 3) array.
 pub fn array_from_matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_fn((3, 3), |(i, j)| m[(i, j)]).into_pyarray(py)
+    let rows = [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ];
+    PyArray2::from_owned_array(py, Array2::from(rows.to_vec()))
 }
 
 /// A slice as a 1-D array.
 pub fn array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
-    v.to_vec().into_pyarray(py)
+    PyArray1::from_slice(py, v)
 }
 
 /// A method's reported quantities as a dict.

@@ -9,6 +9,7 @@ mod convert;
 mod devices;
 mod errors;
 mod gpnp;
+mod minimal;
 mod robust;
 mod rotation;
 mod sim;
@@ -24,6 +25,7 @@ fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NoSolutionError", py.get_type::<errors::NoSolutionError>())?;
     camera::register(m)?;
     gpnp::register(m)?;
+    minimal::register(m)?;
     devices::register(m)?;
     robust::register(m)?;
     rotation::register(m)?;
