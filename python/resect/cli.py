@@ -93,6 +93,16 @@ def _cmd_bench_paper(args) -> int:
     return 0
 
 
+def _cmd_bench_speed(args) -> int:
+    from .bench import speed
+
+    out = args.out or "bench/results/speed"
+    report = speed.run(quick=args.quick, out_dir=out)
+    print(f"wrote {out}/results.json and speed.png\n")
+    print(speed.table(report))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).")
     parser.add_argument("--version", action="version", version=f"resect {__version__}")
@@ -114,6 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument("--methods", default=None, help="comma-separated methods of ours (default: all)")
     paper.add_argument("--no-peers", action="store_true", help="leave OpenCV and PoseLib out")
     paper.set_defaults(func=_cmd_bench_paper)
+    speed = bench_sub.add_parser("speed", help="time auto, p3p, RANSAC and generalized PnP against the peers")
+    speed.add_argument("--quick", action="store_true", help="fewer scenes and repetitions, n up to 10,000")
+    speed.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
+    speed.set_defaults(func=_cmd_bench_speed)
     return parser
 
 

@@ -134,3 +134,36 @@ def chen_chang_figures(report: dict, out: Path) -> list[Path]:
     fig.savefig(written[-1], dpi=90)
     plt.close(fig)
     return written
+
+
+def speed_figure(report: dict, out: Path) -> Path:
+    """Median time per call against n (log-log): ``auto`` and the PnP peers, and ``auto``'s scaling run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+    rows = report["pnp"]
+    names = sorted({k for r in rows for k in r["times_us"]})
+    for name in names:
+        xs = [r["n"] for r in rows if name in r["times_us"]]
+        ys = [r["times_us"][name] for r in rows if name in r["times_us"]]
+        axes[0].plot(xs, ys, label=name, **_style(name))
+    axes[0].set_xlabel("number of points n (crane scenes, sigma = 1 px)")
+    axes[0].set_ylabel("median time per call from Python (us)")
+    scaling = report["scaling"]
+    ns = [int(n) for n in scaling["times_us"]]
+    axes[1].plot(ns, list(scaling["us_per_point"].values()), label="resect-auto", **_style("resect-auto"))
+    axes[1].set_xlabel("number of points n")
+    axes[1].set_ylabel("median time per point (us)")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "speed.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

@@ -107,9 +107,10 @@ def _rotation_to_z(v: np.ndarray) -> np.ndarray:
     return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
 
 
-def poselib_generalized(threshold_rad: float):
+def poselib_generalized(threshold_rad: float, min_iterations: int | None = None):
     """PoseLib's ``estimate_generalized_absolute_pose`` on rays (each ray a unit-focal camera looking along it), as
-    ``(object_points, origins, directions) -> (R, t) or None``; None when PoseLib is not installed."""
+    ``(object_points, origins, directions) -> (R, t) or None``; None when PoseLib is not installed.
+    ``min_iterations``: PoseLib's RANSAC option of that name (its default when None)."""
     try:
         import poselib
     except ImportError:
@@ -117,6 +118,9 @@ def poselib_generalized(threshold_rad: float):
     from ..pose import Pose
 
     camera = {"model": "PINHOLE", "width": 0, "height": 0, "params": [1.0, 1.0, 0.0, 0.0]}
+    ransac_options = {"max_reproj_error": float(np.tan(threshold_rad))}
+    if min_iterations is not None:
+        ransac_options["min_iterations"] = int(min_iterations)
 
     def run(obj, origins, directions):
         exts, p2, p3 = [], [], []
@@ -130,7 +134,7 @@ def poselib_generalized(threshold_rad: float):
             p3.append(X[None])
         try:
             pose, _ = poselib.estimate_generalized_absolute_pose(
-                p2, p3, exts, [camera] * len(exts), {"max_reproj_error": float(np.tan(threshold_rad))}, {})
+                p2, p3, exts, [camera] * len(exts), ransac_options, {})
         except Exception:
             return None
         R, t = np.asarray(pose.R), np.asarray(pose.t)

@@ -1,0 +1,280 @@
+"""Speed against the peers, from Python, call overhead included (``resect bench speed``).
+
+Every measurement is the median of many single calls (``time.perf_counter`` around each call), on the same scenes
+for every library, in the same run, so that the ratios hold on any machine even when the absolute times do not.
+
+Parts:
+- ``pnp``: ``rs.solve_pnp(method="auto")`` against OpenCV SQPNP and EPNP and PoseLib's RANSAC (min_iterations 10)
+  on the crane paper's non-coplanar scenes (``rs.sim.wang_zhao_scene``, sigma 1 px), n = 4, 10, 50, 200, with the
+  mean attitude error of each (equal accuracy is part of the target).
+- ``p3p``: ``rs.p3p`` against ``poselib.p3p`` on noise-free triples.
+- ``ransac``: ``rs.ransac_pnp`` against PoseLib's ``estimate_absolute_pose`` and OpenCV's ``solvePnPRansac``
+  (USAC_DEFAULT), default options, 1000 matches with 50 % outliers uniform in the image, sigma 1 px: time,
+  inlier recall and attitude error.
+- ``gpnp``: ``rs.solve_gpnp(method="auto")`` against PoseLib's generalized estimator (min_iterations 10) on Chen &
+  Chang's protocol (``rs.sim.chen_chang_scene``, n = 50, W = 50 deg, S = 0.5 deg).
+- ``scaling``: ``rs.solve_pnp(method="auto")`` time per point from n = 10 to 100,000 (10,000 with ``quick``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .. import _resect
+from ..metrics import attitude_error_deg
+from ..minimal import p3p
+from ..robust import ransac_pnp
+from ..sim import chen_chang_scene, wang_zhao_scene
+from ..solve import solve_pnp
+from ..gpnp import solve_gpnp
+from . import peers as peer_lib
+
+PNP_NS = (4, 10, 50, 200)
+#: The targets of the issue, as the largest allowed ratio of our time to the peer's.
+TARGETS = {"pnp": 0.5, "p3p": 1.0, "ransac": 0.5, "gpnp": 0.1, "scaling": 2.0}
+
+
+def _median_us(call: Callable[[object], object], scenes: list, reps: int) -> float:
+    """Median time (us) of ``call(scene)`` over ``reps`` calls on each scene (one untimed call first)."""
+    samples = []
+    clock = time.perf_counter
+    for s in scenes:
+        call(s)
+        for _ in range(reps):
+            t0 = clock()
+            call(s)
+            samples.append(clock() - t0)
+    return float(np.median(samples) * 1e6)
+
+
+def _pinhole_K() -> np.ndarray:
+    return np.array([[800.0, 0.0, 319.5], [0.0, 800.0, 239.5], [0.0, 0.0, 1.0]])
+
+
+def _pnp_peers() -> dict[str, Callable]:
+    """The full PnP solvers of the peers as ``(object_points, image_points, K) -> (R, t) or None``."""
+    found = peer_lib.available_peers(threshold_px=12.0)
+    return {k: found[k] for k in ("opencv-sqpnp", "opencv-epnp", "poselib-ransac") if k in found}
+
+
+def bench_pnp(scenes_per_n: int, reps: int) -> list[dict]:
+    """``auto`` against the peers at every n of :data:`PNP_NS`."""
+    K = _pinhole_K()
+    peers = _pnp_peers()
+    rows = []
+    for n in PNP_NS:
+        scenes = [wang_zhao_scene(n=n, noise_px=1.0, seed=1000 * n + k) for k in range(scenes_per_n)]
+        times = {"resect-auto": _median_us(lambda s: solve_pnp(s.object_points, s.image_points, s.camera),
+                                           scenes, reps)}
+        errors = {"resect-auto": [attitude_error_deg(s.pose_true.R, solve_pnp(s.object_points, s.image_points,
+                                                                               s.camera).R) for s in scenes]}
+        for name, peer in peers.items():
+            times[name] = _median_us(lambda s, p=peer: p(s.object_points, s.image_points, K), scenes, reps)
+            errs = []
+            for s in scenes:
+                r = peer(s.object_points, s.image_points, K)
+                errs.append(attitude_error_deg(s.pose_true.R, r[0]) if r is not None else float("inf"))
+            errors[name] = errs
+        fastest = min((t, k) for k, t in times.items() if k != "resect-auto") if peers else (None, None)
+        rows.append({
+            "n": n, "times_us": times,
+            "mean_att_deg": {k: float(np.mean(v)) for k, v in errors.items()},
+            "bad_rate": {k: float(np.mean(np.asarray(v) >= 10.0)) for k, v in errors.items()},
+            "fastest_peer": fastest[1],
+            "ratio": times["resect-auto"] / fastest[0] if fastest[0] else None,
+        })
+    return rows
+
+
+def bench_p3p(problems: int, reps: int) -> dict:
+    """``rs.p3p`` against ``poselib.p3p`` on noise-free triples (bearings given)."""
+    scenes = []
+    for k in range(problems):
+        s = wang_zhao_scene(n=3, noise_px=0.0, seed=77 + k)
+        b = s.pose_true.transform(s.object_points)
+        scenes.append((s.object_points, b / np.linalg.norm(b, axis=1)[:, None]))
+    out = {"times_us": {"resect-p3p": _median_us(lambda s: p3p(s[0], s[1]), scenes, reps)}}
+    try:
+        import poselib
+
+        out["times_us"]["poselib-p3p"] = _median_us(lambda s: poselib.p3p(s[1], s[0]), scenes, reps)
+        out["ratio"] = out["times_us"]["resect-p3p"] / out["times_us"]["poselib-p3p"]
+    except ImportError:
+        out["ratio"] = None
+    return out
+
+
+def _outlier_scene(seed: int, n: int = 1000, outlier_ratio: float = 0.5):
+    s = wang_zhao_scene(n=n, noise_px=1.0, seed=seed)
+    rng = np.random.default_rng(seed)
+    image = s.image_points.copy()
+    bad = rng.random(n) < outlier_ratio
+    image[bad] = rng.uniform([0.0, 0.0], [640.0, 480.0], size=(int(bad.sum()), 2))
+    return s, image, ~bad
+
+
+def _ransac_peers() -> dict[str, Callable]:
+    """Robust peers at their default options as ``(object_points, image_points, K) -> (R, inlier mask) or None``."""
+    out: dict[str, Callable] = {}
+    try:
+        import poselib
+
+        def run_poselib(obj, img, K):
+            camera = {"model": "PINHOLE", "width": 640, "height": 480,
+                      "params": [K[0, 0], K[1, 1], K[0, 2], K[1, 2]]}
+            pose, info = poselib.estimate_absolute_pose(img, obj, camera, {}, {})
+            return np.asarray(pose.R), np.asarray(info["inliers"], dtype=bool)
+
+        out["poselib-ransac"] = run_poselib
+    except ImportError:
+        pass
+    try:
+        import cv2
+
+        def run_opencv(obj, img, K):
+            ok, rvec, _, inl = cv2.solvePnPRansac(obj, img, K, None, flags=cv2.USAC_DEFAULT)
+            if not ok or inl is None:
+                return None
+            mask = np.zeros(len(obj), dtype=bool)
+            mask[np.ravel(inl)] = True
+            return cv2.Rodrigues(rvec)[0], mask
+
+        out["opencv-usac"] = run_opencv
+    except ImportError:
+        pass
+    return out
+
+
+def bench_ransac(scenes: int, reps: int) -> dict:
+    """1000 matches, 50 % outliers: time, inlier recall and attitude error of every robust estimator."""
+    K = _pinhole_K()
+    problems = [_outlier_scene(5000 + k) for k in range(scenes)]
+    estimators: dict[str, Callable] = {
+        "resect-ransac": lambda obj, img, K, cam: (lambda p: (p.R, p.inliers))(ransac_pnp(obj, img, cam, seed=1)),
+    }
+    for name, peer in _ransac_peers().items():
+        estimators[name] = lambda obj, img, K, cam, p=peer: p(obj, img, K)
+    out: dict = {"times_us": {}, "recall": {}, "mean_att_deg": {}}
+    for name, est in estimators.items():
+        out["times_us"][name] = _median_us(lambda q, e=est: e(q[0].object_points, q[1], K, q[0].camera), problems,
+                                           reps)
+        recall, att = [], []
+        for s, img, truth in problems:
+            r = est(s.object_points, img, K, s.camera)
+            if r is None:
+                recall.append(0.0)
+                att.append(float("inf"))
+                continue
+            recall.append(float((r[1] & truth).sum() / truth.sum()))
+            att.append(attitude_error_deg(s.pose_true.R, r[0]))
+        out["recall"][name] = float(np.mean(recall))
+        out["mean_att_deg"][name] = float(np.mean(att))
+    ours = out["times_us"]["resect-ransac"]
+    out["ratio"] = {k: ours / v for k, v in out["times_us"].items() if k != "resect-ransac"}
+    return out
+
+
+def bench_gpnp(scenes: int, reps: int) -> dict:
+    """``solve_gpnp`` (auto) against PoseLib's generalized estimator (min_iterations 10) at n = 50."""
+    problems = [chen_chang_scene(n_rays=50, w_deg=50.0, s_deg=0.5, seed=900 + k) for k in range(scenes)]
+    out: dict = {"times_us": {}, "mean_att_deg": {}}
+    out["times_us"]["resect-gpnp-auto"] = _median_us(lambda s: solve_gpnp(s.object_points, s.rays), problems, reps)
+    out["mean_att_deg"]["resect-gpnp-auto"] = float(np.mean(
+        [attitude_error_deg(s.pose_true.R, solve_gpnp(s.object_points, s.rays).R) for s in problems]))
+    peer = peer_lib.poselib_generalized(float(np.radians(2.0)), min_iterations=10)
+    if peer is not None:
+        out["times_us"]["poselib-generalized"] = _median_us(
+            lambda s: peer(s.object_points, s.rays.origins, s.rays.directions), problems, reps)
+        att = []
+        for s in problems:
+            r = peer(s.object_points, s.rays.origins, s.rays.directions)
+            att.append(attitude_error_deg(s.pose_true.R, r[0]) if r is not None else float("inf"))
+        out["mean_att_deg"]["poselib-generalized"] = float(np.mean(att))
+        out["ratio"] = out["times_us"]["resect-gpnp-auto"] / out["times_us"]["poselib-generalized"]
+    else:
+        out["ratio"] = None
+    return out
+
+
+def bench_scaling(ns: tuple[int, ...], reps: int) -> dict:
+    """``auto`` time per point against n."""
+    per_point = {}
+    times = {}
+    for n in ns:
+        s = wang_zhao_scene(n=n, noise_px=1.0, seed=31 + n)
+        r = max(3, reps // max(1, n // 100))
+        t = _median_us(lambda q: solve_pnp(q.object_points, q.image_points, q.camera), [s], r)
+        times[n] = t
+        per_point[n] = t / n
+    spread = max(per_point.values()) / min(per_point.values())
+    return {"times_us": times, "us_per_point": per_point, "spread": spread}
+
+
+def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progress: bool = True) -> dict:
+    """Every part; writes ``results.json`` and ``speed.png`` to ``out_dir``."""
+    scale = 1 if quick else 5
+    say = print if progress else (lambda *a, **k: None)
+    say("pnp ...", flush=True)
+    report: dict = {"quick": quick, "peers": peer_lib.versions(), "targets": TARGETS}
+    report["pnp"] = bench_pnp(scenes_per_n=4 * scale, reps=10 * scale)
+    say("p3p ...", flush=True)
+    report["p3p"] = bench_p3p(problems=20 * scale, reps=20 * scale)
+    say("ransac ...", flush=True)
+    report["ransac"] = bench_ransac(scenes=2 * scale, reps=2 if quick else 4)
+    say("gpnp ...", flush=True)
+    report["gpnp"] = bench_gpnp(scenes=2 * scale, reps=3 * scale)
+    say("scaling ...", flush=True)
+    ns = (10, 100, 1000, 10_000) if quick else (10, 100, 1000, 10_000, 100_000)
+    report["scaling"] = bench_scaling(ns, reps=10 * scale)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    try:
+        from ..plots import speed_figure
+
+        speed_figure(report, out)
+    except ImportError:
+        say("matplotlib is not installed: figure skipped (pip install resect[plot])")
+    return report
+
+
+def _fmt(v) -> str:
+    return "-" if v is None else f"{v:.3g}"
+
+
+def table(report: dict) -> str:
+    """The medians (us) and the ratios of our time to the peer's, with the targets."""
+    lines = []
+    names = sorted({k for row in report["pnp"] for k in row["times_us"]}, key=lambda k: (k != "resect-auto", k))
+    lines.append("solve_pnp auto, median us per call (mean attitude error deg)")
+    lines.append(f"{'n':>6}" + "".join(f"{k:>24}" for k in names) + f"{'ratio to fastest':>20}")
+    for row in report["pnp"]:
+        cells = "".join(f"{_fmt(row['times_us'].get(k)) + ' (' + _fmt(row['mean_att_deg'].get(k)) + ')':>24}"
+                        for k in names)
+        lines.append(f"{row['n']:>6}{cells}{_fmt(row['ratio']):>20}")
+    lines.append(f"target: ratio <= {TARGETS['pnp']}")
+    p = report["p3p"]
+    lines.append("")
+    lines.append("p3p, median us: " + ", ".join(f"{k} {_fmt(v)}" for k, v in p["times_us"].items())
+                 + f"; ratio {_fmt(p.get('ratio'))} (target <= {TARGETS['p3p']})")
+    r = report["ransac"]
+    lines.append("")
+    lines.append("ransac, 1000 matches, 50% outliers: median us, inlier recall, mean attitude error deg")
+    for k, v in r["times_us"].items():
+        lines.append(f"  {k:<20}{_fmt(v):>10}{_fmt(r['recall'][k]):>10}{_fmt(r['mean_att_deg'][k]):>10}"
+                     + (f"   ratio {_fmt(r['ratio'][k])}" if k in r["ratio"] else ""))
+    lines.append(f"target: ratio <= {TARGETS['ransac']} against each")
+    g = report["gpnp"]
+    lines.append("")
+    lines.append("solve_gpnp auto, n = 50: " + ", ".join(f"{k} {_fmt(v)} us" for k, v in g["times_us"].items())
+                 + f"; ratio {_fmt(g.get('ratio'))} (target <= {TARGETS['gpnp']})")
+    s = report["scaling"]
+    lines.append("")
+    lines.append("auto, us per point: " + ", ".join(f"n={n} {_fmt(v)}" for n, v in s["us_per_point"].items())
+                 + f"; spread {_fmt(s['spread'])} (target <= {TARGETS['scaling']})")
+    return "\n".join(lines)
