@@ -148,3 +148,4 @@ fn p3p_and_np3p_miss_rates_over_a_million_problems() {
     assert!(p <= 10, "p3p missed the truth in {p} of 10^6 problems");
     assert!(g <= 10, "np3p missed the truth in {g} of 10^6 problems");
 }
+

@@ -46,8 +46,10 @@ type V3 = Vector3<f64>;
 
 /// Lines whose direction sine is below this count as parallel (feet by projection, the partially parallel case).
 pub const PARALLEL_SINE: f64 = 1e-9;
-/// A root whose eq. (4) residual (normalized frame, squared lengths) exceeds this before polishing is spurious.
-const EQ4_PRE_TOLERANCE: f64 = 1e-3;
+/// A root whose eq. (4) residual (normalized frame, squared lengths) exceeds this before polishing is spurious. The
+/// octic's roots lose digits near double roots, so the bound is loose: Newton polishing and [`SIDE_TOLERANCE`]
+/// reject the spurious roots it lets through (at 1e-3, 24 of 10^6 random problems lost their true pose).
+const EQ4_PRE_TOLERANCE: f64 = 1e-1;
 /// After polishing, the side equations must hold to this (normalized squared lengths).
 const SIDE_TOLERANCE: f64 = 1e-10;
 /// `B_2` or `C_2` down to minus this are clamped to zero (tangent roots); below, the root is not real.
