@@ -215,22 +215,24 @@ def bench_scaling(ns: tuple[int, ...], reps: int) -> dict:
     return {"times_us": times, "us_per_point": per_point, "spread": spread}
 
 
-def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progress: bool = True) -> dict:
-    """Every part; writes ``results.json`` and ``speed.png`` to ``out_dir``."""
+def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progress: bool = True,
+        smoke: bool = False) -> dict:
+    """Every part; writes ``results.json`` and ``speed.png`` to ``out_dir``. ``smoke``: one scene and one or two
+    calls per measurement (for the tests; the numbers mean nothing)."""
     scale = 1 if quick else 5
     say = print if progress else (lambda *a, **k: None)
+    report: dict = {"quick": quick, "smoke": smoke, "peers": peer_lib.versions(), "targets": TARGETS}
     say("pnp ...", flush=True)
-    report: dict = {"quick": quick, "peers": peer_lib.versions(), "targets": TARGETS}
-    report["pnp"] = bench_pnp(scenes_per_n=4 * scale, reps=10 * scale)
+    report["pnp"] = bench_pnp(scenes_per_n=1, reps=1) if smoke else bench_pnp(4 * scale, 10 * scale)
     say("p3p ...", flush=True)
-    report["p3p"] = bench_p3p(problems=20 * scale, reps=20 * scale)
+    report["p3p"] = bench_p3p(2, 2) if smoke else bench_p3p(20 * scale, 20 * scale)
     say("ransac ...", flush=True)
-    report["ransac"] = bench_ransac(scenes=2 * scale, reps=2 if quick else 4)
+    report["ransac"] = bench_ransac(1, 1) if smoke else bench_ransac(2 * scale, 2 if quick else 4)
     say("gpnp ...", flush=True)
-    report["gpnp"] = bench_gpnp(scenes=2 * scale, reps=3 * scale)
+    report["gpnp"] = bench_gpnp(1, 1) if smoke else bench_gpnp(2 * scale, 3 * scale)
     say("scaling ...", flush=True)
-    ns = (10, 100, 1000, 10_000) if quick else (10, 100, 1000, 10_000, 100_000)
-    report["scaling"] = bench_scaling(ns, reps=10 * scale)
+    ns = (10, 100) if smoke else (10, 100, 1000, 10_000) if quick else (10, 100, 1000, 10_000, 100_000)
+    report["scaling"] = bench_scaling(ns, reps=2 if smoke else 10 * scale)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
