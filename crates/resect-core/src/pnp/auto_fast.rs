@@ -13,6 +13,7 @@
 use super::geometry::bearing_cost;
 use super::p3p::{p3p, widest_triple};
 use crate::pose::{rotation_angle, Pose};
+use crate::refine::LmOptions;
 use crate::rng::Rng;
 use nalgebra::Vector3;
 
@@ -96,12 +97,32 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
     out
 }
 
-/// At most [`SCORE_POINTS`] points and their bearings, evenly strided over the input.
+/// The indices of at most [`SCORE_POINTS`] points evenly strided over `n`.
+pub fn subset_indices(n: usize) -> Vec<usize> {
+    let m = n.min(SCORE_POINTS);
+    (0..m).map(|k| k * n / m).collect()
+}
+
+/// The points of [`subset_indices`] and their bearings.
 fn score_subset(
     points: &[Vector3<f64>],
     bearings: &[Vector3<f64>],
 ) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
-    let n = points.len();
-    let m = n.min(SCORE_POINTS);
-    (0..m).map(|k| (points[k * n / m], bearings[k * n / m])).unzip()
+    subset_indices(points.len())
+        .into_iter()
+        .map(|i| (points[i], bearings[i]))
+        .unzip()
+}
+
+/// Above this many points the starts are first refined on the [`subset_indices`] points.
+pub const PRE_REFINE_ABOVE: usize = 2 * SCORE_POINTS;
+
+/// The refinement on the subset: near its minimum is enough (relative decrease 1e-6, at most 20 steps).
+pub fn pre_refine_options() -> LmOptions {
+    LmOptions {
+        max_iterations: 20,
+        relative_cost_tolerance: 1e-6,
+        step_tolerance: 1e-8,
+        ..LmOptions::default()
+    }
 }

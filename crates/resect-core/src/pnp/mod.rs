@@ -307,8 +307,8 @@ pub fn solve_pnp_all(
         (true, None) => refine_bearings(start, object_points, &bearings, &options.lm),
         (false, _) => evaluate(start, object_points, &bearings, camera),
     };
-    let report = |candidates: Vec<Pose>, stats: Stats| {
-        let results: Vec<LmResult> = candidates.iter().map(refine_start).collect();
+    let report = |starts: &[Pose], candidates: Vec<Pose>, stats: Stats| {
+        let results: Vec<LmResult> = starts.iter().map(refine_start).collect();
         rank_minima(results, candidates, stats, method, options, object_points, &bearings, camera)
     };
     if method == Method::Auto && options.refine && !is_coplanar(&normalized) {
@@ -324,7 +324,8 @@ pub fn solve_pnp_all(
             ("starts", Stat::Count(count)),
             ("path", Stat::Text("fast".into())),
         ];
-        if let Ok(found) = report(candidates, stats) {
+        let polished = pre_refine(&candidates, object_points, &bearings, camera);
+        if let Ok(found) = report(&polished, candidates, stats) {
             if is_easy(&found[0], object_points, options, camera.is_some()) {
                 return Ok(found);
             }
@@ -334,7 +335,42 @@ pub fn solve_pnp_all(
     if method == Method::Auto {
         stats.push(("path", Stat::Text("full".into())));
     }
-    report(raw.iter().map(|p| sim.pose_to_original(p)).collect(), stats)
+    let candidates: Vec<Pose> = raw.iter().map(|p| sim.pose_to_original(p)).collect();
+    report(&candidates, candidates.clone(), stats)
+}
+
+/// The fast path's starts refined on a strided subset of the points first (above
+/// [`auto_fast::PRE_REFINE_ABOVE`] points; unchanged below), so that the refinement on all points starts next to
+/// its minimum and needs two or three passes over them.
+fn pre_refine(
+    starts: &[Pose],
+    object_points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+    camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
+) -> Vec<Pose> {
+    let n = object_points.len();
+    if n <= auto_fast::PRE_REFINE_ABOVE {
+        return starts.to_vec();
+    }
+    let subset = auto_fast::subset_indices(n);
+    let xs: Vec<Vector3<f64>> = subset.iter().map(|&i| object_points[i]).collect();
+    let loose = auto_fast::pre_refine_options();
+    match camera {
+        Some((model, pixels)) => {
+            let px: Vec<Vector2<f64>> = subset.iter().map(|&i| pixels[i]).collect();
+            starts
+                .iter()
+                .map(|s| refine_reprojection(s, &xs, &px, model, &loose).pose)
+                .collect()
+        }
+        None => {
+            let bs: Vec<Vector3<f64>> = subset.iter().map(|&i| bearings[i]).collect();
+            starts
+                .iter()
+                .map(|s| refine_bearings(s, &xs, &bs, &loose).pose)
+                .collect()
+        }
+    }
 }
 
 /// Whether the fast answer of `auto` can stand: unambiguous, every point in front, and a cost the noise explains
