@@ -46,7 +46,9 @@ fn bench_auto(c: &mut Criterion) {
         let options = SolveOptions::default();
         c.bench_function(&format!("auto n={n}"), |bench| {
             bench.iter(|| {
-                black_box(solve_pnp(&s.object_points, &bearings, Method::Auto, &options, obs).unwrap())
+                black_box(
+                    solve_pnp(&s.object_points, &bearings, Method::Auto, &options, obs).unwrap(),
+                )
             })
         });
     }

@@ -39,7 +39,13 @@ fn the_fast_answer_is_the_lowest_minimum_of_the_full_search() {
             .solve(&s.object_points, &bearings)
             .iter()
             .map(|start| {
-                refine_reprojection(start, &s.object_points, &s.pixels, &cam, &LmOptions::default())
+                refine_reprojection(
+                    start,
+                    &s.object_points,
+                    &s.pixels,
+                    &cam,
+                    &LmOptions::default(),
+                )
             })
             .filter(|r| in_front(&r.pose))
             .map(|r| r.cost)
@@ -70,8 +76,12 @@ fn the_fast_path_is_exact_on_noise_free_data() {
         .unwrap();
         assert_eq!(path(&sol.stats), "fast", "n = {n}");
         let rot = rotation_angle(&sol.pose.rotation, &s.pose_true.rotation);
-        let centre = (sol.pose.center() - s.pose_true.center()).norm() / s.pose_true.center().norm();
-        assert!(rot < 1e-9 && centre < 1e-9, "n = {n}: {rot:e} rad, {centre:e}");
+        let centre =
+            (sol.pose.center() - s.pose_true.center()).norm() / s.pose_true.center().norm();
+        assert!(
+            rot < 1e-9 && centre < 1e-9,
+            "n = {n}: {rot:e} rad, {centre:e}"
+        );
     }
 }
 
@@ -148,4 +158,3 @@ fn p3p_and_np3p_miss_rates_over_a_million_problems() {
     assert!(p <= 10, "p3p missed the truth in {p} of 10^6 problems");
     assert!(g <= 10, "np3p missed the truth in {g} of 10^6 problems");
 }
-

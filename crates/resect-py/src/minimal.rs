@@ -7,6 +7,9 @@ use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use resect_core::pnp::p3p;
 
+/// A pose as numpy arrays: the rotation (3, 3) and the translation (3,).
+type RotationTranslation<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// Every real P3P pose of 3 world points and their observations, as `(R, t)` pairs: `observations` are bearings
 /// (3, 3) without a camera, pixels (3, 2) through `camera` with one.
 #[pyfunction]
@@ -16,7 +19,7 @@ pub fn p3p_py<'py>(
     object_points: PyReadonlyArray2<'py, f64>,
     observations: PyReadonlyArray2<'py, f64>,
     camera: Option<PyRef<'py, PyCamera>>,
-) -> PyResult<Vec<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)>> {
+) -> PyResult<Vec<RotationTranslation<'py>>> {
     let obj = points3(&object_points, "object_points")?;
     let bearings = match &camera {
         Some(cam) => unproject_all(&cam.inner, &points2(&observations, "image_points")?)?,
@@ -29,7 +32,10 @@ pub fn p3p_py<'py>(
             bearings.len()
         )));
     }
-    let poses = p3p::p3p(&[obj[0], obj[1], obj[2]], &[bearings[0], bearings[1], bearings[2]]);
+    let poses = p3p::p3p(
+        &[obj[0], obj[1], obj[2]],
+        &[bearings[0], bearings[1], bearings[2]],
+    );
     Ok(poses
         .iter()
         .map(|p| {

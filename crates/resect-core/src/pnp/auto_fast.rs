@@ -115,7 +115,7 @@ fn score_subset(
 }
 
 /// Above this many points the starts are first refined on the [`subset_indices`] points.
-pub const PRE_REFINE_ABOVE: usize = 2 * SCORE_POINTS;
+pub const PRE_REFINE_ABOVE: usize = 4 * SCORE_POINTS;
 
 /// The refinement on the subset: near its minimum is enough (relative decrease 1e-6, at most 20 steps).
 pub fn pre_refine_options() -> LmOptions {

@@ -309,7 +309,16 @@ pub fn solve_pnp_all(
     };
     let report = |starts: &[Pose], candidates: Vec<Pose>, stats: Stats| {
         let results: Vec<LmResult> = starts.iter().map(refine_start).collect();
-        rank_minima(results, candidates, stats, method, options, object_points, &bearings, camera)
+        rank_minima(
+            results,
+            candidates,
+            stats,
+            method,
+            options,
+            object_points,
+            &bearings,
+            camera,
+        )
     };
     if method == Method::Auto && options.refine && !is_coplanar(&normalized) {
         let keep = if normalized.len() <= auto_fast::ALL_TRIPLES_UP_TO {
@@ -385,9 +394,7 @@ fn is_easy(
         .noise_sigma
         .unwrap_or(if pixels { 1.0 } else { 1e-3 });
     !best.ambiguous
-        && object_points
-            .iter()
-            .all(|x| best.pose.transform(x).z > 0.0)
+        && object_points.iter().all(|x| best.pose.transform(x).z > 0.0)
         && is_explained_by_noise(
             best.cost,
             object_points.len(),
