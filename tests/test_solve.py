@@ -218,3 +218,29 @@ def test_ambiguity_on_a_coplanar_four_point_scene_lists_the_alternatives():
     assert 0 < flagged < 40
     s = rs.sim.wang_zhao_scene(n=30, noise_px=0.5, seed=5)
     assert not rs.solve_pnp(s.object_points, s.image_points, s.camera, sigma_px=0.5).ambiguous
+
+
+def test_p3p_returns_every_solution_including_the_truth():
+    for seed in range(20):
+        s = rs.sim.wang_zhao_scene(n=3, noise_px=0.0, seed=seed)
+        b = s.pose_true.transform(s.object_points)
+        for poses in (rs.p3p(s.object_points, b), rs.p3p(s.object_points, s.image_points, s.camera),
+                      rs.p3p(s.object_points.tolist(), (b * 7.0).tolist())):
+            assert 1 <= len(poses) <= 4
+            errors = [np.abs(p.R - s.pose_true.R).max() + np.abs(p.t - s.pose_true.t).max() for p in poses]
+            assert min(errors) < 1e-9
+            assert all(p.method == "p3p" and np.allclose(p.R @ p.R.T, np.eye(3)) for p in poses)
+
+
+def test_p3p_rejects_bad_input():
+    s = rs.sim.wang_zhao_scene(n=4, noise_px=0.0, seed=1)
+    with pytest.raises(rs.InputError, match="exactly 3"):
+        rs.p3p(s.object_points, s.image_points, s.camera)
+    obj = s.object_points[:3].copy()
+    obj[1, 2] = np.nan
+    with pytest.raises(rs.InputError, match=r"non-finite .* index \(1, 2\)"):
+        rs.p3p(obj, s.image_points[:3], s.camera)
+    with pytest.raises(rs.InputError, match="shape"):
+        rs.p3p(s.object_points[:3], s.image_points[:3])
+    with pytest.raises(rs.InputError, match="resect.Camera"):
+        rs.p3p(s.object_points[:3], s.image_points[:3], camera="pinhole")

@@ -18,7 +18,7 @@ def p3p(object_points, observations, camera=None) -> list[Pose]:
             raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
     try:  # float64 arrays go straight to the core, which checks their shapes and values
         found = _resect.p3p(object_points, observations, core)
-    except TypeError:
+    except (TypeError, _resect.InputError):
         obs = as_points(observations, "bearings", 3) if core is None else as_points(observations, "image_points", 2)
         found = _resect.p3p(as_points(object_points, "object_points", 3), obs, core)
     new = Pose._from_core
