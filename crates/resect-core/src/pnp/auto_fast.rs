@@ -24,7 +24,7 @@ const RANDOM_TRIPLES: usize = 3;
 /// The most points a start is scored on.
 const SCORE_POINTS: usize = 24;
 /// Distinct starts refined for up to [`ALL_TRIPLES_UP_TO`] points.
-pub const REFINED_SMALL: usize = 4;
+pub const REFINED_SMALL: usize = 2;
 /// Distinct starts refined for more points.
 pub const REFINED_LARGE: usize = 1;
 /// Above [`ALL_TRIPLES_UP_TO`] points, a start whose score exceeds the best one's by this factor is not refined
