@@ -28,7 +28,7 @@ use crate::refine::{
     LmResult,
 };
 use crate::refine::{max_rotation_std, pose_covariance, Observations};
-use geometry::{is_coplanar, shape_ratios, Similarity, COLLINEAR_RATIO};
+use geometry::{shape_ratios, Similarity, COLLINEAR_RATIO};
 use nalgebra::{Vector2, Vector3};
 
 /// A central PnP method.
@@ -294,7 +294,7 @@ pub fn solve_pnp_all(
     options: &SolveOptions,
     camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
 ) -> Result<Vec<Solution>> {
-    validate(object_points, bearings, method, camera.map(|c| c.1))?;
+    let coplanar = validate(object_points, bearings, method, camera.map(|c| c.1))?;
     let bearings: Vec<Vector3<f64>> = bearings.iter().map(|b| b.normalize()).collect();
     let sim = Similarity::normalizing(object_points, 3f64.sqrt()).ok_or_else(|| {
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
@@ -320,7 +320,7 @@ pub fn solve_pnp_all(
             camera,
         )
     };
-    if method == Method::Auto && options.refine && !is_coplanar(&normalized) {
+    if method == Method::Auto && options.refine && !coplanar {
         let keep = if normalized.len() <= auto_fast::ALL_TRIPLES_UP_TO {
             auto_fast::REFINED_SMALL
         } else {
@@ -545,13 +545,13 @@ fn fmt_point(p: &Vector3<f64>) -> String {
     format!("({}, {}, {})", p.x, p.y, p.z)
 }
 
-/// Shapes, finiteness, counts, duplicates and degeneracy of a central PnP problem.
+/// Shapes, finiteness, counts, duplicates and degeneracy of a central PnP problem; whether the points are coplanar.
 fn validate(
     object_points: &[Vector3<f64>],
     bearings: &[Vector3<f64>],
     method: Method,
     pixels: Option<&[Vector2<f64>]>,
-) -> Result<()> {
+) -> Result<bool> {
     let n = object_points.len();
     if bearings.len() != n {
         return Err(Error::InvalidInput(format!(
@@ -605,14 +605,15 @@ fn validate(
             fmt_point(&object_points[i])
         )));
     }
-    if shape_ratios(object_points).0 < COLLINEAR_RATIO {
+    let (flatness, thinness) = shape_ratios(object_points);
+    if flatness < COLLINEAR_RATIO {
         return Err(Error::Degenerate(
             "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their \
              line is undetermined)"
                 .into(),
         ));
     }
-    let coplanar = is_coplanar(object_points);
+    let coplanar = thinness < geometry::COPLANAR_RATIO;
     if !method.supports(coplanar) {
         let (what, other) = if coplanar {
             ("coplanar", "non-coplanar")
@@ -648,7 +649,7 @@ fn validate(
             )));
         }
     }
-    Ok(())
+    Ok(coplanar)
 }
 
 /// The first pair of object points closer than 1e-12 times the cloud's extent (sweep over x-sorted points).
