@@ -97,3 +97,24 @@ def test_per_device_comparison_with_poselib():
     assert rec["rot_deg"]["auto"] < 1 < rec["rot_deg"]["poselib"]
     assert rec["auto_to_reference_deg"] < 1e-5 and rec["poselib_refined_to_auto_deg"] < 1e-5
     assert rec["auto"]["angles2"] < rec["poselib"]["angles2"] and rec["auto"]["tangents2"] < rec["poselib"]["tangents2"]
+
+
+def test_bench_speed_smoke(tmp_path):
+    pytest.importorskip("matplotlib")
+    from resect.bench import speed
+    from resect.cli import build_parser
+
+    report = speed.run(out_dir=tmp_path, progress=False, smoke=True)
+    saved = json.loads((tmp_path / "results.json").read_text())
+    assert [row["n"] for row in saved["pnp"]] == list(speed.PNP_NS)
+    for row in saved["pnp"]:
+        assert row["times_us"]["resect-auto"] > 0 and row["mean_att_deg"]["resect-auto"] < 5.0
+    assert saved["p3p"]["times_us"]["resect-p3p"] > 0
+    assert saved["ransac"]["recall"]["resect-ransac"] > 0.95
+    assert saved["gpnp"]["mean_att_deg"]["resect-gpnp-auto"] < 5.0
+    assert set(saved["scaling"]["us_per_point"]) == {"10", "100"}
+    assert (tmp_path / "speed.png").stat().st_size > 10_000
+    text = speed.table(report)
+    assert "solve_pnp auto" in text and "ransac" in text and "target" in text
+    args = build_parser().parse_args(["bench", "speed", "--quick", "--out", str(tmp_path)])
+    assert args.quick and args.func.__name__ == "_cmd_bench_speed"

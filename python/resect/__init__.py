@@ -10,6 +10,7 @@ from .batch import BatchResult, pack_problems, solve_pnp_batch
 from .camera import Camera
 from .intersect import IntersectedPoint, intersect
 from .gpnp import GPNP_METHODS, NP3P_CASES, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
+from .minimal import p3p
 from .pose import Pose
 from .rays import Rays, Rig
 from .robust import ransac_gpnp, ransac_pnp
@@ -21,7 +22,7 @@ __all__ = [
     "Camera", "Pose", "PosePrior", "WangZhaoOptions", "Rays", "Rig", "solve_pnp", "solve_pnp_all", "refine_pose",
     "PNP_METHODS", "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "NP3P_CASES", "RayMap",
     "CatadioptricDevice",
-    "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp",
+    "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp", "p3p",
     "solve_pnp_batch", "pack_problems", "BatchResult",
     "intersect", "IntersectedPoint", "ResectError", "InputError", "DegenerateError", "NoSolutionError", "crane", "io", "metrics", "sim", "__version__",
 ]

@@ -172,6 +172,16 @@ def _cmd_bench_batch(args) -> int:
     return 0
 
 
+def _cmd_bench_speed(args) -> int:
+    from .bench import speed
+
+    out = args.out or "bench/results/speed"
+    report = speed.run(quick=args.quick, out_dir=out)
+    print(f"wrote {out}/results.json and speed.png\n")
+    print(speed.table(report))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).")
     parser.add_argument("--version", action="version", version=f"resect {__version__}")
@@ -233,6 +243,13 @@ def build_parser() -> argparse.ArgumentParser:
     bbatch.add_argument("--no-cluster", action="store_true", help="leave the Dask LocalCluster out")
     bbatch.add_argument("--out", default="bench/results/batch", help="output folder")
     bbatch.set_defaults(func=_cmd_bench_batch)
+    return 0
+
+
+    speed = bench_sub.add_parser("speed", help="time auto, p3p, RANSAC and generalized PnP against the peers")
+    speed.add_argument("--quick", action="store_true", help="fewer scenes and repetitions, n up to 10,000")
+    speed.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
+    speed.set_defaults(func=_cmd_bench_speed)
     return parser
 
 

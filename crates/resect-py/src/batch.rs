@@ -252,63 +252,65 @@ pub fn solve_pnp_batch<'py>(
     wang_zhao: Option<WangZhaoTuple>,
     ransac: Option<RansacTuple>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let obj = points3(&object_points, "object_points")?;
-    let px = points2(&image_points, "image_points")?;
-    if obj.len() != px.len() {
-        return Err(InputError::new_err(format!(
-            "object_points has {} rows but image_points has {}",
-            obj.len(),
-            px.len()
-        )));
-    }
-    let offsets = offsets_from(&offsets.as_array().to_vec(), obj.len())?;
-    let camera_index = camera_index.as_array().to_vec();
-    let seeds = seeds.as_array().to_vec();
-    let p = offsets.len() - 1;
-    if camera_index.len() != p || seeds.len() != p {
-        return Err(InputError::new_err(format!(
-            "{p} problems (offsets) but {} camera indices and {} seeds",
-            camera_index.len(),
-            seeds.len()
-        )));
-    }
-    if threads == Some(0) {
-        return Err(InputError::new_err(
-            "threads must be >= 1 (or None for all cores)",
-        ));
-    }
-    let task = match (method, ransac) {
-        ("ransac", Some((threshold, confidence, max_iter, min_iter))) => Task::Ransac(
-            crate::robust::options(threshold, confidence, max_iter, min_iter, 0, None),
-        ),
-        ("ransac", None) => return Err(InputError::new_err("method ransac needs its options")),
-        (name, _) => Task::Direct(
-            Method::from_name(name).map_err(crate::convert::to_py_err)?,
-            Box::new(SolveOptions {
-                refine,
-                lm: LmOptions {
-                    max_iterations,
-                    ..LmOptions::default()
-                },
-                noise_sigma: noise_sigma_px,
-                ambiguity_significance,
-                wang_zhao: wang_zhao.map(wang_zhao_options).unwrap_or_default(),
-                ..SolveOptions::default()
-            }),
-        ),
-    };
-    let cams: Vec<Camera> = cameras.iter().map(|c| c.inner).collect();
-    let problems = Problems {
-        obj,
-        px,
-        offsets,
-        camera_index,
-        seeds,
-    };
-    let rows = py
-        .detach(|| solve_all(&problems, &cams, &task, threads))
-        .map_err(InputError::new_err)?;
-    columns(py, &rows, &problems)
+    crate::errors::guard(|| {
+        let obj = points3(&object_points, "object_points")?;
+        let px = points2(&image_points, "image_points")?;
+        if obj.len() != px.len() {
+            return Err(InputError::new_err(format!(
+                "object_points has {} rows but image_points has {}",
+                obj.len(),
+                px.len()
+            )));
+        }
+        let offsets = offsets_from(&offsets.as_array().to_vec(), obj.len())?;
+        let camera_index = camera_index.as_array().to_vec();
+        let seeds = seeds.as_array().to_vec();
+        let p = offsets.len() - 1;
+        if camera_index.len() != p || seeds.len() != p {
+            return Err(InputError::new_err(format!(
+                "{p} problems (offsets) but {} camera indices and {} seeds",
+                camera_index.len(),
+                seeds.len()
+            )));
+        }
+        if threads == Some(0) {
+            return Err(InputError::new_err(
+                "threads must be >= 1 (or None for all cores)",
+            ));
+        }
+        let task = match (method, ransac) {
+            ("ransac", Some((threshold, confidence, max_iter, min_iter))) => Task::Ransac(
+                crate::robust::options(threshold, confidence, max_iter, min_iter, 0, None),
+            ),
+            ("ransac", None) => return Err(InputError::new_err("method ransac needs its options")),
+            (name, _) => Task::Direct(
+                Method::from_name(name).map_err(crate::convert::to_py_err)?,
+                Box::new(SolveOptions {
+                    refine,
+                    lm: LmOptions {
+                        max_iterations,
+                        ..LmOptions::default()
+                    },
+                    noise_sigma: noise_sigma_px,
+                    ambiguity_significance,
+                    wang_zhao: wang_zhao.map(wang_zhao_options).unwrap_or_default(),
+                    ..SolveOptions::default()
+                }),
+            ),
+        };
+        let cams: Vec<Camera> = cameras.iter().map(|c| c.inner).collect();
+        let problems = Problems {
+            obj,
+            px,
+            offsets,
+            camera_index,
+            seeds,
+        };
+        let rows = py
+            .detach(|| solve_all(&problems, &cams, &task, threads))
+            .map_err(InputError::new_err)?;
+        columns(py, &rows, &problems)
+    })
 }
 
 /// Register the functions of this file.

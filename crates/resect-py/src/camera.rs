@@ -42,9 +42,11 @@ impl PyCamera {
         width: Option<u32>,
         height: Option<u32>,
     ) -> PyResult<Self> {
-        let c = core::Camera::pinhole(fx, fy, cx, cy, skew).map_err(to_py_err)?;
-        Ok(Self {
-            inner: sized(c, width, height)?,
+        crate::errors::guard(|| {
+            let c = core::Camera::pinhole(fx, fy, cx, cy, skew).map_err(to_py_err)?;
+            Ok(Self {
+                inner: sized(c, width, height)?,
+            })
         })
     }
 
@@ -60,14 +62,16 @@ impl PyCamera {
         width: Option<u32>,
         height: Option<u32>,
     ) -> PyResult<Self> {
-        let d: [f64; 8] = dist.try_into().map_err(|d: Vec<f64>| {
-            InputError::new_err(format!("dist has {} coefficients; expected 8", d.len()))
-        })?;
-        let mut model = OpenCv::new(fx, fy, cx, cy, d);
-        model.skew = skew;
-        let c = core::Camera::new(Model::OpenCv(model), None).map_err(to_py_err)?;
-        Ok(Self {
-            inner: sized(c, width, height)?,
+        crate::errors::guard(|| {
+            let d: [f64; 8] = dist.try_into().map_err(|d: Vec<f64>| {
+                InputError::new_err(format!("dist has {} coefficients; expected 8", d.len()))
+            })?;
+            let mut model = OpenCv::new(fx, fy, cx, cy, d);
+            model.skew = skew;
+            let c = core::Camera::new(Model::OpenCv(model), None).map_err(to_py_err)?;
+            Ok(Self {
+                inner: sized(c, width, height)?,
+            })
         })
     }
 
@@ -82,19 +86,23 @@ impl PyCamera {
         width: Option<u32>,
         height: Option<u32>,
     ) -> PyResult<Self> {
-        let k: [f64; 4] = dist.try_into().map_err(|d: Vec<f64>| {
-            InputError::new_err(format!("dist has {} coefficients; expected 4", d.len()))
-        })?;
-        let c = core::Camera::fisheye(fx, fy, cx, cy, k).map_err(to_py_err)?;
-        Ok(Self {
-            inner: sized(c, width, height)?,
+        crate::errors::guard(|| {
+            let k: [f64; 4] = dist.try_into().map_err(|d: Vec<f64>| {
+                InputError::new_err(format!("dist has {} coefficients; expected 4", d.len()))
+            })?;
+            let c = core::Camera::fisheye(fx, fy, cx, cy, k).map_err(to_py_err)?;
+            Ok(Self {
+                inner: sized(c, width, height)?,
+            })
         })
     }
 
     #[staticmethod]
     fn colmap(model: &str, params: Vec<f64>, width: u32, height: u32) -> PyResult<Self> {
-        Ok(Self {
-            inner: core::Camera::colmap(model, &params, width, height).map_err(to_py_err)?,
+        crate::errors::guard(|| {
+            Ok(Self {
+                inner: core::Camera::colmap(model, &params, width, height).map_err(to_py_err)?,
+            })
         })
     }
 
@@ -113,13 +121,15 @@ impl PyCamera {
         s1: f64,
         s2: f64,
     ) -> PyResult<Self> {
-        let m = Photogrammetric::new(f_mm, pixel_mm, width, height)
-            .with_principal_point(dx_mm, dy_mm)
-            .with_radial(k1, k2)
-            .with_decentering(q1, q2)
-            .with_thin_prism(s1, s2);
-        Ok(Self {
-            inner: core::Camera::photogrammetric(m).map_err(to_py_err)?,
+        crate::errors::guard(|| {
+            let m = Photogrammetric::new(f_mm, pixel_mm, width, height)
+                .with_principal_point(dx_mm, dy_mm)
+                .with_radial(k1, k2)
+                .with_decentering(q1, q2)
+                .with_thin_prism(s1, s2);
+            Ok(Self {
+                inner: core::Camera::photogrammetric(m).map_err(to_py_err)?,
+            })
         })
     }
 
@@ -154,18 +164,20 @@ impl PyCamera {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let pts = points3(&points, "points_cam")?;
-        let flat: Vec<f64> = pts
-            .iter()
-            .flat_map(|p| {
-                self.inner
-                    .project(p)
-                    .map_or([f64::NAN, f64::NAN], |q| [q.x, q.y])
-            })
-            .collect();
-        Ok(Array2::from_shape_vec((pts.len(), 2), flat)
-            .expect("shape matches")
-            .into_pyarray(py))
+        crate::errors::guard(|| {
+            let pts = points3(&points, "points_cam")?;
+            let flat: Vec<f64> = pts
+                .iter()
+                .flat_map(|p| {
+                    self.inner
+                        .project(p)
+                        .map_or([f64::NAN, f64::NAN], |q| [q.x, q.y])
+                })
+                .collect();
+            Ok(Array2::from_shape_vec((pts.len(), 2), flat)
+                .expect("shape matches")
+                .into_pyarray(py))
+        })
     }
 
     /// Unit bearings (N, 3) of pixels (N, 2).
@@ -174,9 +186,11 @@ impl PyCamera {
         py: Python<'py>,
         pixels: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let px = points2(&pixels, "pixels")?;
-        let bearings = unproject_all(&self.inner, &px)?;
-        Ok(array_from_points3(py, &bearings))
+        crate::errors::guard(|| {
+            let px = points2(&pixels, "pixels")?;
+            let bearings = unproject_all(&self.inner, &px)?;
+            Ok(array_from_points3(py, &bearings))
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -230,22 +244,24 @@ impl PyRig {
         rotations: Vec<PyReadonlyArray2<'_, f64>>,
         translations: Vec<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Self> {
-        if rotations.len() != translations.len() {
-            return Err(InputError::new_err("one rotation per translation"));
-        }
-        let poses = rotations
-            .iter()
-            .zip(&translations)
-            .map(|(r, t)| {
-                Ok(Pose::new(
-                    matrix3(r, "R")?,
-                    Vector3::from(vector::<3>(t, "t")?),
-                ))
+        crate::errors::guard(|| {
+            if rotations.len() != translations.len() {
+                return Err(InputError::new_err("one rotation per translation"));
+            }
+            let poses = rotations
+                .iter()
+                .zip(&translations)
+                .map(|(r, t)| {
+                    Ok(Pose::new(
+                        matrix3(r, "R")?,
+                        Vector3::from(vector::<3>(t, "t")?),
+                    ))
+                })
+                .collect::<PyResult<Vec<_>>>()?;
+            let cams = cameras.iter().map(|c| c.inner).collect();
+            Ok(Self {
+                inner: core::Rig::new(cams, poses).map_err(to_py_err)?,
             })
-            .collect::<PyResult<Vec<_>>>()?;
-        let cams = cameras.iter().map(|c| c.inner).collect();
-        Ok(Self {
-            inner: core::Rig::new(cams, poses).map_err(to_py_err)?,
         })
     }
 
@@ -256,14 +272,16 @@ impl PyRig {
         camera_index: usize,
         pixels: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<RayArrays<'py>> {
-        let rays = self
-            .inner
-            .rays(camera_index, &points2(&pixels, "pixels")?)
-            .map_err(to_py_err)?;
-        Ok((
-            array_from_points3(py, &rays.origins),
-            array_from_points3(py, &rays.directions),
-        ))
+        crate::errors::guard(|| {
+            let rays = self
+                .inner
+                .rays(camera_index, &points2(&pixels, "pixels")?)
+                .map_err(to_py_err)?;
+            Ok((
+                array_from_points3(py, &rays.origins),
+                array_from_points3(py, &rays.directions),
+            ))
+        })
     }
 }
 
@@ -274,15 +292,17 @@ pub fn validate_rays<'py>(
     origins: PyReadonlyArray2<'py, f64>,
     directions: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<RayArrays<'py>> {
-    let rays = core::Rays::new(
-        points3(&origins, "origins")?,
-        points3(&directions, "directions")?,
-    )
-    .map_err(to_py_err)?;
-    Ok((
-        array_from_points3(py, &rays.origins),
-        array_from_points3(py, &rays.directions),
-    ))
+    crate::errors::guard(|| {
+        let rays = core::Rays::new(
+            points3(&origins, "origins")?,
+            points3(&directions, "directions")?,
+        )
+        .map_err(to_py_err)?;
+        Ok((
+            array_from_points3(py, &rays.origins),
+            array_from_points3(py, &rays.directions),
+        ))
+    })
 }
 
 /// Register the classes and functions of this file.

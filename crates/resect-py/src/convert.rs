@@ -28,24 +28,36 @@ fn expect_columns(shape: &[usize], cols: usize, name: &str) -> PyResult<()> {
     Ok(())
 }
 
-/// An (N, 3) float64 array as points.
-pub fn points3(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector3<f64>>> {
-    expect_columns(a.shape(), 3, name)?;
-    Ok(a.as_array()
-        .rows()
-        .into_iter()
-        .map(|r| Vector3::new(r[0], r[1], r[2]))
-        .collect())
+/// The rows of an (N, C) float64 array, each made into a point by `make`; InputError (naming the argument and the
+/// index) for a wrong shape or a NaN or infinite value.
+fn rows_of<const C: usize, T>(
+    a: &PyReadonlyArray2<'_, f64>,
+    name: &str,
+    make: impl Fn([f64; C]) -> T,
+) -> PyResult<Vec<T>> {
+    expect_columns(a.shape(), C, name)?;
+    let view = a.as_array();
+    let mut out = Vec::with_capacity(view.nrows());
+    for (i, r) in view.rows().into_iter().enumerate() {
+        let v: [f64; C] = std::array::from_fn(|k| r[k]);
+        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            return Err(InputError::new_err(format!(
+                "{name} holds a non-finite value (NaN or inf) at index ({i}, {k})"
+            )));
+        }
+        out.push(make(v));
+    }
+    Ok(out)
 }
 
-/// An (N, 2) float64 array as points.
+/// An (N, 3) float64 array of finite values as points.
+pub fn points3(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector3<f64>>> {
+    rows_of::<3, _>(a, name, Vector3::from)
+}
+
+/// An (N, 2) float64 array of finite values as points.
 pub fn points2(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector2<f64>>> {
-    expect_columns(a.shape(), 2, name)?;
-    Ok(a.as_array()
-        .rows()
-        .into_iter()
-        .map(|r| Vector2::new(r[0], r[1]))
-        .collect())
+    rows_of::<2, _>(a, name, Vector2::from)
 }
 
 /// A (3, 3) float64 array as a matrix.
@@ -90,12 +102,17 @@ pub fn array_from_points2<'py>(py: Python<'py>, pts: &[Vector2<f64>]) -> Bound<'
 
 /// A matrix as a (3, 3) array.
 pub fn array_from_matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_fn((3, 3), |(i, j)| m[(i, j)]).into_pyarray(py)
+    let rows = [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ];
+    PyArray2::from_owned_array(py, Array2::from(rows.to_vec()))
 }
 
 /// A slice as a 1-D array.
 pub fn array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
-    v.to_vec().into_pyarray(py)
+    PyArray1::from_slice(py, v)
 }
 
 /// A method's reported quantities as a dict.

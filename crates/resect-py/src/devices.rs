@@ -49,14 +49,16 @@ impl PyRayMap {
         inner: PyReadonlyArray2<'_, f64>,
         outer: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<Self> {
-        let map = RayMap::new(
-            grid_u,
-            grid_v,
-            points3(&inner, "inner")?,
-            points3(&outer, "outer")?,
-        )
-        .map_err(to_py_err)?;
-        Ok(Self { inner: map })
+        crate::errors::guard(|| {
+            let map = RayMap::new(
+                grid_u,
+                grid_v,
+                points3(&inner, "inner")?,
+                points3(&outer, "outer")?,
+            )
+            .map_err(to_py_err)?;
+            Ok(Self { inner: map })
+        })
     }
 
     /// (origins, directions) of pixels (N, 2).
@@ -65,14 +67,16 @@ impl PyRayMap {
         py: Python<'py>,
         pixels: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<RayArrays<'py>> {
-        let rays = self
-            .inner
-            .rays(&points2(&pixels, "pixels")?)
-            .map_err(to_py_err)?;
-        Ok((
-            array_from_points3(py, &rays.origins),
-            array_from_points3(py, &rays.directions),
-        ))
+        crate::errors::guard(|| {
+            let rays = self
+                .inner
+                .rays(&points2(&pixels, "pixels")?)
+                .map_err(to_py_err)?;
+            Ok((
+                array_from_points3(py, &rays.origins),
+                array_from_points3(py, &rays.directions),
+            ))
+        })
     }
 
     /// (pixels (N, 2), distances (N,)) of device-frame points: the pixel whose ray passes closest, NaN if none.
@@ -81,8 +85,10 @@ impl PyRayMap {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Projected<'py>> {
-        let pts = points3(&points, "points")?;
-        Ok(projected(py, &pts, |p| self.inner.project(p)))
+        crate::errors::guard(|| {
+            let pts = points3(&points, "points")?;
+            Ok(projected(py, &pts, |p| self.inner.project(p)))
+        })
     }
 
     /// (u_min, u_max, v_min, v_max) of the calibrated grid.
@@ -125,13 +131,15 @@ impl PyCatadioptric {
     #[new]
     #[pyo3(signature = (focal_px = 500.0))]
     fn new(focal_px: f64) -> PyResult<Self> {
-        if !(focal_px.is_finite() && focal_px > 0.0) {
-            return Err(crate::errors::InputError::new_err(format!(
-                "focal_px must be a positive finite number, got {focal_px}"
-            )));
-        }
-        Ok(Self {
-            inner: catadioptric_device_with_focal(focal_px),
+        crate::errors::guard(|| {
+            if !(focal_px.is_finite() && focal_px > 0.0) {
+                return Err(crate::errors::InputError::new_err(format!(
+                    "focal_px must be a positive finite number, got {focal_px}"
+                )));
+            }
+            Ok(Self {
+                inner: catadioptric_device_with_focal(focal_px),
+            })
         })
     }
 
@@ -141,14 +149,16 @@ impl PyCatadioptric {
         py: Python<'py>,
         pixels: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<RayArrays<'py>> {
-        let rays = self
-            .inner
-            .true_rays(&points2(&pixels, "pixels")?)
-            .map_err(to_py_err)?;
-        Ok((
-            array_from_points3(py, &rays.origins),
-            array_from_points3(py, &rays.directions),
-        ))
+        crate::errors::guard(|| {
+            let rays = self
+                .inner
+                .true_rays(&points2(&pixels, "pixels")?)
+                .map_err(to_py_err)?;
+            Ok((
+                array_from_points3(py, &rays.origins),
+                array_from_points3(py, &rays.directions),
+            ))
+        })
     }
 
     /// The calibration marks (inner, outer) of a grid of pixels (row-major, rows = len(vs)).
@@ -158,11 +168,13 @@ impl PyCatadioptric {
         us: Vec<f64>,
         vs: Vec<f64>,
     ) -> PyResult<RayArrays<'py>> {
-        let (inner, outer) = self.inner.calibration_marks(&us, &vs).map_err(to_py_err)?;
-        Ok((
-            array_from_points3(py, &inner),
-            array_from_points3(py, &outer),
-        ))
+        crate::errors::guard(|| {
+            let (inner, outer) = self.inner.calibration_marks(&us, &vs).map_err(to_py_err)?;
+            Ok((
+                array_from_points3(py, &inner),
+                array_from_points3(py, &outer),
+            ))
+        })
     }
 
     /// (pixels (N, 2), distances (N,)) of device-frame points: the pixel whose true ray passes closest (exact
@@ -172,8 +184,10 @@ impl PyCatadioptric {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Projected<'py>> {
-        let pts = points3(&points, "points")?;
-        Ok(projected(py, &pts, |p| self.inner.project(p)))
+        crate::errors::guard(|| {
+            let pts = points3(&points, "points")?;
+            Ok(projected(py, &pts, |p| self.inner.project(p)))
+        })
     }
 
     /// (u_min, u_max, v_min, v_max) of the pixels the device is used on.
@@ -199,29 +213,31 @@ pub fn triangulate<'py>(
     r_b: PyReadonlyArray2<'py, f64>,
     t_b: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (a, b) = (
-        rays_of(&origins_a, &directions_a)?,
-        rays_of(&origins_b, &directions_b)?,
-    );
-    let found = stereo::triangulate(&a, &pose_of(&r_a, &t_a)?, &b, &pose_of(&r_b, &t_b)?)
-        .map_err(to_py_err)?;
-    let d = PyDict::new(py);
-    let pts: Vec<_> = found.iter().map(|t| t.point).collect();
-    let res: Vec<_> = found
-        .iter()
-        .map(|t| nalgebra::Vector2::new(t.residuals[0], t.residuals[1]))
-        .collect();
-    d.set_item("points", array_from_points3(py, &pts))?;
-    d.set_item("residuals", array_from_points2(py, &res))?;
-    d.set_item(
-        "near_parallel",
-        found.iter().map(|t| t.near_parallel).collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "in_front",
-        found.iter().map(|t| t.in_front).collect::<Vec<_>>(),
-    )?;
-    Ok(d)
+    crate::errors::guard(|| {
+        let (a, b) = (
+            rays_of(&origins_a, &directions_a)?,
+            rays_of(&origins_b, &directions_b)?,
+        );
+        let found = stereo::triangulate(&a, &pose_of(&r_a, &t_a)?, &b, &pose_of(&r_b, &t_b)?)
+            .map_err(to_py_err)?;
+        let d = PyDict::new(py);
+        let pts: Vec<_> = found.iter().map(|t| t.point).collect();
+        let res: Vec<_> = found
+            .iter()
+            .map(|t| nalgebra::Vector2::new(t.residuals[0], t.residuals[1]))
+            .collect();
+        d.set_item("points", array_from_points3(py, &pts))?;
+        d.set_item("residuals", array_from_points2(py, &res))?;
+        d.set_item(
+            "near_parallel",
+            found.iter().map(|t| t.near_parallel).collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            "in_front",
+            found.iter().map(|t| t.in_front).collect::<Vec<_>>(),
+        )?;
+        Ok(d)
+    })
 }
 
 /// The matching curve (M, 2) in device B (a ray map posed by R_b, t_b) of a world ray.
@@ -239,19 +255,21 @@ pub fn matching_curve<'py>(
     samples: usize,
     tolerance: f64,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let ray = (
-        Vector3::from(vector::<3>(&origin, "origin")?),
-        Vector3::from(vector::<3>(&direction, "direction")?),
-    );
-    let opts = MatchingCurveOptions {
-        depth_min,
-        depth_max,
-        samples,
-        tolerance,
-    };
-    let curve = stereo::matching_curve(ray, &device_b.inner, &pose_of(&r_b, &t_b)?, &opts)
-        .map_err(to_py_err)?;
-    Ok(array_from_points2(py, &curve))
+    crate::errors::guard(|| {
+        let ray = (
+            Vector3::from(vector::<3>(&origin, "origin")?),
+            Vector3::from(vector::<3>(&direction, "direction")?),
+        );
+        let opts = MatchingCurveOptions {
+            depth_min,
+            depth_max,
+            samples,
+            tolerance,
+        };
+        let curve = stereo::matching_curve(ray, &device_b.inner, &pose_of(&r_b, &t_b)?, &opts)
+            .map_err(to_py_err)?;
+        Ok(array_from_points2(py, &curve))
+    })
 }
 
 /// Register the classes and functions of this file.

@@ -48,28 +48,30 @@ pub fn solve_gpnp<'py>(
     sigma_rad: Option<f64>,
     np3p_case: &str,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let obj = points3(&object_points, "object_points")?;
-    let rays = Rays::new(
-        points3(&origins, "origins")?,
-        points3(&directions, "directions")?,
-    )
-    .map_err(to_py_err)?;
-    let method = GpnpMethod::from_name(method).map_err(to_py_err)?;
-    let mut options = GpnpOptions {
-        max_starts,
-        refine,
-        np3p_case: Np3pCase::from_name(np3p_case).map_err(to_py_err)?,
-        ..GpnpOptions::default()
-    };
-    options.init.triples = triples;
-    options.init.seed = seed;
-    let found = py
-        .detach(|| gpnp::solve_gpnp(&obj, &rays, method, &options))
+    crate::errors::guard(|| {
+        let obj = points3(&object_points, "object_points")?;
+        let rays = Rays::new(
+            points3(&origins, "origins")?,
+            points3(&directions, "directions")?,
+        )
         .map_err(to_py_err)?;
-    found
-        .iter()
-        .map(|s| solution_dict(py, s, sigma_rad))
-        .collect()
+        let method = GpnpMethod::from_name(method).map_err(to_py_err)?;
+        let mut options = GpnpOptions {
+            max_starts,
+            refine,
+            np3p_case: Np3pCase::from_name(np3p_case).map_err(to_py_err)?,
+            ..GpnpOptions::default()
+        };
+        options.init.triples = triples;
+        options.init.seed = seed;
+        let found = py
+            .detach(|| gpnp::solve_gpnp(&obj, &rays, method, &options))
+            .map_err(to_py_err)?;
+        found
+            .iter()
+            .map(|s| solution_dict(py, s, sigma_rad))
+            .collect()
+    })
 }
 
 /// The angular-error refinement from a given pose: (R, t, angular rms (rad), iterations, converged).
@@ -83,38 +85,40 @@ pub fn refine_gpnp_angular<'py>(
     origins: PyReadonlyArray2<'py, f64>,
     directions: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let start = resect_core::Pose::new(
-        crate::convert::matrix3(&r, "R")?,
-        nalgebra::Vector3::from(crate::convert::vector::<3>(&t, "t")?),
-    );
-    let obj = points3(&object_points, "object_points")?;
-    let rays = Rays::new(
-        points3(&origins, "origins")?,
-        points3(&directions, "directions")?,
-    )
-    .map_err(to_py_err)?;
-    if obj.len() != rays.len() || obj.len() < 3 {
-        return Err(crate::errors::InputError::new_err(format!(
-            "refinement needs at least 3 points with one ray each, got {} points and {} rays",
-            obj.len(),
-            rays.len()
-        )));
-    }
-    gpnp::check_singular(&obj, &rays).map_err(to_py_err)?;
-    let res = py.detach(|| {
-        gpnp::point_to_ray::refine_angular(
-            &start,
-            &obj,
-            &rays,
-            &resect_core::refine::LmOptions::default(),
+    crate::errors::guard(|| {
+        let start = resect_core::Pose::new(
+            crate::convert::matrix3(&r, "R")?,
+            nalgebra::Vector3::from(crate::convert::vector::<3>(&t, "t")?),
+        );
+        let obj = points3(&object_points, "object_points")?;
+        let rays = Rays::new(
+            points3(&origins, "origins")?,
+            points3(&directions, "directions")?,
         )
-    });
-    let d = PyDict::new(py);
-    d.set_item("R", array_from_matrix3(py, &res.pose.rotation))?;
-    d.set_item("t", array1(py, res.pose.translation.as_slice()))?;
-    d.set_item("iterations", res.iterations)?;
-    d.set_item("converged", res.converged)?;
-    Ok(d)
+        .map_err(to_py_err)?;
+        if obj.len() != rays.len() || obj.len() < 3 {
+            return Err(crate::errors::InputError::new_err(format!(
+                "refinement needs at least 3 points with one ray each, got {} points and {} rays",
+                obj.len(),
+                rays.len()
+            )));
+        }
+        gpnp::check_singular(&obj, &rays).map_err(to_py_err)?;
+        let res = py.detach(|| {
+            gpnp::point_to_ray::refine_angular(
+                &start,
+                &obj,
+                &rays,
+                &resect_core::refine::LmOptions::default(),
+            )
+        });
+        let d = PyDict::new(py);
+        d.set_item("R", array_from_matrix3(py, &res.pose.rotation))?;
+        d.set_item("t", array1(py, res.pose.translation.as_slice()))?;
+        d.set_item("iterations", res.iterations)?;
+        d.set_item("converged", res.converged)?;
+        Ok(d)
+    })
 }
 
 /// Register the functions of this file.

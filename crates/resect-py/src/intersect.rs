@@ -43,19 +43,20 @@ pub fn intersect_py<'py>(
     sigma_rad: f64,
     significance: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut poses = Vec::with_capacity(sightings.len());
-    for (r, t, cov, _, values) in &sightings {
-        let pose = Pose::new(matrix3(r, "R")?, Vector3::from(vector::<3>(t, "t")?));
-        let cov = cov.as_ref().map(matrix6).transpose()?;
-        poses.push((pose, cov, values.clone()));
-    }
-    let cameras: Vec<Option<resect_core::camera::Camera>> = sightings
-        .iter()
-        .map(|s| s.3.as_ref().map(|c| c.inner))
-        .collect();
-    let mut list = Vec::with_capacity(poses.len());
-    for ((pose, cov, v), camera) in poses.iter().zip(&cameras) {
-        let observed = match camera {
+    crate::errors::guard(|| {
+        let mut poses = Vec::with_capacity(sightings.len());
+        for (r, t, cov, _, values) in &sightings {
+            let pose = Pose::new(matrix3(r, "R")?, Vector3::from(vector::<3>(t, "t")?));
+            let cov = cov.as_ref().map(matrix6).transpose()?;
+            poses.push((pose, cov, values.clone()));
+        }
+        let cameras: Vec<Option<resect_core::camera::Camera>> = sightings
+            .iter()
+            .map(|s| s.3.as_ref().map(|c| c.inner))
+            .collect();
+        let mut list = Vec::with_capacity(poses.len());
+        for ((pose, cov, v), camera) in poses.iter().zip(&cameras) {
+            let observed = match camera {
             Some(c) if v.len() == 2 => Observed::Pixel {
                 camera: c,
                 pixel: Vector2::new(v[0], v[1]),
@@ -74,42 +75,43 @@ pub fn intersect_py<'py>(
                 )))
             }
         };
-        if !v.iter().all(|x| x.is_finite()) {
-            return Err(InputError::new_err(format!(
-                "an observation {v:?} is not finite"
-            )));
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(InputError::new_err(format!(
+                    "an observation {v:?} is not finite"
+                )));
+            }
+            list.push(Sighting {
+                pose: *pose,
+                pose_covariance: *cov,
+                observed,
+            });
         }
-        list.push(Sighting {
-            pose: *pose,
-            pose_covariance: *cov,
-            observed,
-        });
-    }
-    let options = IntersectOptions {
-        significance,
-        ..IntersectOptions::default()
-    };
-    // A single point is microseconds of work: the GIL is kept.
-    let x = intersect(&list, &options).map_err(to_py_err)?;
-    let d = PyDict::new(py);
-    d.set_item("point", [x.point.x, x.point.y, x.point.z])?;
-    d.set_item(
-        "covariance",
-        Array2::from_shape_fn((3, 3), |(i, j)| x.covariance[(i, j)]).into_pyarray(py),
-    )?;
-    let flat: Vec<f64> = x.residuals.iter().flat_map(|r| [r.x, r.y]).collect();
-    d.set_item(
-        "residuals",
-        Array2::from_shape_vec((x.residuals.len(), 2), flat)
-            .expect("shape matches")
-            .into_pyarray(py),
-    )?;
-    d.set_item("statistics", x.statistics)?;
-    d.set_item("test_dof", x.test_dof)?;
-    d.set_item("outlier", x.outlier)?;
-    d.set_item("redundancy", x.redundancy)?;
-    d.set_item("chi_square", x.chi_square)?;
-    Ok(d)
+        let options = IntersectOptions {
+            significance,
+            ..IntersectOptions::default()
+        };
+        // A single point is microseconds of work: the GIL is kept.
+        let x = intersect(&list, &options).map_err(to_py_err)?;
+        let d = PyDict::new(py);
+        d.set_item("point", [x.point.x, x.point.y, x.point.z])?;
+        d.set_item(
+            "covariance",
+            Array2::from_shape_fn((3, 3), |(i, j)| x.covariance[(i, j)]).into_pyarray(py),
+        )?;
+        let flat: Vec<f64> = x.residuals.iter().flat_map(|r| [r.x, r.y]).collect();
+        d.set_item(
+            "residuals",
+            Array2::from_shape_vec((x.residuals.len(), 2), flat)
+                .expect("shape matches")
+                .into_pyarray(py),
+        )?;
+        d.set_item("statistics", x.statistics)?;
+        d.set_item("test_dof", x.test_dof)?;
+        d.set_item("outlier", x.outlier)?;
+        d.set_item("redundancy", x.redundancy)?;
+        d.set_item("chi_square", x.chi_square)?;
+        Ok(d)
+    })
 }
 
 /// Register the function of this file.

@@ -11,6 +11,7 @@ mod devices;
 mod errors;
 mod gpnp;
 mod intersect;
+mod minimal;
 mod precision;
 mod robust;
 mod rotation;
@@ -30,6 +31,7 @@ fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
     gpnp::register(m)?;
     intersect::register(m)?;
     precision::register(m)?;
+    minimal::register(m)?;
     devices::register(m)?;
     robust::register(m)?;
     rotation::register(m)?;

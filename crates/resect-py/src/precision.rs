@@ -68,40 +68,42 @@ impl PyPosePrior {
         attitude_sigma_deg: Option<f64>,
         gravity_world: Option<Vec<f64>>,
     ) -> PyResult<Self> {
-        let center = paired(vec3(center, "center")?, center_sigma, "center")?;
-        let gravity = match (vec3(gravity, "gravity")?, gravity_sigma_deg) {
-            (Some(g), Some(s)) => Some((g, s)),
-            (None, None) => None,
-            _ => {
-                return Err(InputError::new_err(
-                    "give gravity and gravity_sigma_deg together (or neither)",
-                ))
-            }
-        };
-        let attitude = match (attitude, attitude_sigma_deg) {
-            (Some(a), Some(s)) => Some((rows3(&a)?, s)),
-            (None, None) => None,
-            _ => {
-                return Err(InputError::new_err(
-                    "give attitude and attitude_sigma_deg together (or neither)",
-                ))
-            }
-        };
-        let world = vec3(gravity_world, "gravity_world")?.unwrap_or(-Vector3::z());
-        let inner = PosePrior {
-            center: center.map(|(center, sigma)| CenterPrior { center, sigma }),
-            gravity: gravity.map(|(in_camera, s)| GravityPrior {
-                in_camera,
-                in_world: world,
-                sigma_rad: s.to_radians(),
-            }),
-            attitude: attitude.map(|(rotation, s)| AttitudePrior {
-                rotation,
-                sigma_rad: s.to_radians(),
-            }),
-        };
-        inner.validate().map_err(crate::convert::to_py_err)?;
-        Ok(Self { inner })
+        crate::errors::guard(|| {
+            let center = paired(vec3(center, "center")?, center_sigma, "center")?;
+            let gravity = match (vec3(gravity, "gravity")?, gravity_sigma_deg) {
+                (Some(g), Some(s)) => Some((g, s)),
+                (None, None) => None,
+                _ => {
+                    return Err(InputError::new_err(
+                        "give gravity and gravity_sigma_deg together (or neither)",
+                    ))
+                }
+            };
+            let attitude = match (attitude, attitude_sigma_deg) {
+                (Some(a), Some(s)) => Some((rows3(&a)?, s)),
+                (None, None) => None,
+                _ => {
+                    return Err(InputError::new_err(
+                        "give attitude and attitude_sigma_deg together (or neither)",
+                    ))
+                }
+            };
+            let world = vec3(gravity_world, "gravity_world")?.unwrap_or(-Vector3::z());
+            let inner = PosePrior {
+                center: center.map(|(center, sigma)| CenterPrior { center, sigma }),
+                gravity: gravity.map(|(in_camera, s)| GravityPrior {
+                    in_camera,
+                    in_world: world,
+                    sigma_rad: s.to_radians(),
+                }),
+                attitude: attitude.map(|(rotation, s)| AttitudePrior {
+                    rotation,
+                    sigma_rad: s.to_radians(),
+                }),
+            };
+            inner.validate().map_err(crate::convert::to_py_err)?;
+            Ok(Self { inner })
+        })
     }
 
     /// The approximate centre, or None.
@@ -216,11 +218,13 @@ pub fn angle_std_deg(
     rotation: PyReadonlyArray2<'_, f64>,
     rotation_covariance: PyReadonlyArray2<'_, f64>,
 ) -> PyResult<([f64; 3], [f64; 3])> {
-    let r: Matrix3<f64> = matrix3(&rotation, "R")?;
-    let c = matrix3(&rotation_covariance, "rotation_covariance")?;
-    let a = euler_yxz_std_deg(&r, &c);
-    let o = omega_phi_kappa_std_deg(&r, &c);
-    Ok(([a.x, a.y, a.z], [o.x, o.y, o.z]))
+    crate::errors::guard(|| {
+        let r: Matrix3<f64> = matrix3(&rotation, "R")?;
+        let c = matrix3(&rotation_covariance, "rotation_covariance")?;
+        let a = euler_yxz_std_deg(&r, &c);
+        let o = omega_phi_kappa_std_deg(&r, &c);
+        Ok(([a.x, a.y, a.z], [o.x, o.y, o.z]))
+    })
 }
 
 /// Register the class and functions of this file.

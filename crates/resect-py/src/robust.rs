@@ -73,22 +73,24 @@ pub fn ransac_pnp<'py>(
     scores: Option<Vec<f64>>,
     sigma_px: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let obj = points3(&object_points, "object_points")?;
-    let px = points2(&image_points, "image_points")?;
-    let bearings = unproject_all(&camera.inner, &px)?;
-    let opts = options(
-        threshold_px,
-        confidence,
-        max_iterations,
-        min_iterations,
-        seed,
-        scores,
-    );
-    let cam = camera.inner;
-    let s = py
-        .detach(|| robust::ransac_pnp(&obj, &bearings, Some((&cam, &px)), &opts))
-        .map_err(to_py_err)?;
-    solution_dict(py, &s, sigma_px)
+    crate::errors::guard(|| {
+        let obj = points3(&object_points, "object_points")?;
+        let px = points2(&image_points, "image_points")?;
+        let bearings = unproject_all(&camera.inner, &px)?;
+        let opts = options(
+            threshold_px,
+            confidence,
+            max_iterations,
+            min_iterations,
+            seed,
+            scores,
+        );
+        let cam = camera.inner;
+        let s = py
+            .detach(|| robust::ransac_pnp(&obj, &bearings, Some((&cam, &px)), &opts))
+            .map_err(to_py_err)?;
+        solution_dict(py, &s, sigma_px)
+    })
 }
 
 /// Robust generalized pose from rays (angular threshold in radians).
@@ -108,24 +110,26 @@ pub fn ransac_gpnp<'py>(
     scores: Option<Vec<f64>>,
     sigma_rad: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let obj = points3(&object_points, "object_points")?;
-    let rays = Rays::new(
-        points3(&origins, "origins")?,
-        points3(&directions, "directions")?,
-    )
-    .map_err(to_py_err)?;
-    let opts = options(
-        threshold_rad,
-        confidence,
-        max_iterations,
-        min_iterations,
-        seed,
-        scores,
-    );
-    let s = py
-        .detach(|| robust::ransac_gpnp(&obj, &rays, &opts))
+    crate::errors::guard(|| {
+        let obj = points3(&object_points, "object_points")?;
+        let rays = Rays::new(
+            points3(&origins, "origins")?,
+            points3(&directions, "directions")?,
+        )
         .map_err(to_py_err)?;
-    solution_dict(py, &s, sigma_rad)
+        let opts = options(
+            threshold_rad,
+            confidence,
+            max_iterations,
+            min_iterations,
+            seed,
+            scores,
+        );
+        let s = py
+            .detach(|| robust::ransac_gpnp(&obj, &rays, &opts))
+            .map_err(to_py_err)?;
+        solution_dict(py, &s, sigma_rad)
+    })
 }
 
 /// Register the functions of this file.

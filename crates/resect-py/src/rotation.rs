@@ -12,10 +12,12 @@ pub fn matrix_from_quaternion<'py>(
     py: Python<'py>,
     q: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    Ok(array_from_matrix3(
-        py,
-        &pose::matrix_from_quaternion(vector::<4>(&q, "q")?),
-    ))
+    crate::errors::guard(|| {
+        Ok(array_from_matrix3(
+            py,
+            &pose::matrix_from_quaternion(vector::<4>(&q, "q")?),
+        ))
+    })
 }
 
 /// Unit quaternion (w, x, y, z), w >= 0, of a rotation matrix.
@@ -24,10 +26,12 @@ pub fn quaternion_from_matrix<'py>(
     py: Python<'py>,
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    Ok(array1(
-        py,
-        &pose::quaternion_from_matrix(&matrix3(&r, "R")?),
-    ))
+    crate::errors::guard(|| {
+        Ok(array1(
+            py,
+            &pose::quaternion_from_matrix(&matrix3(&r, "R")?),
+        ))
+    })
 }
 
 /// Rotation matrix of a rotation vector (OpenCV rvec).
@@ -36,11 +40,13 @@ pub fn matrix_from_rvec<'py>(
     py: Python<'py>,
     v: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let v = vector::<3>(&v, "rvec")?;
-    Ok(array_from_matrix3(
-        py,
-        &pose::matrix_from_rvec(&Vector3::from(v)),
-    ))
+    crate::errors::guard(|| {
+        let v = vector::<3>(&v, "rvec")?;
+        Ok(array_from_matrix3(
+            py,
+            &pose::matrix_from_rvec(&Vector3::from(v)),
+        ))
+    })
 }
 
 /// Rotation vector of a rotation matrix.
@@ -49,10 +55,12 @@ pub fn rvec_from_matrix<'py>(
     py: Python<'py>,
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    Ok(array1(
-        py,
-        pose::rvec_from_matrix(&matrix3(&r, "R")?).as_slice(),
-    ))
+    crate::errors::guard(|| {
+        Ok(array1(
+            py,
+            pose::rvec_from_matrix(&matrix3(&r, "R")?).as_slice(),
+        ))
+    })
 }
 
 /// The crane paper's eq. 7 (radians): R = R_gamma R_beta R_alpha.
@@ -61,10 +69,12 @@ pub fn matrix_from_euler_yxz<'py>(
     py: Python<'py>,
     a: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    Ok(array_from_matrix3(
-        py,
-        &pose::matrix_from_euler_yxz(vector::<3>(&a, "angles")?),
-    ))
+    crate::errors::guard(|| {
+        Ok(array_from_matrix3(
+            py,
+            &pose::matrix_from_euler_yxz(vector::<3>(&a, "angles")?),
+        ))
+    })
 }
 
 /// The crane paper's eq. 9 (radians): alpha, beta, gamma of a rotation matrix.
@@ -73,7 +83,7 @@ pub fn euler_yxz_from_matrix<'py>(
     py: Python<'py>,
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    Ok(array1(py, &pose::euler_yxz_from_matrix(&matrix3(&r, "R")?)))
+    crate::errors::guard(|| Ok(array1(py, &pose::euler_yxz_from_matrix(&matrix3(&r, "R")?))))
 }
 
 /// Omega, phi, kappa (radians) to M = R_kappa R_phi R_omega.
@@ -82,10 +92,12 @@ pub fn matrix_from_omega_phi_kappa<'py>(
     py: Python<'py>,
     a: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    Ok(array_from_matrix3(
-        py,
-        &pose::matrix_from_omega_phi_kappa(vector::<3>(&a, "angles")?),
-    ))
+    crate::errors::guard(|| {
+        Ok(array_from_matrix3(
+            py,
+            &pose::matrix_from_omega_phi_kappa(vector::<3>(&a, "angles")?),
+        ))
+    })
 }
 
 /// Omega, phi, kappa (radians) of a rotation matrix.
@@ -94,10 +106,12 @@ pub fn omega_phi_kappa_from_matrix<'py>(
     py: Python<'py>,
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    Ok(array1(
-        py,
-        &pose::omega_phi_kappa_from_matrix(&matrix3(&r, "R")?),
-    ))
+    crate::errors::guard(|| {
+        Ok(array1(
+            py,
+            &pose::omega_phi_kappa_from_matrix(&matrix3(&r, "R")?),
+        ))
+    })
 }
 
 /// diag(1, -1, -1) R: our rotation <-> the photogrammetric one.
@@ -106,19 +120,23 @@ pub fn photo_from_cv<'py>(
     py: Python<'py>,
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    Ok(array_from_matrix3(
-        py,
-        &pose::photo_from_cv(&matrix3(&r, "R")?),
-    ))
+    crate::errors::guard(|| {
+        Ok(array_from_matrix3(
+            py,
+            &pose::photo_from_cv(&matrix3(&r, "R")?),
+        ))
+    })
 }
 
 /// Geodesic angle (radians) between two rotations.
 #[pyfunction]
 pub fn rotation_angle(a: PyReadonlyArray2<'_, f64>, b: PyReadonlyArray2<'_, f64>) -> PyResult<f64> {
-    Ok(pose::rotation_angle(
-        &matrix3(&a, "R_a")?,
-        &matrix3(&b, "R_b")?,
-    ))
+    crate::errors::guard(|| {
+        Ok(pose::rotation_angle(
+            &matrix3(&a, "R_a")?,
+            &matrix3(&b, "R_b")?,
+        ))
+    })
 }
 
 /// Register the functions of this file.

@@ -3,7 +3,7 @@
 use crate::camera::{unproject_all, PyCamera};
 use crate::convert::{array1, array_from_matrix3, matrix3, points2, points3, to_py_err, vector};
 use nalgebra::Vector3;
-use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use resect_core::pnp::wang_zhao::{Threshold, WangZhaoOptions};
@@ -28,20 +28,6 @@ fn pose_dict<'py>(
     d.set_item("converged", converged)?;
     d.set_item("ambiguous", ambiguous)?;
     d.set_item("method", method)?;
-    Ok(d)
-}
-
-fn solution_dict<'py>(py: Python<'py>, s: &Solution) -> PyResult<Bound<'py, PyDict>> {
-    let r = (
-        s.cost,
-        s.rms,
-        s.residuals.as_slice(),
-        s.iterations,
-        s.converged,
-        s.ambiguous,
-    );
-    let d = pose_dict(py, &s.pose, r, s.method.name())?;
-    crate::precision::set_precision(&d, &s.pose, s.precision.as_ref(), None, s.stats.clone())?;
     Ok(d)
 }
 
@@ -95,10 +81,45 @@ pub(crate) fn wang_zhao_options(o: WangZhaoTuple) -> WangZhaoOptions {
     }
 }
 
-/// Every pose the method finds, refined, best first, as dicts.
+/// A solution as the tuple `resect.Pose._from_core` reads: (R, t, cost, rms, residuals, iterations, converged,
+/// ambiguous, method, stats, covariance).
+type SolutionTuple<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    f64,
+    f64,
+    Bound<'py, PyArray1<f64>>,
+    usize,
+    bool,
+    bool,
+    &'static str,
+    Bound<'py, PyDict>,
+    Option<Bound<'py, PyArray2<f64>>>,
+);
+
+fn solution_tuple<'py>(py: Python<'py>, s: &Solution) -> PyResult<SolutionTuple<'py>> {
+    Ok((
+        array_from_matrix3(py, &s.pose.rotation),
+        array1(py, s.pose.translation.as_slice()),
+        s.cost,
+        s.rms,
+        array1(py, &s.residuals),
+        s.iterations,
+        s.converged,
+        s.ambiguous,
+        s.method.name(),
+        crate::convert::stats_dict(py, &s.stats)?,
+        s.precision
+            .as_ref()
+            .map(|p| crate::precision::array_from_matrix6(py, &p.covariance(&s.pose))),
+    ))
+}
+
+/// Every pose the method finds (only the best with `first_only`), refined, best first, as tuples (see
+/// [`SolutionTuple`]).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None, prior=None))]
+#[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None, prior=None, first_only=false))]
 pub fn solve_pnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -111,28 +132,42 @@ pub fn solve_pnp<'py>(
     ambiguity_significance: f64,
     wang_zhao: Option<WangZhaoTuple>,
     prior: Option<PyRef<'py, crate::precision::PyPosePrior>>,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let obj = points3(&object_points, "object_points")?;
-    let px = points2(&image_points, "image_points")?;
-    let method = Method::from_name(method).map_err(to_py_err)?;
-    let bearings = unproject_all(&camera.inner, &px)?;
-    let options = SolveOptions {
-        refine,
-        lm: LmOptions {
-            max_iterations,
-            ..LmOptions::default()
-        },
-        noise_sigma: noise_sigma_px,
-        ambiguity_significance,
-        wang_zhao: wang_zhao.map(wang_zhao_options).unwrap_or_default(),
-        prior: prior.map(|p| p.inner),
-        ..SolveOptions::default()
-    };
-    let cam = camera.inner;
-    let solutions = py
-        .detach(|| pnp::solve_pnp_all(&obj, &bearings, method, &options, Some((&cam, &px))))
-        .map_err(to_py_err)?;
-    solutions.iter().map(|s| solution_dict(py, s)).collect()
+    first_only: bool,
+) -> PyResult<Vec<SolutionTuple<'py>>> {
+    crate::errors::guard(|| {
+        let obj = points3(&object_points, "object_points")?;
+        let px = points2(&image_points, "image_points")?;
+        if obj.len() != px.len() {
+            return Err(crate::errors::InputError::new_err(format!(
+            "object_points has {} rows but image_points has {}; give one image point per object point",
+            obj.len(),
+            px.len()
+        )));
+        }
+        let method = Method::from_name(method).map_err(to_py_err)?;
+        let bearings = unproject_all(&camera.inner, &px)?;
+        let options = SolveOptions {
+            refine,
+            lm: LmOptions {
+                max_iterations,
+                ..LmOptions::default()
+            },
+            noise_sigma: noise_sigma_px,
+            ambiguity_significance,
+            wang_zhao: wang_zhao.map(wang_zhao_options).unwrap_or_default(),
+            prior: prior.map(|p| p.inner),
+            ..SolveOptions::default()
+        };
+        let cam = camera.inner;
+        let solutions = py
+            .detach(|| pnp::solve_pnp_all(&obj, &bearings, method, &options, Some((&cam, &px))))
+            .map_err(to_py_err)?;
+        let keep = if first_only { 1 } else { solutions.len() };
+        solutions[..keep]
+            .iter()
+            .map(|s| solution_tuple(py, s))
+            .collect()
+    })
 }
 
 /// Levenberg-Marquardt on the reprojection error from a given pose.
@@ -147,36 +182,38 @@ pub fn refine_pnp_py<'py>(
     camera: PyRef<'py, PyCamera>,
     max_iterations: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let start = Pose::new(matrix3(&r, "R")?, Vector3::from(vector::<3>(&t, "t")?));
-    let obj = points3(&object_points, "object_points")?;
-    let px = points2(&image_points, "image_points")?;
-    if obj.len() != px.len() || obj.len() < 3 {
-        return Err(crate::errors::InputError::new_err(format!(
+    crate::errors::guard(|| {
+        let start = Pose::new(matrix3(&r, "R")?, Vector3::from(vector::<3>(&t, "t")?));
+        let obj = points3(&object_points, "object_points")?;
+        let px = points2(&image_points, "image_points")?;
+        if obj.len() != px.len() || obj.len() < 3 {
+            return Err(crate::errors::InputError::new_err(format!(
             "refinement needs at least 3 matched points, got {} object points and {} image points",
             obj.len(),
             px.len()
         )));
-    }
-    resect_core::pnp::geometry::check_not_collinear(&obj).map_err(to_py_err)?;
-    let options = LmOptions {
-        max_iterations,
-        ..LmOptions::default()
-    };
-    let cam = camera.inner;
-    let res: LmResult = py.detach(|| refine_reprojection(&start, &obj, &px, &cam, &options));
-    pose_dict(
-        py,
-        &res.pose,
-        (
-            res.cost,
-            res.rms,
-            &res.residuals,
-            res.iterations,
-            res.converged,
-            false,
-        ),
-        "lm",
-    )
+        }
+        resect_core::pnp::geometry::check_not_collinear(&obj).map_err(to_py_err)?;
+        let options = LmOptions {
+            max_iterations,
+            ..LmOptions::default()
+        };
+        let cam = camera.inner;
+        let res: LmResult = py.detach(|| refine_reprojection(&start, &obj, &px, &cam, &options));
+        pose_dict(
+            py,
+            &res.pose,
+            (
+                res.cost,
+                res.rms,
+                &res.residuals,
+                res.iterations,
+                res.converged,
+                false,
+            ),
+            "lm",
+        )
+    })
 }
 
 /// Register the functions of this file.

@@ -8,6 +8,7 @@
 
 pub mod ansar;
 pub mod auto;
+pub mod auto_fast;
 pub mod dlt;
 pub mod epnp;
 pub mod geometry;
@@ -29,7 +30,7 @@ use crate::refine::{
     LmResult,
 };
 use crate::refine::{max_rotation_std, refine_with_prior, Observations};
-use geometry::{is_coplanar, shape_ratios, Similarity, COLLINEAR_RATIO};
+use geometry::{shape_ratios, Similarity, COLLINEAR_RATIO};
 use nalgebra::{Vector2, Vector3};
 
 /// A central PnP method.
@@ -304,7 +305,7 @@ pub fn solve_pnp_all(
     options: &SolveOptions,
     camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
 ) -> Result<Vec<Solution>> {
-    validate(object_points, bearings, method, camera.map(|c| c.1))?;
+    let coplanar = validate(object_points, bearings, method, camera.map(|c| c.1))?;
     let prior = options.prior.filter(|p| !p.is_empty());
     if let Some(p) = &prior {
         p.validate()?;
@@ -314,8 +315,6 @@ pub fn solve_pnp_all(
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
     })?;
     let normalized = sim.apply_all(object_points);
-    let (raw, stats) = method.solve_reporting(&normalized, &bearings, options);
-    let candidates: Vec<Pose> = raw.iter().map(|p| sim.pose_to_original(p)).collect();
     let sigma = options
         .noise_sigma
         .unwrap_or(if camera.is_some() { 1.0 } else { 1e-3 });
@@ -323,22 +322,145 @@ pub fn solve_pnp_all(
         Some((model, pixels)) => Observations::Pixels(pixels, model),
         None => Observations::Bearings(&bearings),
     };
-    let mut results: Vec<LmResult> = candidates
-        .iter()
-        .map(|start| match (options.refine, camera, &prior) {
-            (true, _, Some(p)) => {
-                refine_with_prior(start, object_points, observations, p, sigma, &options.lm)
+    let refine_start = |start: &Pose| match (options.refine, camera, &prior) {
+        (true, _, Some(p)) => {
+            refine_with_prior(start, object_points, observations, p, sigma, &options.lm)
+        }
+        (true, Some((model, pixels)), None) => {
+            refine_reprojection(start, object_points, pixels, model, &options.lm)
+        }
+        (true, None, None) => refine_bearings(start, object_points, &bearings, &options.lm),
+        (false, _, _) => {
+            let mut r = evaluate(start, object_points, &bearings, camera);
+            r.cost += prior.map_or(0.0, |p| p.cost(start, sigma));
+            r
+        }
+    };
+    let report = |starts: &[Pose], candidates: Vec<Pose>, stats: Stats| {
+        let results: Vec<LmResult> = starts.iter().map(refine_start).collect();
+        let problem = Problem {
+            method,
+            options,
+            object_points,
+            observations,
+            prior: prior.as_ref(),
+            sigma,
+        };
+        rank_minima(results, candidates, stats, &problem)
+    };
+    // A prior changes the objective the fast path's test is about: with one, the full search runs.
+    if method == Method::Auto && options.refine && !coplanar && prior.is_none() {
+        let keep = if normalized.len() <= auto_fast::ALL_TRIPLES_UP_TO {
+            auto_fast::REFINED_SMALL
+        } else {
+            auto_fast::REFINED_LARGE
+        };
+        let starts = auto_fast::fast_starts(&normalized, &bearings, keep);
+        let count = starts.len();
+        let candidates: Vec<Pose> = starts.iter().map(|p| sim.pose_to_original(p)).collect();
+        let stats = vec![
+            ("starts", Stat::Count(count)),
+            ("path", Stat::Text("fast".into())),
+        ];
+        let polished = pre_refine(&candidates, object_points, &bearings, camera);
+        if let Ok(found) = report(&polished, candidates, stats) {
+            if is_easy(&found[0], object_points, options, camera.is_some()) {
+                return Ok(found);
             }
-            (true, Some((model, pixels)), None) => {
-                refine_reprojection(start, object_points, pixels, model, &options.lm)
-            }
-            (true, None, None) => refine_bearings(start, object_points, &bearings, &options.lm),
-            (false, _, _) => {
-                let mut r = evaluate(start, object_points, &bearings, camera);
-                r.cost += prior.map_or(0.0, |p| p.cost(start, sigma));
-                r
-            }
-        })
+        }
+    }
+    let (raw, mut stats) = method.solve_reporting(&normalized, &bearings, options);
+    if method == Method::Auto {
+        stats.push(("path", Stat::Text("full".into())));
+    }
+    let candidates: Vec<Pose> = raw.iter().map(|p| sim.pose_to_original(p)).collect();
+    report(&candidates, candidates.clone(), stats)
+}
+
+/// What ranking the minima of one problem needs besides the minima.
+struct Problem<'a> {
+    method: Method,
+    options: &'a SolveOptions,
+    object_points: &'a [Vector3<f64>],
+    observations: Observations<'a>,
+    prior: Option<&'a PosePrior>,
+    sigma: f64,
+}
+
+/// The fast path's starts refined on a strided subset of the points first (above
+/// [`auto_fast::PRE_REFINE_ABOVE`] points; unchanged below), so that the refinement on all points starts next to
+/// its minimum and needs two or three passes over them.
+fn pre_refine(
+    starts: &[Pose],
+    object_points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+    camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
+) -> Vec<Pose> {
+    let n = object_points.len();
+    if n <= auto_fast::PRE_REFINE_ABOVE {
+        return starts.to_vec();
+    }
+    let subset = auto_fast::subset_indices(n);
+    let xs: Vec<Vector3<f64>> = subset.iter().map(|&i| object_points[i]).collect();
+    let loose = auto_fast::pre_refine_options();
+    match camera {
+        Some((model, pixels)) => {
+            let px: Vec<Vector2<f64>> = subset.iter().map(|&i| pixels[i]).collect();
+            starts
+                .iter()
+                .map(|s| refine_reprojection(s, &xs, &px, model, &loose).pose)
+                .collect()
+        }
+        None => {
+            let bs: Vec<Vector3<f64>> = subset.iter().map(|&i| bearings[i]).collect();
+            starts
+                .iter()
+                .map(|s| refine_bearings(s, &xs, &bs, &loose).pose)
+                .collect()
+        }
+    }
+}
+
+/// Whether the fast answer of `auto` can stand: unambiguous, every point in front, and a cost the noise explains
+/// at [`auto_fast::FIT_SIGNIFICANCE`].
+fn is_easy(
+    best: &Solution,
+    object_points: &[Vector3<f64>],
+    options: &SolveOptions,
+    pixels: bool,
+) -> bool {
+    let sigma = options
+        .noise_sigma
+        .unwrap_or(if pixels { 1.0 } else { 1e-3 });
+    !best.ambiguous
+        && object_points.iter().all(|x| best.pose.transform(x).z > 0.0)
+        && is_explained_by_noise(
+            best.cost,
+            object_points.len(),
+            sigma,
+            auto_fast::FIT_SIGNIFICANCE,
+        )
+}
+
+/// The refined starts as the method's distinct minima: poses that put every point in front of the camera first,
+/// then by cost; near-duplicates merged; each flagged `ambiguous` when another minimum in front passes the noise
+/// test or the attitude of the best is not pinned down (see [`SolveOptions`]).
+fn rank_minima(
+    results: Vec<LmResult>,
+    candidates: Vec<Pose>,
+    stats: Stats,
+    problem: &Problem<'_>,
+) -> Result<Vec<Solution>> {
+    let Problem {
+        method,
+        options,
+        object_points,
+        observations,
+        prior,
+        sigma,
+    } = *problem;
+    let mut results: Vec<LmResult> = results
+        .into_iter()
         .filter(|r| is_finite_pose(&r.pose) && r.cost.is_finite())
         .collect();
     // Poses that put every point in front of the camera first, then by cost.
@@ -376,7 +498,7 @@ pub fn solve_pnp_all(
     });
     let precision_of = |r: &LmResult| {
         let mut info = information_matrix(&r.pose, object_points, observations)?;
-        if let Some(p) = &prior {
+        if let Some(p) = prior {
             info += p.information(&r.pose) * (sigma * sigma);
         }
         PosePrecision::new(
@@ -437,8 +559,8 @@ fn is_explained_with_dof(cost: f64, dof: i64, sigma: f64, significance: f64) -> 
     if dof <= 0 {
         return true;
     }
-    2.0 * cost / (sigma * sigma)
-        <= crate::stats::chi_square_quantile(1.0 - significance, dof as f64)
+    // F(x) <= 1 - alpha is x <= chi2_{1 - alpha}: one evaluation of the CDF instead of a quantile search
+    crate::stats::chi_square_cdf(2.0 * cost / (sigma * sigma), dof as f64) <= 1.0 - significance
 }
 
 fn is_finite_pose(p: &Pose) -> bool {
@@ -491,13 +613,13 @@ fn fmt_point(p: &Vector3<f64>) -> String {
     format!("({}, {}, {})", p.x, p.y, p.z)
 }
 
-/// Shapes, finiteness, counts, duplicates and degeneracy of a central PnP problem.
+/// Shapes, finiteness, counts, duplicates and degeneracy of a central PnP problem; whether the points are coplanar.
 fn validate(
     object_points: &[Vector3<f64>],
     bearings: &[Vector3<f64>],
     method: Method,
     pixels: Option<&[Vector2<f64>]>,
-) -> Result<()> {
+) -> Result<bool> {
     let n = object_points.len();
     if bearings.len() != n {
         return Err(Error::InvalidInput(format!(
@@ -551,14 +673,15 @@ fn validate(
             fmt_point(&object_points[i])
         )));
     }
-    if shape_ratios(object_points).0 < COLLINEAR_RATIO {
+    let (flatness, thinness) = shape_ratios(object_points);
+    if flatness < COLLINEAR_RATIO {
         return Err(Error::Degenerate(
             "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their \
              line is undetermined)"
                 .into(),
         ));
     }
-    let coplanar = is_coplanar(object_points);
+    let coplanar = thinness < geometry::COPLANAR_RATIO;
     if !method.supports(coplanar) {
         let (what, other) = if coplanar {
             ("coplanar", "non-coplanar")
@@ -594,7 +717,7 @@ fn validate(
             )));
         }
     }
-    Ok(())
+    Ok(coplanar)
 }
 
 /// The first pair of object points closer than 1e-12 times the cloud's extent (sweep over x-sorted points).
@@ -602,7 +725,7 @@ fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
     let extent = points.iter().map(|p| p.abs().max()).fold(0.0, f64::max);
     let tol = 1e-12 * extent;
     let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
+    order.sort_unstable_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
     let mut found: Option<(usize, usize)> = None;
     for (k, &i) in order.iter().enumerate() {
         for &j in &order[k + 1..] {
