@@ -61,11 +61,12 @@ def solve_gpnp(object_points: _F64, origins: _F64, directions: _F64, method: str
                refine: bool, seed: int, sigma_rad: float | None = None,
                np3p_case: str = "auto") -> list[dict[str, Any]]: ...
 
+@final
 class PosePrior:
-    def __init__(self, center: Sequence[float] | None = None, center_sigma: float | None = None,
+    def __new__(cls, center: Sequence[float] | None = None, center_sigma: float | None = None,
                  gravity: Sequence[float] | None = None, gravity_sigma_deg: float | None = None,
                  attitude: _F64 | Sequence[Sequence[float]] | None = None, attitude_sigma_deg: float | None = None,
-                 gravity_world: Sequence[float] | None = None) -> None: ...
+                 gravity_world: Sequence[float] | None = None) -> PosePrior: ...
     @property
     def center(self) -> list[float] | None: ...
     @property

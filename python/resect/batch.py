@@ -166,7 +166,9 @@ def pack_problems(problems) -> dict:
     :func:`solve_pnp_batch` (``solve_pnp_batch(**pack_problems(problems))``)."""
     objs: list[np.ndarray] = []
     imgs: list[np.ndarray] = []
-    sizes, cams, index = [0], [], []
+    sizes: list[int] = [0]
+    cams: list[Camera] = []
+    index: list[int] = []
     seen: dict[int, int] = {}
     for obj, img, cam in problems:
         obj = _float_rows(np.reshape(obj, (-1, 3)), "object_points", 3)

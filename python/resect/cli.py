@@ -243,9 +243,6 @@ def build_parser() -> argparse.ArgumentParser:
     bbatch.add_argument("--no-cluster", action="store_true", help="leave the Dask LocalCluster out")
     bbatch.add_argument("--out", default="bench/results/batch", help="output folder")
     bbatch.set_defaults(func=_cmd_bench_batch)
-    return 0
-
-
     speed = bench_sub.add_parser("speed", help="time auto, p3p, RANSAC and generalized PnP against the peers")
     speed.add_argument("--quick", action="store_true", help="fewer scenes and repetitions, n up to 10,000")
     speed.add_argument("--out", default=None, help="output folder (default bench/results/speed)")

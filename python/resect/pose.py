@@ -202,9 +202,9 @@ class Pose:
             d["stats"] = self.stats
         if self.covariance is not None:
             d["covariance"] = np.asarray(self.covariance).tolist()
-            d["std_center"] = self.std_center.tolist()
-            d["std_angles_deg"] = self.std_angles_deg.tolist()
-            d["std_opk_deg"] = self.std_opk_deg.tolist()
+            d["std_center"] = np.asarray(self.std_center).tolist()
+            d["std_angles_deg"] = np.asarray(self.std_angles_deg).tolist()
+            d["std_opk_deg"] = np.asarray(self.std_opk_deg).tolist()
         return d
 
     def __repr__(self) -> str:

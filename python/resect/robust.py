@@ -12,7 +12,8 @@ from .pose import Pose
 from .rays import Rays
 
 
-def _options(threshold, confidence, max_iterations, min_iterations, seed, scores, n):
+def _options(threshold, confidence, max_iterations, min_iterations, seed, scores,
+             n) -> tuple[float, float, int, int, int, list[float] | None]:
     thr = as_finite_float(threshold, "threshold")
     if thr <= 0:
         raise _resect.InputError(f"the threshold must be > 0, got {thr}")
@@ -22,12 +23,12 @@ def _options(threshold, confidence, max_iterations, min_iterations, seed, scores
     if int(max_iterations) < 1 or int(min_iterations) < 0:
         raise _resect.InputError("max_iterations must be >= 1 and min_iterations >= 0")
     s = as_seed(seed)
-    sc = None
+    sc: list[float] | None = None
     if scores is not None:
-        sc = as_array(np.ravel(scores), "scores")
-        if len(sc) != n:
-            raise _resect.InputError(f"scores has {len(sc)} entries for {n} correspondences")
-        sc = sc.tolist()
+        values = as_array(np.ravel(scores), "scores")
+        if len(values) != n:
+            raise _resect.InputError(f"scores has {len(values)} entries for {n} correspondences")
+        sc = values.tolist()
     return thr, conf, int(max_iterations), int(min_iterations), s, sc
 
 

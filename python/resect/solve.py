@@ -80,7 +80,9 @@ def _pose_from_dict(d: dict) -> Pose:
 def _pose_from_core(found: tuple) -> Pose:
     # (R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats, covariance), in
     # Pose._from_core's order
-    return Pose._from_core(*found[:9], found[9] or None, covariance=found[10])
+    R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats, covariance = found
+    return Pose._from_core(R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats or None,
+                           covariance=covariance)
 
 
 def _inputs(object_points, image_points, camera):

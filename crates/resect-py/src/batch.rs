@@ -3,7 +3,7 @@
 //! GIL released, columnar output. A problem that fails gives its error text and never stops the batch.
 
 use crate::camera::{try_unproject_all, PyCamera};
-use crate::convert::{points2, points3};
+use crate::convert::{points2_unchecked, points3_unchecked};
 use crate::errors::InputError;
 use crate::solve::{wang_zhao_options, WangZhaoTuple};
 use nalgebra::{Vector2, Vector3};
@@ -253,8 +253,8 @@ pub fn solve_pnp_batch<'py>(
     ransac: Option<RansacTuple>,
 ) -> PyResult<Bound<'py, PyDict>> {
     crate::errors::guard(|| {
-        let obj = points3(&object_points, "object_points")?;
-        let px = points2(&image_points, "image_points")?;
+        let obj = points3_unchecked(&object_points, "object_points")?;
+        let px = points2_unchecked(&image_points, "image_points")?;
         if obj.len() != px.len() {
             return Err(InputError::new_err(format!(
                 "object_points has {} rows but image_points has {}",

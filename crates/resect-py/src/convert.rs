@@ -33,6 +33,7 @@ fn expect_columns(shape: &[usize], cols: usize, name: &str) -> PyResult<()> {
 fn rows_of<const C: usize, T>(
     a: &PyReadonlyArray2<'_, f64>,
     name: &str,
+    finite: bool,
     make: impl Fn([f64; C]) -> T,
 ) -> PyResult<Vec<T>> {
     expect_columns(a.shape(), C, name)?;
@@ -40,7 +41,7 @@ fn rows_of<const C: usize, T>(
     let mut out = Vec::with_capacity(view.nrows());
     for (i, r) in view.rows().into_iter().enumerate() {
         let v: [f64; C] = std::array::from_fn(|k| r[k]);
-        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+        if let Some(k) = v.iter().position(|x| finite && !x.is_finite()) {
             return Err(InputError::new_err(format!(
                 "{name} holds a non-finite value (NaN or inf) at index ({i}, {k})"
             )));
@@ -52,12 +53,23 @@ fn rows_of<const C: usize, T>(
 
 /// An (N, 3) float64 array of finite values as points.
 pub fn points3(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector3<f64>>> {
-    rows_of::<3, _>(a, name, Vector3::from)
+    rows_of::<3, _>(a, name, true, Vector3::from)
 }
 
 /// An (N, 2) float64 array of finite values as points.
 pub fn points2(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector2<f64>>> {
-    rows_of::<2, _>(a, name, Vector2::from)
+    rows_of::<2, _>(a, name, true, Vector2::from)
+}
+
+/// An (N, 3) float64 array as points, non-finite values kept (for a batch, whose problems are checked one by
+/// one by the solver).
+pub fn points3_unchecked(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector3<f64>>> {
+    rows_of::<3, _>(a, name, false, Vector3::from)
+}
+
+/// An (N, 2) float64 array as points, non-finite values kept (see [`points3_unchecked`]).
+pub fn points2_unchecked(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector2<f64>>> {
+    rows_of::<2, _>(a, name, false, Vector2::from)
 }
 
 /// A (3, 3) float64 array as a matrix.
