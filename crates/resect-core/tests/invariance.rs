@@ -152,9 +152,7 @@ const GENERALIZED: &[GpnpMethod] = &[
 ];
 
 fn solve_generalized(method: GpnpMethod, points: &[V3], rays: &Rays) -> Pose {
-    solve_gpnp(points, rays, method, &GpnpOptions::default()).unwrap()[0]
-        .pose
-        .clone()
+    solve_gpnp(points, rays, method, &GpnpOptions::default()).unwrap()[0].pose
 }
 
 proptest! {
