@@ -90,7 +90,11 @@ pub fn chi_square_quantile(p: f64, dof: f64) -> f64 {
     }
     let p = p.min(1.0 - 1e-15);
     let (mut lo, mut hi) = (0.0, dof.max(1.0));
-    while chi_square_cdf(hi, dof) < p {
+    // Bracket the quantile (capped: 2^1100 overflows to infinity long before).
+    for _ in 0..1100 {
+        if !(chi_square_cdf(hi, dof) < p) {
+            break;
+        }
         hi *= 2.0;
     }
     for _ in 0..200 {

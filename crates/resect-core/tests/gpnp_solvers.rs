@@ -144,14 +144,16 @@ fn np3p_method_returns_every_solution_and_names_round_trip() {
         .iter()
         .any(|x| pose_error(&s.pose_true, &x.pose) < 1e-8));
     assert!(sols.iter().all(|x| x.angular_rms_rad < 1e-8));
-    let auto = solve_gpnp(
+    // Three points fit up to 8 poses exactly: auto refuses them (np3p returns them all).
+    let e = solve_gpnp(
         &s.object_points,
         &s.rays,
         GpnpMethod::Auto,
         &GpnpOptions::default(),
     )
-    .unwrap();
-    assert_eq!(auto.len(), sols.len());
+    .unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Input, "{e}");
+    assert!(e.to_string().contains("at least 4"), "{e}");
     for m in GpnpMethod::ALL {
         assert_eq!(GpnpMethod::from_name(m.name()).unwrap(), *m);
     }

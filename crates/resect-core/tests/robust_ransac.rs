@@ -471,8 +471,8 @@ fn bad_input_is_rejected_with_clear_messages() {
         let m = err(ransac_pnp(pts, b, cam, &o));
         assert!(m.contains("confidence"), "{m}");
     }
-    let m = err(ransac_pnp(&pts[..2], &b[..2], None, &options(0.01, 0)));
-    assert!(m.contains("at least 3"), "{m}");
+    let m = err(ransac_pnp(&pts[..3], &b[..3], None, &options(0.01, 0)));
+    assert!(m.contains("at least 4"), "{m}");
     let m = err(ransac_pnp(pts, &b[..19], None, &options(0.01, 0)));
     assert!(m.contains("20 points") && m.contains("19"), "{m}");
     let short_px = Some((&case.scene.camera as &dyn CameraModel, &case.pixels[..18]));
