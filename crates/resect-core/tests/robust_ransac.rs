@@ -503,12 +503,12 @@ fn bad_input_is_rejected_with_clear_messages() {
     let m = err(ransac_gpnp(&s.object_points, &s.rays, &options(-0.01, 0)));
     assert!(m.contains("threshold"), "{m}");
     let few = Rays::new(
-        s.rays.origins[..2].to_vec(),
-        s.rays.directions[..2].to_vec(),
+        s.rays.origins[..3].to_vec(),
+        s.rays.directions[..3].to_vec(),
     )
     .unwrap();
-    let m = err(ransac_gpnp(&s.object_points[..2], &few, &options(0.01, 0)));
-    assert!(m.contains("at least 3"), "{m}");
+    let m = err(ransac_gpnp(&s.object_points[..3], &few, &options(0.01, 0)));
+    assert!(m.contains("at least 4"), "{m}");
     let o = RansacOptions {
         confidence: 1.0,
         ..options(0.01, 0)
