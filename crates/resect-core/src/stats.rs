@@ -92,7 +92,8 @@ pub fn chi_square_quantile(p: f64, dof: f64) -> f64 {
     let (mut lo, mut hi) = (0.0, dof.max(1.0));
     // Bracket the quantile (capped: 2^1100 overflows to infinity long before).
     for _ in 0..1100 {
-        if !(chi_square_cdf(hi, dof) < p) {
+        let below = chi_square_cdf(hi, dof) < p; // false for NaN too
+        if !below {
             break;
         }
         hi *= 2.0;
