@@ -3,6 +3,10 @@ site_description: Camera pose estimation (space resection, PnP) for central came
 docs_dir: docs
 site_dir: site
 strict: true
+hooks:
+  - docs/hooks.py
+exclude_docs: |
+  hooks.py
 theme:
   name: material
   features:
