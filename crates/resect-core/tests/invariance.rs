@@ -48,13 +48,32 @@ fn similarity() -> impl Strategy<Value = Similarity> {
 
 /// The same pose up to the solvers' convergence: rotation and centre (relative to the scene's scale).
 fn assert_same(a: &Pose, b: &Pose, scale: f64, what: &str) -> Result<(), TestCaseError> {
+    assert_within(a, b, scale, 1e-7, what)
+}
+
+fn assert_within(
+    a: &Pose,
+    b: &Pose,
+    scale: f64,
+    tolerance: f64,
+    what: &str,
+) -> Result<(), TestCaseError> {
     let rot = rotation_angle(&a.rotation, &b.rotation);
     let centre = (a.center() - b.center()).norm() / scale;
     prop_assert!(
-        rot < 1e-7 && centre < 1e-7,
+        rot < tolerance && centre < tolerance,
         "{what}: rotation differs by {rot:.2e} rad, centre by {centre:.2e} (relative)"
     );
     Ok(())
+}
+
+/// ICP (Algorithm 2) converges linearly and stops on a relative decrease of 1e-10: its answer moves with the
+/// rounding of the input by far more than the Newton-type refinements' do.
+fn generalized_tolerance(method: GpnpMethod) -> f64 {
+    match method {
+        GpnpMethod::Icp | GpnpMethod::ChenChang => 1e-5,
+        _ => 1e-7,
+    }
 }
 
 const CENTRAL: &[(Method, bool)] = &[
@@ -168,7 +187,8 @@ proptest! {
             let base = solve_generalized(method, &s.object_points, &s.rays);
             let got = solve_generalized(method, &moved, &rays);
             let scale = sim.scale * base.center().norm().max(1.0);
-            assert_same(&got, &sim.pose(&base), scale, &format!("{method}"))?;
+            let tolerance = generalized_tolerance(method);
+            assert_within(&got, &sim.pose(&base), scale, tolerance, &format!("{method}"))?;
         }
     }
 
@@ -187,7 +207,9 @@ proptest! {
         for &method in GENERALIZED {
             let base = solve_generalized(method, &s.object_points, &s.rays);
             let got = solve_generalized(method, &points, &rays);
-            assert_same(&got, &base, base.center().norm().max(1.0), &format!("{method}"))?;
+            let scale = base.center().norm().max(1.0);
+            let tolerance = generalized_tolerance(method);
+            assert_within(&got, &base, scale, tolerance, &format!("{method}"))?;
         }
     }
 }
