@@ -206,7 +206,7 @@ pub struct GpnpOptions {
     pub auto_np3p_triples: usize,
     /// `auto`: how many of the best distinct starts the angular refinement runs from (default 6).
     pub auto_refine_starts: usize,
-    /// `np3p` (and `auto` on 3 points): the case of Sections 3.1-3.2 to solve with (default: detected).
+    /// `np3p`: the case of Sections 3.1-3.2 to solve with (default: detected).
     pub np3p_case: np3p::Np3pCase,
 }
 

@@ -3,7 +3,7 @@
 //! candidate poses.
 
 use crate::pose::Pose;
-use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{Matrix3, SymmetricEigen, Vector2, Vector3};
 
 /// Coplanarity threshold: a cloud counts as planar when the smallest singular value of its centred coordinates is
 /// below `COPLANAR_RATIO` times the largest (a thickness of 0.1 % of its extent). Below this ratio the 3D linear
@@ -61,11 +61,33 @@ pub fn shape_ratios(points: &[Vector3<f64>]) -> (f64, f64) {
 /// `Degenerate` when the points lie on one line (or coincide): no pose rotates them about that line uniquely.
 pub fn check_not_collinear(points: &[Vector3<f64>]) -> crate::Result<()> {
     if shape_ratios(points).0 < COLLINEAR_RATIO {
-        return Err(crate::Error::Degenerate(
-            "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their \
-             line is undetermined)"
-                .into(),
-        ));
+        return Err(collinear_error());
+    }
+    Ok(())
+}
+
+/// The error for object points on one line.
+pub fn collinear_error() -> crate::Error {
+    crate::Error::Degenerate(
+        "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their line \
+         is undetermined)"
+            .into(),
+    )
+}
+
+/// `pixels` has one finite pixel per object point (`n` of them).
+pub fn check_pixels(pixels: &[Vector2<f64>], n: usize) -> crate::Result<()> {
+    if pixels.len() != n {
+        return Err(crate::Error::InvalidInput(format!(
+            "object_points has {n} points but pixels has {}; give one pixel per object point",
+            pixels.len()
+        )));
+    }
+    if let Some(i) = pixels.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        return Err(crate::Error::InvalidInput(format!(
+            "pixels[{i}] = ({}, {}) is not finite",
+            pixels[i].x, pixels[i].y
+        )));
     }
     Ok(())
 }

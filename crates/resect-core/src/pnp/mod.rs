@@ -628,18 +628,7 @@ fn validate(
         )));
     }
     if let Some(px) = pixels {
-        if px.len() != n {
-            return Err(Error::InvalidInput(format!(
-                "object_points has {n} points but pixels has {}; give one pixel per object point",
-                px.len()
-            )));
-        }
-        if let Some(i) = px.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
-            return Err(Error::InvalidInput(format!(
-                "pixels[{i}] = ({}, {}) is not finite",
-                px[i].x, px[i].y
-            )));
-        }
+        geometry::check_pixels(px, n)?;
     }
     if let Some(i) = object_points
         .iter()
@@ -675,11 +664,7 @@ fn validate(
     }
     let (flatness, thinness) = shape_ratios(object_points);
     if flatness < COLLINEAR_RATIO {
-        return Err(Error::Degenerate(
-            "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their \
-             line is undetermined)"
-                .into(),
-        ));
+        return Err(geometry::collinear_error());
     }
     let coplanar = thinness < geometry::COPLANAR_RATIO;
     if !method.supports(coplanar) {

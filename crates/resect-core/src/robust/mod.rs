@@ -164,18 +164,7 @@ pub fn ransac_pnp(
         )));
     }
     if let Some((_, pixels)) = camera {
-        if pixels.len() != n {
-            return Err(Error::InvalidInput(format!(
-                "object_points has {n} points but pixels has {}; give one pixel per object point",
-                pixels.len()
-            )));
-        }
-        if let Some(i) = pixels.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
-            return Err(Error::InvalidInput(format!(
-                "pixels[{i}] = ({}, {}) is not finite",
-                pixels[i].x, pixels[i].y
-            )));
-        }
+        crate::pnp::geometry::check_pixels(pixels, n)?;
     }
     // Three points fit up to four poses exactly: nothing to tell inliers from outliers.
     validate_points(object_points, 4, "ransac_pnp")?;
