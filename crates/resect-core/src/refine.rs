@@ -24,7 +24,7 @@
 //! The world points are centred and scaled internally (a central camera images `s p` like `p` for `s > 0`), so the
 //! step tolerance is independent of the scene's units. The iteration loop allocates nothing.
 
-use crate::camera::CameraModel;
+use crate::camera::{CameraModel, Pinhole};
 use crate::pnp::geometry::{tangent_basis, Similarity};
 use crate::pose::{matrix_from_rvec, Pose};
 use crate::prior::PosePrior;
@@ -38,6 +38,9 @@ pub const BEHIND_CAMERA_RESIDUAL_TANGENT: f64 = 1e3;
 
 /// Damping beyond which a failed step ends the refinement (no decrease is possible at this precision).
 const MAX_LAMBDA: f64 = 1e16;
+/// Below this damping (relative to the diagonal) the damped step is close enough to the Gauss-Newton one for its
+/// predicted decrease to stand for the decrease the step would give.
+const LIGHT_DAMPING: f64 = 1e-2;
 /// Gauss-Newton halves a step at most this many times before it gives up.
 const MAX_HALVINGS: usize = 30;
 
@@ -114,21 +117,23 @@ pub struct LmResult {
     pub converged: bool,
     /// Why the refinement stopped.
     pub termination: Termination,
+    /// `J^T J` of the residuals at the pose in the `(w, t)` parametrization, when the refinement gives it (every
+    /// point imaged, no prior): the information matrix of the pose for unit noise.
+    pub information: Option<Matrix6<f64>>,
 }
 
 /// `d r/d p * dp/d(w, t)` without the 3 x 6 product: a row `a` of `d r/d p` gives the row `[rx x a, a]`
 /// (`a^T (-[rx]x) = (rx x a)^T`).
+#[inline(always)]
 fn chain_point_jacobian(dr_dp: &Matrix2x3<f64>, rx: &Vector3<f64>) -> Matrix2x6<f64> {
-    let mut j = Matrix2x6::zeros();
-    for k in 0..2 {
+    let row = |k: usize| {
         let a = Vector3::new(dr_dp[(k, 0)], dr_dp[(k, 1)], dr_dp[(k, 2)]);
-        let w = rx.cross(&a);
-        for c in 0..3 {
-            j[(k, c)] = w[c];
-            j[(k, c + 3)] = a[c];
-        }
-    }
-    j
+        (rx.cross(&a), a)
+    };
+    let ((w0, a0), (w1, a1)) = (row(0), row(1));
+    Matrix2x6::new(
+        w0.x, w0.y, w0.z, a0.x, a0.y, a0.z, w1.x, w1.y, w1.z, a1.x, a1.y, a1.z,
+    )
 }
 
 /// The pixel residual of one point and its Jacobian with respect to `(w, t)`; `None` for the Jacobian (and the
@@ -146,6 +151,27 @@ pub fn reprojection_residual(
             (px - pixel, Some(chain_point_jacobian(&jp, &rx)))
         }
         _ => (Vector2::new(BEHIND_CAMERA_RESIDUAL_PX, 0.0), None),
+    }
+}
+
+/// [`reprojection_error`] for a [`Pinhole`] camera, written out so that the refinement loop inlines it.
+#[inline]
+pub fn pinhole_error(
+    pose: &Pose,
+    point: &Vector3<f64>,
+    pixel: &Vector2<f64>,
+    camera: &Pinhole,
+) -> Vector2<f64> {
+    let p = pose.rotation * point + pose.translation;
+    let iz = 1.0 / p.z;
+    let r = Vector2::new(
+        camera.fx * p.x * iz + camera.skew * p.y * iz + camera.cx - pixel.x,
+        camera.fy * p.y * iz + camera.cy - pixel.y,
+    );
+    if p.z > 0.0 && iz.is_finite() && r.x.is_finite() && r.y.is_finite() {
+        r
+    } else {
+        Vector2::new(BEHIND_CAMERA_RESIDUAL_PX, 0.0)
     }
 }
 
@@ -200,12 +226,26 @@ pub fn refine_reprojection(
     if pixels.len() != object_points.len() {
         return invalid(pose, object_points.len());
     }
+    if let Some(pin) = camera.as_pinhole() {
+        return run(
+            pose,
+            object_points,
+            options,
+            None,
+            |pose, xs| linearize_pinhole(pose, xs, pixels, &pin),
+            |pose, xs, i| pinhole_error(pose, &xs[i], &pixels[i], &pin),
+        );
+    }
     run(
         pose,
         object_points,
         options,
         None,
-        |pose, xs, i| reprojection_residual(pose, &xs[i], &pixels[i], camera),
+        |pose, xs| {
+            linearize(pose, xs, &|p, xs, i| {
+                reprojection_residual(p, &xs[i], &pixels[i], camera)
+            })
+        },
         |pose, xs, i| reprojection_error(pose, &xs[i], &pixels[i], camera),
     )
 }
@@ -225,7 +265,11 @@ pub fn refine_bearings(
         object_points,
         options,
         None,
-        |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]),
+        |pose, xs| {
+            linearize(pose, xs, &|p, xs, i| {
+                bearing_residual(p, &xs[i], &bearings[i])
+            })
+        },
         |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]).0,
     )
 }
@@ -248,7 +292,11 @@ pub fn refine_with_prior(
             object_points,
             options,
             prior,
-            |pose, xs, i| reprojection_residual(pose, &xs[i], &pixels[i], camera),
+            |pose, xs| {
+                linearize(pose, xs, &|p, xs, i| {
+                    reprojection_residual(p, &xs[i], &pixels[i], camera)
+                })
+            },
             |pose, xs, i| reprojection_error(pose, &xs[i], &pixels[i], camera),
         ),
         Observations::Bearings(bearings) if bearings.len() == object_points.len() => run(
@@ -256,7 +304,11 @@ pub fn refine_with_prior(
             object_points,
             options,
             prior,
-            |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]),
+            |pose, xs| {
+                linearize(pose, xs, &|p, xs, i| {
+                    bearing_residual(p, &xs[i], &bearings[i])
+                })
+            },
             |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]).0,
         ),
         _ => invalid(pose, object_points.len()),
@@ -272,24 +324,111 @@ fn invalid(pose: &Pose, n: usize) -> LmResult {
         iterations: 0,
         converged: false,
         termination: Termination::InvalidInput,
+        information: None,
     }
 }
 
-/// Cost, normal matrix `J^T J` and gradient `J^T r` at a pose (of the normalized scene).
-fn linearize<F>(pose: &Pose, xs: &[Vector3<f64>], residual: &F) -> (f64, Matrix6<f64>, Vector6<f64>)
+/// The cost `0.5 sum r^2`, the normal matrix `J^T J` and the gradient `J^T r` at a pose.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Linearization {
+    pub(crate) cost: f64,
+    pub(crate) normal: Matrix6<f64>,
+    pub(crate) gradient: Vector6<f64>,
+    /// Every residual had its Jacobian (no point behind the camera or outside the model's domain).
+    pub(crate) complete: bool,
+}
+
+impl Linearization {
+    /// A linearization whose completeness is not tracked (reported complete).
+    pub(crate) fn untracked((cost, normal, gradient): (f64, Matrix6<f64>, Vector6<f64>)) -> Self {
+        Self {
+            cost,
+            normal,
+            gradient,
+            complete: true,
+        }
+    }
+}
+
+/// The [`Linearization`] of per-point residuals at a pose (of the normalized scene).
+fn linearize<F>(pose: &Pose, xs: &[Vector3<f64>], residual: &F) -> Linearization
 where
     F: Fn(&Pose, &[Vector3<f64>], usize) -> (Vector2<f64>, Option<Matrix2x6<f64>>),
 {
-    let (mut cost, mut sums) = (0.0, NormalSums::new());
+    let (mut cost, mut sums, mut complete) = (0.0, NormalSums::new(), true);
     for i in 0..xs.len() {
         let (r, j) = residual(pose, xs, i);
         cost += 0.5 * r.norm_squared();
-        if let Some(j) = j {
-            sums.add(&j, &r);
+        match j {
+            Some(j) => sums.add(&j, &r),
+            None => complete = false,
         }
     }
-    let (a, g) = sums.matrices();
-    (cost, a, g)
+    let (normal, gradient) = sums.matrices();
+    Linearization {
+        cost,
+        normal,
+        gradient,
+        complete,
+    }
+}
+
+/// [`linearize`] for a [`Pinhole`] camera, written out: with `p = R X + t`, `a_k` the rows of `d pixel/d p` and
+/// `w_k = R X x a_k`, the two Jacobian rows are `[w_k, a_k]` (see [`chain_point_jacobian`]).
+fn linearize_pinhole(
+    pose: &Pose,
+    xs: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    camera: &Pinhole,
+) -> Linearization {
+    let (mut cost, mut sums, mut complete) = (0.0, NormalSums::new(), true);
+    let (fx, fy, cx, cy, skew) = (camera.fx, camera.fy, camera.cx, camera.cy, camera.skew);
+    let r = &pose.rotation;
+    let t = &pose.translation;
+    for (x, px) in xs.iter().zip(pixels) {
+        let rx = Vector3::new(
+            r[(0, 0)] * x.x + r[(0, 1)] * x.y + r[(0, 2)] * x.z,
+            r[(1, 0)] * x.x + r[(1, 1)] * x.y + r[(1, 2)] * x.z,
+            r[(2, 0)] * x.x + r[(2, 1)] * x.y + r[(2, 2)] * x.z,
+        );
+        let (p0, p1, p2) = (rx.x + t.x, rx.y + t.y, rx.z + t.z);
+        let iz = 1.0 / p2;
+        let (nx, ny) = (p0 * iz, p1 * iz);
+        let e0 = fx * nx + skew * ny + cx - px.x;
+        let e1 = fy * ny + cy - px.y;
+        if !(p2 > 0.0 && iz.is_finite() && e0.is_finite() && e1.is_finite()) {
+            cost += 0.5 * BEHIND_CAMERA_RESIDUAL_PX * BEHIND_CAMERA_RESIDUAL_PX;
+            complete = false;
+            continue;
+        }
+        cost += 0.5 * (e0 * e0 + e1 * e1);
+        let a0 = [fx * iz, skew * iz, -(fx * nx + skew * ny) * iz];
+        let a1 = [0.0, fy * iz, -fy * ny * iz];
+        let u = [
+            rx.y * a0[2] - rx.z * a0[1],
+            rx.z * a0[0] - rx.x * a0[2],
+            rx.x * a0[1] - rx.y * a0[0],
+            a0[0],
+            a0[1],
+            a0[2],
+        ];
+        let v = [
+            rx.y * a1[2] - rx.z * a1[1],
+            rx.z * a1[0] - rx.x * a1[2],
+            rx.x * a1[1] - rx.y * a1[0],
+            a1[0],
+            a1[1],
+            a1[2],
+        ];
+        sums.add_rows(&u, &v, e0, e1);
+    }
+    let (normal, gradient) = sums.matrices();
+    Linearization {
+        cost,
+        normal,
+        gradient,
+        complete,
+    }
 }
 
 /// The upper triangle of `J^T J` (21 entries, row by row) and `J^T r`, summed over points.
@@ -308,17 +447,22 @@ impl NormalSums {
     }
 
     /// Add the two rows of one point.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn add(&mut self, j: &Matrix2x6<f64>, r: &Vector2<f64>) {
-        for k in 0..2 {
-            let v: [f64; 6] = std::array::from_fn(|c| j[(k, c)]);
-            let mut idx = 0;
-            for c in 0..6 {
-                self.gradient[c] += v[c] * r[k];
-                for d in c..6 {
-                    self.upper[idx] += v[c] * v[d];
-                    idx += 1;
-                }
+        let u: [f64; 6] = std::array::from_fn(|c| j[(0, c)]);
+        let v: [f64; 6] = std::array::from_fn(|c| j[(1, c)]);
+        self.add_rows(&u, &v, r[0], r[1]);
+    }
+
+    /// Add the rows `u`, `v` with residuals `ru`, `rv` (both in one sweep over the 21 entries).
+    #[inline(always)]
+    pub(crate) fn add_rows(&mut self, u: &[f64; 6], v: &[f64; 6], ru: f64, rv: f64) {
+        let mut idx = 0;
+        for c in 0..6 {
+            self.gradient[c] += u[c] * ru + v[c] * rv;
+            for d in c..6 {
+                self.upper[idx] += u[c] * u[d] + v[c] * v[d];
+                idx += 1;
             }
         }
     }
@@ -336,15 +480,6 @@ impl NormalSums {
         }
         (a, Vector6::from(self.gradient))
     }
-}
-
-fn cost_only<E>(pose: &Pose, xs: &[Vector3<f64>], error: &E) -> f64
-where
-    E: Fn(&Pose, &[Vector3<f64>], usize) -> Vector2<f64>,
-{
-    (0..xs.len())
-        .map(|i| 0.5 * error(pose, xs, i).norm_squared())
-        .sum()
 }
 
 /// The pose after the step `(w, dt)`.
@@ -380,16 +515,17 @@ pub(crate) fn minimize_pose<L, C>(
     damped: bool,
     linearize: L,
     cost_at: C,
-) -> Option<(Pose, f64, usize, Termination)>
+) -> Option<Minimum>
 where
-    L: Fn(&Pose) -> (f64, Matrix6<f64>, Vector6<f64>),
+    L: Fn(&Pose) -> Linearization,
     C: Fn(&Pose) -> f64,
 {
     let mut pose = start;
-    let (mut cost, mut a, mut g) = linearize(&pose);
-    if !cost.is_finite() {
+    let mut at = linearize(&pose);
+    if !at.cost.is_finite() {
         return None;
     }
+    let (mut cost, mut a, mut g) = (at.cost, at.normal, at.gradient);
     let mut lambda = if damped {
         options.initial_lambda.max(0.0)
     } else {
@@ -429,6 +565,12 @@ where
         if step.norm() <= options.step_tolerance * (1.0 + pose.translation.norm()) {
             break Termination::StepTolerance;
         }
+        // The decrease the linear model predicts for this step; when the damping is light and it is below the
+        // cost tolerance, the minimum is reached to that tolerance without a pass over the points to try it.
+        let predicted = -(g.dot(&step) + 0.5 * step.dot(&(a * step)));
+        if damped && lambda < LIGHT_DAMPING && predicted <= options.relative_cost_tolerance * cost {
+            break Termination::CostTolerance;
+        }
         if !damped {
             // Gauss-Newton: the full step, halved until the cost decreases.
             let mut scale = 1.0;
@@ -447,15 +589,18 @@ where
             };
             let previous = cost;
             pose = trial;
-            (cost, a, g) = linearize(&pose);
+            at = linearize(&pose);
+            (cost, a, g) = (at.cost, at.normal, at.gradient);
             if previous - cost <= options.relative_cost_tolerance * previous {
                 break Termination::CostTolerance;
             }
             continue;
         }
+        // The trial is linearized at once (one pass over the points instead of a cost pass and, on success, a
+        // linearization pass); a rejected trial's normal matrix is dropped.
         let trial = apply_step(&pose, &step);
-        let trial_cost = cost_at(&trial);
-        let predicted = -(g.dot(&step) + 0.5 * step.dot(&(a * step)));
+        let trial_at = linearize(&trial);
+        let trial_cost = trial_at.cost;
         if trial_cost.is_finite() && trial_cost < cost {
             let decrease = cost - trial_cost;
             let rho = if predicted > 0.0 {
@@ -465,7 +610,8 @@ where
             };
             let previous = cost;
             pose = trial;
-            (cost, a, g) = linearize(&pose);
+            at = trial_at;
+            (cost, a, g) = (at.cost, at.normal, at.gradient);
             lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
             nu = 2.0;
             if decrease <= options.relative_cost_tolerance * previous {
@@ -479,19 +625,34 @@ where
             }
         }
     };
-    Some((pose, cost, iterations, termination))
+    Some(Minimum {
+        pose,
+        iterations,
+        termination,
+        at,
+    })
 }
 
-fn run<F, E>(
+/// Where [`minimize_pose`] stopped: the pose, the steps solved, why it stopped, and the linearization at the pose.
+pub(crate) struct Minimum {
+    pub(crate) pose: Pose,
+    pub(crate) iterations: usize,
+    pub(crate) termination: Termination,
+    pub(crate) at: Linearization,
+}
+
+/// The refinement of one pose on the normalized scene: `linearize_all` gives the cost, `J^T J` and `J^T r` over
+/// all points at a pose, `error` one point's residual.
+fn run<L, E>(
     start: &Pose,
     object_points: &[Vector3<f64>],
     options: &LmOptions,
     prior: Option<(&PosePrior, f64)>,
-    residual: F,
+    linearize_all: L,
     error: E,
 ) -> LmResult
 where
-    F: Fn(&Pose, &[Vector3<f64>], usize) -> (Vector2<f64>, Option<Matrix2x6<f64>>),
+    L: Fn(&Pose, &[Vector3<f64>]) -> Linearization,
     E: Fn(&Pose, &[Vector3<f64>], usize) -> Vector2<f64>,
 {
     let n = object_points.len();
@@ -505,32 +666,59 @@ where
     let xs = sim.apply_all(object_points);
     // The prior's rows are added to the observations' (the prior's centre moves with the normalization).
     let prior = prior.map(|(p, weight)| (p.normalized(&sim), weight));
-    let Some((pose, cost, iterations, termination)) = minimize_pose(
+    let Some(found) = minimize_pose(
         sim.pose_to_normalized(start),
         options,
         true,
         |p| {
-            let (mut cost, mut a, mut g) = linearize(p, &xs, &residual);
+            let mut at = linearize_all(p, &xs);
             if let Some((prior, weight)) = &prior {
-                prior.accumulate(p, *weight, &mut cost, &mut a, &mut g);
+                prior.accumulate(p, *weight, &mut at.cost, &mut at.normal, &mut at.gradient);
             }
-            (cost, a, g)
+            at
         },
-        |p| cost_only(p, &xs, &error) + prior.map_or(0.0, |(q, w)| q.cost(p, w)),
+        // the damped iteration takes the cost from the linearization of each trial
+        |p| linearize_all(p, &xs).cost + prior.map_or(0.0, |(q, w)| q.cost(p, w)),
     ) else {
         return invalid(start, n);
     };
+    let Minimum {
+        pose,
+        iterations,
+        termination,
+        at,
+    } = found;
     let residuals: Vec<f64> = (0..n).map(|i| error(&pose, &xs, i).norm()).collect();
     let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt();
+    let information = (at.complete && prior.is_none())
+        .then(|| normal_to_original(&at.normal, &pose.rotation, &sim));
     LmResult {
         pose: sim.pose_to_original(&pose),
-        cost,
+        cost: at.cost,
         rms,
         residuals,
         iterations,
         converged: termination.is_converged(),
         termination,
+        information,
     }
+}
+
+/// `J^T J` of the normalized scene's parametrization `(w, t')` in the original one `(w, t)`: the same pose
+/// perturbed has `t' = s (t + R c)`, so `dt' = s (dt - [R c]x w)` and `J = J' T` with
+/// `T = [[I, 0], [-s [R c]x, s I]]`.
+fn normal_to_original(
+    normal: &Matrix6<f64>,
+    rotation: &nalgebra::Matrix3<f64>,
+    sim: &Similarity,
+) -> Matrix6<f64> {
+    let rc = rotation * sim.centroid;
+    let k = -rc.cross_matrix() * sim.scale;
+    let mut t = Matrix6::identity();
+    t.fixed_view_mut::<3, 3>(3, 0).copy_from(&k);
+    t.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(nalgebra::Matrix3::identity() * sim.scale));
+    t.transpose() * normal * t
 }
 
 #[cfg(test)]
@@ -643,6 +831,79 @@ mod tests {
             assert_eq!(res.iterations, 1);
             assert!(!res.converged);
             assert_eq!(res.termination, Termination::MaxIterations);
+        }
+    }
+
+    #[test]
+    fn the_refinement_gives_the_information_matrix_of_its_pose() {
+        let mut rng = Rng::new(33);
+        let cam = Pinhole {
+            fx: 700.0,
+            fy: 720.0,
+            cx: 300.0,
+            cy: 250.0,
+            skew: 0.0,
+        };
+        let (pose, pts) = scene(&mut rng, 12, 1e3);
+        let pixels: Vec<_> = pts
+            .iter()
+            .map(|x| cam.project(&pose.transform(x)).unwrap() + Vector2::new(0.3, -0.2))
+            .collect();
+        let bearings: Vec<_> = pts.iter().map(|x| pose.transform(x).normalize()).collect();
+        let start = Pose::new(
+            matrix_from_rvec(&Vector3::new(0.01, -0.02, 0.01)) * pose.rotation,
+            pose.translation,
+        );
+        let lm = LmOptions::default();
+        let by_pixels = refine_reprojection(&start, &pts, &pixels, &cam, &lm);
+        let by_bearings = refine_bearings(&start, &pts, &bearings, &lm);
+        for (res, obs) in [
+            (by_pixels, Observations::Pixels(&pixels, &cam)),
+            (by_bearings, Observations::Bearings(&bearings)),
+        ] {
+            let direct = crate::precision::information_matrix(&res.pose, &pts, obs).unwrap();
+            let from_lm = res.information.expect("every point imaged");
+            assert!(
+                (from_lm - direct).norm() <= 1e-9 * direct.norm(),
+                "{from_lm} vs {direct}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_pinhole_loop_equals_the_generic_one() {
+        let mut rng = Rng::new(34);
+        let cam = Pinhole {
+            fx: 810.0,
+            fy: 790.0,
+            cx: 320.0,
+            cy: 240.0,
+            skew: 1.5,
+        };
+        let (pose, mut pts) = scene(&mut rng, 30, 1.0);
+        pts.push(pose.inverse().transform(&Vector3::new(0.5, 0.2, -3.0))); // behind the camera
+        let pixels: Vec<_> = pts
+            .iter()
+            .map(|x| {
+                cam.project(&pose.transform(x))
+                    .unwrap_or(Vector2::new(10.0, 20.0))
+                    + Vector2::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-1.0, 1.0))
+            })
+            .collect();
+        let fast = linearize_pinhole(&pose, &pts, &pixels, &cam);
+        let generic = linearize(&pose, &pts, &|p, xs, i| {
+            reprojection_residual(p, &xs[i], &pixels[i], &cam)
+        });
+        assert!((fast.cost - generic.cost).abs() <= 1e-12 * generic.cost);
+        assert!((fast.normal - generic.normal).norm() <= 1e-12 * generic.normal.norm());
+        assert!((fast.gradient - generic.gradient).norm() <= 1e-12 * generic.gradient.norm());
+        assert!(!fast.complete && !generic.complete);
+        for (x, px) in pts.iter().zip(&pixels) {
+            let (a, b) = (
+                pinhole_error(&pose, x, px, &cam),
+                reprojection_error(&pose, x, px, &cam),
+            );
+            assert!((a - b).norm() <= 1e-9 * (1.0 + b.norm()), "{a} vs {b}");
         }
     }
 

@@ -57,6 +57,12 @@ pub trait CameraModel {
 
     /// The unit bearing of a pixel.
     fn unproject(&self, pixel: &Vector2<f64>) -> std::result::Result<Vector3<f64>, UnprojectError>;
+
+    /// The model as a plain [`Pinhole`] when it is one (no distortion), so that the refinement can run a loop
+    /// specialized to it; `None` by default.
+    fn as_pinhole(&self) -> Option<Pinhole> {
+        None
+    }
 }
 
 /// Image size in pixels.
@@ -82,6 +88,13 @@ pub enum Model {
 }
 
 impl CameraModel for Model {
+    fn as_pinhole(&self) -> Option<Pinhole> {
+        match self {
+            Model::Pinhole(m) => Some(*m),
+            _ => None,
+        }
+    }
+
     fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
         match self {
             Model::Pinhole(m) => m.project(point),
@@ -462,6 +475,10 @@ impl Camera {
 }
 
 impl CameraModel for Camera {
+    fn as_pinhole(&self) -> Option<Pinhole> {
+        self.model.as_pinhole()
+    }
+
     fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
         self.model.project(point)
     }

@@ -88,6 +88,10 @@ pub fn bearing_from_normalized(n: &Vector2<f64>) -> Vector3<f64> {
 }
 
 impl CameraModel for Pinhole {
+    fn as_pinhole(&self) -> Option<Pinhole> {
+        Some(*self)
+    }
+
     fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
         normalize_with_jacobian(point).map(|(n, _)| self.pixel_from_normalized(&n))
     }

@@ -24,7 +24,7 @@ use crate::camera::Rays;
 use crate::pnp::geometry::tangent_basis;
 use crate::pose::Pose;
 use crate::refine::{
-    minimize_pose, LmOptions, LmResult, Termination, BEHIND_CAMERA_RESIDUAL_TANGENT,
+    minimize_pose, Linearization, LmOptions, LmResult, Termination, BEHIND_CAMERA_RESIDUAL_TANGENT,
 };
 use nalgebra::{Matrix2x3, Matrix2x6, Matrix3x6, Matrix6, Vector2, Vector3, Vector6};
 
@@ -125,6 +125,7 @@ fn invalid(pose: &Pose, n: usize) -> LmResult {
         iterations: 0,
         converged: false,
         termination: Termination::InvalidInput,
+        information: None,
     }
 }
 
@@ -186,16 +187,21 @@ fn run(
         rays: &nrays,
         objective,
     };
-    let (pose, cost, iterations, termination) = match minimize_pose(
+    let Some(found) = minimize_pose(
         frame.to_normalized(start),
         options,
         damped,
-        |p| problem.linearize(p),
+        |p| Linearization::untracked(problem.linearize(p)),
         |p| problem.cost(p),
-    ) {
-        Some(found) => found,
-        None => return invalid(start, n),
+    ) else {
+        return invalid(start, n);
     };
+    let (pose, cost, iterations, termination) = (
+        found.pose,
+        found.at.cost,
+        found.iterations,
+        found.termination,
+    );
     // Residuals in the original units (point-to-ray distances scale with the frame; angles do not).
     let unit = match objective {
         Objective::PointToRay => 1.0 / frame.scale,
@@ -213,5 +219,6 @@ fn run(
         iterations,
         converged: termination.is_converged(),
         termination,
+        information: None,
     }
 }

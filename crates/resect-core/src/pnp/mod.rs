@@ -497,7 +497,11 @@ fn rank_minima(
             )
     });
     let precision_of = |r: &LmResult| {
-        let mut info = information_matrix(&r.pose, object_points, observations)?;
+        // the refinement's last normal matrix when it has one (the same J^T J), else a pass over the points
+        let mut info = match r.information {
+            Some(info) if prior.is_none() => info,
+            _ => information_matrix(&r.pose, object_points, observations)?,
+        };
         if let Some(p) = prior {
             info += p.information(&r.pose) * (sigma * sigma);
         }
@@ -606,6 +610,7 @@ fn evaluate(
         iterations: 0,
         converged: true,
         termination: crate::refine::Termination::GradientTolerance,
+        information: None,
     }
 }
 
