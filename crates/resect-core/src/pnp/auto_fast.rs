@@ -2,7 +2,7 @@
 //! the best of them refined by Levenberg-Marquardt, and a cheap test of whether the answer can be trusted.
 //!
 //! Starts: every triple of up to [`ALL_TRIPLES_UP_TO`] points, else the widest triple and a few seeded random
-//! ones. Each P3P pose is scored by the angular cost ([`bearing_cost`]) on at most [`SCORE_POINTS`] evenly spread
+//! ones. Each P3P pose is scored by the angular cost ([`bearing_cost_until`]) on at most [`SCORE_POINTS`] evenly spread
 //! points, and the best [`REFINED_SMALL`] (small n) or [`REFINED_LARGE`] distinct starts are refined.
 //!
 //! The answer is kept only when the problem is easy: non-coplanar points, every point in front of the camera, a
@@ -10,7 +10,7 @@
 //! no ambiguity (no other refined minimum the noise explains, an attitude the noise pins down). Otherwise `auto`
 //! runs its full multi-start ([`super::auto::auto_starts`]), so the hard problems get the same answer as before.
 
-use super::geometry::bearing_cost;
+use super::geometry::bearing_cost_until;
 use super::p3p::{p3p, widest_triple};
 use crate::pose::{rotation_angle, Pose};
 use crate::refine::LmOptions;
@@ -67,12 +67,25 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
     }
     let (sub_points, sub_bearings) = score_subset(points, bearings);
     let mut scored: Vec<(f64, Pose)> = Vec::with_capacity(4 * triples.len());
+    let ratio = if n > ALL_TRIPLES_UP_TO {
+        SCORE_RATIO
+    } else {
+        f64::INFINITY
+    };
+    let mut best = f64::INFINITY;
     for t in triples {
         let p = [points[t[0]], points[t[1]], points[t[2]]];
         let b = [bearings[t[0]], bearings[t[1]], bearings[t[2]]];
         for pose in p3p(&p, &b).iter() {
-            let score = bearing_cost(pose, &sub_points, &sub_bearings);
+            // a score past SCORE_RATIO times the best so far is past the final bound too: stop summing there
+            let bound = if ratio.is_finite() {
+                best * ratio
+            } else {
+                ratio
+            };
+            let score = bearing_cost_until(pose, &sub_points, &sub_bearings, bound);
             if score.is_finite() {
+                best = best.min(score);
                 scored.push((score, *pose));
             }
         }

@@ -710,28 +710,85 @@ fn validate(
     Ok(coplanar)
 }
 
-/// The first pair of object points closer than 1e-12 times the cloud's extent (sweep over x-sorted points).
+/// The first pair of object points closer than 1e-12 times the cloud's extent.
+///
+/// Points that close have projections on any direction closer than that too, so the points are bucketed by their
+/// projection on a direction no survey grid aligns with (n buckets, a counting sort: linear in n) and compared
+/// only within a bucket and with the next one. Buckets that crowd (keys bunched in a few buckets) fall back to a
+/// sweep over the sorted keys.
 fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
+    let n = points.len();
     let extent = points.iter().map(|p| p.abs().max()).fold(0.0, f64::max);
     let tol = 1e-12 * extent;
-    let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_unstable_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
+    let direction = Vector3::new(3.0, 2.0, 1.0) / 14f64.sqrt();
+    let keys: Vec<f64> = points.iter().map(|p| p.dot(&direction)).collect();
+    let (lo, hi) = keys
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &k| {
+            (a.min(k), b.max(k))
+        });
+    let width = (hi - lo) / n as f64;
+    let close = |i: usize, j: usize| {
+        (keys[i] - keys[j]).abs() <= tol && (points[i] - points[j]).norm() <= tol
+    };
     let mut found: Option<(usize, usize)> = None;
+    let mut note = |i: usize, j: usize| {
+        let pair = (i.min(j), i.max(j));
+        if found.is_none_or(|f| pair < f) {
+            found = Some(pair);
+        }
+    };
+    if width > tol && width.is_finite() {
+        // a counting sort of the points by bucket: `start[b]..start[b + 1]` of `order` is bucket b
+        let per_width = 1.0 / width;
+        let buckets: Vec<usize> = keys
+            .iter()
+            .map(|&k| (((k - lo) * per_width) as usize).min(n - 1))
+            .collect();
+        let mut start = vec![0usize; n + 2];
+        for &b in &buckets {
+            start[b + 2] += 1;
+        }
+        if start.iter().all(|&c| c <= CROWDED_BUCKET) {
+            for b in 2..n + 2 {
+                start[b] += start[b - 1];
+            }
+            let mut order = vec![0usize; n];
+            for (i, &b) in buckets.iter().enumerate() {
+                order[start[b + 1]] = i;
+                start[b + 1] += 1;
+            }
+            // now bucket b is start[b]..start[b + 1]; compare within it and with the next bucket
+            for b in 0..n {
+                let end = start[(b + 2).min(n)];
+                for k in start[b]..start[b + 1] {
+                    for l in k + 1..end {
+                        if close(order[k], order[l]) {
+                            note(order[k], order[l]);
+                        }
+                    }
+                }
+            }
+            return found;
+        }
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_unstable_by(|&a, &b| keys[a].total_cmp(&keys[b]));
     for (k, &i) in order.iter().enumerate() {
         for &j in &order[k + 1..] {
-            if points[j].x - points[i].x > tol {
+            if keys[j] - keys[i] > tol {
                 break;
             }
-            if (points[j] - points[i]).norm() <= tol {
-                let pair = (i.min(j), i.max(j));
-                if found.is_none_or(|f| pair < f) {
-                    found = Some(pair);
-                }
+            if close(i, j) {
+                note(i, j);
             }
         }
     }
     found
 }
+
+/// More points than this in one bucket of [`find_duplicate`] and it sorts instead.
+const CROWDED_BUCKET: usize = 16;
 
 #[cfg(test)]
 mod tests {
@@ -756,5 +813,26 @@ mod tests {
         let mut dup = pts.clone();
         dup[7] = dup[2];
         assert_eq!(find_duplicate(&dup), Some((2, 7)));
+        // many points, spread and bunched (one plane and one line of equal keys), and a near-duplicate
+        let mut rng = crate::rng::Rng::new(5);
+        let spread: Vec<_> = (0..500)
+            .map(|_| {
+                Vector3::new(
+                    rng.uniform_in(-9.0, 9.0),
+                    rng.uniform_in(-9.0, 9.0),
+                    rng.uniform_in(0.0, 1.0),
+                )
+            })
+            .collect();
+        let bunched: Vec<_> = (0..300)
+            .map(|i| Vector3::new(i as f64, -1.5 * i as f64, 0.0))
+            .collect();
+        for cloud in [spread, bunched] {
+            assert_eq!(find_duplicate(&cloud), None);
+            let mut near = cloud.clone();
+            near[250] = near[40] + Vector3::new(1e-14, 0.0, 0.0);
+            near[270] = near[260];
+            assert_eq!(find_duplicate(&near), Some((40, 250)));
+        }
     }
 }
