@@ -105,10 +105,12 @@ def _method(method: str) -> str:
 
 def _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px, ambiguity_significance,
            wang_zhao, first_only: bool, prior=None) -> list[Pose]:
-    obj, img = _inputs(object_points, image_points, camera)
-    max_iterations = int(max_iterations)
-    if max_iterations < 1:
-        raise _resect.InputError(f"max_iterations must be >= 1, got {max_iterations}")
+    if not isinstance(camera, Camera):
+        raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
+    if max_iterations.__class__ is not int or max_iterations < 1:
+        max_iterations = int(max_iterations)
+        if max_iterations < 1:
+            raise _resect.InputError(f"max_iterations must be >= 1, got {max_iterations}")
     sigma = None if sigma_px is None else as_finite_float(sigma_px, "sigma_px")
     if sigma is not None and sigma <= 0:
         raise _resect.InputError(f"sigma_px must be > 0, got {sigma}")
@@ -121,8 +123,17 @@ def _solve(object_points, image_points, camera, method, refine, max_iterations, 
     if prior is not None and not isinstance(prior, _resect.PosePrior):
         raise _resect.InputError(f"prior must be a resect.PosePrior, got {type(prior).__name__}")
     name = method if method in _METHOD_SET else _method(method)
-    found = _resect.solve_pnp(obj, img, camera._core, name, bool(refine), max_iterations, sigma, alpha, wz,
-                              prior, first_only)
+    refine = refine if refine.__class__ is bool else bool(refine)
+    core = camera._core
+    try:  # float64 arrays go straight to the core, which checks their shapes and values
+        found = _resect.solve_pnp(object_points, image_points, core, name, refine, max_iterations, sigma, alpha, wz,
+                                  prior, first_only)
+    except (TypeError, _resect.InputError):
+        # anything else is converted (or refused with the argument's name) first; the core's own error on
+        # arrays that needed no conversion comes back from the second call
+        obj, img = _inputs(object_points, image_points, camera)
+        found = _resect.solve_pnp(obj, img, core, name, refine, max_iterations, sigma, alpha, wz, prior,
+                                  first_only)
     return [_pose_from_core(f) for f in found]
 
 
