@@ -908,6 +908,25 @@ mod tests {
     }
 
     #[test]
+    fn the_largest_eigenvalue_in_closed_form_matches_the_iterative_one() {
+        let mut rng = Rng::new(35);
+        for k in 0..2000 {
+            let q = rng.rotation();
+            let scale = [1e-8, 1.0, 1e6][k % 3];
+            let d = nalgebra::Matrix3::from_diagonal(&Vector3::new(
+                rng.uniform_in(0.0, 2.0),
+                rng.uniform_in(0.0, 2.0) * [1.0, 1e-9, 1.0][k % 3],
+                [rng.uniform_in(0.0, 2.0), 1.0, 0.0][k % 3],
+            )) * scale;
+            let a = q * d * q.transpose();
+            let a = (a + a.transpose()) * 0.5;
+            let want = nalgebra::SymmetricEigen::new(a).eigenvalues.max();
+            let got = largest_symmetric_eigenvalue(&a);
+            assert!((got - want).abs() <= 1e-12 * a.norm(), "{got} vs {want}");
+        }
+    }
+
+    #[test]
     fn points_behind_the_camera_give_a_finite_penalty() {
         let cam = Pinhole::new(800.0, 800.0, 320.0, 240.0);
         let pose = Pose::identity();
@@ -936,9 +955,23 @@ pub enum Observations<'a> {
 /// eigenvalue of the rotation block of a pose covariance.
 pub fn max_rotation_std(covariance: &Matrix6<f64>) -> f64 {
     let block = covariance.fixed_view::<3, 3>(0, 0).into_owned();
-    nalgebra::SymmetricEigen::new(block)
-        .eigenvalues
-        .max()
-        .max(0.0)
-        .sqrt()
+    largest_symmetric_eigenvalue(&block).max(0.0).sqrt()
+}
+
+/// The largest eigenvalue of a symmetric 3 x 3 matrix in closed form (the trigonometric solution of the
+/// characteristic cubic, O. K. Smith, "Eigenvalues of a symmetric 3 x 3 matrix", Comm. ACM 4(4), 1961); accurate
+/// to rounding relative to the matrix's norm, like an iterative solver, for the largest eigenvalue (the smaller
+/// ones lose precision near a double root, so they are not given).
+pub fn largest_symmetric_eigenvalue(a: &nalgebra::Matrix3<f64>) -> f64 {
+    let off = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+    let q = a.trace() / 3.0;
+    let spread =
+        (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * off;
+    let p = (spread / 6.0).sqrt();
+    if p.is_nan() || p <= 0.0 {
+        return a[(0, 0)].max(a[(1, 1)]).max(a[(2, 2)]);
+    }
+    let b = (a - nalgebra::Matrix3::identity() * q) / p;
+    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+    q + 2.0 * p * (r.acos() / 3.0).cos()
 }

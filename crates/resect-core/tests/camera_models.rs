@@ -589,3 +589,28 @@ fn pixels_far_outside_the_image_give_a_unit_bearing_or_an_error() {
         }
     }
 }
+
+#[test]
+fn unproject_all_gives_every_pixel_its_bearing() {
+    for (name, cam) in all_cameras() {
+        let size = cam.image_size().unwrap();
+        let mut pixels = image_grid(size, 15);
+        // one pixel so far out that a plain sum of squares would overflow
+        pixels.push(Vector2::new(1e300, -1e300));
+        let got = cam.unproject_all(&pixels);
+        let want: Result<Vec<_>, _> = pixels
+            .iter()
+            .enumerate()
+            .map(|(i, p)| cam.unproject(p).map_err(|e| (i, e)))
+            .collect();
+        match (got, want) {
+            (Ok(got), Ok(want)) => {
+                for (g, w) in got.iter().zip(&want) {
+                    assert!((g - w).norm() <= 1e-15, "{name}: {g} vs {w}");
+                }
+            }
+            (Err(g), Err(w)) => assert_eq!(g, w, "{name}"),
+            (g, w) => panic!("{name}: {:?} vs {:?}", g.is_ok(), w.is_ok()),
+        }
+    }
+}

@@ -215,19 +215,14 @@ pub fn try_unproject_all(
     camera: &core::Camera,
     pixels: &[Vector2<f64>],
 ) -> Result<Vec<Vector3<f64>>, String> {
-    pixels
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            camera.unproject(p).map_err(|e| {
-                format!(
-                    "pixel {i} ({}, {}) cannot be turned into a bearing ({e:?}): the distortion model is not \
-                     invertible there; check the calibration or drop the point",
-                    p.x, p.y
-                )
-            })
-        })
-        .collect()
+    camera.unproject_all(pixels).map_err(|(i, e)| {
+        let p = pixels[i];
+        format!(
+            "pixel {i} ({}, {}) cannot be turned into a bearing ({e:?}): the distortion model is not \
+             invertible there; check the calibration or drop the point",
+            p.x, p.y
+        )
+    })
 }
 
 /// A rig of central cameras (built by the Python class resect.Rig).

@@ -37,14 +37,30 @@ fn rows_of<const C: usize, T>(
     make: impl Fn([f64; C]) -> T,
 ) -> PyResult<Vec<T>> {
     expect_columns(a.shape(), C, name)?;
+    let non_finite = |i: usize, k: usize| {
+        InputError::new_err(format!(
+            "{name} holds a non-finite value (NaN or inf) at index ({i}, {k})"
+        ))
+    };
+    // a C-contiguous array is read as one flat slice (several times faster than the strided row view)
+    if let Ok(flat) = a.as_slice() {
+        let mut out = Vec::with_capacity(flat.len() / C);
+        for (i, r) in flat.chunks_exact(C).enumerate() {
+            let v: [f64; C] = std::array::from_fn(|k| r[k]);
+            if finite && !v.iter().all(|x| x.is_finite()) {
+                let k = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+                return Err(non_finite(i, k));
+            }
+            out.push(make(v));
+        }
+        return Ok(out);
+    }
     let view = a.as_array();
     let mut out = Vec::with_capacity(view.nrows());
     for (i, r) in view.rows().into_iter().enumerate() {
         let v: [f64; C] = std::array::from_fn(|k| r[k]);
         if let Some(k) = v.iter().position(|x| finite && !x.is_finite()) {
-            return Err(InputError::new_err(format!(
-                "{name} holds a non-finite value (NaN or inf) at index ({i}, {k})"
-            )));
+            return Err(non_finite(i, k));
         }
         out.push(make(v));
     }

@@ -348,6 +348,36 @@ impl Camera {
         self.image_size
     }
 
+    /// The unit bearing of every pixel, or the index of the first that has none and why. A pinhole camera is
+    /// unprojected in one loop written out for it (the same bearings as [`CameraModel::unproject`] to rounding).
+    pub fn unproject_all(
+        &self,
+        pixels: &[Vector2<f64>],
+    ) -> std::result::Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+        if let Some(pin) = self.as_pinhole().filter(|p| p.is_valid()) {
+            let fast: Vec<Vector3<f64>> = pixels
+                .iter()
+                .map(|px| {
+                    let y = (px.y - pin.cy) / pin.fy;
+                    let x = (px.x - pin.cx - pin.skew * y) / pin.fx;
+                    Vector3::new(x, y, 1.0) / (x * x + y * y + 1.0).sqrt()
+                })
+                .collect();
+            // a pixel so far out that the sum of squares overflows takes the careful path below
+            if fast
+                .iter()
+                .all(|b| b.iter().all(|v| v.is_finite()) && b.z > 0.0)
+            {
+                return Ok(fast);
+            }
+        }
+        pixels
+            .iter()
+            .enumerate()
+            .map(|(i, p)| self.unproject(p).map_err(|e| (i, e)))
+            .collect()
+    }
+
     /// Whether a pixel lies on the image, `[-0.5, width - 0.5] x [-0.5, height - 0.5]` (true when the size is
     /// unknown and the pixel is finite).
     pub fn is_in_image(&self, pixel: &Vector2<f64>) -> bool {
