@@ -13,7 +13,8 @@ Parts:
   inlier recall and attitude error.
 - ``gpnp``: ``rs.solve_gpnp(method="auto")`` against PoseLib's generalized estimator (min_iterations 10) on Chen &
   Chang's protocol (``rs.sim.chen_chang_scene``, n = 50, W = 50 deg, S = 0.5 deg).
-- ``scaling``: ``rs.solve_pnp(method="auto")`` time per point from n = 10 to 100,000 (10,000 with ``quick``).
+- ``scaling``: ``rs.solve_pnp(method="auto")`` time per point from n = 10 to 100,000 (10,000 with ``quick``),
+  and the time per added point between consecutive n (free of the fixed cost per call).
 """
 
 from __future__ import annotations
@@ -212,7 +213,13 @@ def bench_scaling(ns: tuple[int, ...], reps: int) -> dict:
         times[n] = t
         per_point[n] = t / n
     spread = max(per_point.values()) / min(per_point.values())
-    return {"times_us": times, "us_per_point": per_point, "spread": spread}
+    # the cost of one more point between consecutive n: a fixed cost per call (validation, starts, the result's
+    # objects) weighs on the time per point at small n but not on this
+    ordered = sorted(times)
+    marginal = {b: (times[b] - times[a]) / (b - a) for a, b in zip(ordered, ordered[1:])}
+    marginal_spread = max(marginal.values()) / min(marginal.values()) if marginal else None
+    return {"times_us": times, "us_per_point": per_point, "spread": spread,
+            "us_per_added_point": marginal, "spread_added_point": marginal_spread}
 
 
 def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progress: bool = True,
@@ -279,4 +286,8 @@ def table(report: dict) -> str:
     lines.append("")
     lines.append("auto, us per point: " + ", ".join(f"n={n} {_fmt(v)}" for n, v in s["us_per_point"].items())
                  + f"; spread {_fmt(s['spread'])} (target <= {TARGETS['scaling']})")
+    if s.get("us_per_added_point"):
+        lines.append("auto, us per added point: " + ", ".join(f"to n={n} {_fmt(v)}"
+                                                            for n, v in s["us_per_added_point"].items())
+                     + f"; spread {_fmt(s['spread_added_point'])}")
     return "\n".join(lines)
