@@ -5,6 +5,8 @@ from typing import Any, Sequence, final
 import numpy as np
 import numpy.typing as npt
 
+from .pose import Pose
+
 __version__: str
 PNP_METHODS: tuple[str, ...]
 GPNP_METHODS: tuple[str, ...]
@@ -56,7 +58,7 @@ def solve_pnp(object_points: _F64, image_points: _F64, camera: Camera, method: s
               wang_zhao: tuple[float | None, float, float, float, int, bool, bool, bool, bool, bool, bool] | None = None,
               prior: PosePrior | None = None, first_only: bool = False
               ) -> list[tuple[_F64, _F64, float, float, _F64, int, bool, bool, str, dict[str, Any], _F64 | None]]: ...
-def p3p(object_points: _F64, observations: _F64, camera: Camera | None = None) -> list[tuple[_F64, _F64]]: ...
+def p3p(object_points: _F64, observations: _F64, camera: Camera | None = None) -> list[Pose]: ...
 def solve_gpnp(object_points: _F64, origins: _F64, directions: _F64, method: str, triples: int, max_starts: int,
                refine: bool, seed: int, sigma_rad: float | None = None,
                np3p_case: str = "auto") -> list[dict[str, Any]]: ...

@@ -8,7 +8,7 @@ camera looking along -Z with y up is ``R_photo = diag(1, -1, -1) R``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,6 +17,10 @@ from ._validate import as_array
 
 
 _new = object.__new__
+
+#: What a pose reports where its producer leaves a slot unassigned (see ``Pose.__getattr__``).
+_DEFAULTS: dict[str, Any] = {"cost": None, "rms": None, "residuals": None, "iterations": 0, "converged": True,
+                             "ambiguous": False, "method": None, "inliers": None, "stats": None, "covariance": None}
 
 
 def _rotation(value, name: str = "R") -> np.ndarray:
@@ -43,6 +47,16 @@ class Pose:
 
     __slots__ = ("R", "t", "cost", "rms", "residuals", "iterations", "converged", "ambiguous", "method",
                  "inliers", "stats", "covariance")
+
+    if not TYPE_CHECKING:  # (a class with __getattr__ would let the type checker accept any attribute name)
+        def __getattr__(self, name: str) -> Any:
+            # Only reached for a slot that was never assigned: the raw minimal-solver poses (``rs.p3p``, made in the
+            # core) set R, t and method only, which saves most of their construction time, and the other
+            # attributes read as their defaults.
+            try:
+                return _DEFAULTS[name]
+            except KeyError:
+                raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}") from None
 
     def __init__(self, R, t, *, cost: float | None = None, rms: float | None = None, residuals=None,
                  iterations: int = 0, converged: bool = True, ambiguous: bool = False, method: str | None = None,

@@ -1,30 +1,39 @@
 //! The minimal solvers exposed on their own: Lambda Twist P3P (resect_core::pnp::p3p).
+//!
+//! P3P itself takes a fraction of a microsecond, so this binding is built for its overhead: the 3x3 inputs are
+//! read element by element (no copy into a vector, no borrow tracking), and the solutions come back as
+//! `resect.Pose` objects made here (one rotation and one translation array each, and only the slots that differ
+//! from the defaults set), with no Python loop over the solutions.
 
 use crate::camera::{unproject_all, PyCamera};
-use crate::convert::{array1, array_from_matrix3};
 use crate::errors::InputError;
 use nalgebra::{Vector2, Vector3};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::ndarray::ArrayView2;
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods, ToPyArray};
+use pyo3::exceptions::PyTypeError;
+use pyo3::intern;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyList, PyType};
 use resect_core::pnp::p3p;
+use resect_core::pose::Pose;
 
-/// A pose as numpy arrays: the rotation (3, 3) and the translation (3,).
-type RotationTranslation<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
-
-/// Every real P3P pose of 3 world points and their observations, as `(R, t)` pairs: `observations` are bearings
-/// (3, 3) without a camera, pixels (3, 2) through `camera` with one.
-/// The rows of a C-contiguous (N, C) float64 array (copied without the borrow tracking of a readonly view, which
-/// costs more than P3P itself); InputError for another shape, layout or a NaN or inf.
-fn small_rows<const C: usize>(a: &Bound<'_, PyArray2<f64>>, name: &str) -> PyResult<Vec<[f64; C]>> {
+/// The rows of an (N, C) float64 array; InputError for another shape or a NaN or inf, naming the argument and
+/// the index.
+fn rows<const C: usize>(a: &Bound<'_, PyArray2<f64>>, name: &str) -> PyResult<Vec<[f64; C]>> {
     let shape = a.shape();
     if shape.len() != 2 || shape[1] != C {
         return Err(InputError::new_err(format!(
             "{name} has shape {shape:?}; expected (N, {C})"
         )));
     }
-    let flat = a
-        .to_vec()
-        .map_err(|_| InputError::new_err(format!("{name} is not C-contiguous")))?;
+    let n = shape[0];
+    // One copy of a contiguous array; element by element (any strides) otherwise.
+    let flat = a.to_vec().unwrap_or_else(|_| {
+        (0..n * C)
+            .map(|k| a.get_owned([k / C, k % C]).unwrap_or(f64::NAN))
+            .collect()
+    });
     if let Some(k) = flat.iter().position(|v| !v.is_finite()) {
         return Err(InputError::new_err(format!(
             "{name} holds a non-finite value (NaN or inf) at index ({}, {})",
@@ -38,30 +47,70 @@ fn small_rows<const C: usize>(a: &Bound<'_, PyArray2<f64>>, name: &str) -> PyRes
         .collect())
 }
 
-/// Every real P3P pose of 3 world points and their observations, as `(R, t)` pairs: `observations` are bearings
-/// (3, 3) without a camera, pixels (3, 2) through `camera` with one.
+/// A float64 2-D array, or TypeError (for the Python layer, which then converts the argument and retries).
+fn float_array<'a, 'py>(
+    a: &'a Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<&'a Bound<'py, PyArray2<f64>>> {
+    a.cast::<PyArray2<f64>>()
+        .map_err(|_| PyTypeError::new_err(format!("{name} is not a float64 2-D array")))
+}
+
+/// `object.__new__` and `resect.Pose`, looked up once.
+static OBJECT_NEW: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static POSE_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+/// A `resect.Pose` of a raw minimal solution: the rotation (3, 3) and translation (3,) as new arrays and the
+/// method's name. The other slots stay unassigned and read as their defaults (no cost, rms or residuals, zero
+/// iterations, converged; see `Pose.__getattr__`): twelve attribute stores cost more than P3P itself.
+fn py_pose<'py>(
+    py: Python<'py>,
+    pose: &Pose,
+    method: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let ty = POSE_TYPE.import(py, "resect.pose", "Pose")?;
+    let new = OBJECT_NEW.get_or_try_init(py, || {
+        py.get_type::<PyAny>().getattr("__new__").map(Bound::unbind)
+    })?;
+    let obj = new.bind(py).call1((ty,))?;
+    // nalgebra stores by columns: the transpose's storage is the rotation by rows.
+    let rows = pose.rotation.transpose();
+    let r = ArrayView2::from_shape((3, 3), rows.as_slice())
+        .expect("nine entries")
+        .to_pyarray(py);
+    let t = PyArray1::from_slice(py, pose.translation.as_slice());
+    obj.setattr(intern!(py, "R"), r)?;
+    obj.setattr(intern!(py, "t"), t)?;
+    obj.setattr(intern!(py, "method"), method)?;
+    Ok(obj)
+}
+
+/// Every real P3P pose (0 to 4) of 3 world points and their observations, as `resect.Pose` objects:
+/// `observations` are bearings (3, 3) without a camera, pixels (3, 2) through `camera` with one. Float64 2-D arrays
+/// only (TypeError otherwise, for the Python layer to convert); InputError for a wrong shape or count, a NaN or inf.
 #[pyfunction]
 #[pyo3(name = "p3p", signature = (object_points, observations, camera=None))]
 pub fn p3p_py<'py>(
     py: Python<'py>,
-    object_points: &Bound<'py, PyArray2<f64>>,
-    observations: &Bound<'py, PyArray2<f64>>,
+    object_points: &Bound<'py, PyAny>,
+    observations: &Bound<'py, PyAny>,
     camera: Option<PyRef<'py, PyCamera>>,
-) -> PyResult<Vec<RotationTranslation<'py>>> {
+) -> PyResult<Bound<'py, PyList>> {
     crate::errors::guard(|| {
-        let obj: Vec<Vector3<f64>> = small_rows::<3>(object_points, "object_points")?
-            .into_iter()
-            .map(Vector3::from)
-            .collect();
-        let bearings = match &camera {
+        let obj = rows::<3>(
+            float_array(object_points, "object_points")?,
+            "object_points",
+        )?;
+        let bearings: Vec<Vector3<f64>> = match &camera {
             Some(cam) => {
-                let px: Vec<Vector2<f64>> = small_rows::<2>(observations, "image_points")?
-                    .into_iter()
-                    .map(Vector2::from)
-                    .collect();
+                let px: Vec<Vector2<f64>> =
+                    rows::<2>(float_array(observations, "image_points")?, "image_points")?
+                        .into_iter()
+                        .map(Vector2::from)
+                        .collect();
                 unproject_all(&cam.inner, &px)?
             }
-            None => small_rows::<3>(observations, "bearings")?
+            None => rows::<3>(float_array(observations, "bearings")?, "bearings")?
                 .into_iter()
                 .map(Vector3::from)
                 .collect(),
@@ -74,18 +123,15 @@ pub fn p3p_py<'py>(
             )));
         }
         let poses = p3p::p3p(
-            &[obj[0], obj[1], obj[2]],
+            &[obj[0].into(), obj[1].into(), obj[2].into()],
             &[bearings[0], bearings[1], bearings[2]],
         );
-        Ok(poses
-            .iter()
-            .map(|p| {
-                (
-                    array_from_matrix3(py, &p.rotation),
-                    array1(py, p.translation.as_slice()),
-                )
-            })
-            .collect())
+        let method = intern!(py, "p3p").as_any();
+        let list = PyList::empty(py);
+        for pose in &poses {
+            list.append(py_pose(py, pose, method)?)?;
+        }
+        Ok(list)
     })
 }
 
