@@ -178,13 +178,10 @@ pub fn p3p(points: &[V3; 3], bearings: &[V3; 3]) -> PoseSet {
             if !depths_acceptable(&lambda, &residual) {
                 continue;
             }
-            let pc = [
-                y[0] * (lambda[0] * scale),
-                y[1] * (lambda[1] * scale),
-                y[2] * (lambda[2] * scale),
-            ];
+            // The camera-frame points in units of the largest distance.
+            let pc = [y[0] * lambda[0], y[1] * lambda[1], y[2] * lambda[2]];
             let (e1, e2) = (pc[0] - pc[1], pc[0] - pc[2]);
-            let Some(fc) = triad(&e1, &e1.cross(&e2)) else {
+            let Some(fc) = unit_triad(&e1, &e1.cross(&e2)) else {
                 continue;
             };
             // R = F_c F_w^T and t = c_c - R c_w = c_c - F_c (F_w^T c_w).
@@ -193,7 +190,7 @@ pub fn p3p(points: &[V3; 3], bearings: &[V3; 3]) -> PoseSet {
                 fc[0] * fw[0].y + fc[1] * fw[1].y + fc[2] * fw[2].y,
                 fc[0] * fw[0].z + fc[1] * fw[1].z + fc[2] * fw[2].z,
             ]);
-            let centroid_c = (pc[0] + pc[1] + pc[2]) * (1.0 / 3.0);
+            let centroid_c = (pc[0] + pc[1] + pc[2]) * (scale / 3.0);
             let t = centroid_c - (fc[0] * fw_c[0] + fc[1] * fw_c[1] + fc[2] * fw_c[2]);
             // Rotation entries are bounded: a finite sum means finite entries (an overflowing t is dropped too).
             if (r.sum() + t.x + t.y + t.z).is_finite() {
@@ -219,6 +216,21 @@ fn triad(e1: &V3, n: &V3) -> Option<[V3; 3]> {
     let l1 = e1.norm_squared();
     // The cross product of nearly parallel edges carries a component along them; remove it.
     let m = n - e1 * (e1.dot(n) / l1);
+    let l3 = m.norm_squared();
+    if !(l1 > 0.0 && l3 > 0.0) {
+        return None;
+    }
+    let (u1, u3) = (e1 * (1.0 / l1.sqrt()), m * (1.0 / l3.sqrt()));
+    Some([u1, u3.cross(&u1), u3])
+}
+
+/// [`triad`] of edges of length about 1 (no overflow in `|e1|^4 |n|`), with the component of `n` along `e1`
+/// removed without a division, so that both square roots are independent.
+#[inline(always)]
+fn unit_triad(e1: &V3, n: &V3) -> Option<[V3; 3]> {
+    let l1 = e1.norm_squared();
+    // |e1|^2 times the part of n orthogonal to e1.
+    let m = n * l1 - e1 * e1.dot(n);
     let l3 = m.norm_squared();
     if !(l1 > 0.0 && l3 > 0.0) {
         return None;
@@ -411,25 +423,20 @@ fn degenerate_member(d1: &Sym3, d2: &Sym3) -> Option<(Sym3, Sym3, Sym3)> {
     Some((d0, adj, conic))
 }
 
-/// One Newton step on the monic cubic `x^3 + b x^2 + c x + d` (`m = [b, c, d]`; none where the derivative
-/// vanishes).
+/// A root of the monic cubic `m = [b, c, d]` polished by one Halley step (cubic convergence; none where the step
+/// is not finite).
 #[inline(always)]
-fn newton_cubic(x: f64, m: &[f64; 3]) -> f64 {
+fn polish_cubic_root(x: f64, m: &[f64; 3]) -> f64 {
     let [b, c, d] = *m;
     let f = ((x + b) * x + c) * x + d;
     let df = (3.0 * x + 2.0 * b) * x + c;
-    let step = f / df;
+    let ddf = 6.0 * x + 2.0 * b;
+    let step = 2.0 * f * df / (2.0 * df * df - f * ddf);
     if step.is_finite() {
         x - step
     } else {
         x
     }
-}
-
-/// A root of the monic cubic `m` polished by two Newton steps.
-#[inline(always)]
-fn polish_cubic_root(x: f64, m: &[f64; 3]) -> f64 {
-    newton_cubic(newton_cubic(x, m), m)
 }
 
 /// The real roots of `c3 x^3 + c2 x^2 + c1 x + c0` (`|c3| >= |c0|` expected), before their polish by
