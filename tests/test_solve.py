@@ -1,3 +1,6 @@
+import copy
+import pickle
+
 import numpy as np
 import pytest
 
@@ -230,6 +233,29 @@ def test_p3p_returns_every_solution_including_the_truth():
             errors = [np.abs(p.R - s.pose_true.R).max() + np.abs(p.t - s.pose_true.t).max() for p in poses]
             assert min(errors) < 1e-9
             assert all(p.method == "p3p" and np.allclose(p.R @ p.R.T, np.eye(3)) for p in poses)
+
+
+def test_p3p_poses_read_like_every_other_pose():
+    s = rs.sim.wang_zhao_scene(n=3, noise_px=0.0, seed=3)
+    b = s.pose_true.transform(s.object_points)
+    poses = rs.p3p(s.object_points, b)
+    p = poses[0]
+    assert type(p) is rs.Pose and p.R.shape == (3, 3) and p.t.shape == (3,) and p.R.flags.c_contiguous
+    assert (p.cost, p.rms, p.residuals, p.stats, p.inliers, p.covariance) == (None,) * 6
+    assert (p.iterations, p.converged, p.ambiguous, p.method) == (0, True, False, "p3p")
+    d = p.to_dict()
+    assert d["method"] == "p3p" and d["iterations"] == 0 and "covariance" not in d
+    for q in (copy.copy(p), copy.deepcopy(p), pickle.loads(pickle.dumps(p))):
+        assert np.array_equal(q.R, p.R) and np.array_equal(q.t, p.t) and q.method == "p3p" and q.cost is None
+    p.cost = 1.5
+    assert p.cost == 1.5
+    with pytest.raises(AttributeError, match="no_such"):
+        p.no_such  # noqa: B018
+    # Views and Fortran-ordered arrays are read as they are.
+    strided = np.repeat(b, 2, axis=0)[::2]
+    assert not strided.flags.c_contiguous
+    found = rs.p3p(np.asfortranarray(s.object_points), strided)
+    assert min(np.abs(q.R - s.pose_true.R).max() for q in found) < 1e-9
 
 
 def test_p3p_rejects_bad_input():

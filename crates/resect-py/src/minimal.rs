@@ -28,12 +28,14 @@ fn rows<const C: usize>(a: &Bound<'_, PyArray2<f64>>, name: &str) -> PyResult<Ve
         )));
     }
     let n = shape[0];
-    // One copy of a contiguous array; element by element (any strides) otherwise.
-    let flat = a.to_vec().unwrap_or_else(|_| {
-        (0..n * C)
+    // One copy of a C-contiguous array (`to_vec` copies memory order, which is by columns for a Fortran-ordered
+    // one); element by element, any strides, otherwise.
+    let flat = match a.is_c_contiguous().then(|| a.to_vec()) {
+        Some(Ok(v)) => v,
+        _ => (0..n * C)
             .map(|k| a.get_owned([k / C, k % C]).unwrap_or(f64::NAN))
-            .collect()
-    });
+            .collect(),
+    };
     if let Some(k) = flat.iter().position(|v| !v.is_finite()) {
         return Err(InputError::new_err(format!(
             "{name} holds a non-finite value (NaN or inf) at index ({}, {})",
