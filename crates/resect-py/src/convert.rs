@@ -42,8 +42,9 @@ fn rows_of<const C: usize, T>(
             "{name} holds a non-finite value (NaN or inf) at index ({i}, {k})"
         ))
     };
-    // a C-contiguous array is read as one flat slice (several times faster than the strided row view)
-    if let Ok(flat) = a.as_slice() {
+    // a C-contiguous array is read as one flat slice (several times faster than the strided row view); a
+    // Fortran-ordered one is contiguous too, by columns, so the order is checked first
+    if let Some(flat) = a.is_c_contiguous().then(|| a.as_slice().ok()).flatten() {
         let mut out = Vec::with_capacity(flat.len() / C);
         for (i, r) in flat.chunks_exact(C).enumerate() {
             let v: [f64; C] = std::array::from_fn(|k| r[k]);
