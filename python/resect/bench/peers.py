@@ -94,47 +94,77 @@ def versions() -> dict[str, str]:
     return out
 
 
-def _rotation_to_z(v: np.ndarray) -> np.ndarray:
-    """A rotation taking the unit vector ``v`` to +z."""
-    z = np.array([0.0, 0.0, 1.0])
-    axis = np.cross(v, z)
-    s, c = np.linalg.norm(axis), float(v @ z)
-    if s < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    k = axis / s
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    a = np.arctan2(s, c)
-    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+def rotations_to_z(directions: np.ndarray) -> np.ndarray:
+    """The rotations (N, 3, 3) taking each unit row of ``directions`` to +z, all at once: the rotation about
+    ``v x z`` by the angle between them, ``R = I + [k]x + [k]x^2 / (1 + v_z)`` with ``k = v x z``, whose rows are
+    ``(1 - a^2/(1+c), -ab/(1+c), -a)``, ``(-ab/(1+c), 1 - b^2/(1+c), -b)``, ``(a, b, c)`` for ``v = (a, b, c)``,
+    with ``1 + c = (a^2 + b^2) / (1 - c)`` for ``c < 0`` (no cancellation near -z); -z itself gets the half turn
+    ``diag(1, -1, -1)``."""
+    v = np.asarray(directions, dtype=np.float64)
+    a, b, c = v[:, 0], v[:, 1], v[:, 2]
+    one_plus_c = np.where(c >= 0.0, 1.0 + c, (a * a + b * b) / (1.0 - np.minimum(c, 0.0)))
+    opposite = one_plus_c <= 1e-300
+    h = 1.0 / np.where(opposite, 1.0, one_plus_c)
+    R = np.empty((len(v), 3, 3))
+    R[:, 0, 0] = 1.0 - a * a * h
+    R[:, 0, 1] = R[:, 1, 0] = -a * b * h
+    R[:, 0, 2] = -a
+    R[:, 1, 1] = 1.0 - b * b * h
+    R[:, 1, 2] = -b
+    R[:, 2] = v
+    R[opposite] = np.diag([1.0, -1.0, -1.0])
+    return R
 
 
-def poselib_generalized(threshold_rad: float, min_iterations: int | None = None):
+def poselib_ray_cameras(origins: np.ndarray, directions: np.ndarray) -> list:
+    """One ``poselib.CameraPose`` per ray (device -> camera, ``[R | -R c]``, ``R`` taking the ray to +z): the
+    extrinsics of PoseLib's generalized estimator, computed for all rays at once with numpy, then only the
+    objects made in a loop."""
+    import poselib
+
+    R = rotations_to_z(directions)
+    Rt = np.empty((len(R), 3, 4))
+    Rt[:, :, :3] = R
+    Rt[:, :, 3] = -np.einsum("nij,nj->ni", R, np.asarray(origins, dtype=np.float64))
+    exts = [poselib.CameraPose() for _ in range(len(Rt))]
+    for ext, m in zip(exts, Rt):
+        ext.Rt = m
+    return exts
+
+
+def poselib_generalized(threshold_rad: float, min_iterations: int | None = None, prebuilt: bool = False):
     """PoseLib's ``estimate_generalized_absolute_pose`` on rays (each ray a unit-focal camera looking along it), as
     ``(object_points, origins, directions) -> (R, t) or None``; None when PoseLib is not installed.
-    ``min_iterations``: PoseLib's RANSAC option of that name (its default when None)."""
+    ``min_iterations``: PoseLib's RANSAC option of that name (its default when None). The inputs (the per-ray
+    extrinsics of :func:`poselib_ray_cameras`, zero image points) are built inside the call, as a user pays them;
+    with ``prebuilt`` they are built once per distinct input and cached, so the call times PoseLib's solver alone
+    (with its argument conversion)."""
     try:
         import poselib
     except ImportError:
         return None
-    from ..pose import Pose
 
-    camera = {"model": "PINHOLE", "width": 0, "height": 0, "params": [1.0, 1.0, 0.0, 0.0]}
+    camera = poselib.Camera("PINHOLE", [1.0, 1.0, 0.0, 0.0], 0, 0)
     ransac_options = {"max_reproj_error": float(np.tan(threshold_rad))}
     if min_iterations is not None:
         ransac_options["min_iterations"] = int(min_iterations)
+    cache: dict = {}
+
+    def inputs(obj, origins, directions):
+        n = len(obj)
+        return (np.zeros((n, 1, 2)), np.asarray(obj, dtype=np.float64)[:, None, :],
+                poselib_ray_cameras(origins, directions), [camera] * n)
 
     def run(obj, origins, directions):
-        exts, p2, p3 = [], [], []
-        for c, v, X in zip(origins, directions, obj):
-            R = _rotation_to_z(v)
-            ext = poselib.CameraPose()
-            ext.q = Pose(R, np.zeros(3)).quaternion
-            ext.t = -R @ c
-            exts.append(ext)
-            p2.append(np.zeros((1, 2)))
-            p3.append(X[None])
+        if prebuilt:
+            key = (id(obj), id(origins), id(directions))
+            if key not in cache:
+                cache[key] = (obj, origins, directions, inputs(obj, origins, directions))
+            p2, p3, exts, cams = cache[key][3]
+        else:
+            p2, p3, exts, cams = inputs(obj, origins, directions)
         try:
-            pose, _ = poselib.estimate_generalized_absolute_pose(
-                p2, p3, exts, [camera] * len(exts), ransac_options, {})
+            pose, _ = poselib.estimate_generalized_absolute_pose(p2, p3, exts, cams, ransac_options, {})
         except Exception:
             return None
         R, t = np.asarray(pose.R), np.asarray(pose.t)

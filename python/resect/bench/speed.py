@@ -12,7 +12,8 @@ Parts:
   (USAC_DEFAULT), default options, 1000 matches with 50 % outliers uniform in the image, sigma 1 px: time,
   inlier recall and attitude error.
 - ``gpnp``: ``rs.solve_gpnp(method="auto")`` against PoseLib's generalized estimator (min_iterations 10) on Chen &
-  Chang's protocol (``rs.sim.chen_chang_scene``, n = 50, W = 50 deg, S = 0.5 deg).
+  Chang's protocol (``rs.sim.chen_chang_scene``, n = 50, W = 50 deg, S = 0.5 deg); PoseLib's per-ray inputs are
+  built inside its timed call (the ratio's reference), and its time with them prebuilt is reported beside.
 - ``scaling``: ``rs.solve_pnp(method="auto")`` time per point from n = 10 to 100,000 (10,000 with ``quick``),
   and the time per added point between consecutive n (free of the fixed cost per call).
 """
@@ -197,6 +198,11 @@ def bench_gpnp(scenes: int, reps: int) -> dict:
             att.append(attitude_error_deg(s.pose_true.R, r[0]) if r is not None else float("inf"))
         out["mean_att_deg"]["poselib-generalized"] = float(np.mean(att))
         out["ratio"] = out["times_us"]["resect-gpnp-auto"] / out["times_us"]["poselib-generalized"]
+        # PoseLib's solver alone: its per-ray extrinsics built once, outside the timed call (not the target's
+        # reference, which is what a user pays).
+        prebuilt = peer_lib.poselib_generalized(float(np.radians(2.0)), min_iterations=10, prebuilt=True)
+        out["times_us"]["poselib-generalized-prebuilt"] = _median_us(
+            lambda s: prebuilt(s.object_points, s.rays.origins, s.rays.directions), problems, reps)
     else:
         out["ratio"] = None
     return out
