@@ -1,12 +1,13 @@
 //! Native timings of the fast paths (`cargo bench -p resect-core`): P3P, NP3P, `auto` at n = 4 / 10 / 50 / 200,
-//! the Levenberg-Marquardt refinement at n = 10 / 100 / 1000 from a start 1 degree off, and RANSAC on 1000
-//! matches with 50 % outliers. Scenes: the crane paper's protocol (`sim::wang_zhao_scene`, sigma 1 px) and Chen &
+//! the generalized `auto` at n = 50, the Levenberg-Marquardt refinement at n = 10 / 100 / 1000 from a start 1
+//! degree off, and RANSAC on 1000 matches with 50 % outliers. Scenes: the crane paper's protocol (`sim::wang_zhao_scene`, sigma 1 px) and Chen &
 //! Chang's (`sim::chen_chang_scene`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Vector2, Vector3};
 use resect_core::camera::CameraModel;
 use resect_core::gpnp::np3p::np3p;
+use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pnp::p3p::p3p;
 use resect_core::pnp::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::{matrix_from_rvec, Pose};
@@ -52,6 +53,17 @@ fn bench_auto(c: &mut Criterion) {
             })
         });
     }
+}
+
+/// The generalized `auto` on Chen & Chang's protocol (W = 50 deg, S = 0.5 deg), as `speed.py`'s `bench_gpnp`.
+fn bench_gpnp(c: &mut Criterion) {
+    let s = chen_chang_scene(50, 50.0, 0.5, (10.0, 500.0), 900).unwrap();
+    let options = GpnpOptions::default();
+    c.bench_function("gpnp auto n=50", |bench| {
+        bench.iter(|| {
+            black_box(solve_gpnp(&s.object_points, &s.rays, GpnpMethod::Auto, &options).unwrap())
+        })
+    });
 }
 
 fn bench_refine(c: &mut Criterion) {
@@ -106,6 +118,7 @@ criterion_group!(
     benches,
     bench_minimal,
     bench_auto,
+    bench_gpnp,
     bench_refine,
     bench_ransac
 );

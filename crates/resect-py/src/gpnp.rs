@@ -1,40 +1,49 @@
 //! Generalized PnP of resect_core::gpnp, with the GIL released around the solver.
 
 use crate::convert::{array1, array_from_matrix3, points3, to_py_err};
-use numpy::PyReadonlyArray2;
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use resect_core::camera::Rays;
 use resect_core::gpnp::np3p::Np3pCase;
 use resect_core::gpnp::{self, GpnpMethod, GpnpOptions, GpnpSolution};
 
-fn solution_dict<'py>(
-    py: Python<'py>,
-    s: &GpnpSolution,
-    sigma_rad: Option<f64>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("R", array_from_matrix3(py, &s.pose.rotation))?;
-    d.set_item("t", array1(py, s.pose.translation.as_slice()))?;
-    d.set_item("point_to_ray_rms", s.point_to_ray_rms)?;
-    d.set_item("angular_rms_rad", s.angular_rms_rad)?;
-    d.set_item("iterations", s.iterations)?;
-    d.set_item("converged", s.converged)?;
-    d.set_item("method", s.method.name())?;
-    crate::precision::set_precision(
-        &d,
-        &s.pose,
-        s.precision.as_ref(),
-        sigma_rad,
-        s.stats.clone(),
-    )?;
-    Ok(d)
+/// A solution as the tuple `resect.Pose._from_core` reads through `gpnp._pose`: (R, t, angular rms (rad),
+/// iterations, converged, method, stats, covariance); the stats hold both objectives and the precision's source.
+type SolutionTuple<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    f64,
+    usize,
+    bool,
+    &'static str,
+    Bound<'py, PyDict>,
+    Option<Bound<'py, PyArray2<f64>>>,
+);
+
+fn solution_tuple<'py>(py: Python<'py>, s: &GpnpSolution) -> PyResult<SolutionTuple<'py>> {
+    let stats = crate::convert::stats_dict(py, &s.stats)?;
+    stats.set_item("point_to_ray_rms", s.point_to_ray_rms)?;
+    stats.set_item("angular_rms_rad", s.angular_rms_rad)?;
+    Ok((
+        array_from_matrix3(py, &s.pose.rotation),
+        array1(py, s.pose.translation.as_slice()),
+        s.angular_rms_rad,
+        s.iterations,
+        s.converged,
+        s.method.name(),
+        stats,
+        s.precision
+            .as_ref()
+            .map(|p| crate::precision::array_from_matrix6(py, &p.covariance(&s.pose))),
+    ))
 }
 
-/// Every pose the generalized method finds, best first, as dicts.
+/// Every pose the generalized method finds (only the best with `first_only`), best first, as tuples (see
+/// [`SolutionTuple`]). `sigma_rad`: the noise of the ray directions, for the fast path's test and the precision.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (object_points, origins, directions, method, triples, max_starts, refine, seed, sigma_rad=None, np3p_case="auto"))]
+#[pyo3(signature = (object_points, origins, directions, method, triples, max_starts, refine, seed, sigma_rad=None, np3p_case="auto", first_only=false))]
 pub fn solve_gpnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -47,7 +56,8 @@ pub fn solve_gpnp<'py>(
     seed: u64,
     sigma_rad: Option<f64>,
     np3p_case: &str,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    first_only: bool,
+) -> PyResult<Vec<SolutionTuple<'py>>> {
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let rays = Rays::new(
@@ -60,6 +70,7 @@ pub fn solve_gpnp<'py>(
             max_starts,
             refine,
             np3p_case: Np3pCase::from_name(np3p_case).map_err(to_py_err)?,
+            noise_sigma: sigma_rad,
             ..GpnpOptions::default()
         };
         options.init.triples = triples;
@@ -67,9 +78,10 @@ pub fn solve_gpnp<'py>(
         let found = py
             .detach(|| gpnp::solve_gpnp(&obj, &rays, method, &options))
             .map_err(to_py_err)?;
-        found
+        let keep = if first_only { 1 } else { found.len() };
+        found[..keep]
             .iter()
-            .map(|s| solution_dict(py, s, sigma_rad))
+            .map(|s| solution_tuple(py, s))
             .collect()
     })
 }

@@ -170,15 +170,16 @@ pub fn triple_poses(
 /// The point indices ordered by distance from the points' centroid: an order that a permutation of the
 /// correspondences or a similarity of the world does not change, so that the triples drawn (by position in this
 /// order) and hence the answer do not depend on the order the caller lists the points in.
-fn canonical_order(points: &[V3]) -> Vec<usize> {
+pub(crate) fn canonical_order(points: &[V3]) -> Vec<usize> {
     let centroid = points.iter().sum::<V3>() / points.len().max(1) as f64;
-    let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| {
-        (points[a] - centroid)
-            .norm_squared()
-            .total_cmp(&(points[b] - centroid).norm_squared())
-    });
-    order
+    let mut keyed: Vec<(f64, usize)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ((p - centroid).norm_squared(), i))
+        .collect();
+    // Stable, so that equal distances keep the caller's order as before.
+    keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 /// Algorithm 1: every candidate pose of `K` random triples, ranked by eq. (18) over all points. Needs at least

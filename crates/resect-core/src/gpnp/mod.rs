@@ -8,9 +8,12 @@
 //! [`point_to_ray`] (the Gauss-Newton and Levenberg-Marquardt baselines on eq. (18) and the angular refinement).
 //! [`solve_gpnp`] is the validated entry point: it checks the input, normalizes the world and the device
 //! coordinates (centre and scale, so results do not depend on units), runs a [`GpnpMethod`] and reports
-//! [`GpnpSolution`]s with both objectives. [`stereo`] triangulates points and draws matching curves with two posed
+//! [`GpnpSolution`]s with both objectives. `auto` first tries the fast path of [`auto_fast`] (a few NP3P starts,
+//! one or two refinements, a test of the answer; stats `path: fast`) and runs its full search when the test
+//! fails (`path: full`). [`stereo`] triangulates points and draws matching curves with two posed
 //! devices (Section 6.2).
 
+pub mod auto_fast;
 pub mod chen_chang_init;
 pub mod icp;
 pub mod np3p;
@@ -208,6 +211,10 @@ pub struct GpnpOptions {
     pub auto_refine_starts: usize,
     /// `np3p`: the case of Sections 3.1-3.2 to solve with (default: detected).
     pub np3p_case: np3p::Np3pCase,
+    /// The noise of the ray directions (radians, per tangent-plane component): the fast path of `auto` tests its
+    /// answer against it ([`auto_fast::DEFAULT_SIGMA_RAD`] when none) and the precision uses it (the a-posteriori
+    /// variance factor when none). Default none.
+    pub noise_sigma: Option<f64>,
 }
 
 impl Default for GpnpOptions {
@@ -221,6 +228,7 @@ impl Default for GpnpOptions {
             auto_np3p_triples: 4,
             auto_refine_starts: 6,
             np3p_case: np3p::Np3pCase::Auto,
+            noise_sigma: None,
         }
     }
 }
@@ -410,7 +418,37 @@ pub fn solve_gpnp(
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
     })?;
     let (xs, nr) = (frame.points(object_points), frame.rays(&rays));
-    let n = xs.len();
+    let problem = Problem {
+        object_points,
+        rays: &rays,
+        frame: &frame,
+        xs: &xs,
+        nr: &nr,
+    };
+    if method == GpnpMethod::Auto {
+        let objective = point_to_ray::AngularRays::new(&xs, &nr);
+        let minima = auto_fast::fast_minima(&objective, &xs, &nr, &options.lm);
+        let sigma = options.noise_sigma.unwrap_or(auto_fast::DEFAULT_SIGMA_RAD);
+        if auto_fast::fit_holds(&objective, &minima, xs.len(), sigma) {
+            let stats: Stats = vec![
+                ("minima", Stat::Count(minima.len())),
+                ("path", Stat::Text("fast".into())),
+            ];
+            let found: Vec<Found> = minima
+                .iter()
+                .map(|m| Found {
+                    pose: m.pose,
+                    iterations: m.iterations,
+                    converged: m.converged,
+                })
+                .collect();
+            if let Ok(solutions) = report(&problem, method, true, found, &stats, options) {
+                if auto_fast::attitude_pinned(&solutions[0], sigma) {
+                    return Ok(solutions);
+                }
+            }
+        }
+    }
     let mut stats: Stats = Vec::new();
     let mut angular_ranking = matches!(method, GpnpMethod::Auto | GpnpMethod::Np3p);
     let mut found: Vec<Found> = Vec::new();
@@ -544,13 +582,41 @@ pub fn solve_gpnp(
             }
         }
     }
+    if method == GpnpMethod::Auto {
+        stats.push(("path", Stat::Text("full".into())));
+    }
+    report(&problem, method, angular_ranking, found, &stats, options)
+}
+
+/// A validated problem in its original and its normalized frame.
+struct Problem<'a> {
+    object_points: &'a [V3],
+    rays: &'a Rays,
+    frame: &'a Frame,
+    xs: &'a [V3],
+    nr: &'a Rays,
+}
+
+/// The poses found ranked in the normalized frame (by the angular cost when `angular_ranking`, else by eq. 18),
+/// duplicates removed, reported in the original frame with both objectives and the precision (never empty).
+fn report(
+    problem: &Problem<'_>,
+    method: GpnpMethod,
+    angular_ranking: bool,
+    found: Vec<Found>,
+    stats: &Stats,
+    options: &GpnpOptions,
+) -> Result<Vec<GpnpSolution>> {
+    let Problem {
+        object_points,
+        rays,
+        frame,
+        xs,
+        nr,
+    } = *problem;
+    let n = xs.len();
     // Rank in the normalized frame, remove duplicates, report in the original one.
-    let angular_cost = |p: &Pose| {
-        angular_errors(p, &xs, &nr)
-            .iter()
-            .map(|a| a * a)
-            .sum::<f64>()
-    };
+    let angular_cost = |p: &Pose| angular_errors(p, xs, nr).iter().map(|a| a * a).sum::<f64>();
     let mut scored: Vec<(f64, Found)> = found
         .into_iter()
         .filter(|f| {
@@ -564,7 +630,7 @@ pub fn solve_gpnp(
             let key = if angular_ranking {
                 angular_cost(&f.pose)
             } else {
-                point_to_ray_error(&f.pose, &xs, &nr)
+                point_to_ray_error(&f.pose, xs, nr)
             };
             (key, f)
         })
@@ -586,14 +652,14 @@ pub fn solve_gpnp(
         .into_iter()
         .map(|f| {
             let pose = frame.to_original(&f.pose);
-            let angles = angular_errors(&pose, object_points, &rays);
+            let angles = angular_errors(&pose, object_points, rays);
             let precision = crate::precision::precision_of_residuals(
-                (0..n).map(|i| angular_residual(&pose, object_points, &rays, i)),
-                None,
+                (0..n).map(|i| angular_residual(&pose, object_points, rays, i)),
+                options.noise_sigma,
             );
             GpnpSolution {
                 pose,
-                point_to_ray_rms: crate::metrics::point_to_ray_rms(&pose, object_points, &rays),
+                point_to_ray_rms: crate::metrics::point_to_ray_rms(&pose, object_points, rays),
                 angular_rms_rad: (angles.iter().map(|a| a * a).sum::<f64>() / n as f64).sqrt(),
                 iterations: f.iterations,
                 converged: f.converged,

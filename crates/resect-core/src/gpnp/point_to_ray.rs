@@ -17,7 +17,9 @@
 //! of [`LmOptions`] (gradient cosine, step, relative decrease, iteration cap).
 //!
 //! The problem is solved in the normalized frame of [`super::Frame`] (world centred, device centred on the ray
-//! origins, both scaled alike), so the tolerances do not depend on the units.
+//! origins, both scaled alike), so the tolerances do not depend on the units. [`AngularRays`] is the angular
+//! objective of a problem already in that frame with the rays' tangent bases computed once, for the fast path of
+//! `auto` ([`super::auto_fast`]): the same residuals, steps and stopping rules as [`refine_angular`].
 
 use super::Frame;
 use crate::camera::Rays;
@@ -26,7 +28,7 @@ use crate::pose::Pose;
 use crate::refine::{
     minimize_pose, Linearization, LmOptions, LmResult, Termination, BEHIND_CAMERA_RESIDUAL_TANGENT,
 };
-use nalgebra::{Matrix2x3, Matrix2x6, Matrix3x6, Matrix6, Vector2, Vector3, Vector6};
+use nalgebra::{Matrix2x3, Matrix2x6, Matrix3, Matrix3x6, Matrix6, Vector2, Vector3, Vector6};
 
 type V3 = Vector3<f64>;
 
@@ -220,5 +222,117 @@ fn run(
         converged: termination.is_converged(),
         termination,
         information: None,
+    }
+}
+
+/// The angular objective of a normalized problem ([`super::Frame`]) with each ray's tangent basis `(u1, u2)`
+/// computed once: residual `(u1 . d, u2 . d) / (v . d)` with `d = R P + t - c`, the constant
+/// [`BEHIND_CAMERA_RESIDUAL_TANGENT`] and no Jacobian for a point behind its ray, as [`ray_residual`].
+pub struct AngularRays<'a> {
+    points: &'a [V3],
+    rays: &'a Rays,
+    bases: Vec<(V3, V3)>,
+}
+
+impl<'a> AngularRays<'a> {
+    /// The objective of these (normalized) points and rays.
+    pub fn new(points: &'a [V3], rays: &'a Rays) -> Self {
+        let bases = rays.directions.iter().map(tangent_basis).collect();
+        Self {
+            points,
+            rays,
+            bases,
+        }
+    }
+
+    /// Point `i` in front along its ray: `(d, v . d)`, `None` behind (`v . d <= 0` or not finite).
+    #[inline]
+    fn offset(&self, r: &Matrix3<f64>, t: &V3, i: usize) -> (V3, V3, Option<f64>) {
+        let rx = r * self.points[i];
+        let d = rx + t - self.rays.origins[i];
+        let q = self.rays.directions[i].dot(&d);
+        (rx, d, (q.is_finite() && q > 0.0).then_some(q))
+    }
+
+    /// Half the squared residual of point `i`.
+    #[inline]
+    fn half_square(&self, r: &Matrix3<f64>, t: &V3, i: usize) -> f64 {
+        match self.offset(r, t, i) {
+            (_, d, Some(q)) => {
+                let (u1, u2) = &self.bases[i];
+                let (r1, r2) = (u1.dot(&d) / q, u2.dot(&d) / q);
+                0.5 * (r1 * r1 + r2 * r2)
+            }
+            _ => 0.5 * BEHIND_CAMERA_RESIDUAL_TANGENT * BEHIND_CAMERA_RESIDUAL_TANGENT,
+        }
+    }
+
+    /// The cost `0.5 sum |r_i|^2` over every point.
+    pub fn cost(&self, pose: &Pose) -> f64 {
+        let (r, t) = (&pose.rotation, &pose.translation);
+        (0..self.points.len())
+            .map(|i| self.half_square(r, t, i))
+            .sum()
+    }
+
+    /// The cost over the points `subset`.
+    pub fn cost_on(&self, pose: &Pose, subset: &[usize]) -> f64 {
+        let (r, t) = (&pose.rotation, &pose.translation);
+        subset.iter().map(|&i| self.half_square(r, t, i)).sum()
+    }
+
+    /// Whether every point is in front along its ray.
+    pub fn all_in_front(&self, pose: &Pose) -> bool {
+        let (r, t) = (&pose.rotation, &pose.translation);
+        (0..self.points.len()).all(|i| self.offset(r, t, i).2.is_some())
+    }
+
+    /// The cost, `J^T J` and `J^T r` in `(w, t)` (`R <- exp([w]x) R`, `t <- t + dt`).
+    pub fn linearize(&self, pose: &Pose) -> (f64, Matrix6<f64>, Vector6<f64>) {
+        let (r, t) = (&pose.rotation, &pose.translation);
+        let (mut cost, mut a, mut g) = (0.0, Matrix6::zeros(), Vector6::zeros());
+        for i in 0..self.points.len() {
+            let (rx, d, Some(q)) = self.offset(r, t, i) else {
+                cost += 0.5 * BEHIND_CAMERA_RESIDUAL_TANGENT * BEHIND_CAMERA_RESIDUAL_TANGENT;
+                continue;
+            };
+            let v = &self.rays.directions[i];
+            let (u1, u2) = &self.bases[i];
+            let iq = 1.0 / q;
+            let (r1, r2) = (u1.dot(&d) * iq, u2.dot(&d) * iq);
+            cost += 0.5 * (r1 * r1 + r2 * r2);
+            // d r_k / d d = (u_k - r_k v) / q; d d / d w = -[R P]x, so the rotation part is (R P) x e_k.
+            for (e, rk) in [((u1 - v * r1) * iq, r1), ((u2 - v * r2) * iq, r2)] {
+                let w = rx.cross(&e);
+                let j = Vector6::new(w.x, w.y, w.z, e.x, e.y, e.z);
+                for col in 0..6 {
+                    for row in 0..=col {
+                        a[(row, col)] += j[row] * j[col];
+                    }
+                }
+                g += j * rk;
+            }
+        }
+        for col in 0..6 {
+            for row in col + 1..6 {
+                a[(row, col)] = a[(col, row)];
+            }
+        }
+        (cost, a, g)
+    }
+
+    /// Levenberg-Marquardt from `start` (normalized frame), as [`refine_angular`]: the pose, its cost, the steps
+    /// taken and whether it converged; `None` when the cost at the start is not finite.
+    pub fn refine(&self, start: &Pose, options: &LmOptions) -> Option<(Pose, f64, usize, bool)> {
+        minimize_pose(
+            *start,
+            options,
+            true,
+            |p| self.linearize(p),
+            |p| self.cost(p),
+        )
+        .map(|(pose, cost, iterations, termination)| {
+            (pose, cost, iterations, termination.is_converged())
+        })
     }
 }
