@@ -21,7 +21,7 @@ fn main() {
                 };
                 let full = &solve_gpnp(&s.object_points, &s.rays, GpnpMethod::Auto, &full_opts)
                     .unwrap()[0];
-                let full_cost = auto_fast::angular_cost(&full.pose, &s.object_points, &s.rays);
+                let full_cost = AngularRays::new(&s.object_points, &s.rays).cost(&full.pose);
                 let got = &solve_gpnp(
                     &s.object_points,
                     &s.rays,
@@ -33,7 +33,7 @@ fn main() {
                     .stats
                     .iter()
                     .any(|(k, v)| *k == "path" && matches!(v, Stat::Text(t) if t == "fast"));
-                let cost = auto_fast::angular_cost(&got.pose, &s.object_points, &s.rays);
+                let cost = AngularRays::new(&s.object_points, &s.rays).cost(&got.pose);
                 if is_fast {
                     fast += 1;
                     if cost > full_cost * (1.0 + 1e-6) + 1e-15
@@ -46,10 +46,9 @@ fn main() {
                 // the raw fast answer, whatever the test
                 let frame = Frame::new(&s.object_points, &s.rays).unwrap();
                 let (xs, nr) = (frame.points(&s.object_points), frame.rays(&s.rays));
-                let objective = resect_core::gpnp::point_to_ray::AngularRays::new(&xs, &nr);
-                let best = auto_fast::fast_minima(&objective, &xs, &nr, &Default::default())
-                    .first()
-                    .map(|m| (m.cost, m.pose));
+                let fast = auto_fast::FastPath::new(&xs, &nr);
+                let first = fast.first_minima(&Default::default());
+                let best = first.first().map(|m| (m.cost, m.pose));
                 let dof = (2 * n - 6) as f64;
                 match best {
                     Some((c, p)) => {

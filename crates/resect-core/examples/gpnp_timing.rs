@@ -46,67 +46,62 @@ fn main() {
         noise_sigma: Some(1e-100),
         ..GpnpOptions::default()
     };
-    println!(
-        "solve_gpnp auto       {}",
-        median_us(reps, || solve_gpnp(pts, rays, GpnpMethod::Auto, &options)
-            .unwrap())
-    );
-    println!(
-        "solve_gpnp auto, full {}",
-        median_us(200, || solve_gpnp(pts, rays, GpnpMethod::Auto, &full)
-            .unwrap())
-    );
+    let auto = || solve_gpnp(pts, rays, GpnpMethod::Auto, &options).unwrap();
+    println!("solve_gpnp auto        {}", median_us(reps, auto));
+    let forced = || solve_gpnp(pts, rays, GpnpMethod::Auto, &full).unwrap();
+    println!("solve_gpnp auto, full  {}", median_us(200, forced));
     let frame = Frame::new(pts, rays).unwrap();
-    println!(
-        "frame + normalize     {}",
-        median_us(reps, || {
-            let f = Frame::new(pts, rays).unwrap();
-            (f.points(pts), f.rays(rays))
-        })
-    );
+    let normalize = || {
+        let f = Frame::new(pts, rays).unwrap();
+        (f.points(pts), f.rays(rays))
+    };
+    println!("frame + normalize      {}", median_us(reps, normalize));
     let (xs, nr) = (frame.points(pts), frame.rays(rays));
-    let t = [0, 17, 33];
+    let t = auto_fast::widest_triple(&xs).unwrap();
     let (p, c, v) = (
         t.map(|m| xs[m]),
         t.map(|m| nr.origins[m]),
         t.map(|m| nr.directions[m]),
     );
     println!(
-        "np3p (one triple)     {}",
+        "np3p (widest triple)   {}",
         median_us(reps, || np3p(&p, (&c, &v)))
     );
-    let objective = AngularRays::new(&xs, &nr);
-    println!(
-        "fast_starts           {}",
-        median_us(reps, || auto_fast::fast_starts(&objective, &xs, &nr, 1))
-    );
-    let start = auto_fast::fast_starts(&objective, &xs, &nr, 1)[0];
     let lm = Default::default();
-    let r = refine_angular(&start, &xs, &nr, &lm);
+    let fast = auto_fast::FastPath::new(&xs, &nr);
     println!(
-        "refine_angular        {}  ({} iterations)",
-        median_us(reps, || refine_angular(&start, &xs, &nr, &lm)),
-        r.iterations
+        "FastPath::new          {}",
+        median_us(reps, || auto_fast::FastPath::new(&xs, &nr))
     );
     println!(
-        "AngularRays::refine   {}  ({} iterations)",
-        median_us(reps, || objective.refine(&start, &lm)),
-        objective.refine(&start, &lm).unwrap().2
+        "first_minima           {}",
+        median_us(reps, || fast.first_minima(&lm))
+    );
+    let minima = fast.first_minima(&lm);
+    let objective = AngularRays::new(&xs, &nr);
+    let start = np3p(&p, (&c, &v))
+        .into_iter()
+        .min_by(|a, b| objective.cost(a).total_cmp(&objective.cost(b)))
+        .unwrap();
+    let iterations = refine_angular(&start, &xs, &nr, &lm).iterations;
+    println!(
+        "refine_angular         {}  ({iterations} iterations)",
+        median_us(reps, || refine_angular(&start, &xs, &nr, &lm))
     );
     println!(
-        "AngularRays::linearize{}",
-        median_us(reps, || objective.linearize(&r.pose))
+        "AngularRays::refine    {}",
+        median_us(reps, || objective.refine(&start, &lm))
     );
     println!(
-        "AngularRays::new      {}",
-        median_us(reps, || AngularRays::new(&xs, &nr))
+        "AngularRays::linearize {}",
+        median_us(reps, || objective.linearize(&minima[0].pose))
     );
     println!(
-        "AngularRays::cost     {}",
-        median_us(reps, || objective.cost(&r.pose))
+        "AngularRays::cost      {}",
+        median_us(reps, || objective.cost(&minima[0].pose))
     );
     println!(
-        "fast_minima           {}",
-        median_us(reps, || auto_fast::fast_minima(&objective, &xs, &nr, &lm))
+        "fit_holds              {}",
+        median_us(reps, || fast.fit_holds(&minima, 0.01))
     );
 }

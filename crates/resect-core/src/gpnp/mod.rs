@@ -426,27 +426,8 @@ pub fn solve_gpnp(
         nr: &nr,
     };
     if method == GpnpMethod::Auto {
-        let objective = point_to_ray::AngularRays::new(&xs, &nr);
-        let minima = auto_fast::fast_minima(&objective, &xs, &nr, &options.lm);
-        let sigma = options.noise_sigma.unwrap_or(auto_fast::DEFAULT_SIGMA_RAD);
-        if auto_fast::fit_holds(&objective, &minima, xs.len(), sigma) {
-            let stats: Stats = vec![
-                ("minima", Stat::Count(minima.len())),
-                ("path", Stat::Text("fast".into())),
-            ];
-            let found: Vec<Found> = minima
-                .iter()
-                .map(|m| Found {
-                    pose: m.pose,
-                    iterations: m.iterations,
-                    converged: m.converged,
-                })
-                .collect();
-            if let Ok(solutions) = report(&problem, method, true, found, &stats, options) {
-                if auto_fast::attitude_pinned(&solutions[0], sigma) {
-                    return Ok(solutions);
-                }
-            }
+        if let Some(solutions) = fast_auto(&problem, options) {
+            return Ok(solutions);
         }
     }
     let mut stats: Stats = Vec::new();
@@ -585,7 +566,58 @@ pub fn solve_gpnp(
     if method == GpnpMethod::Auto {
         stats.push(("path", Stat::Text("full".into())));
     }
-    report(&problem, method, angular_ranking, found, &stats, options)
+    report(
+        &problem,
+        method,
+        angular_ranking,
+        found,
+        &stats,
+        options,
+        None,
+    )
+}
+
+/// `auto`'s fast path ([`auto_fast`]): its solutions when the test of its answer passes after the first stage or
+/// the second (stats `minima`, `stage`, `path: fast`), else `None` (the full search follows).
+fn fast_auto(problem: &Problem<'_>, options: &GpnpOptions) -> Option<Vec<GpnpSolution>> {
+    let fast = auto_fast::FastPath::new(problem.xs, problem.nr);
+    let sigma = options.noise_sigma.unwrap_or(auto_fast::DEFAULT_SIGMA_RAD);
+    let mut minima = fast.first_minima(&options.lm);
+    let mut stage = 1;
+    if !fast.fit_holds(&minima, sigma) {
+        if problem.xs.len() <= auto_fast::ALL_TRIPLES_UP_TO {
+            return None;
+        }
+        minima = fast.more_minima(minima, &options.lm);
+        stage = 2;
+        if !fast.fit_holds(&minima, sigma) {
+            return None;
+        }
+    }
+    let stats: Stats = vec![
+        ("minima", Stat::Count(minima.len())),
+        ("stage", Stat::Count(stage)),
+        ("path", Stat::Text("fast".into())),
+    ];
+    let found: Vec<Found> = minima
+        .iter()
+        .map(|m| Found {
+            pose: m.pose,
+            iterations: m.iterations,
+            converged: m.converged,
+        })
+        .collect();
+    let solutions = report(
+        problem,
+        GpnpMethod::Auto,
+        true,
+        found,
+        &stats,
+        options,
+        Some(fast.objective()),
+    )
+    .ok()?;
+    auto_fast::attitude_pinned(&solutions[0], sigma).then_some(solutions)
 }
 
 /// A validated problem in its original and its normalized frame.
@@ -599,6 +631,10 @@ struct Problem<'a> {
 
 /// The poses found ranked in the normalized frame (by the angular cost when `angular_ranking`, else by eq. 18),
 /// duplicates removed, reported in the original frame with both objectives and the precision (never empty).
+///
+/// With `objective` (the fast path of `auto`), the ranking is by its angular cost and the precision comes from
+/// its normal matrix in the normalized frame ([`precision_from_normalized`]); without, from the angular errors
+/// and the residuals in the original frame.
 fn report(
     problem: &Problem<'_>,
     method: GpnpMethod,
@@ -606,6 +642,7 @@ fn report(
     found: Vec<Found>,
     stats: &Stats,
     options: &GpnpOptions,
+    objective: Option<&point_to_ray::AngularRays<'_>>,
 ) -> Result<Vec<GpnpSolution>> {
     let Problem {
         object_points,
@@ -627,7 +664,9 @@ fn report(
                 .all(|v| v.is_finite())
         })
         .map(|f| {
-            let key = if angular_ranking {
+            let key = if let Some(o) = objective {
+                o.cost(&f.pose)
+            } else if angular_ranking {
                 angular_cost(&f.pose)
             } else {
                 point_to_ray_error(&f.pose, xs, nr)
@@ -653,10 +692,13 @@ fn report(
         .map(|f| {
             let pose = frame.to_original(&f.pose);
             let angles = angular_errors(&pose, object_points, rays);
-            let precision = crate::precision::precision_of_residuals(
-                (0..n).map(|i| angular_residual(&pose, object_points, rays, i)),
-                options.noise_sigma,
-            );
+            let precision = match objective {
+                Some(o) => precision_from_normalized(o, frame, &f.pose, options.noise_sigma),
+                None => crate::precision::precision_of_residuals(
+                    (0..n).map(|i| angular_residual(&pose, object_points, rays, i)),
+                    options.noise_sigma,
+                ),
+            };
             GpnpSolution {
                 pose,
                 point_to_ray_rms: crate::metrics::point_to_ray_rms(&pose, object_points, rays),
@@ -683,6 +725,32 @@ fn report(
         )));
     }
     Ok(solutions)
+}
+
+/// The precision in the original frame of the pose `normalized` of the normalized frame, from the angular
+/// objective's `J^T J` there: with `t_o = t_n / s - R c_w + c_d` the increments map as `(w, dt_o) = T (w, dt_n)`,
+/// `T = [[I, 0], [[R c_w]x, I / s]]`, so `J_o = J_n T^-1` and `J_o^T J_o = T^-T J_n^T J_n T^-1` with
+/// `T^-1 = [[I, 0], [-s [R c_w]x, s I]]` (the residuals, hence the cost, are the same in both frames). `None` when
+/// a point is behind its ray (it has no Jacobian), as [`crate::precision::precision_of_residuals`].
+fn precision_from_normalized(
+    objective: &point_to_ray::AngularRays<'_>,
+    frame: &Frame,
+    normalized: &Pose,
+    sigma: Option<f64>,
+) -> Option<crate::precision::PosePrecision> {
+    if !objective.all_in_front(normalized) {
+        return None;
+    }
+    let (cost, a, _) = objective.linearize(normalized);
+    let mut inverse = nalgebra::Matrix6::identity();
+    inverse
+        .fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&((normalized.rotation * frame.world_centre).cross_matrix() * -frame.scale));
+    inverse
+        .fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(nalgebra::Matrix3::identity() * frame.scale));
+    let information = inverse.transpose() * a * inverse;
+    crate::precision::PosePrecision::new(&information, cost, 2 * objective.len(), sigma)
 }
 
 fn is_finite_pose(p: &Pose) -> bool {

@@ -426,7 +426,7 @@ pub(crate) fn polish_ray_parameters(
             jac[(k, i)] = 2.0 * d.dot(&v[i]);
             jac[(k, j)] = -2.0 * d.dot(&v[j]);
         }
-        let Some(step) = jac.lu().solve(&(-f)) else {
+        let Some(step) = solve3(&jac, &(-f)) else {
             break;
         };
         let trial = [s[0] + step[0], s[1] + step[1], s[2] + step[2]];
@@ -437,6 +437,21 @@ pub(crate) fn polish_ray_parameters(
         (s, f, q) = (trial, ft, qt);
     }
     (f.amax() <= SIDE_TOLERANCE && s.iter().all(|x| x.is_finite())).then_some(s)
+}
+
+/// `a x = b` for a 3 x 3 system by the adjugate (Cramer's rule); `None` when `a` is singular or the solution is
+/// not finite. Newton steps on three equations do not need pivoting's accuracy (a step that does not lower the
+/// residual is rejected), and this is several times cheaper than an LU factorization.
+fn solve3(a: &Matrix3<f64>, b: &V3) -> Option<V3> {
+    let (c0, c1, c2) = (a.column(0), a.column(1), a.column(2));
+    let (x0, x1, x2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
+    let det = c0.dot(&x0);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    // Rows of the inverse are the cross products over the determinant.
+    let x = V3::new(x0.dot(b), x1.dot(b), x2.dot(b)) / det;
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// Poses closer than 1e-9 (rotation angle, translation relative to its size) count as one.

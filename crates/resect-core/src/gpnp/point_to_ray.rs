@@ -245,6 +245,16 @@ impl<'a> AngularRays<'a> {
         }
     }
 
+    /// The number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
     /// Point `i` in front along its ray: `(d, v . d)`, `None` behind (`v . d <= 0` or not finite).
     #[inline]
     fn offset(&self, r: &Matrix3<f64>, t: &V3, i: usize) -> (V3, V3, Option<f64>) {
@@ -287,10 +297,16 @@ impl<'a> AngularRays<'a> {
         (0..self.points.len()).all(|i| self.offset(r, t, i).2.is_some())
     }
 
-    /// The cost, `J^T J` and `J^T r` in `(w, t)` (`R <- exp([w]x) R`, `t <- t + dt`).
+    /// The cost, `J^T J` and `J^T r` in `(w, t)` (`R <- exp([w]x) R`, `t <- t + dt`). With `e_k = (u_k - r_k v) / q`
+    /// the gradient of `r_k` in `d`, a point's Jacobian rows are `((R P) x e_k, e_k)`, so its share of `J^T J` is
+    /// `[[X P X^T, X P], [P X^T, P]]` with `P = sum_k e_k e_k^T` and `X = [R P]x`: accumulated as `P`, `X P` and
+    /// `X P X^T` (fewer products than the two outer products of 6-vectors).
     pub fn linearize(&self, pose: &Pose) -> (f64, Matrix6<f64>, Vector6<f64>) {
         let (r, t) = (&pose.rotation, &pose.translation);
-        let (mut cost, mut a, mut g) = (0.0, Matrix6::zeros(), Vector6::zeros());
+        let mut cost = 0.0;
+        // Upper triangles of the blocks: tt = sum P, ww = sum X P X^T; wt = sum X P (full).
+        let (mut tt, mut ww, mut wt) = ([0.0f64; 6], [0.0f64; 6], Matrix3::<f64>::zeros());
+        let (mut gw, mut gt) = (V3::zeros(), V3::zeros());
         for i in 0..self.points.len() {
             let (rx, d, Some(q)) = self.offset(r, t, i) else {
                 cost += 0.5 * BEHIND_CAMERA_RESIDUAL_TANGENT * BEHIND_CAMERA_RESIDUAL_TANGENT;
@@ -301,24 +317,49 @@ impl<'a> AngularRays<'a> {
             let iq = 1.0 / q;
             let (r1, r2) = (u1.dot(&d) * iq, u2.dot(&d) * iq);
             cost += 0.5 * (r1 * r1 + r2 * r2);
-            // d r_k / d d = (u_k - r_k v) / q; d d / d w = -[R P]x, so the rotation part is (R P) x e_k.
-            for (e, rk) in [((u1 - v * r1) * iq, r1), ((u2 - v * r2) * iq, r2)] {
-                let w = rx.cross(&e);
-                let j = Vector6::new(w.x, w.y, w.z, e.x, e.y, e.z);
-                for col in 0..6 {
-                    for row in 0..=col {
-                        a[(row, col)] += j[row] * j[col];
-                    }
-                }
-                g += j * rk;
+            let e1 = (u1 - v * r1) * iq;
+            let e2 = (u2 - v * r2) * iq;
+            // P (symmetric), upper triangle row-major: 00 01 02 11 12 22.
+            let p = [
+                e1.x * e1.x + e2.x * e2.x,
+                e1.x * e1.y + e2.x * e2.y,
+                e1.x * e1.z + e2.x * e2.z,
+                e1.y * e1.y + e2.y * e2.y,
+                e1.y * e1.z + e2.y * e2.z,
+                e1.z * e1.z + e2.z * e2.z,
+            ];
+            let pm = Matrix3::new(p[0], p[1], p[2], p[1], p[3], p[4], p[2], p[4], p[5]);
+            // X P with X = [rx]x: row k of X is rx x (unit k)... computed as rx x (column of P).
+            let xp = Matrix3::from_columns(&[
+                rx.cross(&pm.column(0).into_owned()),
+                rx.cross(&pm.column(1).into_owned()),
+                rx.cross(&pm.column(2).into_owned()),
+            ]);
+            // X P X^T = X (X P)^T, symmetric: column j of X (X P)^T is rx x (row j of X P).
+            let c0 = rx.cross(&xp.row(0).transpose());
+            let c1 = rx.cross(&xp.row(1).transpose());
+            let c2 = rx.cross(&xp.row(2).transpose());
+            for k in 0..6 {
+                tt[k] += p[k];
             }
+            ww[0] += c0.x;
+            ww[1] += c1.x;
+            ww[2] += c2.x;
+            ww[3] += c1.y;
+            ww[4] += c2.y;
+            ww[5] += c2.z;
+            wt += xp;
+            let ge = e1 * r1 + e2 * r2;
+            gt += ge;
+            gw += rx.cross(&ge);
         }
-        for col in 0..6 {
-            for row in col + 1..6 {
-                a[(row, col)] = a[(col, row)];
-            }
-        }
-        (cost, a, g)
+        let sym = |u: &[f64; 6]| Matrix3::new(u[0], u[1], u[2], u[1], u[3], u[4], u[2], u[4], u[5]);
+        let mut a = Matrix6::zeros();
+        a.fixed_view_mut::<3, 3>(0, 0).copy_from(&sym(&ww));
+        a.fixed_view_mut::<3, 3>(0, 3).copy_from(&wt);
+        a.fixed_view_mut::<3, 3>(3, 0).copy_from(&wt.transpose());
+        a.fixed_view_mut::<3, 3>(3, 3).copy_from(&sym(&tt));
+        (cost, a, Vector6::new(gw.x, gw.y, gw.z, gt.x, gt.y, gt.z))
     }
 
     /// Levenberg-Marquardt from `start` (normalized frame), as [`refine_angular`]: the pose, its cost, the steps
