@@ -93,10 +93,6 @@ fn main() {
         median_us(reps, || objective.refine(&start, &lm))
     );
     println!(
-        "AngularRays::linearize {}",
-        median_us(reps, || objective.linearize(&minima[0].pose))
-    );
-    println!(
         "AngularRays::cost      {}",
         median_us(reps, || objective.cost(&minima[0].pose))
     );

@@ -1,10 +1,12 @@
-//! The fast paths: `auto`'s fast answer is the lowest minimum the full multi-start finds and exact on noise-free
-//! data; P3P and NP3P find the ground truth on random noise-free problems (the miss count over 10^6 problems is
-//! the `#[ignore]` test, `cargo test --release --test speed_paths -- --ignored`).
+//! The fast paths: `auto`'s fast answer (central and generalized) is the lowest minimum the full multi-start finds
+//! and exact on noise-free data; P3P and NP3P find the ground truth on random noise-free problems (the miss count
+//! over 10^6 problems is the `#[ignore]` test, `cargo test --release --test speed_paths -- --ignored`).
 
 use nalgebra::Vector3;
-use resect_core::camera::CameraModel;
+use resect_core::camera::{CameraModel, Rays};
 use resect_core::gpnp::np3p::np3p;
+use resect_core::gpnp::point_to_ray::AngularRays;
+use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pnp::p3p::p3p;
 use resect_core::pnp::{solve_pnp, Method, SolveOptions, Stat};
 use resect_core::pose::{rotation_angle, Pose};
@@ -82,6 +84,141 @@ fn the_fast_path_is_exact_on_noise_free_data() {
             rot < 1e-9 && centre < 1e-9,
             "n = {n}: {rot:e} rad, {centre:e}"
         );
+    }
+}
+
+/// A rig of `cameras` central cameras on a circle of radius 0.3 looking outward (field of view about 60 deg),
+/// `n` points 2 to 20 units in front of them, a random pose, direction noise `sigma` (radians per component).
+fn rig_scene(cameras: usize, n: usize, sigma: f64, seed: u64) -> (Vec<Vector3<f64>>, Rays, Pose) {
+    let mut rng = Rng::new(seed);
+    let truth = Pose::new(
+        rng.rotation(),
+        Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 5.0,
+    );
+    let inverse = truth.inverse();
+    let (mut points, mut origins, mut directions) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..n {
+        let a = std::f64::consts::TAU * (i % cameras) as f64 / cameras as f64;
+        let (c, forward) = (
+            Vector3::new(a.cos(), a.sin(), 0.0) * 0.3,
+            Vector3::new(a.cos(), a.sin(), 0.0),
+        );
+        let side = Vector3::z().cross(&forward);
+        let v = (forward
+            + side * rng.uniform_in(-0.55, 0.55)
+            + Vector3::z() * rng.uniform_in(-0.4, 0.4))
+        .normalize();
+        let x = c + v * rng.uniform_in(2.0, 20.0);
+        let (u1, u2) = resect_core::pnp::geometry::tangent_basis(&v);
+        let noisy = v + (u1 * rng.normal() + u2 * rng.normal()) * sigma;
+        points.push(inverse.transform(&x));
+        origins.push(c);
+        directions.push(noisy);
+    }
+    (points, Rays::new(origins, directions).unwrap(), truth)
+}
+
+/// The generalized `auto`'s best solution and its path.
+fn gpnp_auto(points: &[Vector3<f64>], rays: &Rays, options: &GpnpOptions) -> (Pose, String) {
+    let sol = solve_gpnp(points, rays, GpnpMethod::Auto, options).unwrap();
+    (sol[0].pose, path(&sol[0].stats))
+}
+
+#[test]
+fn the_generalized_fast_answer_is_the_lowest_minimum_of_the_full_search() {
+    // A sigma far below any residual makes the fast path's test fail: the full search alone.
+    let full = GpnpOptions {
+        noise_sigma: Some(1e-100),
+        ..GpnpOptions::default()
+    };
+    let (mut fast, mut total) = (0, 0);
+    let mut check = |points: &[Vector3<f64>], rays: &Rays, label: &str| {
+        let (pose, p) = gpnp_auto(points, rays, &GpnpOptions::default());
+        total += 1;
+        if p != "fast" {
+            return;
+        }
+        fast += 1;
+        let (reference, q) = gpnp_auto(points, rays, &full);
+        assert_eq!(q, "full");
+        let objective = AngularRays::new(points, rays);
+        let (cost, best) = (objective.cost(&pose), objective.cost(&reference));
+        assert!(
+            cost <= best * (1.0 + 1e-6) + 1e-20,
+            "{label}: fast cost {cost:e} above the full search's {best:e}"
+        );
+    };
+    for k in 0..120u64 {
+        let n = 4 + (k % 17) as usize;
+        let (w, s) = (
+            [50.0, 140.0][(k % 2) as usize],
+            [0.5, 1.0, 2.0][(k % 3) as usize],
+        );
+        let g = chen_chang_scene(n, w, s, (10.0, 500.0), 60_000 + k).unwrap();
+        check(
+            &g.object_points,
+            &g.rays,
+            &format!("chen-chang {k} n={n} W={w} S={s}"),
+        );
+        let (points, rays, _) = rig_scene(1 + (k % 4) as usize, n + 2, 2e-3, 61_000 + k);
+        check(&points, &rays, &format!("rig {k} n={}", n + 2));
+    }
+    println!("{fast} of {total} scenes took the fast path");
+    // Noise within the default sigma in most scenes: most take the fast path.
+    assert!(
+        fast * 10 >= total * 7,
+        "only {fast} of {total} scenes took the fast path"
+    );
+}
+
+#[test]
+fn the_generalized_fast_path_is_exact_on_noise_free_data() {
+    for (k, n) in [4usize, 5, 6, 10, 50, 200].into_iter().enumerate() {
+        let s = chen_chang_scene(n, 50.0, 0.0, (10.0, 500.0), 62_000 + k as u64).unwrap();
+        let (pose, p) = gpnp_auto(&s.object_points, &s.rays, &GpnpOptions::default());
+        assert_eq!(p, "fast", "n = {n}");
+        let rot = rotation_angle(&pose.rotation, &s.pose_true.rotation);
+        let centre = (pose.center() - s.pose_true.center()).norm() / s.pose_true.center().norm();
+        assert!(
+            rot < 1e-9 && centre < 1e-9,
+            "n = {n}: {rot:e} rad, {centre:e}"
+        );
+        let (points, rays, truth) = rig_scene(3, n.max(6), 0.0, 63_000 + k as u64);
+        let (pose, p) = gpnp_auto(&points, &rays, &GpnpOptions::default());
+        assert_eq!(p, "fast", "rig, n = {n}");
+        assert!(
+            rotation_angle(&pose.rotation, &truth.rotation) < 1e-9,
+            "rig, n = {n}"
+        );
+    }
+}
+
+#[test]
+fn the_generalized_fast_path_reports_the_precision_of_its_residuals() {
+    let s = chen_chang_scene(30, 50.0, 0.5, (10.0, 500.0), 64_000).unwrap();
+    for sigma in [None, Some(4e-3)] {
+        let options = GpnpOptions {
+            noise_sigma: sigma,
+            ..GpnpOptions::default()
+        };
+        let sol = &solve_gpnp(&s.object_points, &s.rays, GpnpMethod::Auto, &options).unwrap()[0];
+        assert_eq!(path(&sol.stats), "fast");
+        let n = s.object_points.len();
+        let expected = resect_core::precision::precision_of_residuals(
+            (0..n).map(|i| {
+                resect_core::gpnp::angular_residual(&sol.pose, &s.object_points, &s.rays, i)
+            }),
+            sigma,
+        )
+        .unwrap();
+        let got = sol.precision.unwrap();
+        let (a, b) = (got.covariance(&sol.pose), expected.covariance(&sol.pose));
+        assert!(
+            (a - b).norm() <= 1e-6 * b.norm(),
+            "covariance {a} against {b}"
+        );
+        assert_eq!(got.source, expected.source);
+        assert!((got.sigma - expected.sigma).abs() <= 1e-9 * expected.sigma);
     }
 }
 

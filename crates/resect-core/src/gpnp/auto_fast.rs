@@ -20,7 +20,7 @@
 
 use super::chen_chang_init::canonical_order;
 use super::np3p::np3p;
-use super::point_to_ray::AngularRays;
+use super::point_to_ray::{AngularMinimum, AngularRays};
 use super::GpnpSolution;
 use crate::camera::Rays;
 use crate::pnp::is_explained_by_noise;
@@ -59,17 +59,7 @@ pub const AMBIGUITY_ANGLE_DEG: f64 = 10.0;
 pub const DEFAULT_SIGMA_RAD: f64 = 0.01;
 
 /// A refined minimum of the normalized problem.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Minimum {
-    /// The pose (normalized frame).
-    pub pose: Pose,
-    /// Its angular cost `0.5 sum |r_i|^2`.
-    pub cost: f64,
-    /// Levenberg-Marquardt steps.
-    pub iterations: usize,
-    /// Whether the refinement converged.
-    pub converged: bool,
-}
+pub type Minimum = AngularMinimum;
 
 /// The fast path on one normalized problem ([`super::Frame`]): its angular objective, the canonical order of the
 /// points and the points the starts are scored on.
@@ -162,14 +152,9 @@ impl<'a> FastPath<'a> {
             }
         }
         for s in &starts {
-            if let Some((pose, cost, iterations, converged)) = self.objective.refine(s, options) {
-                if cost.is_finite() && is_finite_pose(&pose) {
-                    minima.push(Minimum {
-                        pose,
-                        cost,
-                        iterations,
-                        converged,
-                    });
+            if let Some(m) = self.objective.refine(s, options) {
+                if m.cost.is_finite() && is_finite_pose(&m.pose) {
+                    minima.push(m);
                 }
             }
         }

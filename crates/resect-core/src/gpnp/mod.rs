@@ -334,6 +334,8 @@ struct Found {
     pose: Pose,
     iterations: usize,
     converged: bool,
+    /// The angular cost and its `J^T J` at the pose when the stage computed them (the fast path).
+    information: Option<(f64, nalgebra::Matrix6<f64>)>,
 }
 
 fn from_lm(r: &LmResult) -> Found {
@@ -341,6 +343,7 @@ fn from_lm(r: &LmResult) -> Found {
         pose: r.pose,
         iterations: r.iterations,
         converged: r.converged,
+        information: None,
     }
 }
 
@@ -437,6 +440,7 @@ pub fn solve_gpnp(
         pose,
         iterations: 0,
         converged: true,
+        information: None,
     };
     if method == GpnpMethod::Np3p {
         let p = [xs[0], xs[1], xs[2]];
@@ -487,6 +491,7 @@ pub fn solve_gpnp(
                         pose: r.pose,
                         iterations: r.iterations,
                         converged: r.converged,
+                        information: None,
                     });
                 }
             }
@@ -500,6 +505,7 @@ pub fn solve_gpnp(
                             pose: r.pose,
                             iterations: r.iterations,
                             converged: r.converged,
+                            information: None,
                         }),
                 );
             }
@@ -605,6 +611,7 @@ fn fast_auto(problem: &Problem<'_>, options: &GpnpOptions) -> Option<Vec<GpnpSol
             pose: m.pose,
             iterations: m.iterations,
             converged: m.converged,
+            information: m.information.map(|a| (m.cost, a)),
         })
         .collect();
     let solutions = report(
@@ -693,7 +700,7 @@ fn report(
             let pose = frame.to_original(&f.pose);
             let angles = angular_errors(&pose, object_points, rays);
             let precision = match objective {
-                Some(o) => precision_from_normalized(o, frame, &f.pose, options.noise_sigma),
+                Some(o) => precision_from_normalized(o, frame, &f, options.noise_sigma),
                 None => crate::precision::precision_of_residuals(
                     (0..n).map(|i| angular_residual(&pose, object_points, rays, i)),
                     options.noise_sigma,
@@ -735,13 +742,17 @@ fn report(
 fn precision_from_normalized(
     objective: &point_to_ray::AngularRays<'_>,
     frame: &Frame,
-    normalized: &Pose,
+    found: &Found,
     sigma: Option<f64>,
 ) -> Option<crate::precision::PosePrecision> {
-    if !objective.all_in_front(normalized) {
-        return None;
-    }
-    let (cost, a, _) = objective.linearize(normalized);
+    let normalized = &found.pose;
+    let (cost, a) = match found.information {
+        Some(known) => known,
+        None => {
+            let at = objective.linearize(normalized);
+            (at.complete.then_some(at.cost)?, at.normal)
+        }
+    };
     let mut inverse = nalgebra::Matrix6::identity();
     inverse
         .fixed_view_mut::<3, 3>(3, 0)

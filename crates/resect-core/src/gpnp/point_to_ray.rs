@@ -301,15 +301,16 @@ impl<'a> AngularRays<'a> {
     /// the gradient of `r_k` in `d`, a point's Jacobian rows are `((R P) x e_k, e_k)`, so its share of `J^T J` is
     /// `[[X P X^T, X P], [P X^T, P]]` with `P = sum_k e_k e_k^T` and `X = [R P]x`: accumulated as `P`, `X P` and
     /// `X P X^T` (fewer products than the two outer products of 6-vectors).
-    pub fn linearize(&self, pose: &Pose) -> (f64, Matrix6<f64>, Vector6<f64>) {
+    pub(crate) fn linearize(&self, pose: &Pose) -> Linearization {
         let (r, t) = (&pose.rotation, &pose.translation);
-        let mut cost = 0.0;
+        let (mut cost, mut complete) = (0.0, true);
         // Upper triangles of the blocks: tt = sum P, ww = sum X P X^T; wt = sum X P (full).
         let (mut tt, mut ww, mut wt) = ([0.0f64; 6], [0.0f64; 6], Matrix3::<f64>::zeros());
         let (mut gw, mut gt) = (V3::zeros(), V3::zeros());
         for i in 0..self.points.len() {
             let (rx, d, Some(q)) = self.offset(r, t, i) else {
                 cost += 0.5 * BEHIND_CAMERA_RESIDUAL_TANGENT * BEHIND_CAMERA_RESIDUAL_TANGENT;
+                complete = false;
                 continue;
             };
             let v = &self.rays.directions[i];
@@ -359,12 +360,18 @@ impl<'a> AngularRays<'a> {
         a.fixed_view_mut::<3, 3>(0, 3).copy_from(&wt);
         a.fixed_view_mut::<3, 3>(3, 0).copy_from(&wt.transpose());
         a.fixed_view_mut::<3, 3>(3, 3).copy_from(&sym(&tt));
-        (cost, a, Vector6::new(gw.x, gw.y, gw.z, gt.x, gt.y, gt.z))
+        Linearization {
+            cost,
+            normal: a,
+            gradient: Vector6::new(gw.x, gw.y, gw.z, gt.x, gt.y, gt.z),
+            complete,
+        }
     }
 
     /// Levenberg-Marquardt from `start` (normalized frame), as [`refine_angular`]: the pose, its cost, the steps
-    /// taken and whether it converged; `None` when the cost at the start is not finite.
-    pub fn refine(&self, start: &Pose, options: &LmOptions) -> Option<(Pose, f64, usize, bool)> {
+    /// taken, whether it converged and `J^T J` there when every point is in front (else `None`); `None` when the
+    /// cost at the start is not finite.
+    pub fn refine(&self, start: &Pose, options: &LmOptions) -> Option<AngularMinimum> {
         minimize_pose(
             *start,
             options,
@@ -372,8 +379,96 @@ impl<'a> AngularRays<'a> {
             |p| self.linearize(p),
             |p| self.cost(p),
         )
-        .map(|(pose, cost, iterations, termination)| {
-            (pose, cost, iterations, termination.is_converged())
+        .map(|m| AngularMinimum {
+            pose: m.pose,
+            cost: m.at.cost,
+            iterations: m.iterations,
+            converged: m.termination.is_converged(),
+            information: m.at.complete.then_some(m.at.normal),
         })
+    }
+}
+
+/// Where [`AngularRays::refine`] stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AngularMinimum {
+    /// The pose (the frame of the problem).
+    pub pose: Pose,
+    /// Its cost `0.5 sum |r_i|^2`.
+    pub cost: f64,
+    /// Levenberg-Marquardt steps.
+    pub iterations: usize,
+    /// Whether it converged.
+    pub converged: bool,
+    /// `J^T J` at the pose in `(w, t)`; `None` when a point is behind its ray.
+    pub information: Option<Matrix6<f64>>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pose::matrix_from_rvec;
+    use crate::sim::chen_chang_scene;
+
+    #[test]
+    fn angular_rays_match_the_residuals_of_ray_residual() {
+        let s = chen_chang_scene(40, 50.0, 1.0, (10.0, 500.0), 3).unwrap();
+        let frame = Frame::new(&s.object_points, &s.rays).unwrap();
+        let (xs, nr) = (frame.points(&s.object_points), frame.rays(&s.rays));
+        let objective = AngularRays::new(&xs, &nr);
+        let problem = Problem {
+            points: &xs,
+            rays: &nr,
+            objective: Objective::Angular,
+        };
+        let truth = frame.to_normalized(&s.pose_true);
+        let off = matrix_from_rvec(&Vector3::new(0.02, -0.01, 0.03));
+        // Near the truth every point is in front; 100 degrees off some are behind their rays.
+        let far = matrix_from_rvec(&Vector3::new(1.5, 0.7, -0.4));
+        let mut behind_seen = false;
+        for pose in [
+            truth,
+            Pose::new(
+                off * truth.rotation,
+                truth.translation + Vector3::new(0.1, 0.0, -0.2),
+            ),
+            Pose::new(far * truth.rotation, truth.translation),
+        ] {
+            let (cost, normal, gradient) = problem.linearize(&pose);
+            let got = objective.linearize(&pose);
+            let scale = normal.norm();
+            assert!((got.cost - cost).abs() <= 1e-12 * cost.max(1e-300));
+            assert!((got.normal - normal).norm() <= 1e-12 * scale);
+            assert!((got.gradient - gradient).norm() <= 1e-12 * scale);
+            assert!((objective.cost(&pose) - problem.cost(&pose)).abs() <= 1e-12 * cost);
+            let in_front = (0..xs.len()).all(|i| problem.residual(&pose, i).1.is_some());
+            assert_eq!(objective.all_in_front(&pose), in_front);
+            assert_eq!(got.complete, in_front);
+            behind_seen |= !in_front;
+        }
+        assert!(behind_seen);
+    }
+
+    #[test]
+    fn angular_rays_refine_to_the_minimum_of_refine_angular() {
+        let s = chen_chang_scene(30, 50.0, 1.0, (10.0, 500.0), 4).unwrap();
+        let frame = Frame::new(&s.object_points, &s.rays).unwrap();
+        let (xs, nr) = (frame.points(&s.object_points), frame.rays(&s.rays));
+        let truth = frame.to_normalized(&s.pose_true);
+        let start = Pose::new(
+            matrix_from_rvec(&Vector3::new(0.05, 0.02, -0.04)) * truth.rotation,
+            truth.translation,
+        );
+        let options = LmOptions::default();
+        let got = AngularRays::new(&xs, &nr).refine(&start, &options).unwrap();
+        let expected = refine_angular(&start, &xs, &nr, &options);
+        assert!(got.converged && expected.converged);
+        assert!(rotation_angle_of(&got.pose, &expected.pose) < 1e-9);
+        assert!((got.cost - expected.cost).abs() <= 1e-9 * expected.cost);
+        assert!(got.information.is_some());
+    }
+
+    fn rotation_angle_of(a: &Pose, b: &Pose) -> f64 {
+        crate::pose::rotation_angle(&a.rotation, &b.rotation)
     }
 }
