@@ -67,6 +67,15 @@ fn main() {
         "np3p (widest triple)   {}",
         median_us(reps, || np3p(&p, (&c, &v)))
     );
+    // An octic with four real roots in [-3, 7] and a bound of its roots near 100 (as NP3P's in the normalized frame).
+    let octic = [-3.0f64, 0.5, 2.0, 7.0].iter().fold(
+        resect_core::poly::mul(&[1.0, 0.0, 1.0], &[5.0, 2.0, 1.0]),
+        |p, r| resect_core::poly::mul(&p, &[-r, 1.0]),
+    );
+    println!(
+        "real_roots (octic)     {}",
+        median_us(reps, || resect_core::poly::real_roots(&octic))
+    );
     let lm = Default::default();
     let fast = auto_fast::FastPath::new(&xs, &nr);
     println!(

@@ -108,8 +108,10 @@ fn bracketed_root(c: &[f64], mut lo: f64, mut hi: f64) -> f64 {
     let rising = f_lo < 0.0;
     let mut x = 0.5 * (lo + hi);
     for _ in 0..MAX_BRACKET_ITERATIONS {
-        let (f, df, _) = eval_with_derivative(c, x);
-        if f == 0.0 {
+        let (f, df, err) = eval_with_derivative(c, x);
+        // Zero within the rounding error of the evaluation: no step can tell a better point (and Newton steps
+        // from one side would never close the bracket).
+        if f.abs() <= err {
             return x;
         }
         if (f < 0.0) == rising {

@@ -182,6 +182,16 @@ fn degenerate_input_gives_clear_errors() {
         let e = solve_gpnp(&s.object_points, &par, method, &opts).unwrap_err();
         assert_eq!(e.kind(), ErrorKind::Degenerate, "{e}");
         assert!(e.to_string().contains("parallel"), "{e}");
+        // A noise sigma that is not a positive number.
+        for sigma in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+            let o = GpnpOptions {
+                noise_sigma: Some(sigma),
+                ..GpnpOptions::default()
+            };
+            let e = solve_gpnp(&s.object_points, &s.rays, method, &o).unwrap_err();
+            assert_eq!(e.kind(), ErrorKind::Input, "{e}");
+            assert!(e.to_string().contains("noise_sigma"), "{e}");
+        }
         // NaN in a point, in an origin, in a direction; a zero direction.
         let mut bad = s.object_points.clone();
         bad[2].y = f64::NAN;

@@ -416,6 +416,13 @@ pub fn solve_gpnp(
     method: GpnpMethod,
     options: &GpnpOptions,
 ) -> Result<Vec<GpnpSolution>> {
+    if let Some(sigma) = options.noise_sigma {
+        if !(sigma.is_finite() && sigma > 0.0) {
+            return Err(Error::InvalidInput(format!(
+                "noise_sigma must be finite and > 0 (radians), got {sigma}"
+            )));
+        }
+    }
     let rays = validate(object_points, rays, method)?;
     let frame = Frame::new(object_points, &rays).ok_or_else(|| {
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
