@@ -42,6 +42,24 @@ fn main() {
         }
         return;
     }
+    // The scenes of `resect bench speed`'s gpnp part (seeds 900-909), each call timed.
+    let scenes: Vec<_> = (0..10)
+        .map(|k| chen_chang_scene(50, 50.0, 0.5, (10.0, 500.0), 900 + k).unwrap())
+        .collect();
+    let mut each: Vec<f64> = Vec::new();
+    for g in &scenes {
+        for _ in 0..200 {
+            let t0 = Instant::now();
+            black_box(solve_gpnp(&g.object_points, &g.rays, GpnpMethod::Auto, &options).unwrap());
+            each.push(t0.elapsed().as_secs_f64() * 1e6);
+        }
+    }
+    each.sort_by(f64::total_cmp);
+    println!(
+        "solve_gpnp auto, bench scenes {:8.2} / {:8.2}",
+        each[each.len() / 2],
+        each[0]
+    );
     let full = GpnpOptions {
         noise_sigma: Some(1e-100),
         ..GpnpOptions::default()
