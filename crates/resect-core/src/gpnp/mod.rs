@@ -8,9 +8,12 @@
 //! [`point_to_ray`] (the Gauss-Newton and Levenberg-Marquardt baselines on eq. (18) and the angular refinement).
 //! [`solve_gpnp`] is the validated entry point: it checks the input, normalizes the world and the device
 //! coordinates (centre and scale, so results do not depend on units), runs a [`GpnpMethod`] and reports
-//! [`GpnpSolution`]s with both objectives. [`stereo`] triangulates points and draws matching curves with two posed
+//! [`GpnpSolution`]s with both objectives. `auto` first tries the fast path of [`auto_fast`] (a few NP3P starts,
+//! one or two refinements, a test of the answer; stats `path: fast`) and runs its full search when the test
+//! fails (`path: full`). [`stereo`] triangulates points and draws matching curves with two posed
 //! devices (Section 6.2).
 
+pub mod auto_fast;
 pub mod chen_chang_init;
 pub mod icp;
 pub mod np3p;
@@ -208,6 +211,10 @@ pub struct GpnpOptions {
     pub auto_refine_starts: usize,
     /// `np3p`: the case of Sections 3.1-3.2 to solve with (default: detected).
     pub np3p_case: np3p::Np3pCase,
+    /// The noise of the ray directions (radians, per tangent-plane component): the fast path of `auto` tests its
+    /// answer against it ([`auto_fast::DEFAULT_SIGMA_RAD`] when none) and the precision uses it (the a-posteriori
+    /// variance factor when none). Default none.
+    pub noise_sigma: Option<f64>,
 }
 
 impl Default for GpnpOptions {
@@ -221,6 +228,7 @@ impl Default for GpnpOptions {
             auto_np3p_triples: 4,
             auto_refine_starts: 6,
             np3p_case: np3p::Np3pCase::Auto,
+            noise_sigma: None,
         }
     }
 }
@@ -326,6 +334,8 @@ struct Found {
     pose: Pose,
     iterations: usize,
     converged: bool,
+    /// The angular cost and its `J^T J` at the pose when the stage computed them (the fast path).
+    information: Option<(f64, nalgebra::Matrix6<f64>)>,
 }
 
 fn from_lm(r: &LmResult) -> Found {
@@ -333,6 +343,7 @@ fn from_lm(r: &LmResult) -> Found {
         pose: r.pose,
         iterations: r.iterations,
         converged: r.converged,
+        information: None,
     }
 }
 
@@ -405,12 +416,30 @@ pub fn solve_gpnp(
     method: GpnpMethod,
     options: &GpnpOptions,
 ) -> Result<Vec<GpnpSolution>> {
+    if let Some(sigma) = options.noise_sigma {
+        if !(sigma.is_finite() && sigma > 0.0) {
+            return Err(Error::InvalidInput(format!(
+                "noise_sigma must be finite and > 0 (radians), got {sigma}"
+            )));
+        }
+    }
     let rays = validate(object_points, rays, method)?;
     let frame = Frame::new(object_points, &rays).ok_or_else(|| {
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
     })?;
     let (xs, nr) = (frame.points(object_points), frame.rays(&rays));
-    let n = xs.len();
+    let problem = Problem {
+        object_points,
+        rays: &rays,
+        frame: &frame,
+        xs: &xs,
+        nr: &nr,
+    };
+    if method == GpnpMethod::Auto {
+        if let Some(solutions) = fast_auto(&problem, options) {
+            return Ok(solutions);
+        }
+    }
     let mut stats: Stats = Vec::new();
     let mut angular_ranking = matches!(method, GpnpMethod::Auto | GpnpMethod::Np3p);
     let mut found: Vec<Found> = Vec::new();
@@ -418,6 +447,7 @@ pub fn solve_gpnp(
         pose,
         iterations: 0,
         converged: true,
+        information: None,
     };
     if method == GpnpMethod::Np3p {
         let p = [xs[0], xs[1], xs[2]];
@@ -468,6 +498,7 @@ pub fn solve_gpnp(
                         pose: r.pose,
                         iterations: r.iterations,
                         converged: r.converged,
+                        information: None,
                     });
                 }
             }
@@ -481,6 +512,7 @@ pub fn solve_gpnp(
                             pose: r.pose,
                             iterations: r.iterations,
                             converged: r.converged,
+                            information: None,
                         }),
                 );
             }
@@ -544,13 +576,98 @@ pub fn solve_gpnp(
             }
         }
     }
+    if method == GpnpMethod::Auto {
+        stats.push(("path", Stat::Text("full".into())));
+    }
+    report(
+        &problem,
+        method,
+        angular_ranking,
+        found,
+        &stats,
+        options,
+        None,
+    )
+}
+
+/// `auto`'s fast path ([`auto_fast`]): its solutions when the test of its answer passes after the first stage or
+/// the second (stats `minima`, `stage`, `path: fast`), else `None` (the full search follows).
+fn fast_auto(problem: &Problem<'_>, options: &GpnpOptions) -> Option<Vec<GpnpSolution>> {
+    let fast = auto_fast::FastPath::new(problem.xs, problem.nr);
+    let sigma = options.noise_sigma.unwrap_or(auto_fast::DEFAULT_SIGMA_RAD);
+    let mut minima = fast.first_minima(&options.lm);
+    let mut stage = 1;
+    if !fast.fit_holds(&minima, sigma) {
+        if problem.xs.len() <= auto_fast::ALL_TRIPLES_UP_TO {
+            return None;
+        }
+        minima = fast.more_minima(minima, &options.lm);
+        stage = 2;
+        if !fast.fit_holds(&minima, sigma) {
+            return None;
+        }
+    }
+    let stats: Stats = vec![
+        ("minima", Stat::Count(minima.len())),
+        ("stage", Stat::Count(stage)),
+        ("path", Stat::Text("fast".into())),
+    ];
+    let found: Vec<Found> = minima
+        .iter()
+        .map(|m| Found {
+            pose: m.pose,
+            iterations: m.iterations,
+            converged: m.converged,
+            information: m.information.map(|a| (m.cost, a)),
+        })
+        .collect();
+    let solutions = report(
+        problem,
+        GpnpMethod::Auto,
+        true,
+        found,
+        &stats,
+        options,
+        Some(fast.objective()),
+    )
+    .ok()?;
+    auto_fast::attitude_pinned(&solutions[0], sigma).then_some(solutions)
+}
+
+/// A validated problem in its original and its normalized frame.
+struct Problem<'a> {
+    object_points: &'a [V3],
+    rays: &'a Rays,
+    frame: &'a Frame,
+    xs: &'a [V3],
+    nr: &'a Rays,
+}
+
+/// The poses found ranked in the normalized frame (by the angular cost when `angular_ranking`, else by eq. 18),
+/// duplicates removed, reported in the original frame with both objectives and the precision (never empty).
+///
+/// With `objective` (the fast path of `auto`), the ranking is by its angular cost and the precision comes from
+/// its normal matrix in the normalized frame ([`precision_from_normalized`]); without, from the angular errors
+/// and the residuals in the original frame.
+fn report(
+    problem: &Problem<'_>,
+    method: GpnpMethod,
+    angular_ranking: bool,
+    found: Vec<Found>,
+    stats: &Stats,
+    options: &GpnpOptions,
+    objective: Option<&point_to_ray::AngularRays<'_>>,
+) -> Result<Vec<GpnpSolution>> {
+    let Problem {
+        object_points,
+        rays,
+        frame,
+        xs,
+        nr,
+    } = *problem;
+    let n = xs.len();
     // Rank in the normalized frame, remove duplicates, report in the original one.
-    let angular_cost = |p: &Pose| {
-        angular_errors(p, &xs, &nr)
-            .iter()
-            .map(|a| a * a)
-            .sum::<f64>()
-    };
+    let angular_cost = |p: &Pose| angular_errors(p, xs, nr).iter().map(|a| a * a).sum::<f64>();
     let mut scored: Vec<(f64, Found)> = found
         .into_iter()
         .filter(|f| {
@@ -561,10 +678,12 @@ pub fn solve_gpnp(
                 .all(|v| v.is_finite())
         })
         .map(|f| {
-            let key = if angular_ranking {
+            let key = if let Some(o) = objective {
+                o.cost(&f.pose)
+            } else if angular_ranking {
                 angular_cost(&f.pose)
             } else {
-                point_to_ray_error(&f.pose, &xs, &nr)
+                point_to_ray_error(&f.pose, xs, nr)
             };
             (key, f)
         })
@@ -586,14 +705,17 @@ pub fn solve_gpnp(
         .into_iter()
         .map(|f| {
             let pose = frame.to_original(&f.pose);
-            let angles = angular_errors(&pose, object_points, &rays);
-            let precision = crate::precision::precision_of_residuals(
-                (0..n).map(|i| angular_residual(&pose, object_points, &rays, i)),
-                None,
-            );
+            let angles = angular_errors(&pose, object_points, rays);
+            let precision = match objective {
+                Some(o) => precision_from_normalized(o, frame, &f, options.noise_sigma),
+                None => crate::precision::precision_of_residuals(
+                    (0..n).map(|i| angular_residual(&pose, object_points, rays, i)),
+                    options.noise_sigma,
+                ),
+            };
             GpnpSolution {
                 pose,
-                point_to_ray_rms: crate::metrics::point_to_ray_rms(&pose, object_points, &rays),
+                point_to_ray_rms: crate::metrics::point_to_ray_rms(&pose, object_points, rays),
                 angular_rms_rad: (angles.iter().map(|a| a * a).sum::<f64>() / n as f64).sqrt(),
                 iterations: f.iterations,
                 converged: f.converged,
@@ -617,6 +739,36 @@ pub fn solve_gpnp(
         )));
     }
     Ok(solutions)
+}
+
+/// The precision in the original frame of the pose `normalized` of the normalized frame, from the angular
+/// objective's `J^T J` there: with `t_o = t_n / s - R c_w + c_d` the increments map as `(w, dt_o) = T (w, dt_n)`,
+/// `T = [[I, 0], [[R c_w]x, I / s]]`, so `J_o = J_n T^-1` and `J_o^T J_o = T^-T J_n^T J_n T^-1` with
+/// `T^-1 = [[I, 0], [-s [R c_w]x, s I]]` (the residuals, hence the cost, are the same in both frames). `None` when
+/// a point is behind its ray (it has no Jacobian), as [`crate::precision::precision_of_residuals`].
+fn precision_from_normalized(
+    objective: &point_to_ray::AngularRays<'_>,
+    frame: &Frame,
+    found: &Found,
+    sigma: Option<f64>,
+) -> Option<crate::precision::PosePrecision> {
+    let normalized = &found.pose;
+    let (cost, a) = match found.information {
+        Some(known) => known,
+        None => {
+            let at = objective.linearize(normalized);
+            (at.complete.then_some(at.cost)?, at.normal)
+        }
+    };
+    let mut inverse = nalgebra::Matrix6::identity();
+    inverse
+        .fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&((normalized.rotation * frame.world_centre).cross_matrix() * -frame.scale));
+    inverse
+        .fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(nalgebra::Matrix3::identity() * frame.scale));
+    let information = inverse.transpose() * a * inverse;
+    crate::precision::PosePrecision::new(&information, cost, 2 * objective.len(), sigma)
 }
 
 fn is_finite_pose(p: &Pose) -> bool {
