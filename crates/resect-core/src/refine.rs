@@ -223,31 +223,8 @@ pub fn refine_reprojection(
     camera: &dyn CameraModel,
     options: &LmOptions,
 ) -> LmResult {
-    if pixels.len() != object_points.len() {
-        return invalid(pose, object_points.len());
-    }
-    if let Some(pin) = camera.as_pinhole() {
-        return run(
-            pose,
-            object_points,
-            options,
-            None,
-            |pose, xs| linearize_pinhole(pose, xs, pixels, &pin),
-            |pose, xs, i| pinhole_error(pose, &xs[i], &pixels[i], &pin),
-        );
-    }
-    run(
-        pose,
-        object_points,
-        options,
-        None,
-        |pose, xs| {
-            linearize(pose, xs, &|p, xs, i| {
-                reprojection_residual(p, &xs[i], &pixels[i], camera)
-            })
-        },
-        |pose, xs, i| reprojection_error(pose, &xs[i], &pixels[i], camera),
-    )
+    let observations = Observations::Pixels(pixels, camera);
+    refine_observations(pose, object_points, observations, None, options)
 }
 
 /// Refine a pose on the tangent-plane error of unit bearings (`bearings[i]` observes `object_points[i]`).
@@ -257,21 +234,8 @@ pub fn refine_bearings(
     bearings: &[Vector3<f64>],
     options: &LmOptions,
 ) -> LmResult {
-    if bearings.len() != object_points.len() {
-        return invalid(pose, object_points.len());
-    }
-    run(
-        pose,
-        object_points,
-        options,
-        None,
-        |pose, xs| {
-            linearize(pose, xs, &|p, xs, i| {
-                bearing_residual(p, &xs[i], &bearings[i])
-            })
-        },
-        |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]).0,
-    )
+    let observations = Observations::Bearings(bearings);
+    refine_observations(pose, object_points, observations, None, options)
 }
 
 /// Refine a pose on its observations (pixels or bearings) and the soft terms of a [`PosePrior`], whose rows are
@@ -286,20 +250,43 @@ pub fn refine_with_prior(
     options: &LmOptions,
 ) -> LmResult {
     let prior = Some((prior, image_sigma));
+    refine_observations(pose, object_points, observations, prior, options)
+}
+
+/// Every refinement: the loop of the observations' kind (pixels through a pinhole camera written out, pixels
+/// through any other camera, bearings), with the prior's rows when there is one.
+fn refine_observations(
+    pose: &Pose,
+    object_points: &[Vector3<f64>],
+    observations: Observations<'_>,
+    prior: Option<(&PosePrior, f64)>,
+    options: &LmOptions,
+) -> LmResult {
+    let n = object_points.len();
     match observations {
-        Observations::Pixels(pixels, camera) if pixels.len() == object_points.len() => run(
-            pose,
-            object_points,
-            options,
-            prior,
-            |pose, xs| {
-                linearize(pose, xs, &|p, xs, i| {
-                    reprojection_residual(p, &xs[i], &pixels[i], camera)
-                })
-            },
-            |pose, xs, i| reprojection_error(pose, &xs[i], &pixels[i], camera),
-        ),
-        Observations::Bearings(bearings) if bearings.len() == object_points.len() => run(
+        Observations::Pixels(pixels, camera) if pixels.len() == n => match camera.as_pinhole() {
+            Some(pin) => run(
+                pose,
+                object_points,
+                options,
+                prior,
+                |pose, xs| linearize_pinhole(pose, xs, pixels, &pin),
+                |pose, xs, i| pinhole_error(pose, &xs[i], &pixels[i], &pin),
+            ),
+            None => run(
+                pose,
+                object_points,
+                options,
+                prior,
+                |pose, xs| {
+                    linearize(pose, xs, &|p, xs, i| {
+                        reprojection_residual(p, &xs[i], &pixels[i], camera)
+                    })
+                },
+                |pose, xs, i| reprojection_error(pose, &xs[i], &pixels[i], camera),
+            ),
+        },
+        Observations::Bearings(bearings) if bearings.len() == n => run(
             pose,
             object_points,
             options,
@@ -311,7 +298,7 @@ pub fn refine_with_prior(
             },
             |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]).0,
         ),
-        _ => invalid(pose, object_points.len()),
+        _ => invalid(pose, n),
     }
 }
 
@@ -506,9 +493,10 @@ fn gradient_cosine(a: &Matrix6<f64>, g: &Vector6<f64>, cost: f64) -> f64 {
 
 /// The minimization every pose refinement shares: Levenberg-Marquardt (`damped`, Nielsen's update of the damping
 /// with Marquardt's diagonal scaling) or Gauss-Newton with step halving (`!damped`), on a 6-dof pose under the
-/// left rotation increment of [`apply_step`]. `linearize` gives the cost `0.5 sum r^2`, `J^T J` and `J^T r`;
-/// `cost` the cost alone. `None` when the cost at the start is not finite; else the pose reached, its cost, the
-/// steps taken and why it stopped.
+/// left rotation increment of [`apply_step`]. `linearize` gives the cost `0.5 sum r^2`, `J^T J` and `J^T r` (the
+/// damped iteration linearizes every trial); `cost_at` the cost alone (the halvings of Gauss-Newton). `None` when
+/// the cost at the start is not finite; else the [`Minimum`]: the pose reached, the steps taken, why it stopped
+/// and the linearization there.
 pub(crate) fn minimize_pose<L, C>(
     start: Pose,
     options: &LmOptions,
@@ -691,7 +679,7 @@ where
     let residuals: Vec<f64> = (0..n).map(|i| error(&pose, &xs, i).norm()).collect();
     let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt();
     let information = (at.complete && prior.is_none())
-        .then(|| normal_to_original(&at.normal, &pose.rotation, &sim));
+        .then(|| normal_to_original(&at.normal, &pose.rotation, &sim.centroid, sim.scale));
     LmResult {
         pose: sim.pose_to_original(&pose),
         cost: at.cost,
@@ -707,17 +695,18 @@ where
 /// `J^T J` of the normalized scene's parametrization `(w, t')` in the original one `(w, t)`: the same pose
 /// perturbed has `t' = s (t + R c)`, so `dt' = s (dt - [R c]x w)` and `J = J' T` with
 /// `T = [[I, 0], [-s [R c]x, s I]]`.
-fn normal_to_original(
+pub(crate) fn normal_to_original(
     normal: &Matrix6<f64>,
     rotation: &nalgebra::Matrix3<f64>,
-    sim: &Similarity,
+    centroid: &Vector3<f64>,
+    scale: f64,
 ) -> Matrix6<f64> {
-    let rc = rotation * sim.centroid;
-    let k = -rc.cross_matrix() * sim.scale;
+    let rc = rotation * centroid;
+    let k = -rc.cross_matrix() * scale;
     let mut t = Matrix6::identity();
     t.fixed_view_mut::<3, 3>(3, 0).copy_from(&k);
     t.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(nalgebra::Matrix3::identity() * sim.scale));
+        .copy_from(&(nalgebra::Matrix3::identity() * scale));
     t.transpose() * normal * t
 }
 

@@ -61,6 +61,18 @@ impl Rng {
         ((self.next_u64() as u128 * n as u128) >> 64) as usize
     }
 
+    /// Three distinct indices below `n` (n >= 3), the first two uniform, the third uniform then moved past
+    /// the first two.
+    pub fn distinct_triple(&mut self, n: usize) -> [usize; 3] {
+        let i = self.below(n);
+        let j = (i + 1 + self.below(n - 1)) % n;
+        let mut k = self.below(n);
+        while k == i || k == j {
+            k = (k + 1) % n;
+        }
+        [i, j, k]
+    }
+
     /// Standard normal (Marsaglia's polar method).
     pub fn normal(&mut self) -> f64 {
         loop {

@@ -264,12 +264,7 @@ fn random_triples(order: &[usize], count: usize, skip: Option<[usize; 3]>) -> Ve
         if out.len() >= count {
             break;
         }
-        let i = rng.below(n);
-        let j = (i + 1 + rng.below(n - 1)) % n;
-        let mut k = rng.below(n);
-        while k == i || k == j {
-            k = (k + 1) % n;
-        }
+        let [i, j, k] = rng.distinct_triple(n);
         let t = [order[i], order[j], order[k]];
         if !seen.contains(&sorted(t)) {
             seen.push(sorted(t));

@@ -136,17 +136,6 @@ fn dropped_by(points: &[V3], rays: &Rays, t: [usize; 3], o: &InitOptions, all: b
     area < o.min_image_area
 }
 
-/// Three distinct indices below `n` (n >= 3).
-fn draw(rng: &mut Rng, n: usize) -> [usize; 3] {
-    let i = rng.below(n);
-    let j = (i + 1 + rng.below(n - 1)) % n;
-    let mut k = rng.below(n);
-    while k == i || k == j {
-        k = (k + 1) % n;
-    }
-    [i, j, k]
-}
-
 /// The poses of one triple by Step 1.3 (perspective approximation from `centre`, or exact NP3P).
 pub fn triple_poses(
     points: &[V3],
@@ -206,7 +195,7 @@ pub fn chen_chang_init(points: &[V3], rays: &Rays, options: &InitOptions) -> Ini
             let t = if n == 3 {
                 [0, 1, 2]
             } else {
-                draw(&mut rng, n).map(|m| order[m])
+                rng.distinct_triple(n).map(|m| order[m])
             };
             report.drawn += 1;
             if options.dropping_rules && dropped_by(points, rays, t, options, all_rules) {

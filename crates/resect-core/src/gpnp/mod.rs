@@ -760,14 +760,12 @@ fn precision_from_normalized(
             (at.complete.then_some(at.cost)?, at.normal)
         }
     };
-    let mut inverse = nalgebra::Matrix6::identity();
-    inverse
-        .fixed_view_mut::<3, 3>(3, 0)
-        .copy_from(&((normalized.rotation * frame.world_centre).cross_matrix() * -frame.scale));
-    inverse
-        .fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(nalgebra::Matrix3::identity() * frame.scale));
-    let information = inverse.transpose() * a * inverse;
+    let information = crate::refine::normal_to_original(
+        &a,
+        &normalized.rotation,
+        &frame.world_centre,
+        frame.scale,
+    );
     crate::precision::PosePrecision::new(&information, cost, 2 * objective.len(), sigma)
 }
 

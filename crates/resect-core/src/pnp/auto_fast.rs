@@ -56,13 +56,7 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
         triples.push(widest_triple(points));
         let mut rng = Rng::new(0x5eed_f00d ^ n as u64);
         for _ in 0..RANDOM_TRIPLES {
-            let i = rng.below(n);
-            let j = (i + 1 + rng.below(n - 1)) % n;
-            let mut k = rng.below(n);
-            while k == i || k == j {
-                k = (k + 1) % n;
-            }
-            triples.push([i, j, k]);
+            triples.push(rng.distinct_triple(n));
         }
     }
     let (sub_points, sub_bearings) = score_subset(points, bearings);

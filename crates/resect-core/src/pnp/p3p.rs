@@ -684,13 +684,7 @@ pub fn p3p_many(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose>
     let mut triples = vec![widest_triple(points)];
     let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15 ^ n as u64);
     for _ in 0..EXTRA_TRIPLES {
-        let i = rng.below(n);
-        let j = (i + 1 + rng.below(n - 1)) % n;
-        let mut k = rng.below(n);
-        while k == i || k == j {
-            k = (k + 1) % n;
-        }
-        triples.push([i, j, k]);
+        triples.push(rng.distinct_triple(n));
     }
     let mut ranked: Vec<(f64, Pose)> = triples
         .into_iter()
