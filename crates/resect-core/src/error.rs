@@ -1,7 +1,7 @@
 //! Errors of the public entry points.
 //!
 //! Minimal solvers never fail (they return zero or more poses); only the public entry points validate their
-//! input and return [`Error`]. Every message says what was wrong and what to do about it.
+//! input and return [`Error`](enum@Error). Every message says what was wrong and what to do about it.
 
 use thiserror::Error;
 

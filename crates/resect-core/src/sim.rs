@@ -68,7 +68,7 @@ pub struct GeneralizedScene {
 }
 
 /// The crane paper's simulation (Section V.A): f = 800 px, 640 x 480 px, `n` control points uniform in
-/// [-2,2] x [-2,2] x [0,4] (or z = 0 when `coplanar`), Gaussian pixel noise of `noise_px` per coordinate.
+/// \[-2, 2\] x \[-2, 2\] x \[0, 4\] (or z = 0 when `coplanar`), Gaussian pixel noise of `noise_px` per coordinate.
 ///
 /// Attitude: with `attitude_deg = None` a random attitude; uniform on SO(3) for non-coplanar points, and for
 /// coplanar points uniform among those whose viewing direction is within 80 deg of the plane normal (the camera

@@ -4,7 +4,7 @@
 //! `X_dev = R X_w + t`; a world point `X` observes ray `i` when `R X + t = c_i + s v_i` with `s > 0`.
 //!
 //! The solvers, one per file: [`np3p`] (Section 3.1, exact, three points), [`special_cases`] (Section 3.2 and the
-//! singular cases), [`chen_chang_init`] (Algorithm 1), [`icp`] (Algorithm 2 and its multi-start), and
+//! singular cases), [`chen_chang_init`](mod@chen_chang_init) (Algorithm 1), [`icp`](mod@icp) (Algorithm 2 and its multi-start), and
 //! [`point_to_ray`] (the Gauss-Newton and Levenberg-Marquardt baselines on eq. (18) and the angular refinement).
 //! [`solve_gpnp`] is the validated entry point: it checks the input, normalizes the world and the device
 //! coordinates (centre and scale, so results do not depend on units), runs a [`GpnpMethod`] and reports

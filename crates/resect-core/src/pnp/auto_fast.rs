@@ -2,7 +2,7 @@
 //! the best of them refined by Levenberg-Marquardt, and a cheap test of whether the answer can be trusted.
 //!
 //! Starts: every triple of up to [`ALL_TRIPLES_UP_TO`] points, else the widest triple and a few seeded random
-//! ones. Each P3P pose is scored by the angular cost ([`bearing_cost_until`]) on at most [`SCORE_POINTS`] evenly spread
+//! ones. Each P3P pose is scored by the angular cost ([`bearing_cost_until`]) on at most `SCORE_POINTS` evenly spread
 //! points, and the best [`REFINED_SMALL`] (small n) or [`REFINED_LARGE`] distinct starts are refined.
 //!
 //! The answer is kept only when the problem is easy: non-coplanar points, every point in front of the camera, a
@@ -36,8 +36,8 @@ const DISTINCT_ANGLE: f64 = 0.02;
 pub const FIT_SIGNIFICANCE: f64 = 1e-3;
 
 /// The starts of the fast path (poses of the normalized scene), best score first, at most `keep` of them, each
-/// at least [`DISTINCT_ANGLE`] from the ones before it in attitude, and above [`ALL_TRIPLES_UP_TO`] points none
-/// scoring beyond [`SCORE_RATIO`] times the best.
+/// at least `DISTINCT_ANGLE` from the ones before it in attitude, and above [`ALL_TRIPLES_UP_TO`] points none
+/// scoring beyond `SCORE_RATIO` times the best.
 pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usize) -> Vec<Pose> {
     let n = points.len();
     if n < 3 || bearings.len() != n {
@@ -104,7 +104,7 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
     out
 }
 
-/// The indices of at most [`SCORE_POINTS`] points evenly strided over `n`.
+/// The indices of at most `SCORE_POINTS` points evenly strided over `n`.
 pub fn subset_indices(n: usize) -> Vec<usize> {
     let m = n.min(SCORE_POINTS);
     (0..m).map(|k| k * n / m).collect()
