@@ -29,6 +29,7 @@ use crate::pnp::geometry::{tangent_basis, Similarity};
 use crate::pose::{matrix_from_rvec, Pose};
 use crate::prior::PosePrior;
 use nalgebra::{Matrix2x3, Matrix2x6, Matrix6, Vector2, Vector3, Vector6};
+use wide::f64x2;
 
 /// Residual (pixels, on the first coordinate) of a point that the camera cannot image.
 pub const BEHIND_CAMERA_RESIDUAL_PX: f64 = 1e6;
@@ -118,7 +119,9 @@ pub struct LmResult {
     /// Why the refinement stopped.
     pub termination: Termination,
     /// `J^T J` of the residuals at the pose in the `(w, t)` parametrization, when the refinement gives it (every
-    /// point imaged, no prior): the information matrix of the pose for unit noise.
+    /// point imaged, no prior): the information matrix of the pose for unit noise. It is the refinement's last
+    /// linearization, which may lie one negligible correction before the pose (see `minimize_pose`): about 1e-7
+    /// relative.
     pub information: Option<Matrix6<f64>>,
 }
 
@@ -265,7 +268,7 @@ fn refine_observations(
     let n = object_points.len();
     match observations {
         Observations::Pixels(pixels, camera) if pixels.len() == n => match camera.as_pinhole() {
-            Some(pin) => run(
+            Some(pin) if pin.skew == 0.0 => run(
                 pose,
                 object_points,
                 options,
@@ -273,7 +276,7 @@ fn refine_observations(
                 |pose, xs| linearize_pinhole(pose, xs, pixels, &pin),
                 |pose, xs, i| pinhole_error(pose, &xs[i], &pixels[i], &pin),
             ),
-            None => run(
+            _ => run(
                 pose,
                 object_points,
                 options,
@@ -360,56 +363,50 @@ where
     }
 }
 
-/// [`linearize`] for a [`Pinhole`] camera, written out: with `p = R X + t`, `a_k` the rows of `d pixel/d p` and
-/// `w_k = R X x a_k`, the two Jacobian rows are `[w_k, a_k]` (see [`chain_point_jacobian`]).
+/// [`linearize`] for a [`Pinhole`] camera without skew, written out. With `p = R X + t` and `(x, y) = (p_x, p_y) /
+/// p_z`, the rows are those of the image Jacobian in the parametrization `(w, d)`, `d = dt + t x w`, in which
+/// `dp = w x p + d` (the interaction matrix of visual servoing):
+/// `[fx (-x y, 1 + x^2, -y, 1/z, 0, -x/z); fy (-(1 + y^2), x y, x, 0, 1/z, -y/z)]`.
+/// The zeros in columns 4 and 5 let one packed sum hold two entries ([`PinholeSums`]); `J^T J` and `J^T r` are
+/// mapped back to `(w, t)` once at the end ([`from_camera_increment`]).
 fn linearize_pinhole(
     pose: &Pose,
     xs: &[Vector3<f64>],
     pixels: &[Vector2<f64>],
     camera: &Pinhole,
 ) -> Linearization {
-    let (mut cost, mut sums, mut complete) = (0.0, NormalSums::new(), true);
-    let (fx, fy, cx, cy, skew) = (camera.fx, camera.fy, camera.cx, camera.cy, camera.skew);
+    debug_assert!(camera.skew == 0.0);
+    let (mut cost, mut sums, mut complete) = (0.0, PinholeSums::default(), true);
+    let f = f64x2::new([camera.fx, camera.fy]);
+    let c = f64x2::new([camera.cx, camera.cy]);
     let r = &pose.rotation;
     let t = &pose.translation;
     for (x, px) in xs.iter().zip(pixels) {
-        let rx = Vector3::new(
-            r[(0, 0)] * x.x + r[(0, 1)] * x.y + r[(0, 2)] * x.z,
-            r[(1, 0)] * x.x + r[(1, 1)] * x.y + r[(1, 2)] * x.z,
-            r[(2, 0)] * x.x + r[(2, 1)] * x.y + r[(2, 2)] * x.z,
-        );
-        let (p0, p1, p2) = (rx.x + t.x, rx.y + t.y, rx.z + t.z);
+        let p0 = r[(0, 0)] * x.x + r[(0, 1)] * x.y + r[(0, 2)] * x.z + t.x;
+        let p1 = r[(1, 0)] * x.x + r[(1, 1)] * x.y + r[(1, 2)] * x.z + t.y;
+        let p2 = r[(2, 0)] * x.x + r[(2, 1)] * x.y + r[(2, 2)] * x.z + t.z;
         let iz = 1.0 / p2;
         let (nx, ny) = (p0 * iz, p1 * iz);
-        let e0 = fx * nx + skew * ny + cx - px.x;
-        let e1 = fy * ny + cy - px.y;
-        if !(p2 > 0.0 && iz.is_finite() && e0.is_finite() && e1.is_finite()) {
+        let n = f64x2::new([nx, ny]);
+        let e = f * n + c - f64x2::new([px.x, px.y]);
+        let e2 = (e * e).reduce_add();
+        if !(p2 > 0.0 && iz.is_finite() && e2.is_finite()) {
             cost += 0.5 * BEHIND_CAMERA_RESIDUAL_PX * BEHIND_CAMERA_RESIDUAL_PX;
             complete = false;
             continue;
         }
-        cost += 0.5 * (e0 * e0 + e1 * e1);
-        let a0 = [fx * iz, skew * iz, -(fx * nx + skew * ny) * iz];
-        let a1 = [0.0, fy * iz, -fy * ny * iz];
-        let u = [
-            rx.y * a0[2] - rx.z * a0[1],
-            rx.z * a0[0] - rx.x * a0[2],
-            rx.x * a0[1] - rx.y * a0[0],
-            a0[0],
-            a0[1],
-            a0[2],
+        cost += 0.5 * e2;
+        let nxy = nx * ny;
+        let rows = [
+            f * f64x2::new([-nxy, -(1.0 + ny * ny)]),
+            f * f64x2::new([1.0 + nx * nx, nxy]),
+            f * f64x2::new([-ny, nx]),
+            f * f64x2::splat(iz),
+            -(f * n) * f64x2::splat(iz),
         ];
-        let v = [
-            rx.y * a1[2] - rx.z * a1[1],
-            rx.z * a1[0] - rx.x * a1[2],
-            rx.x * a1[1] - rx.y * a1[0],
-            a1[0],
-            a1[1],
-            a1[2],
-        ];
-        sums.add_rows(&u, &v, e0, e1);
+        sums.add(&rows, e);
     }
-    let (normal, gradient) = sums.matrices();
+    let (normal, gradient) = from_camera_increment(&sums.matrices(), t);
     Linearization {
         cost,
         normal,
@@ -418,37 +415,137 @@ fn linearize_pinhole(
     }
 }
 
-/// The upper triangle of `J^T J` (21 entries, row by row) and `J^T r`, summed over points.
+/// The sums of [`linearize_pinhole`]: with `q` the pair of column 4 (`fx / z` in the first row) and column 5 (`fy /
+/// z` in the second), lane 0 of `q * row_k` is the entry `(k, 4)` and lane 1 the entry `(k, 5)`, and `(4, 5)` is
+/// zero, so 15 packed sums hold the 21 entries of `J^T J` and 5 the 6 of `J^T r`.
+#[derive(Clone, Copy, Default)]
+struct PinholeSums {
+    /// Columns 1-3 against 1-3 (upper triangle, row by row), against 6, and 6 against 6.
+    rotation: [f64x2; 6],
+    with_last: [f64x2; 3],
+    last: f64x2,
+    /// Columns 1-3, 4|5 and 6 against `q`.
+    with_q: [f64x2; 5],
+    /// `J^T r` by the same pairs: columns 1-3, 4|5, 6.
+    gradient: [f64x2; 5],
+}
+
+impl PinholeSums {
+    /// Add one point: `rows` = columns 1, 2, 3, `q`, 6 as (first row, second row) pairs; `e` its residual.
+    #[inline(always)]
+    fn add(&mut self, rows: &[f64x2; 5], e: f64x2) {
+        let [c0, c1, c2, q, c5] = *rows;
+        self.rotation[0] += c0 * c0;
+        self.rotation[1] += c0 * c1;
+        self.rotation[2] += c0 * c2;
+        self.rotation[3] += c1 * c1;
+        self.rotation[4] += c1 * c2;
+        self.rotation[5] += c2 * c2;
+        self.with_last[0] += c0 * c5;
+        self.with_last[1] += c1 * c5;
+        self.with_last[2] += c2 * c5;
+        self.last += c5 * c5;
+        self.with_q[0] += c0 * q;
+        self.with_q[1] += c1 * q;
+        self.with_q[2] += c2 * q;
+        self.with_q[3] += q * q;
+        self.with_q[4] += c5 * q;
+        for (g, c) in self.gradient.iter_mut().zip([c0, c1, c2, q, c5]) {
+            *g += c * e;
+        }
+    }
+
+    /// `(J^T J, J^T r)` in the `(w, d)` parametrization.
+    fn matrices(&self) -> (Matrix6<f64>, Vector6<f64>) {
+        let mut a = Matrix6::zeros();
+        let mut set = |i: usize, j: usize, v: f64| {
+            a[(i, j)] = v;
+            a[(j, i)] = v;
+        };
+        let mut k = 0;
+        for i in 0..3 {
+            for j in i..3 {
+                set(i, j, self.rotation[k].reduce_add());
+                k += 1;
+            }
+            set(i, 5, self.with_last[i].reduce_add());
+            let [to4, to5] = self.with_q[i].to_array();
+            set(i, 3, to4);
+            set(i, 4, to5);
+        }
+        let [d44, d55] = self.with_q[3].to_array();
+        let [to4, to5] = self.with_q[4].to_array();
+        set(3, 3, d44);
+        set(4, 4, d55);
+        set(3, 5, to4);
+        set(4, 5, to5);
+        set(5, 5, self.last.reduce_add());
+        let [g3, g4] = self.gradient[3].to_array();
+        let g = Vector6::new(
+            self.gradient[0].reduce_add(),
+            self.gradient[1].reduce_add(),
+            self.gradient[2].reduce_add(),
+            g3,
+            g4,
+            self.gradient[4].reduce_add(),
+        );
+        (a, g)
+    }
+}
+
+/// `J^T J` and `J^T r` of the increment `(w, d)`, `d = dt + t x w`, in the increment `(w, dt)` of [`apply_step`]:
+/// `(w, d) = M (w, dt)` with `M = [[I, 0], [T, I]]`, `T = [t]x`, so `J = J' M`. With `J'^T J' = [[P, Q], [Q^T,
+/// S]]` by blocks: `J^T J = [[P + Q T + (Q T)^T + T^T S T, Q + T^T S], [., S]]` and `J^T r = (g_w + T^T g_d,
+/// g_d)`.
+fn from_camera_increment(
+    (normal, gradient): &(Matrix6<f64>, Vector6<f64>),
+    t: &Vector3<f64>,
+) -> (Matrix6<f64>, Vector6<f64>) {
+    let tx = t.cross_matrix();
+    let p = normal.fixed_view::<3, 3>(0, 0);
+    let q = normal.fixed_view::<3, 3>(0, 3);
+    let s = normal.fixed_view::<3, 3>(3, 3);
+    let qt = q * tx;
+    let ts = tx.transpose() * s;
+    let rotation = p + qt + qt.transpose() + ts * tx;
+    let cross = q + ts;
+    let mut a = *normal;
+    a.fixed_view_mut::<3, 3>(0, 0).copy_from(&rotation);
+    a.fixed_view_mut::<3, 3>(0, 3).copy_from(&cross);
+    a.fixed_view_mut::<3, 3>(3, 0).copy_from(&cross.transpose());
+    let mut g = *gradient;
+    let gw = gradient.fixed_rows::<3>(0) + tx.transpose() * gradient.fixed_rows::<3>(3);
+    g.fixed_rows_mut::<3>(0).copy_from(&gw);
+    (a, g)
+}
+
+/// The upper triangle of `J^T J` (21 entries, row by row) and `J^T r`, summed over points. The two rows of a point
+/// are the two lanes of a packed pair (`u_c u_d` beside `v_c v_d`, one SSE2 multiply and add per entry); the lanes
+/// are added at the end.
 #[derive(Clone, Copy)]
 pub(crate) struct NormalSums {
-    upper: [f64; 21],
-    gradient: [f64; 6],
+    upper: [f64x2; 21],
+    gradient: [f64x2; 6],
 }
 
 impl NormalSums {
     pub(crate) fn new() -> Self {
         Self {
-            upper: [0.0; 21],
-            gradient: [0.0; 6],
+            upper: [f64x2::ZERO; 21],
+            gradient: [f64x2::ZERO; 6],
         }
     }
 
     /// Add the two rows of one point.
     #[inline(always)]
     pub(crate) fn add(&mut self, j: &Matrix2x6<f64>, r: &Vector2<f64>) {
-        let u: [f64; 6] = std::array::from_fn(|c| j[(0, c)]);
-        let v: [f64; 6] = std::array::from_fn(|c| j[(1, c)]);
-        self.add_rows(&u, &v, r[0], r[1]);
-    }
-
-    /// Add the rows `u`, `v` with residuals `ru`, `rv` (both in one sweep over the 21 entries).
-    #[inline(always)]
-    pub(crate) fn add_rows(&mut self, u: &[f64; 6], v: &[f64; 6], ru: f64, rv: f64) {
+        let rows: [f64x2; 6] = std::array::from_fn(|c| f64x2::new([j[(0, c)], j[(1, c)]]));
+        let r = f64x2::new([r[0], r[1]]);
         let mut idx = 0;
         for c in 0..6 {
-            self.gradient[c] += u[c] * ru + v[c] * rv;
+            self.gradient[c] += rows[c] * r;
             for d in c..6 {
-                self.upper[idx] += u[c] * u[d] + v[c] * v[d];
+                self.upper[idx] += rows[c] * rows[d];
                 idx += 1;
             }
         }
@@ -460,12 +557,14 @@ impl NormalSums {
         let mut idx = 0;
         for c in 0..6 {
             for d in c..6 {
-                a[(c, d)] = self.upper[idx];
-                a[(d, c)] = self.upper[idx];
+                let sum = self.upper[idx].reduce_add();
+                a[(c, d)] = sum;
+                a[(d, c)] = sum;
                 idx += 1;
             }
         }
-        (a, Vector6::from(self.gradient))
+        let g = Vector6::from_fn(|c, _| self.gradient[c].reduce_add());
+        (a, g)
     }
 }
 
@@ -497,10 +596,20 @@ fn gradient_cosine(a: &Matrix6<f64>, g: &Vector6<f64>, cost: f64) -> f64 {
 /// damped iteration linearizes every trial); `cost_at` the cost alone (the halvings of Gauss-Newton). `None` when
 /// the cost at the start is not finite; else the [`Minimum`]: the pose reached, the steps taken, why it stopped
 /// and the linearization there.
+///
+/// With `final_step`, a damped iteration whose next correction would leave a negligible decrease applies that
+/// last Gauss-Newton correction without a pass over the points to verify it, as a classical adjustment applies
+/// its last correction. The decrease left after the step is estimated from the observed rate: with `d_k` the
+/// predicted decrease of step `k` relative to the cost, the next is taken as `d_k * (d_k / d_(k-1))` (exact for
+/// linear convergence, an overestimate for the quadratic convergence near a small-residual minimum), and the
+/// step is applied unverified when that is below `relative_cost_tolerance` (light damping only). The
+/// linearization returned is then the one before the step ([`Minimum::corrected`]); the caller evaluates the cost
+/// at the pose.
 pub(crate) fn minimize_pose<L, C>(
     start: Pose,
     options: &LmOptions,
     damped: bool,
+    final_step: bool,
     linearize: L,
     cost_at: C,
 ) -> Option<Minimum>
@@ -521,6 +630,8 @@ where
     };
     let mut nu = 2.0;
     let mut iterations = 0;
+    let mut corrected = None;
+    let mut previous_predicted = f64::NAN; // no rate before the second step
     let termination = loop {
         if cost == 0.0 || gradient_cosine(&a, &g, cost) <= options.gradient_tolerance {
             break Termination::GradientTolerance;
@@ -556,8 +667,19 @@ where
         // The decrease the linear model predicts for this step; when the damping is light and it is below the
         // cost tolerance, the minimum is reached to that tolerance without a pass over the points to try it.
         let predicted = -(g.dot(&step) + 0.5 * step.dot(&(a * step)));
-        if damped && lambda < LIGHT_DAMPING && predicted <= options.relative_cost_tolerance * cost {
-            break Termination::CostTolerance;
+        let relative = predicted / cost;
+        let next = relative * (relative / previous_predicted);
+        previous_predicted = relative;
+        if damped && lambda < LIGHT_DAMPING {
+            if final_step && next <= options.relative_cost_tolerance {
+                let newton = a.cholesky().map_or(step, |c| c.solve(&(-g)));
+                corrected = Some(pose);
+                pose = apply_step(&pose, &newton);
+                break Termination::CostTolerance;
+            }
+            if predicted <= options.relative_cost_tolerance * cost {
+                break Termination::CostTolerance;
+            }
         }
         if !damped {
             // Gauss-Newton: the full step, halved until the cost decreases.
@@ -618,15 +740,19 @@ where
         iterations,
         termination,
         at,
+        corrected,
     })
 }
 
-/// Where [`minimize_pose`] stopped: the pose, the steps solved, why it stopped, and the linearization at the pose.
+/// Where [`minimize_pose`] stopped: the pose, the steps solved, why it stopped, and the linearization at the pose
+/// (at [`Minimum::corrected`] when that is set).
 pub(crate) struct Minimum {
     pub(crate) pose: Pose,
     pub(crate) iterations: usize,
     pub(crate) termination: Termination,
     pub(crate) at: Linearization,
+    /// The pose before a last correction applied unverified (`final_step`), where `at` was computed.
+    pub(crate) corrected: Option<Pose>,
 }
 
 /// The refinement of one pose on the normalized scene: `linearize_all` gives the cost, `J^T J` and `J^T r` over
@@ -658,6 +784,7 @@ where
         sim.pose_to_normalized(start),
         options,
         true,
+        true,
         |p| {
             let mut at = linearize_all(p, &xs);
             if let Some((prior, weight)) = &prior {
@@ -671,18 +798,36 @@ where
         return invalid(start, n);
     };
     let Minimum {
-        pose,
+        mut pose,
         iterations,
         termination,
         at,
+        corrected,
     } = found;
-    let residuals: Vec<f64> = (0..n).map(|i| error(&pose, &xs, i).norm()).collect();
+    let residuals_at = |pose: &Pose| -> (Vec<f64>, f64) {
+        let r: Vec<f64> = (0..n).map(|i| error(pose, &xs, i).norm()).collect();
+        let sq = r.iter().map(|r| r * r).sum::<f64>();
+        let cost = 0.5 * sq + prior.map_or(0.0, |(q, w)| q.cost(pose, w));
+        (r, cost)
+    };
+    let (mut residuals, mut cost) = residuals_at(&pose);
+    let mut linearized = pose;
+    match corrected {
+        // the last correction did not lower the cost beyond rounding: the pose before it stands
+        Some(before) if cost.is_nan() || cost > at.cost * (1.0 + 1e-12) => {
+            pose = before;
+            linearized = before;
+            (residuals, cost) = residuals_at(&pose);
+        }
+        Some(before) => linearized = before,
+        None => {}
+    }
     let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt();
     let information = (at.complete && prior.is_none())
-        .then(|| normal_to_original(&at.normal, &pose.rotation, &sim.centroid, sim.scale));
+        .then(|| normal_to_original(&at.normal, &linearized.rotation, &sim.centroid, sim.scale));
     LmResult {
         pose: sim.pose_to_original(&pose),
-        cost: at.cost,
+        cost,
         rms,
         residuals,
         iterations,
@@ -852,8 +997,9 @@ mod tests {
         ] {
             let direct = crate::precision::information_matrix(&res.pose, &pts, obs).unwrap();
             let from_lm = res.information.expect("every point imaged");
+            // the refinement's last linearization may sit one negligible correction before the pose
             assert!(
-                (from_lm - direct).norm() <= 1e-9 * direct.norm(),
+                (from_lm - direct).norm() <= 1e-6 * direct.norm(),
                 "{from_lm} vs {direct}"
             );
         }
@@ -867,7 +1013,7 @@ mod tests {
             fy: 790.0,
             cx: 320.0,
             cy: 240.0,
-            skew: 1.5,
+            skew: 0.0,
         };
         let (pose, mut pts) = scene(&mut rng, 30, 1.0);
         pts.push(pose.inverse().transform(&Vector3::new(0.5, 0.2, -3.0))); // behind the camera

@@ -193,6 +193,7 @@ fn run(
         frame.to_normalized(start),
         options,
         damped,
+        false,
         |p| Linearization::untracked(problem.linearize(p)),
         |p| problem.cost(p),
     ) else {
@@ -376,6 +377,7 @@ impl<'a> AngularRays<'a> {
             *start,
             options,
             true,
+            false,
             |p| self.linearize(p),
             |p| self.cost(p),
         )

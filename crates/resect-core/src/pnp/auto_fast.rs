@@ -53,7 +53,10 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
             }
         }
     } else {
-        triples.push(widest_triple(points));
+        // the widest triple of the scored points: spread like the whole cloud at a fraction of the cost
+        let subset = subset_indices(n);
+        let sub: Vec<Vector3<f64>> = subset.iter().map(|&i| points[i]).collect();
+        triples.push(widest_triple(&sub).map(|k| subset[k]));
         let mut rng = Rng::new(0x5eed_f00d ^ n as u64);
         for _ in 0..RANDOM_TRIPLES {
             triples.push(rng.distinct_triple(n));

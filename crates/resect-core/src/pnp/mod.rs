@@ -718,16 +718,20 @@ fn validate(
 /// sweep over the sorted keys.
 fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
     let n = points.len();
-    let extent = points.iter().map(|p| p.abs().max()).fold(0.0, f64::max);
-    let tol = 1e-12 * extent;
     let direction = Vector3::new(3.0, 2.0, 1.0) / 14f64.sqrt();
-    let keys: Vec<f64> = points.iter().map(|p| p.dot(&direction)).collect();
-    let (lo, hi) = keys
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &k| {
-            (a.min(k), b.max(k))
-        });
-    let width = (hi - lo) / n as f64;
+    let mut keys: Vec<f64> = Vec::with_capacity(n);
+    let (mut extent, mut lo, mut hi) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
+    // plain comparisons instead of f64::max / min: the points are finite (validated), so no NaN to order
+    for p in points {
+        let k = p.dot(&direction);
+        for a in [p.x.abs(), p.y.abs(), p.z.abs()] {
+            extent = if a > extent { a } else { extent };
+        }
+        lo = if k < lo { k } else { lo };
+        hi = if k > hi { k } else { hi };
+        keys.push(k);
+    }
+    let tol = 1e-12 * extent;
     let close = |i: usize, j: usize| {
         (keys[i] - keys[j]).abs() <= tol && (points[i] - points[j]).norm() <= tol
     };
@@ -738,34 +742,35 @@ fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
             found = Some(pair);
         }
     };
+    let width = (hi - lo) / n as f64;
     if width > tol && width.is_finite() {
-        // a counting sort of the points by bucket: `start[b]..start[b + 1]` of `order` is bucket b
+        // a counting sort of the points by bucket; then each point against the rest of its bucket and the next
         let per_width = 1.0 / width;
-        let buckets: Vec<usize> = keys
+        let buckets: Vec<u32> = keys
             .iter()
-            .map(|&k| (((k - lo) * per_width) as usize).min(n - 1))
+            .map(|&k| (((k - lo) * per_width) as usize).min(n - 1) as u32)
             .collect();
-        let mut start = vec![0usize; n + 2];
+        let mut start = vec![0u32; n + 1];
         for &b in &buckets {
-            start[b + 2] += 1;
+            start[b as usize + 1] += 1;
         }
-        if start.iter().all(|&c| c <= CROWDED_BUCKET) {
-            for b in 2..n + 2 {
+        if start.iter().all(|&c| c as usize <= CROWDED_BUCKET) {
+            for b in 1..=n {
                 start[b] += start[b - 1];
             }
-            let mut order = vec![0usize; n];
+            let mut order = vec![0u32; n];
             for (i, &b) in buckets.iter().enumerate() {
-                order[start[b + 1]] = i;
-                start[b + 1] += 1;
+                order[start[b as usize] as usize] = i as u32;
+                start[b as usize] += 1;
             }
-            // now bucket b is start[b]..start[b + 1]; compare within it and with the next bucket
-            for b in 0..n {
-                let end = start[(b + 2).min(n)];
-                for k in start[b]..start[b + 1] {
-                    for l in k + 1..end {
-                        if close(order[k], order[l]) {
-                            note(order[k], order[l]);
-                        }
+            for (k, &i) in order.iter().enumerate() {
+                let last = buckets[i as usize] + 1;
+                for &j in &order[k + 1..] {
+                    if buckets[j as usize] > last {
+                        break;
+                    }
+                    if close(i as usize, j as usize) {
+                        note(i as usize, j as usize);
                     }
                 }
             }
