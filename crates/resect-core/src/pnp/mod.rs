@@ -713,9 +713,9 @@ fn validate(
 /// The first pair of object points closer than 1e-12 times the cloud's extent.
 ///
 /// Points that close have projections on any direction closer than that too, so the points are bucketed by their
-/// projection on a direction no survey grid aligns with (n buckets, a counting sort: linear in n) and compared
-/// only within a bucket and with the next one. Buckets that crowd (keys bunched in a few buckets) fall back to a
-/// sweep over the sorted keys.
+/// projection on a direction no survey grid aligns with (n buckets, each a chain of point indices: linear in n)
+/// and compared only within a bucket and with the next one. A bucket that crowds (keys bunched in a few buckets)
+/// makes it fall back to a sweep over the sorted keys.
 fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
     let n = points.len();
     let direction = Vector3::new(3.0, 2.0, 1.0) / 14f64.sqrt();
@@ -744,36 +744,38 @@ fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
     };
     let width = (hi - lo) / n as f64;
     if width > tol && width.is_finite() {
-        // a counting sort of the points by bucket; then each point against the rest of its bucket and the next
+        const END: u32 = u32::MAX;
         let per_width = 1.0 / width;
-        let buckets: Vec<u32> = keys
-            .iter()
-            .map(|&k| (((k - lo) * per_width) as usize).min(n - 1) as u32)
-            .collect();
-        let mut start = vec![0u32; n + 1];
-        for &b in &buckets {
-            start[b as usize + 1] += 1;
+        // head[b]: the last point put in bucket b; next[i]: the point put in i's bucket before i
+        let mut head = vec![END; n + 1];
+        let mut next = vec![END; n];
+        let mut bucket = vec![0u32; n];
+        for (i, &k) in keys.iter().enumerate() {
+            let b = ((k - lo) * per_width).clamp(0.0, (n - 1) as f64) as usize;
+            bucket[i] = b as u32;
+            next[i] = head[b];
+            head[b] = i as u32;
         }
-        if start.iter().all(|&c| c as usize <= CROWDED_BUCKET) {
-            for b in 1..=n {
-                start[b] += start[b - 1];
-            }
-            let mut order = vec![0u32; n];
-            for (i, &b) in buckets.iter().enumerate() {
-                order[start[b as usize] as usize] = i as u32;
-                start[b as usize] += 1;
-            }
-            for (k, &i) in order.iter().enumerate() {
-                let last = buckets[i as usize] + 1;
-                for &j in &order[k + 1..] {
-                    if buckets[j as usize] > last {
-                        break;
+        let mut crowded = false;
+        'points: for i in 0..n {
+            let b = bucket[i] as usize;
+            // the points before i in its bucket, then every point of the next bucket
+            let mut steps = 0;
+            for mut j in [next[i], head[b + 1]] {
+                while j != END {
+                    steps += 1;
+                    if steps > CROWDED_BUCKET {
+                        crowded = true;
+                        break 'points;
                     }
-                    if close(i as usize, j as usize) {
-                        note(i as usize, j as usize);
+                    if close(i, j as usize) {
+                        note(i, j as usize);
                     }
+                    j = next[j as usize];
                 }
             }
+        }
+        if !crowded {
             return found;
         }
     }
@@ -792,7 +794,7 @@ fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
     found
 }
 
-/// More points than this in one bucket of [`find_duplicate`] and it sorts instead.
+/// More candidates than this for one point in [`find_duplicate`] and it sorts instead.
 const CROWDED_BUCKET: usize = 16;
 
 #[cfg(test)]
