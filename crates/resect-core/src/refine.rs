@@ -256,8 +256,8 @@ pub fn refine_with_prior(
     refine_observations(pose, object_points, observations, prior, options)
 }
 
-/// Every refinement: the loop of the observations' kind (pixels through a pinhole camera written out, pixels
-/// through any other camera, bearings), with the prior's rows when there is one.
+/// Every refinement: the scene centred and scaled (a central camera images `s p` like `p`), then
+/// [`refine_in_frame`].
 fn refine_observations(
     pose: &Pose,
     object_points: &[Vector3<f64>],
@@ -265,20 +265,50 @@ fn refine_observations(
     prior: Option<(&PosePrior, f64)>,
     options: &LmOptions,
 ) -> LmResult {
-    let n = object_points.len();
+    if object_points.is_empty() {
+        return invalid(pose, 0);
+    }
+    let sim = Similarity::normalizing(object_points, FRAME_MEAN_DISTANCE).unwrap_or(Similarity {
+        centroid: Vector3::zeros(),
+        scale: 1.0,
+    });
+    let xs = sim.apply_all(object_points);
+    refine_in_frame(pose, &sim, &xs, observations, prior, options)
+}
+
+/// The mean distance from the centroid of the refinement's normalized scene ([`refine_in_frame`]).
+pub(crate) const FRAME_MEAN_DISTANCE: f64 = 1.732_050_807_568_877_2; // sqrt(3)
+
+/// The refinement of `pose` (original frame) on the scene `xs = sim(object points)`, normalized by
+/// `Similarity::normalizing(.., FRAME_MEAN_DISTANCE)` (a caller that has it already saves the passes): the loop
+/// of the observations' kind (pixels through a pinhole camera written out, pixels through any other camera,
+/// bearings), with the prior's rows when there is one.
+pub(crate) fn refine_in_frame(
+    pose: &Pose,
+    sim: &Similarity,
+    xs: &[Vector3<f64>],
+    observations: Observations<'_>,
+    prior: Option<(&PosePrior, f64)>,
+    options: &LmOptions,
+) -> LmResult {
+    let n = xs.len();
+    if n == 0 {
+        return invalid(pose, 0);
+    }
+    let frame = (sim, xs);
     match observations {
         Observations::Pixels(pixels, camera) if pixels.len() == n => match camera.as_pinhole() {
             Some(pin) if pin.skew == 0.0 => run(
                 pose,
-                object_points,
+                frame,
                 options,
                 prior,
                 |pose, xs| linearize_pinhole(pose, xs, pixels, &pin),
-                |pose, xs, i| pinhole_error(pose, &xs[i], &pixels[i], &pin),
+                |pose, xs| pinhole_residual_norms(pose, xs, pixels, &pin),
             ),
             _ => run(
                 pose,
-                object_points,
+                frame,
                 options,
                 prior,
                 |pose, xs| {
@@ -286,12 +316,12 @@ fn refine_observations(
                         reprojection_residual(p, &xs[i], &pixels[i], camera)
                     })
                 },
-                |pose, xs, i| reprojection_error(pose, &xs[i], &pixels[i], camera),
+                |pose, xs| norms(xs.len(), |i| reprojection_error(pose, &xs[i], &pixels[i], camera)),
             ),
         },
         Observations::Bearings(bearings) if bearings.len() == n => run(
             pose,
-            object_points,
+            frame,
             options,
             prior,
             |pose, xs| {
@@ -299,7 +329,7 @@ fn refine_observations(
                     bearing_residual(p, &xs[i], &bearings[i])
                 })
             },
-            |pose, xs, i| bearing_residual(pose, &xs[i], &bearings[i]).0,
+            |pose, xs| norms(xs.len(), |i| bearing_residual(pose, &xs[i], &bearings[i]).0),
         ),
         _ => invalid(pose, n),
     }
@@ -755,45 +785,55 @@ pub(crate) struct Minimum {
     pub(crate) corrected: Option<Pose>,
 }
 
+/// The norms of `n` residuals.
+fn norms(n: usize, residual: impl Fn(usize) -> Vector2<f64>) -> Vec<f64> {
+    (0..n).map(|i| residual(i).norm()).collect()
+}
+
+/// The residual norms of [`pinhole_error`] over all points, in one loop.
+fn pinhole_residual_norms(
+    pose: &Pose,
+    xs: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    camera: &Pinhole,
+) -> Vec<f64> {
+    xs.iter()
+        .zip(pixels)
+        .map(|(x, px)| pinhole_error(pose, x, px, camera).norm())
+        .collect()
+}
+
 /// The refinement of one pose on the normalized scene: `linearize_all` gives the cost, `J^T J` and `J^T r` over
-/// all points at a pose, `error` one point's residual.
+/// all points at a pose, `residual_norms` the norm of every point's residual.
 fn run<L, E>(
     start: &Pose,
-    object_points: &[Vector3<f64>],
+    (sim, xs): (&Similarity, &[Vector3<f64>]),
     options: &LmOptions,
     prior: Option<(&PosePrior, f64)>,
     linearize_all: L,
-    error: E,
+    residual_norms: E,
 ) -> LmResult
 where
     L: Fn(&Pose, &[Vector3<f64>]) -> Linearization,
-    E: Fn(&Pose, &[Vector3<f64>], usize) -> Vector2<f64>,
+    E: Fn(&Pose, &[Vector3<f64>]) -> Vec<f64>,
 {
-    let n = object_points.len();
-    if n == 0 {
-        return invalid(start, 0);
-    }
-    let sim = Similarity::normalizing(object_points, 3f64.sqrt()).unwrap_or(Similarity {
-        centroid: Vector3::zeros(),
-        scale: 1.0,
-    });
-    let xs = sim.apply_all(object_points);
+    let n = xs.len();
     // The prior's rows are added to the observations' (the prior's centre moves with the normalization).
-    let prior = prior.map(|(p, weight)| (p.normalized(&sim), weight));
+    let prior = prior.map(|(p, weight)| (p.normalized(sim), weight));
     let Some(found) = minimize_pose(
         sim.pose_to_normalized(start),
         options,
         true,
         true,
         |p| {
-            let mut at = linearize_all(p, &xs);
+            let mut at = linearize_all(p, xs);
             if let Some((prior, weight)) = &prior {
                 prior.accumulate(p, *weight, &mut at.cost, &mut at.normal, &mut at.gradient);
             }
             at
         },
         // the damped iteration takes the cost from the linearization of each trial
-        |p| linearize_all(p, &xs).cost + prior.map_or(0.0, |(q, w)| q.cost(p, w)),
+        |p| linearize_all(p, xs).cost + prior.map_or(0.0, |(q, w)| q.cost(p, w)),
     ) else {
         return invalid(start, n);
     };
@@ -805,7 +845,7 @@ where
         corrected,
     } = found;
     let residuals_at = |pose: &Pose| -> (Vec<f64>, f64) {
-        let r: Vec<f64> = (0..n).map(|i| error(pose, &xs, i).norm()).collect();
+        let r = residual_norms(pose, xs);
         let sq = r.iter().map(|r| r * r).sum::<f64>();
         let cost = 0.5 * sq + prior.map_or(0.0, |(q, w)| q.cost(pose, w));
         (r, cost)

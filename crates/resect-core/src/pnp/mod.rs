@@ -29,7 +29,7 @@ use crate::refine::{
     bearing_residual, refine_bearings, refine_reprojection, reprojection_residual, LmOptions,
     LmResult,
 };
-use crate::refine::{max_rotation_std, refine_with_prior, Observations};
+use crate::refine::{max_rotation_std, refine_in_frame, Observations, FRAME_MEAN_DISTANCE};
 use geometry::{shape_ratios, Similarity, COLLINEAR_RATIO};
 use nalgebra::{Vector2, Vector3};
 
@@ -311,7 +311,7 @@ pub fn solve_pnp_all(
         p.validate()?;
     }
     let bearings: Vec<Vector3<f64>> = bearings.iter().map(|b| b.normalize()).collect();
-    let sim = Similarity::normalizing(object_points, 3f64.sqrt()).ok_or_else(|| {
+    let sim = Similarity::normalizing(object_points, FRAME_MEAN_DISTANCE).ok_or_else(|| {
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
     })?;
     let normalized = sim.apply_all(object_points);
@@ -322,15 +322,11 @@ pub fn solve_pnp_all(
         Some((model, pixels)) => Observations::Pixels(pixels, model),
         None => Observations::Bearings(&bearings),
     };
-    let refine_start = |start: &Pose| match (options.refine, camera, &prior) {
-        (true, _, Some(p)) => {
-            refine_with_prior(start, object_points, observations, p, sigma, &options.lm)
-        }
-        (true, Some((model, pixels)), None) => {
-            refine_reprojection(start, object_points, pixels, model, &options.lm)
-        }
-        (true, None, None) => refine_bearings(start, object_points, &bearings, &options.lm),
-        (false, _, _) => {
+    // every start is refined in the frame normalized above
+    let prior_rows = prior.as_ref().map(|p| (p, sigma));
+    let refine_start = |start: &Pose| match options.refine {
+        true => refine_in_frame(start, &sim, &normalized, observations, prior_rows, &options.lm),
+        false => {
             let mut r = evaluate(start, object_points, &bearings, camera);
             r.cost += prior.map_or(0.0, |p| p.cost(start, sigma));
             r
@@ -646,7 +642,7 @@ fn validate(
     }
     if let Some(i) = bearings
         .iter()
-        .position(|b| !b.iter().all(|v| v.is_finite()) || b.norm() <= 0.0)
+        .position(|b| !b.iter().all(|v| v.is_finite()) || b.norm_squared() <= 0.0)
     {
         return Err(Error::InvalidInput(format!(
             "bearings[{i}] = {} is not a finite non-zero direction",
@@ -692,12 +688,12 @@ fn validate(
         });
     }
     if method.needs_positive_z() {
-        let front = bearings.iter().filter(|b| b.z > 1e-9 * b.norm()).count();
+        let front = bearings.iter().filter(|b| in_front_of_image_plane(b)).count();
         if front < required {
             let behind: Vec<String> = bearings
                 .iter()
                 .enumerate()
-                .filter(|(_, b)| b.z <= 1e-9 * b.norm())
+                .filter(|(_, b)| !in_front_of_image_plane(b))
                 .map(|(i, _)| i.to_string())
                 .collect();
             return Err(Error::InvalidInput(format!(
@@ -708,6 +704,11 @@ fn validate(
         }
     }
     Ok(coplanar)
+}
+
+/// `b.z > 1e-9 |b|`, without the square root.
+fn in_front_of_image_plane(b: &Vector3<f64>) -> bool {
+    b.z > 0.0 && b.z * b.z > 1e-18 * b.norm_squared()
 }
 
 /// The first pair of object points closer than 1e-12 times the cloud's extent.
