@@ -78,11 +78,17 @@ def _pose_from_dict(d: dict) -> Pose:
 
 
 def _pose_from_core(found: tuple) -> Pose:
-    # (R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats, covariance), in
-    # Pose._from_core's order
-    R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats, covariance = found
-    return Pose._from_core(R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats or None,
-                           covariance=covariance)
+    # (R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats, covariance): stored straight
+    # into the slots (arrays the core made, already checked there), as Pose._from_core does with one call less
+    pose = _new_pose(Pose)
+    (pose.R, pose.t, pose.cost, pose.rms, pose.residuals, pose.iterations, pose.converged, pose.ambiguous,
+     pose.method, stats, pose.covariance) = found
+    pose.stats = stats or None
+    pose.inliers = None
+    return pose
+
+
+_new_pose = object.__new__
 
 
 def _inputs(object_points, image_points, camera):

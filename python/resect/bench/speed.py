@@ -1,7 +1,8 @@
 """Speed against the peers, from Python, call overhead included (``resect bench speed``).
 
 Every measurement is the median of many single calls (``time.perf_counter`` around each call), on the same scenes
-for every library, in the same run, so that the ratios hold on any machine even when the absolute times do not.
+for every library, in the same run, the libraries taking turns in blocks of back-to-back calls, so that the ratios
+hold on any machine (and through changes of its speed during the run) even when the absolute times do not.
 
 Parts:
 - ``pnp``: ``rs.solve_pnp(method="auto")`` against OpenCV SQPNP and EPNP and PoseLib's RANSAC (min_iterations 10)
@@ -54,6 +55,25 @@ def _median_us(call: Callable[[object], object], scenes: list, reps: int) -> flo
     return float(np.median(samples) * 1e6)
 
 
+def _medians_us(calls: dict[str, Callable[[object], object]], scenes: list, reps: int,
+                rounds: int = 5) -> dict[str, float]:
+    """Median time (us) of each ``call(scene)`` over ``reps`` calls per scene, the libraries taking turns in
+    ``rounds`` blocks of back-to-back calls (warm, as a loop over many problems runs them), so that a change of the
+    machine's speed during the run touches them alike."""
+    samples: dict[str, list[float]] = {name: [] for name in calls}
+    clock = time.perf_counter
+    block = max(1, reps // rounds)
+    for s in scenes:
+        for _ in range(max(1, reps // block)):
+            for name, call in calls.items():
+                call(s)
+                for _ in range(block):
+                    t0 = clock()
+                    call(s)
+                    samples[name].append(clock() - t0)
+    return {name: float(np.median(v) * 1e6) for name, v in samples.items()}
+
+
 def _pinhole_K() -> np.ndarray:
     return np.array([[800.0, 0.0, 319.5], [0.0, 800.0, 239.5], [0.0, 0.0, 1.0]])
 
@@ -71,12 +91,13 @@ def bench_pnp(scenes_per_n: int, reps: int) -> list[dict]:
     rows = []
     for n in PNP_NS:
         scenes = [wang_zhao_scene(n=n, noise_px=1.0, seed=1000 * n + k) for k in range(scenes_per_n)]
-        times = {"resect-auto": _median_us(lambda s: solve_pnp(s.object_points, s.image_points, s.camera),
-                                           scenes, reps)}
+        calls: dict[str, Callable] = {"resect-auto": lambda s: solve_pnp(s.object_points, s.image_points, s.camera)}
+        for name, peer in peers.items():
+            calls[name] = lambda s, p=peer: p(s.object_points, s.image_points, K)
+        times = _medians_us(calls, scenes, reps)
         errors = {"resect-auto": [attitude_error_deg(s.pose_true.R, solve_pnp(s.object_points, s.image_points,
                                                                                s.camera).R) for s in scenes]}
         for name, peer in peers.items():
-            times[name] = _median_us(lambda s, p=peer: p(s.object_points, s.image_points, K), scenes, reps)
             errs = []
             for s in scenes:
                 r = peer(s.object_points, s.image_points, K)
@@ -100,14 +121,16 @@ def bench_p3p(problems: int, reps: int) -> dict:
         s = wang_zhao_scene(n=3, noise_px=0.0, seed=77 + k)
         b = s.pose_true.transform(s.object_points)
         scenes.append((s.object_points, b / np.linalg.norm(b, axis=1)[:, None]))
-    out = {"times_us": {"resect-p3p": _median_us(lambda s: p3p(s[0], s[1]), scenes, reps)}}
+    calls: dict[str, Callable] = {"resect-p3p": lambda s: p3p(s[0], s[1])}
     try:
         import poselib
 
-        out["times_us"]["poselib-p3p"] = _median_us(lambda s: poselib.p3p(s[1], s[0]), scenes, reps)
-        out["ratio"] = out["times_us"]["resect-p3p"] / out["times_us"]["poselib-p3p"]
+        calls["poselib-p3p"] = lambda s: poselib.p3p(s[1], s[0])
     except ImportError:
-        out["ratio"] = None
+        pass
+    out: dict = {"times_us": _medians_us(calls, scenes, reps)}
+    t = out["times_us"]
+    out["ratio"] = t["resect-p3p"] / t["poselib-p3p"] if "poselib-p3p" in t else None
     return out
 
 
@@ -161,10 +184,10 @@ def bench_ransac(scenes: int, reps: int) -> dict:
     }
     for name, peer in _ransac_peers().items():
         estimators[name] = lambda obj, img, K, cam, p=peer: p(obj, img, K)
-    out: dict = {"times_us": {}, "recall": {}, "mean_att_deg": {}}
+    out: dict = {"recall": {}, "mean_att_deg": {}}
+    out["times_us"] = _medians_us({name: (lambda q, e=est: e(q[0].object_points, q[1], K, q[0].camera))
+                                   for name, est in estimators.items()}, problems, reps)
     for name, est in estimators.items():
-        out["times_us"][name] = _median_us(lambda q, e=est: e(q[0].object_points, q[1], K, q[0].camera), problems,
-                                           reps)
         recall, att = [], []
         for s, img, truth in problems:
             r = est(s.object_points, img, K, s.camera)
@@ -184,14 +207,15 @@ def bench_ransac(scenes: int, reps: int) -> dict:
 def bench_gpnp(scenes: int, reps: int) -> dict:
     """``solve_gpnp`` (auto) against PoseLib's generalized estimator (min_iterations 10) at n = 50."""
     problems = [chen_chang_scene(n_rays=50, w_deg=50.0, s_deg=0.5, seed=900 + k) for k in range(scenes)]
-    out: dict = {"times_us": {}, "mean_att_deg": {}}
-    out["times_us"]["resect-gpnp-auto"] = _median_us(lambda s: solve_gpnp(s.object_points, s.rays), problems, reps)
-    out["mean_att_deg"]["resect-gpnp-auto"] = float(np.mean(
-        [attitude_error_deg(s.pose_true.R, solve_gpnp(s.object_points, s.rays).R) for s in problems]))
+    out: dict = {"mean_att_deg": {}}
+    calls: dict[str, Callable] = {"resect-gpnp-auto": lambda s: solve_gpnp(s.object_points, s.rays)}
     peer = peer_lib.poselib_generalized(float(np.radians(2.0)), min_iterations=10)
     if peer is not None:
-        out["times_us"]["poselib-generalized"] = _median_us(
-            lambda s: peer(s.object_points, s.rays.origins, s.rays.directions), problems, reps)
+        calls["poselib-generalized"] = lambda s: peer(s.object_points, s.rays.origins, s.rays.directions)
+    out["times_us"] = _medians_us(calls, problems, reps)
+    out["mean_att_deg"]["resect-gpnp-auto"] = float(np.mean(
+        [attitude_error_deg(s.pose_true.R, solve_gpnp(s.object_points, s.rays).R) for s in problems]))
+    if peer is not None:
         att = []
         for s in problems:
             r = peer(s.object_points, s.rays.origins, s.rays.directions)
