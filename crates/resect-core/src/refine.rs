@@ -316,7 +316,11 @@ pub(crate) fn refine_in_frame(
                         reprojection_residual(p, &xs[i], &pixels[i], camera)
                     })
                 },
-                |pose, xs| norms(xs.len(), |i| reprojection_error(pose, &xs[i], &pixels[i], camera)),
+                |pose, xs| {
+                    norms(xs.len(), |i| {
+                        reprojection_error(pose, &xs[i], &pixels[i], camera)
+                    })
+                },
             ),
         },
         Observations::Bearings(bearings) if bearings.len() == n => run(

@@ -325,7 +325,14 @@ pub fn solve_pnp_all(
     // every start is refined in the frame normalized above
     let prior_rows = prior.as_ref().map(|p| (p, sigma));
     let refine_start = |start: &Pose| match options.refine {
-        true => refine_in_frame(start, &sim, &normalized, observations, prior_rows, &options.lm),
+        true => refine_in_frame(
+            start,
+            &sim,
+            &normalized,
+            observations,
+            prior_rows,
+            &options.lm,
+        ),
         false => {
             let mut r = evaluate(start, object_points, &bearings, camera);
             r.cost += prior.map_or(0.0, |p| p.cost(start, sigma));
@@ -688,7 +695,10 @@ fn validate(
         });
     }
     if method.needs_positive_z() {
-        let front = bearings.iter().filter(|b| in_front_of_image_plane(b)).count();
+        let front = bearings
+            .iter()
+            .filter(|b| in_front_of_image_plane(b))
+            .count();
         if front < required {
             let behind: Vec<String> = bearings
                 .iter()
