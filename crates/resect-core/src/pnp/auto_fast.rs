@@ -20,7 +20,7 @@ use nalgebra::Vector3;
 /// Up to this many points the fast path solves P3P on every triple (C(5, 3) = 10).
 pub const ALL_TRIPLES_UP_TO: usize = 5;
 /// Random triples beside the widest one above [`ALL_TRIPLES_UP_TO`] points.
-const RANDOM_TRIPLES: usize = 3;
+const RANDOM_TRIPLES: usize = 2;
 /// The most points a start is scored on.
 const SCORE_POINTS: usize = 24;
 /// Distinct starts refined for up to [`ALL_TRIPLES_UP_TO`] points.
