@@ -110,7 +110,8 @@ def _method(method: str) -> str:
 
 
 def _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px, ambiguity_significance,
-           wang_zhao, first_only: bool, prior=None) -> list[Pose]:
+           wang_zhao, first_only: bool, prior=None) -> list[tuple]:
+    """The core's solutions as tuples (see :func:`_pose_from_core`), the arguments checked."""
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
     if max_iterations.__class__ is not int or max_iterations < 1:
@@ -140,7 +141,7 @@ def _solve(object_points, image_points, camera, method, refine, max_iterations, 
         obj, img = _inputs(object_points, image_points, camera)
         found = _resect.solve_pnp(obj, img, core, name, refine, max_iterations, sigma, alpha, wz, prior,
                                   first_only)
-    return [_pose_from_core(f) for f in found]
+    return found
 
 
 _METHOD_SET = frozenset(PNP_METHODS)
@@ -152,8 +153,8 @@ def solve_pnp_all(object_points, image_points, camera: Camera, method: str = "au
                   prior: "_resect.PosePrior | None" = None) -> list[Pose]:
     """Every distinct pose the method finds (each refined by Levenberg-Marquardt on the reprojection error when
     ``refine``), poses with every point in front of the camera first, then by cost."""
-    return _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
-                  ambiguity_significance, wang_zhao, False, prior)
+    return [_pose_from_core(f) for f in _solve(object_points, image_points, camera, method, refine, max_iterations,
+                                                sigma_px, ambiguity_significance, wang_zhao, False, prior)]
 
 
 def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto", *, refine: bool = True,
@@ -182,8 +183,8 @@ def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto",
     Raises InputError (shapes, NaN, counts), DegenerateError (collinear points, a method given the wrong kind of
     scene) or NoSolutionError.
     """
-    return _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
-                  ambiguity_significance, wang_zhao, True, prior)[0]
+    return _pose_from_core(_solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
+                                  ambiguity_significance, wang_zhao, True, prior)[0])
 
 
 def refine_pose(pose: Pose, object_points, image_points, camera: Camera, *, max_iterations: int = 100) -> Pose:

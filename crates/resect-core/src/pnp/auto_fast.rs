@@ -74,11 +74,12 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
         let p = [points[t[0]], points[t[1]], points[t[2]]];
         let b = [bearings[t[0]], bearings[t[1]], bearings[t[2]]];
         for pose in p3p(&p, &b).iter() {
-            // a score past SCORE_RATIO times the best so far is past the final bound too: stop summing there
-            let bound = if ratio.is_finite() {
-                best * ratio
-            } else {
-                ratio
+            // a score past SCORE_RATIO times the best so far is past the final bound too, and when only the best
+            // start is kept, a score past the best is of no use: stop summing there
+            let bound = match (ratio.is_finite(), keep) {
+                (true, 1) => best,
+                (true, _) => best * ratio,
+                (false, _) => ratio,
             };
             let score = bearing_cost_until(pose, &sub_points, &sub_bearings, bound);
             if score.is_finite() {

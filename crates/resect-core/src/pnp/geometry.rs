@@ -22,20 +22,7 @@ pub const COLLINEAR_RATIO: f64 = 1e-6;
 pub fn principal_axes(
     points: &[Vector3<f64>],
 ) -> Option<(Vector3<f64>, Vector3<f64>, Matrix3<f64>)> {
-    if points.is_empty() {
-        return None;
-    }
-    let n = points.len() as f64;
-    let centroid = points.iter().sum::<Vector3<f64>>() / n;
-    let mut cov = Matrix3::zeros();
-    for p in points {
-        let d = p - centroid;
-        cov += d * d.transpose();
-    }
-    cov /= n;
-    if !cov.iter().all(|v| v.is_finite()) {
-        return None;
-    }
+    let (centroid, cov) = centred_covariance(points)?;
     let eig = SymmetricEigen::new(cov);
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
@@ -51,11 +38,56 @@ pub fn principal_axes(
 }
 
 /// Singular values of the centred cloud relative to the largest: `(s2 / s1, s3 / s1)`, zeros for a single point.
+///
+/// The eigenvalues of the covariance come in closed form (the trigonometric solution of the characteristic
+/// cubic) when the cloud is clearly three-dimensional: that solution is off by up to about 1e-8 of the largest
+/// eigenvalue near repeated ones, far inside the margin of 1e-4 kept from the collinear and coplanar thresholds.
+/// Thinner clouds take the Jacobi iteration of [`principal_axes`], accurate down to rounding.
 pub fn shape_ratios(points: &[Vector3<f64>]) -> (f64, f64) {
+    if let Some(cov) = centred_covariance(points).map(|(_, cov)| cov) {
+        let [l1, l2, l3] = symmetric_eigenvalues(&cov);
+        if l1 > 0.0 && l2 > 1e-4 * l1 && l3 > 1e-4 * l1 {
+            return ((l2 / l1).sqrt(), (l3 / l1).sqrt());
+        }
+    }
     match principal_axes(points) {
         Some((_, v, _)) if v[0] > 0.0 => ((v[1] / v[0]).sqrt(), (v[2] / v[0]).sqrt()),
         _ => (0.0, 0.0),
     }
+}
+
+/// The centroid and covariance of a cloud; `None` for an empty or non-finite one.
+fn centred_covariance(points: &[Vector3<f64>]) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+    if points.is_empty() {
+        return None;
+    }
+    let n = points.len() as f64;
+    let centroid = points.iter().sum::<Vector3<f64>>() / n;
+    let mut cov = Matrix3::zeros();
+    for p in points {
+        let d = p - centroid;
+        cov += d * d.transpose();
+    }
+    cov /= n;
+    cov.iter().all(|v| v.is_finite()).then_some((centroid, cov))
+}
+
+/// The eigenvalues of a symmetric 3 x 3 matrix, largest first, by the trigonometric solution of its
+/// characteristic cubic (O. K. Smith, "Eigenvalues of a symmetric 3 x 3 matrix", Comm. ACM 4(4), 1961).
+fn symmetric_eigenvalues(a: &Matrix3<f64>) -> [f64; 3] {
+    let q = a.trace() / 3.0;
+    let off = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+    let spread =
+        (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * off;
+    let p = (spread / 6.0).sqrt();
+    if !(p > 0.0) {
+        return [q; 3];
+    }
+    let b = (a - Matrix3::identity() * q) / p;
+    let phi = (b.determinant() / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let l1 = q + 2.0 * p * phi.cos();
+    let l3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    [l1, 3.0 * q - l1 - l3, l3]
 }
 
 /// `Degenerate` when the points lie on one line (or coincide): no pose rotates them about that line uniquely.
@@ -234,6 +266,48 @@ mod tests {
             assert!((m.transpose() * m - Matrix3::identity()).norm() < 1e-14);
             assert!((m.determinant() - 1.0).abs() < 1e-14);
             assert!((rotation_to_z(&b) * b - Vector3::z()).norm() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn closed_form_eigenvalues_match_jacobi() {
+        let mut rng = Rng::new(5);
+        for k in 0..2000 {
+            let q = rng.rotation();
+            // spreads from isotropic to thin (repeated and tiny eigenvalues included)
+            let d = Vector3::new(
+                1.0,
+                rng.uniform_in(0.0, 1.0),
+                10f64.powf(-8.0 * (k % 5) as f64 / 4.0),
+            );
+            let a = q * Matrix3::from_diagonal(&d) * q.transpose();
+            let mut jacobi: Vec<f64> = SymmetricEigen::new(a).eigenvalues.iter().copied().collect();
+            jacobi.sort_by(|x, y| y.total_cmp(x));
+            let closed = symmetric_eigenvalues(&a);
+            for (c, j) in closed.iter().zip(&jacobi) {
+                assert!(
+                    (c - j).abs() <= 1e-7 * jacobi[0],
+                    "{closed:?} vs {jacobi:?}"
+                );
+            }
+        }
+        // shape ratios take either path and agree with the Jacobi ones
+        for thin in [1.0, 1e-3, 1e-5, 1e-9] {
+            let pts: Vec<Vector3<f64>> = (0..20)
+                .map(|_| {
+                    Vector3::new(
+                        rng.uniform_in(-1.0, 1.0),
+                        rng.uniform_in(-1.0, 1.0),
+                        thin * rng.uniform_in(-1.0, 1.0),
+                    )
+                })
+                .collect();
+            let (_, v, _) = principal_axes(&pts).unwrap();
+            let (f, t) = shape_ratios(&pts);
+            assert!(
+                (f - (v[1] / v[0]).sqrt()).abs() <= 1e-6
+                    && (t - (v[2] / v[0]).sqrt()).abs() <= 1e-6 * (1.0 + t)
+            );
         }
     }
 
