@@ -80,7 +80,7 @@ fn symmetric_eigenvalues(a: &Matrix3<f64>) -> [f64; 3] {
     let spread =
         (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * off;
     let p = (spread / 6.0).sqrt();
-    if !(p > 0.0) {
+    if p.is_nan() || p <= 0.0 {
         return [q; 3];
     }
     let b = (a - Matrix3::identity() * q) / p;
