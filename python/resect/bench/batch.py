@@ -124,18 +124,28 @@ def _rate(fn, problems: int, repeats: int, warmup: bool = False) -> tuple[float,
 
 
 def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto") -> dict:
-    """Problems per second of solve_pnp_batch on 1 and 2 threads (median of ``repeats``)."""
+    """Problems per second of solve_pnp_batch on 1 and 2 threads (median of ``repeats``), the two taking turns
+    run by run so that a change of the machine's speed during the case touches both alike; the speedup is also
+    the median of the ratios of neighbouring runs."""
     from ..batch import solve_pnp_batch
 
     obj, img, off, cam, _ = _packed(problems, n, seed=n, outliers=0.3 if method == "ransac" else 0.0)
+    times: dict[int, list[float]] = {1: [], 2: []}
+    cpu: dict[int, list[float]] = {1: [], 2: []}
+    for _ in range(repeats):
+        for threads in (1, 2):
+            c, t = _cpu_seconds(), time.perf_counter()
+            solve_pnp_batch(obj, img, off, cam, method=method, threads=threads)
+            times[threads].append(time.perf_counter() - t)
+            cpu[threads].append(_cpu_seconds() - c)
     out = {}
     for threads in (1, 2):
-        rate, cpu = _rate(lambda: solve_pnp_batch(obj, img, off, cam, method=method, threads=threads), problems,
-                          repeats)
+        rate = problems / float(np.median(times[threads]))
+        per_problem = float(np.median(cpu[threads])) / problems
         out[f"threads_{threads}"] = rate
-        out[f"cpu_us_per_problem_{threads}"] = 1e6 * cpu
-        out[f"cores_used_{threads}"] = cpu * rate  # CPU seconds per wall second: < threads on a busy machine
-    out["speedup"] = out["threads_2"] / out["threads_1"]
+        out[f"cpu_us_per_problem_{threads}"] = 1e6 * per_problem
+        out[f"cores_used_{threads}"] = per_problem * rate  # CPU seconds per wall second: < threads on a busy machine
+    out["speedup"] = float(np.median(np.asarray(times[1]) / np.asarray(times[2])))
     out["load_average"] = os.getloadavg()[0]
     return out
 
