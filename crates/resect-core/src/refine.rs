@@ -31,6 +31,9 @@ use crate::prior::PosePrior;
 use nalgebra::{Matrix2x3, Matrix2x6, Matrix6, Vector2, Vector3, Vector6};
 use wide::f64x2;
 
+#[cfg(target_arch = "x86_64")]
+mod pinhole_avx2;
+
 /// Residual (pixels, on the first coordinate) of a point that the camera cannot image.
 pub const BEHIND_CAMERA_RESIDUAL_PX: f64 = 1e6;
 
@@ -410,43 +413,103 @@ fn linearize_pinhole(
     camera: &Pinhole,
 ) -> Linearization {
     debug_assert!(camera.skew == 0.0);
-    let (mut cost, mut sums, mut complete) = (0.0, PinholeSums::default(), true);
-    let f = f64x2::new([camera.fx, camera.fy]);
-    let c = f64x2::new([camera.cx, camera.cy]);
-    let r = &pose.rotation;
-    let t = &pose.translation;
-    for (x, px) in xs.iter().zip(pixels) {
-        let p0 = r[(0, 0)] * x.x + r[(0, 1)] * x.y + r[(0, 2)] * x.z + t.x;
-        let p1 = r[(1, 0)] * x.x + r[(1, 1)] * x.y + r[(1, 2)] * x.z + t.y;
-        let p2 = r[(2, 0)] * x.x + r[(2, 1)] * x.y + r[(2, 2)] * x.z + t.z;
-        let iz = 1.0 / p2;
-        let (nx, ny) = (p0 * iz, p1 * iz);
-        let n = f64x2::new([nx, ny]);
-        let e = f * n + c - f64x2::new([px.x, px.y]);
-        let e2 = (e * e).reduce_add();
-        if !(p2 > 0.0 && iz.is_finite() && e2.is_finite()) {
-            cost += 0.5 * BEHIND_CAMERA_RESIDUAL_PX * BEHIND_CAMERA_RESIDUAL_PX;
-            complete = false;
-            continue;
-        }
-        cost += 0.5 * e2;
-        let nxy = nx * ny;
-        let rows = [
-            f * f64x2::new([-nxy, -(1.0 + ny * ny)]),
-            f * f64x2::new([1.0 + nx * nx, nxy]),
-            f * f64x2::new([-ny, nx]),
-            f * f64x2::splat(iz),
-            -(f * n) * f64x2::splat(iz),
-        ];
-        sums.add(&rows, e);
-    }
-    let (normal, gradient) = from_camera_increment(&sums.matrices(), t);
+    let (cost, sums, complete) = pinhole_sums(pose, xs, pixels, camera);
+    let (normal, gradient) = from_camera_increment(&sums.matrices(), &pose.translation);
     Linearization {
         cost,
         normal,
         gradient,
         complete,
     }
+}
+
+/// The cost, sums and completeness of [`linearize_pinhole`]: on AVX2 with FMA when the processor has them
+/// ([`pinhole_avx2`], two points a step), else on SSE2 ([`pinhole_sums_sse2`]).
+#[allow(unsafe_code)]
+fn pinhole_sums(
+    pose: &Pose,
+    xs: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    camera: &Pinhole,
+) -> (f64, PinholeSums, bool) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the function's only requirement is a processor with AVX2 and FMA, checked just above.
+        return unsafe { pinhole_avx2::pinhole_sums(pose, xs, pixels, camera) };
+    }
+    pinhole_sums_sse2(pose, xs, pixels, camera)
+}
+
+/// [`pinhole_sums`] one point a step, its two rows in the lanes of SSE2 pairs.
+fn pinhole_sums_sse2(
+    pose: &Pose,
+    xs: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    camera: &Pinhole,
+) -> (f64, PinholeSums, bool) {
+    let (mut cost, mut sums, mut complete) = (0.0, PinholeSums::default(), true);
+    for (x, px) in xs.iter().zip(pixels) {
+        match pinhole_point(pose, x, px, camera) {
+            Some(p) => {
+                cost += 0.5 * p.squared_error;
+                sums.add(&p.rows, p.error);
+            }
+            None => {
+                cost += BEHIND_CAMERA_PENALTY;
+                complete = false;
+            }
+        }
+    }
+    (cost, sums, complete)
+}
+
+/// The cost `0.5 r^2` of a point the camera cannot image.
+const BEHIND_CAMERA_PENALTY: f64 = 0.5 * BEHIND_CAMERA_RESIDUAL_PX * BEHIND_CAMERA_RESIDUAL_PX;
+
+/// One point of [`linearize_pinhole`]: its Jacobian columns 1, 2, 3, `q` (4 | 5) and 6 as (first row, second
+/// row) pairs, its residual and the residual's squared norm.
+struct PinholePoint {
+    rows: [f64x2; 5],
+    error: f64x2,
+    squared_error: f64,
+}
+
+/// [`PinholePoint`] of `x` observed at `px`; `None` when the point is behind the camera or its residual is not
+/// finite.
+#[inline(always)]
+fn pinhole_point(
+    pose: &Pose,
+    x: &Vector3<f64>,
+    px: &Vector2<f64>,
+    camera: &Pinhole,
+) -> Option<PinholePoint> {
+    let (r, t) = (&pose.rotation, &pose.translation);
+    let f = f64x2::new([camera.fx, camera.fy]);
+    let c = f64x2::new([camera.cx, camera.cy]);
+    let p0 = r[(0, 0)] * x.x + r[(0, 1)] * x.y + r[(0, 2)] * x.z + t.x;
+    let p1 = r[(1, 0)] * x.x + r[(1, 1)] * x.y + r[(1, 2)] * x.z + t.y;
+    let p2 = r[(2, 0)] * x.x + r[(2, 1)] * x.y + r[(2, 2)] * x.z + t.z;
+    let iz = 1.0 / p2;
+    let (nx, ny) = (p0 * iz, p1 * iz);
+    let n = f64x2::new([nx, ny]);
+    let error = f * n + c - f64x2::new([px.x, px.y]);
+    let squared_error = (error * error).reduce_add();
+    if !(p2 > 0.0 && iz.is_finite() && squared_error.is_finite()) {
+        return None;
+    }
+    let nxy = nx * ny;
+    let rows = [
+        f * f64x2::new([-nxy, -(1.0 + ny * ny)]),
+        f * f64x2::new([1.0 + nx * nx, nxy]),
+        f * f64x2::new([-ny, nx]),
+        f * f64x2::splat(iz),
+        -(f * n) * f64x2::splat(iz),
+    ];
+    Some(PinholePoint {
+        rows,
+        error,
+        squared_error,
+    })
 }
 
 /// The sums of [`linearize_pinhole`]: with `q` the pair of column 4 (`fx / z` in the first row) and column 5 (`fy /
@@ -1069,6 +1132,17 @@ mod tests {
                     + Vector2::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-1.0, 1.0))
             })
             .collect();
+        // the dispatched sums (AVX2 where the processor has it, two points a step: 31 points leave one alone)
+        // against the SSE2 loop
+        let (sse2, dispatched) = (
+            pinhole_sums_sse2(&pose, &pts, &pixels, &cam),
+            pinhole_sums(&pose, &pts, &pixels, &cam),
+        );
+        let (a, b) = (sse2.1.matrices(), dispatched.1.matrices());
+        assert!(
+            (a.0 - b.0).norm() <= 1e-12 * a.0.norm() && (a.1 - b.1).norm() <= 1e-12 * a.1.norm()
+        );
+        assert!((sse2.0 - dispatched.0).abs() <= 1e-12 * sse2.0 && sse2.2 == dispatched.2);
         let fast = linearize_pinhole(&pose, &pts, &pixels, &cam);
         let generic = linearize(&pose, &pts, &|p, xs, i| {
             reprojection_residual(p, &xs[i], &pixels[i], &cam)
