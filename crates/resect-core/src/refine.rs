@@ -25,7 +25,7 @@
 //! step tolerance is independent of the scene's units. The iteration loop allocates nothing.
 
 use crate::camera::{CameraModel, Pinhole};
-use crate::pnp::geometry::{tangent_basis, Similarity};
+use crate::pnp::geometry::{symmetric_eigenvalues, tangent_basis, Similarity};
 use crate::pose::{matrix_from_rvec, Pose};
 use crate::prior::PosePrior;
 use nalgebra::{Matrix2x3, Matrix2x6, Matrix6, Vector2, Vector3, Vector6};
@@ -448,17 +448,25 @@ fn pinhole_sums_sse2(
     camera: &Pinhole,
 ) -> (f64, PinholeSums, bool) {
     let (mut cost, mut sums, mut complete) = (0.0, PinholeSums::default(), true);
+    let f = f64x2::new([camera.fx, camera.fy]);
     for (x, px) in xs.iter().zip(pixels) {
-        match pinhole_point(pose, x, px, camera) {
-            Some(p) => {
-                cost += 0.5 * p.squared_error;
-                sums.add(&p.rows, p.error);
-            }
-            None => {
-                cost += BEHIND_CAMERA_PENALTY;
-                complete = false;
-            }
-        }
+        let Some(p) = pinhole_projection(pose, x, px, camera) else {
+            cost += BEHIND_CAMERA_PENALTY;
+            complete = false;
+            continue;
+        };
+        cost += 0.5 * (p.e0 * p.e0 + p.e1 * p.e1);
+        let (nx, ny, nxy) = (p.nx, p.ny, p.nx * p.ny);
+        let n = f64x2::new([nx, ny]);
+        let iz = f64x2::splat(p.iz);
+        sums.add(&[
+            f * f64x2::new([-nxy, -(1.0 + ny * ny)]),
+            f * f64x2::new([1.0 + nx * nx, nxy]),
+            f * f64x2::new([-ny, nx]),
+            f * iz,
+            -(f * n) * iz,
+            f64x2::new([p.e0, p.e1]),
+        ]);
     }
     (cost, sums, complete)
 }
@@ -466,94 +474,97 @@ fn pinhole_sums_sse2(
 /// The cost `0.5 r^2` of a point the camera cannot image.
 const BEHIND_CAMERA_PENALTY: f64 = 0.5 * BEHIND_CAMERA_RESIDUAL_PX * BEHIND_CAMERA_RESIDUAL_PX;
 
-/// One point of [`linearize_pinhole`]: its Jacobian columns 1, 2, 3, `q` (4 | 5) and 6 as (first row, second
-/// row) pairs, its residual and the residual's squared norm.
-struct PinholePoint {
-    rows: [f64x2; 5],
-    error: f64x2,
-    squared_error: f64,
+/// A point of the skew-free pinhole loops: normalized image coordinates, inverse depth and pixel residual.
+#[derive(Clone, Copy, Default)]
+struct PinholeProjection {
+    nx: f64,
+    ny: f64,
+    iz: f64,
+    e0: f64,
+    e1: f64,
 }
 
-/// [`PinholePoint`] of `x` observed at `px`; `None` when the point is behind the camera or its residual is not
-/// finite.
+/// [`PinholeProjection`] of `x` observed at `px`; `None` when the point is behind the camera or its residual is
+/// not finite.
 #[inline(always)]
-fn pinhole_point(
+fn pinhole_projection(
     pose: &Pose,
     x: &Vector3<f64>,
     px: &Vector2<f64>,
     camera: &Pinhole,
-) -> Option<PinholePoint> {
+) -> Option<PinholeProjection> {
     let (r, t) = (&pose.rotation, &pose.translation);
-    let f = f64x2::new([camera.fx, camera.fy]);
-    let c = f64x2::new([camera.cx, camera.cy]);
     let p0 = r[(0, 0)] * x.x + r[(0, 1)] * x.y + r[(0, 2)] * x.z + t.x;
     let p1 = r[(1, 0)] * x.x + r[(1, 1)] * x.y + r[(1, 2)] * x.z + t.y;
     let p2 = r[(2, 0)] * x.x + r[(2, 1)] * x.y + r[(2, 2)] * x.z + t.z;
     let iz = 1.0 / p2;
     let (nx, ny) = (p0 * iz, p1 * iz);
-    let n = f64x2::new([nx, ny]);
-    let error = f * n + c - f64x2::new([px.x, px.y]);
-    let squared_error = (error * error).reduce_add();
-    if !(p2 > 0.0 && iz.is_finite() && squared_error.is_finite()) {
-        return None;
-    }
-    let nxy = nx * ny;
-    let rows = [
-        f * f64x2::new([-nxy, -(1.0 + ny * ny)]),
-        f * f64x2::new([1.0 + nx * nx, nxy]),
-        f * f64x2::new([-ny, nx]),
-        f * f64x2::splat(iz),
-        -(f * n) * f64x2::splat(iz),
-    ];
-    Some(PinholePoint {
-        rows,
-        error,
-        squared_error,
+    let e0 = camera.fx * nx + camera.cx - px.x;
+    let e1 = camera.fy * ny + camera.cy - px.y;
+    (p2 > 0.0 && iz.is_finite() && (e0 * e0 + e1 * e1).is_finite()).then_some(PinholeProjection {
+        nx,
+        ny,
+        iz,
+        e0,
+        e1,
     })
 }
 
-/// The sums of [`linearize_pinhole`]: with `q` the pair of column 4 (`fx / z` in the first row) and column 5 (`fy /
-/// z` in the second), lane 0 of `q * row_k` is the entry `(k, 4)` and lane 1 the entry `(k, 5)`, and `(4, 5)` is
-/// zero, so 15 packed sums hold the 21 entries of `J^T J` and 5 the 6 of `J^T r`.
+/// `sums += ` the 20 products of [`PinholeSums`] of one point's operands `o` (or two points', lane by lane): its
+/// Jacobian columns 1, 2, 3, `q` (4 | 5) and 6 as (first row, second row) pairs, then its residual. `fma(a, b, s)`
+/// is `s + a b` in the lanes' type, so that both loops add the same products in the same order.
+#[inline(always)]
+fn add_pinhole_products<T: Copy>(sums: &mut [T; 20], o: &[T; 6], fma: impl Fn(T, T, T) -> T) {
+    let [c0, c1, c2, q, c5, e] = *o;
+    let products = [
+        // columns 1-3 against 1-3 (upper triangle, row by row), against 6, and 6 against 6
+        (c0, c0),
+        (c0, c1),
+        (c0, c2),
+        (c1, c1),
+        (c1, c2),
+        (c2, c2),
+        (c0, c5),
+        (c1, c5),
+        (c2, c5),
+        (c5, c5),
+        // columns 1-3, q and 6 against q
+        (c0, q),
+        (c1, q),
+        (c2, q),
+        (q, q),
+        (c5, q),
+        // J^T r by the same columns
+        (c0, e),
+        (c1, e),
+        (c2, e),
+        (q, e),
+        (c5, e),
+    ];
+    for (sum, (a, b)) in sums.iter_mut().zip(products) {
+        *sum = fma(a, b, *sum);
+    }
+}
+
+/// The sums of [`linearize_pinhole`], in the order of [`add_pinhole_products`]: with `q` the pair of column 4 (`fx /
+/// z` in the first row) and column 5 (`fy / z` in the second), lane 0 of `q * row_k` is the entry `(k, 4)` and
+/// lane 1 the entry `(k, 5)`, and `(4, 5)` is zero, so 15 packed sums hold the 21 entries of `J^T J` and 5 the 6
+/// of `J^T r`.
 #[derive(Clone, Copy, Default)]
 struct PinholeSums {
-    /// Columns 1-3 against 1-3 (upper triangle, row by row), against 6, and 6 against 6.
-    rotation: [f64x2; 6],
-    with_last: [f64x2; 3],
-    last: f64x2,
-    /// Columns 1-3, 4|5 and 6 against `q`.
-    with_q: [f64x2; 5],
-    /// `J^T r` by the same pairs: columns 1-3, 4|5, 6.
-    gradient: [f64x2; 5],
+    sums: [f64x2; 20],
 }
 
 impl PinholeSums {
-    /// Add one point: `rows` = columns 1, 2, 3, `q`, 6 as (first row, second row) pairs; `e` its residual.
+    /// Add one point's operands (see [`add_pinhole_products`]).
     #[inline(always)]
-    fn add(&mut self, rows: &[f64x2; 5], e: f64x2) {
-        let [c0, c1, c2, q, c5] = *rows;
-        self.rotation[0] += c0 * c0;
-        self.rotation[1] += c0 * c1;
-        self.rotation[2] += c0 * c2;
-        self.rotation[3] += c1 * c1;
-        self.rotation[4] += c1 * c2;
-        self.rotation[5] += c2 * c2;
-        self.with_last[0] += c0 * c5;
-        self.with_last[1] += c1 * c5;
-        self.with_last[2] += c2 * c5;
-        self.last += c5 * c5;
-        self.with_q[0] += c0 * q;
-        self.with_q[1] += c1 * q;
-        self.with_q[2] += c2 * q;
-        self.with_q[3] += q * q;
-        self.with_q[4] += c5 * q;
-        for (g, c) in self.gradient.iter_mut().zip([c0, c1, c2, q, c5]) {
-            *g += c * e;
-        }
+    fn add(&mut self, operands: &[f64x2; 6]) {
+        add_pinhole_products(&mut self.sums, operands, |a, b, s| s + a * b);
     }
 
     /// `(J^T J, J^T r)` in the `(w, d)` parametrization.
     fn matrices(&self) -> (Matrix6<f64>, Vector6<f64>) {
+        let s = &self.sums;
         let mut a = Matrix6::zeros();
         let mut set = |i: usize, j: usize, v: f64| {
             a[(i, j)] = v;
@@ -562,29 +573,29 @@ impl PinholeSums {
         let mut k = 0;
         for i in 0..3 {
             for j in i..3 {
-                set(i, j, self.rotation[k].reduce_add());
+                set(i, j, s[k].reduce_add());
                 k += 1;
             }
-            set(i, 5, self.with_last[i].reduce_add());
-            let [to4, to5] = self.with_q[i].to_array();
+            set(i, 5, s[6 + i].reduce_add());
+            let [to4, to5] = s[10 + i].to_array();
             set(i, 3, to4);
             set(i, 4, to5);
         }
-        let [d44, d55] = self.with_q[3].to_array();
-        let [to4, to5] = self.with_q[4].to_array();
+        set(5, 5, s[9].reduce_add());
+        let [d44, d55] = s[13].to_array();
+        let [to4, to5] = s[14].to_array();
         set(3, 3, d44);
         set(4, 4, d55);
         set(3, 5, to4);
         set(4, 5, to5);
-        set(5, 5, self.last.reduce_add());
-        let [g3, g4] = self.gradient[3].to_array();
+        let [g3, g4] = s[18].to_array();
         let g = Vector6::new(
-            self.gradient[0].reduce_add(),
-            self.gradient[1].reduce_add(),
-            self.gradient[2].reduce_add(),
+            s[15].reduce_add(),
+            s[16].reduce_add(),
+            s[17].reduce_add(),
             g3,
             g4,
-            self.gradient[4].reduce_add(),
+            s[19].reduce_add(),
         );
         (a, g)
     }
@@ -911,25 +922,26 @@ where
         at,
         corrected,
     } = found;
-    let residuals_at = |pose: &Pose| -> (Vec<f64>, f64) {
+    // the residual norms, their sum of squares and the cost (with the prior's share) at a pose
+    let residuals_at = |pose: &Pose| -> (Vec<f64>, f64, f64) {
         let r = residual_norms(pose, xs);
         let sq = r.iter().map(|r| r * r).sum::<f64>();
         let cost = 0.5 * sq + prior.map_or(0.0, |(q, w)| q.cost(pose, w));
-        (r, cost)
+        (r, sq, cost)
     };
-    let (mut residuals, mut cost) = residuals_at(&pose);
+    let (mut residuals, mut sq, mut cost) = residuals_at(&pose);
     let mut linearized = pose;
     match corrected {
         // the last correction did not lower the cost beyond rounding: the pose before it stands
         Some(before) if cost.is_nan() || cost > at.cost * (1.0 + 1e-12) => {
             pose = before;
             linearized = before;
-            (residuals, cost) = residuals_at(&pose);
+            (residuals, sq, cost) = residuals_at(&pose);
         }
         Some(before) => linearized = before,
         None => {}
     }
-    let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt();
+    let rms = (sq / n as f64).sqrt();
     let information = (at.complete && prior.is_none())
         .then(|| normal_to_original(&at.normal, &linearized.rotation, &sim.centroid, sim.scale));
     LmResult {
@@ -1211,20 +1223,9 @@ pub fn max_rotation_std(covariance: &Matrix6<f64>) -> f64 {
     largest_symmetric_eigenvalue(&block).max(0.0).sqrt()
 }
 
-/// The largest eigenvalue of a symmetric 3 x 3 matrix in closed form (the trigonometric solution of the
-/// characteristic cubic, O. K. Smith, "Eigenvalues of a symmetric 3 x 3 matrix", Comm. ACM 4(4), 1961); accurate
-/// to rounding relative to the matrix's norm, like an iterative solver, for the largest eigenvalue (the smaller
-/// ones lose precision near a double root, so they are not given).
+/// The largest eigenvalue of a symmetric 3 x 3 matrix in closed form ([`symmetric_eigenvalues`]); accurate to
+/// rounding relative to the matrix's norm, like an iterative solver, for the largest eigenvalue (the smaller ones
+/// lose precision near a double root). The largest diagonal entry for a multiple of the identity or a NaN.
 pub fn largest_symmetric_eigenvalue(a: &nalgebra::Matrix3<f64>) -> f64 {
-    let off = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
-    let q = a.trace() / 3.0;
-    let spread =
-        (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * off;
-    let p = (spread / 6.0).sqrt();
-    if p.is_nan() || p <= 0.0 {
-        return a[(0, 0)].max(a[(1, 1)]).max(a[(2, 2)]);
-    }
-    let b = (a - nalgebra::Matrix3::identity() * q) / p;
-    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
-    q + 2.0 * p * (r.acos() / 3.0).cos()
+    symmetric_eigenvalues(a).map_or(a[(0, 0)].max(a[(1, 1)]).max(a[(2, 2)]), |l| l[0])
 }

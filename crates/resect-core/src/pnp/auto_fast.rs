@@ -43,6 +43,9 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
     if n < 3 || bearings.len() != n {
         return Vec::new();
     }
+    let subset = subset_indices(n);
+    let (sub_points, sub_bearings): (Vec<Vector3<f64>>, Vec<Vector3<f64>>) =
+        subset.iter().map(|&i| (points[i], bearings[i])).unzip();
     let mut triples: Vec<[usize; 3]> = Vec::with_capacity(10);
     if n <= ALL_TRIPLES_UP_TO {
         for i in 0..n {
@@ -54,15 +57,12 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
         }
     } else {
         // the widest triple of the scored points: spread like the whole cloud at a fraction of the cost
-        let subset = subset_indices(n);
-        let sub: Vec<Vector3<f64>> = subset.iter().map(|&i| points[i]).collect();
-        triples.push(widest_triple(&sub).map(|k| subset[k]));
+        triples.push(widest_triple(&sub_points).map(|k| subset[k]));
         let mut rng = Rng::new(0x5eed_f00d ^ n as u64);
         for _ in 0..RANDOM_TRIPLES {
             triples.push(rng.distinct_triple(n));
         }
     }
-    let (sub_points, sub_bearings) = score_subset(points, bearings);
     let mut scored: Vec<(f64, Pose)> = Vec::with_capacity(4 * triples.len());
     let ratio = if n > ALL_TRIPLES_UP_TO {
         SCORE_RATIO
@@ -112,17 +112,6 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
 pub fn subset_indices(n: usize) -> Vec<usize> {
     let m = n.min(SCORE_POINTS);
     (0..m).map(|k| k * n / m).collect()
-}
-
-/// The points of [`subset_indices`] and their bearings.
-fn score_subset(
-    points: &[Vector3<f64>],
-    bearings: &[Vector3<f64>],
-) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
-    subset_indices(points.len())
-        .into_iter()
-        .map(|i| (points[i], bearings[i]))
-        .unzip()
 }
 
 /// Above this many points the starts are first refined on the [`subset_indices`] points.

@@ -23,6 +23,13 @@ pub fn principal_axes(
     points: &[Vector3<f64>],
 ) -> Option<(Vector3<f64>, Vector3<f64>, Matrix3<f64>)> {
     let (centroid, cov) = centred_covariance(points)?;
+    let (values, axes) = principal_of(cov);
+    Some((centroid, values, axes))
+}
+
+/// The eigenvalues of a covariance (decreasing, clamped at zero) and its eigenvectors as a right-handed frame, by
+/// the Jacobi iteration.
+fn principal_of(cov: Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
     let eig = SymmetricEigen::new(cov);
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
@@ -33,26 +40,29 @@ pub fn principal_axes(
     );
     let e1: Vector3<f64> = eig.eigenvectors.column(order[0]).into();
     let e2: Vector3<f64> = eig.eigenvectors.column(order[1]).into();
-    let axes = Matrix3::from_columns(&[e1, e2, e1.cross(&e2)]);
-    Some((centroid, values, axes))
+    (values, Matrix3::from_columns(&[e1, e2, e1.cross(&e2)]))
 }
 
 /// Singular values of the centred cloud relative to the largest: `(s2 / s1, s3 / s1)`, zeros for a single point.
 ///
-/// The eigenvalues of the covariance come in closed form (the trigonometric solution of the characteristic
-/// cubic) when the cloud is clearly three-dimensional: that solution is off by up to about 1e-8 of the largest
-/// eigenvalue near repeated ones, far inside the margin of 1e-4 kept from the collinear and coplanar thresholds.
-/// Thinner clouds take the Jacobi iteration of [`principal_axes`], accurate down to rounding.
+/// The eigenvalues of the covariance come in closed form ([`symmetric_eigenvalues`]) when the cloud is clearly
+/// three-dimensional: that solution is off by up to about 1e-8 of the largest eigenvalue near repeated ones, far
+/// inside the margin of 1e-4 kept from the collinear and coplanar thresholds. Thinner clouds take the Jacobi
+/// iteration, accurate down to rounding.
 pub fn shape_ratios(points: &[Vector3<f64>]) -> (f64, f64) {
-    if let Some(cov) = centred_covariance(points).map(|(_, cov)| cov) {
-        let [l1, l2, l3] = symmetric_eigenvalues(&cov);
-        if l1 > 0.0 && l2 > 1e-4 * l1 && l3 > 1e-4 * l1 {
-            return ((l2 / l1).sqrt(), (l3 / l1).sqrt());
+    let Some((_, cov)) = centred_covariance(points) else {
+        return (0.0, 0.0);
+    };
+    let v = match symmetric_eigenvalues(&cov) {
+        Some([l1, l2, l3]) if l1 > 0.0 && l2 > 1e-4 * l1 && l3 > 1e-4 * l1 => {
+            Vector3::new(l1, l2, l3)
         }
-    }
-    match principal_axes(points) {
-        Some((_, v, _)) if v[0] > 0.0 => ((v[1] / v[0]).sqrt(), (v[2] / v[0]).sqrt()),
-        _ => (0.0, 0.0),
+        _ => principal_of(cov).0,
+    };
+    if v[0] > 0.0 {
+        ((v[1] / v[0]).sqrt(), (v[2] / v[0]).sqrt())
+    } else {
+        (0.0, 0.0)
     }
 }
 
@@ -73,21 +83,22 @@ fn centred_covariance(points: &[Vector3<f64>]) -> Option<(Vector3<f64>, Matrix3<
 }
 
 /// The eigenvalues of a symmetric 3 x 3 matrix, largest first, by the trigonometric solution of its
-/// characteristic cubic (O. K. Smith, "Eigenvalues of a symmetric 3 x 3 matrix", Comm. ACM 4(4), 1961).
-fn symmetric_eigenvalues(a: &Matrix3<f64>) -> [f64; 3] {
+/// characteristic cubic (O. K. Smith, "Eigenvalues of a symmetric 3 x 3 matrix", Comm. ACM 4(4), 1961); `None`
+/// for a multiple of the identity or a matrix with a NaN.
+pub fn symmetric_eigenvalues(a: &Matrix3<f64>) -> Option<[f64; 3]> {
     let q = a.trace() / 3.0;
     let off = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
     let spread =
         (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * off;
     let p = (spread / 6.0).sqrt();
     if p.is_nan() || p <= 0.0 {
-        return [q; 3];
+        return None;
     }
     let b = (a - Matrix3::identity() * q) / p;
     let phi = (b.determinant() / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
     let l1 = q + 2.0 * p * phi.cos();
     let l3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
-    [l1, 3.0 * q - l1 - l3, l3]
+    Some([l1, 3.0 * q - l1 - l3, l3])
 }
 
 /// `Degenerate` when the points lie on one line (or coincide): no pose rotates them about that line uniquely.
@@ -283,7 +294,7 @@ mod tests {
             let a = q * Matrix3::from_diagonal(&d) * q.transpose();
             let mut jacobi: Vec<f64> = SymmetricEigen::new(a).eigenvalues.iter().copied().collect();
             jacobi.sort_by(|x, y| y.total_cmp(x));
-            let closed = symmetric_eigenvalues(&a);
+            let closed = symmetric_eigenvalues(&a).unwrap();
             for (c, j) in closed.iter().zip(&jacobi) {
                 assert!(
                     (c - j).abs() <= 1e-7 * jacobi[0],

@@ -216,12 +216,7 @@ fn triad(e1: &V3, n: &V3) -> Option<[V3; 3]> {
     let l1 = e1.norm_squared();
     // The cross product of nearly parallel edges carries a component along them; remove it.
     let m = n - e1 * (e1.dot(n) / l1);
-    let l3 = m.norm_squared();
-    if !(l1 > 0.0 && l3 > 0.0) {
-        return None;
-    }
-    let (u1, u3) = (e1 * (1.0 / l1.sqrt()), m * (1.0 / l3.sqrt()));
-    Some([u1, u3.cross(&u1), u3])
+    frame(e1, l1, &m)
 }
 
 /// [`triad`] of edges of length about 1 (no overflow in `|e1|^4 |n|`), with the component of `n` along `e1`
@@ -231,6 +226,13 @@ fn unit_triad(e1: &V3, n: &V3) -> Option<[V3; 3]> {
     let l1 = e1.norm_squared();
     // |e1|^2 times the part of n orthogonal to e1.
     let m = n * l1 - e1 * e1.dot(n);
+    frame(e1, l1, &m)
+}
+
+/// The right-handed frame of the edge `e1` (`l1 = |e1|^2`) and `m`, a vector orthogonal to it: `(e1, m x e1, m)`
+/// normalized; `None` when either is zero.
+#[inline(always)]
+fn frame(e1: &V3, l1: f64, m: &V3) -> Option<[V3; 3]> {
     let l3 = m.norm_squared();
     if !(l1 > 0.0 && l3 > 0.0) {
         return None;
