@@ -19,6 +19,7 @@ pub mod rigid;
 pub mod rng;
 pub mod robust;
 pub mod sim;
+pub mod spd;
 pub mod stats;
 
 pub use error::{Error, ErrorKind, Result};

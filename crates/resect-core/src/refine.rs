@@ -28,6 +28,7 @@ use crate::camera::{CameraModel, Pinhole};
 use crate::pnp::geometry::{symmetric_eigenvalues, tangent_basis, Similarity};
 use crate::pose::{matrix_from_rvec, Pose};
 use crate::prior::PosePrior;
+use crate::spd::Cholesky;
 use nalgebra::{Matrix2x3, Matrix2x6, Matrix6, Vector2, Vector3, Vector6};
 use wide::f64x2;
 
@@ -433,11 +434,17 @@ fn pinhole_sums(
     camera: &Pinhole,
 ) -> (f64, PinholeSums, bool) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+    if has_avx2_fma() {
         // SAFETY: the function's only requirement is a processor with AVX2 and FMA, checked just above.
         return unsafe { pinhole_avx2::pinhole_sums(pose, xs, pixels, camera) };
     }
     pinhole_sums_sse2(pose, xs, pixels, camera)
+}
+
+/// Whether the processor runs the [`pinhole_avx2`] loops.
+#[cfg(target_arch = "x86_64")]
+fn has_avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
 /// [`pinhole_sums`] one point a step, its two rows in the lanes of SSE2 pairs.
@@ -757,7 +764,7 @@ where
         for k in 0..6 {
             m[(k, k)] += ridge * a[(k, k)].max(1e-12 * max_diag);
         }
-        let Some(chol) = m.cholesky() else {
+        let Some(chol) = Cholesky::new(&m) else {
             if !damped {
                 break Termination::NoProgress;
             }
@@ -780,7 +787,7 @@ where
         previous_predicted = relative;
         if damped && lambda < LIGHT_DAMPING {
             if final_step && next <= options.relative_cost_tolerance {
-                let newton = a.cholesky().map_or(step, |c| c.solve(&(-g)));
+                let newton = Cholesky::new(&a).map_or(step, |c| c.solve(&(-g)));
                 corrected = Some(pose);
                 pose = apply_step(&pose, &newton);
                 break Termination::CostTolerance;
@@ -868,13 +875,20 @@ fn norms(n: usize, residual: impl Fn(usize) -> Vector2<f64>) -> Vec<f64> {
     (0..n).map(|i| residual(i).norm()).collect()
 }
 
-/// The residual norms of [`pinhole_error`] over all points, in one loop.
+/// The residual norms of [`pinhole_error`] over all points, in one loop (on AVX2 with FMA two points a step,
+/// [`pinhole_avx2`], when the processor has them).
+#[allow(unsafe_code)]
 fn pinhole_residual_norms(
     pose: &Pose,
     xs: &[Vector3<f64>],
     pixels: &[Vector2<f64>],
     camera: &Pinhole,
 ) -> Vec<f64> {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2_fma() {
+        // SAFETY: the function's only requirement is a processor with AVX2 and FMA, checked just above.
+        return unsafe { pinhole_avx2::pinhole_residual_norms(pose, xs, pixels, camera) };
+    }
     xs.iter()
         .zip(pixels)
         .map(|(x, px)| pinhole_error(pose, x, px, camera).norm())
@@ -1155,6 +1169,17 @@ mod tests {
             (a.0 - b.0).norm() <= 1e-12 * a.0.norm() && (a.1 - b.1).norm() <= 1e-12 * a.1.norm()
         );
         assert!((sse2.0 - dispatched.0).abs() <= 1e-12 * sse2.0 && sse2.2 == dispatched.2);
+        // the dispatched residual norms (four points a step on AVX2) against the scalar residuals
+        let norms = pinhole_residual_norms(&pose, &pts, &pixels, &cam);
+        assert_eq!(norms.len(), pts.len());
+        for ((x, px), norm) in pts.iter().zip(&pixels).zip(&norms) {
+            let scalar = pinhole_error(&pose, x, px, &cam).norm();
+            assert!(
+                (norm - scalar).abs() <= 1e-9 * scalar.max(1.0),
+                "{norm} {scalar}"
+            );
+        }
+        assert!(norms.contains(&BEHIND_CAMERA_RESIDUAL_PX));
         let fast = linearize_pinhole(&pose, &pts, &pixels, &cam);
         let generic = linearize(&pose, &pts, &|p, xs, i| {
             reprojection_residual(p, &xs[i], &pixels[i], &cam)

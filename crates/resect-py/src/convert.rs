@@ -45,15 +45,15 @@ fn rows_of<const C: usize, T>(
     // a C-contiguous array is read as one flat slice (several times faster than the strided row view); a
     // Fortran-ordered one is contiguous too, by columns, so the order is checked first
     if let Some(flat) = a.is_c_contiguous().then(|| a.as_slice().ok()).flatten() {
-        let mut out = Vec::with_capacity(flat.len() / C);
-        for (i, r) in flat.chunks_exact(C).enumerate() {
-            let v: [f64; C] = std::array::from_fn(|k| r[k]);
-            if finite && !v.iter().all(|x| x.is_finite()) {
-                let k = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
-                return Err(non_finite(i, k));
-            }
-            out.push(make(v));
+        // the check is a flag over the whole array (no branch per value), the culprit looked up after
+        if finite && !flat.iter().fold(true, |ok, x| ok & x.is_finite()) {
+            let at = flat.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            return Err(non_finite(at / C, at % C));
         }
+        let out = flat
+            .chunks_exact(C)
+            .map(|r| make(std::array::from_fn(|k| r[k])))
+            .collect();
         return Ok(out);
     }
     let view = a.as_array();

@@ -355,14 +355,25 @@ impl Camera {
         pixels: &[Vector2<f64>],
     ) -> std::result::Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
         if let Some(pin) = self.as_pinhole().filter(|p| p.is_valid()) {
-            let fast: Vec<Vector3<f64>> = pixels
-                .iter()
-                .map(|px| {
-                    let y = (px.y - pin.cy) / pin.fy;
-                    let x = (px.x - pin.cx - pin.skew * y) / pin.fx;
-                    Vector3::new(x, y, 1.0) / (x * x + y * y + 1.0).sqrt()
-                })
-                .collect();
+            let (per_fx, per_fy) = (1.0 / pin.fx, 1.0 / pin.fy);
+            let mut fast: Vec<Vector3<f64>> = Vec::with_capacity(pixels.len());
+            // four square roots at a time
+            for chunk in pixels.chunks(4) {
+                let mut xy = [(0.0, 0.0); 4];
+                for (px, v) in chunk.iter().zip(&mut xy) {
+                    let y = (px.y - pin.cy) * per_fy;
+                    *v = ((px.x - pin.cx - pin.skew * y) * per_fx, y);
+                }
+                let sq: [f64; 4] =
+                    std::array::from_fn(|k| xy[k].0 * xy[k].0 + xy[k].1 * xy[k].1 + 1.0);
+                let inverse = (wide::f64x4::ONE / wide::f64x4::from(sq).sqrt()).to_array();
+                fast.extend(
+                    xy[..chunk.len()]
+                        .iter()
+                        .zip(inverse)
+                        .map(|(&(x, y), s)| Vector3::new(x * s, y * s, s)),
+                );
+            }
             // a pixel so far out that the sum of squares overflows takes the careful path below
             if fast
                 .iter()

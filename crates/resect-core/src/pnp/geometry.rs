@@ -50,14 +50,19 @@ fn principal_of(cov: Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
 /// inside the margin of 1e-4 kept from the collinear and coplanar thresholds. Thinner clouds take the Jacobi
 /// iteration, accurate down to rounding.
 pub fn shape_ratios(points: &[Vector3<f64>]) -> (f64, f64) {
-    let Some((_, cov)) = centred_covariance(points) else {
-        return (0.0, 0.0);
-    };
-    let v = match symmetric_eigenvalues(&cov) {
+    match centred_covariance(points) {
+        Some((_, cov)) => shapes_of_covariance(&cov),
+        None => (0.0, 0.0),
+    }
+}
+
+/// [`shape_ratios`] of a cloud from its covariance (or any positive multiple of it).
+pub fn shapes_of_covariance(cov: &Matrix3<f64>) -> (f64, f64) {
+    let v = match symmetric_eigenvalues(cov) {
         Some([l1, l2, l3]) if l1 > 0.0 && l2 > 1e-4 * l1 && l3 > 1e-4 * l1 => {
             Vector3::new(l1, l2, l3)
         }
-        _ => principal_of(cov).0,
+        _ => principal_of(*cov).0,
     };
     if v[0] > 0.0 {
         ((v[1] / v[0]).sqrt(), (v[2] / v[0]).sqrt())

@@ -16,6 +16,7 @@ pub mod ippe;
 pub mod oi;
 pub mod p3p;
 pub mod posit;
+mod prepare;
 pub mod rpp;
 pub mod sqpnp;
 pub mod wang_zhao;
@@ -29,9 +30,9 @@ use crate::refine::{
     bearing_residual, refine_bearings, refine_reprojection, reprojection_residual, LmOptions,
     LmResult,
 };
-use crate::refine::{max_rotation_std, refine_in_frame, Observations, FRAME_MEAN_DISTANCE};
-use geometry::{shape_ratios, Similarity, COLLINEAR_RATIO};
+use crate::refine::{max_rotation_std, refine_in_frame, Observations};
 use nalgebra::{Vector2, Vector3};
+use prepare::{prepare, Prepared};
 
 /// A central PnP method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -305,16 +306,16 @@ pub fn solve_pnp_all(
     options: &SolveOptions,
     camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
 ) -> Result<Vec<Solution>> {
-    let coplanar = validate(object_points, bearings, method, camera.map(|c| c.1))?;
+    let Prepared {
+        coplanar,
+        bearings,
+        sim,
+        normalized,
+    } = prepare(object_points, bearings, method, camera.map(|c| c.1))?;
     let prior = options.prior.filter(|p| !p.is_empty());
     if let Some(p) = &prior {
         p.validate()?;
     }
-    let bearings: Vec<Vector3<f64>> = bearings.iter().map(|b| b.normalize()).collect();
-    let sim = Similarity::normalizing(object_points, FRAME_MEAN_DISTANCE).ok_or_else(|| {
-        Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
-    })?;
-    let normalized = sim.apply_all(object_points);
     let sigma = options
         .noise_sigma
         .unwrap_or(if camera.is_some() { 1.0 } else { 1e-3 });
@@ -566,9 +567,19 @@ fn is_explained_with_dof(cost: f64, dof: i64, sigma: f64, significance: f64) -> 
     if dof <= 0 {
         return true;
     }
+    let statistic = 2.0 * cost / (sigma * sigma);
+    // F(dof; dof), the CDF at the mean, falls from 0.683 at one degree of freedom towards 1/2: a statistic at or
+    // below its mean passes any test at a significance up to 0.3 without an evaluation of F
+    if statistic <= dof as f64 && significance <= MEAN_PASSES_UP_TO {
+        return true;
+    }
     // F(x) <= 1 - alpha is x <= chi2_{1 - alpha}: one evaluation of the CDF instead of a quantile search
-    crate::stats::chi_square_cdf(2.0 * cost / (sigma * sigma), dof as f64) <= 1.0 - significance
+    crate::stats::chi_square_cdf(statistic, dof as f64) <= 1.0 - significance
 }
+
+/// The largest significance at which a chi-square statistic equal to its mean passes (`1 - F(1; 1) = 0.317`,
+/// rounded down).
+const MEAN_PASSES_UP_TO: f64 = 0.3;
 
 fn is_finite_pose(p: &Pose) -> bool {
     p.rotation
@@ -617,200 +628,23 @@ fn evaluate(
     }
 }
 
-fn fmt_point(p: &Vector3<f64>) -> String {
-    format!("({}, {}, {})", p.x, p.y, p.z)
-}
-
-/// Shapes, finiteness, counts, duplicates and degeneracy of a central PnP problem; whether the points are coplanar.
-fn validate(
-    object_points: &[Vector3<f64>],
-    bearings: &[Vector3<f64>],
-    method: Method,
-    pixels: Option<&[Vector2<f64>]>,
-) -> Result<bool> {
-    let n = object_points.len();
-    if bearings.len() != n {
-        return Err(Error::InvalidInput(format!(
-            "object_points has {n} points but bearings has {}; give one bearing per object point",
-            bearings.len()
-        )));
-    }
-    if let Some(px) = pixels {
-        geometry::check_pixels(px, n)?;
-    }
-    if let Some(i) = object_points
-        .iter()
-        .position(|p| !p.iter().all(|v| v.is_finite()))
-    {
-        return Err(Error::InvalidInput(format!(
-            "object_points[{i}] = {} is not finite",
-            fmt_point(&object_points[i])
-        )));
-    }
-    if let Some(i) = bearings
-        .iter()
-        .position(|b| !b.iter().all(|v| v.is_finite()) || b.norm_squared() <= 0.0)
-    {
-        return Err(Error::InvalidInput(format!(
-            "bearings[{i}] = {} is not a finite non-zero direction",
-            fmt_point(&bearings[i])
-        )));
-    }
-    let required = method.min_points(true).min(method.min_points(false));
-    if n < required {
-        return Err(Error::TooFewPoints {
-            method: method.name(),
-            required,
-            actual: n,
-        });
-    }
-    if let Some((i, j)) = find_duplicate(object_points) {
-        return Err(Error::InvalidInput(format!(
-            "object_points[{i}] and object_points[{j}] are the same point {}; remove duplicates",
-            fmt_point(&object_points[i])
-        )));
-    }
-    let (flatness, thinness) = shape_ratios(object_points);
-    if flatness < COLLINEAR_RATIO {
-        return Err(geometry::collinear_error());
-    }
-    let coplanar = thinness < geometry::COPLANAR_RATIO;
-    if !method.supports(coplanar) {
-        let (what, other) = if coplanar {
-            ("coplanar", "non-coplanar")
-        } else {
-            ("non-coplanar", "coplanar")
-        };
-        return Err(Error::Degenerate(format!(
-            "{method} works on {other} object points only and these are {what}; use method \"auto\" or another \
-             method for {what} points"
-        )));
-    }
-    let required = method.min_points(coplanar);
-    if n < required {
-        return Err(Error::TooFewPoints {
-            method: method.name(),
-            required,
-            actual: n,
-        });
-    }
-    if method.needs_positive_z() {
-        let front = bearings
-            .iter()
-            .filter(|b| in_front_of_image_plane(b))
-            .count();
-        if front < required {
-            let behind: Vec<String> = bearings
-                .iter()
-                .enumerate()
-                .filter(|(_, b)| !in_front_of_image_plane(b))
-                .map(|(i, _)| i.to_string())
-                .collect();
-            return Err(Error::InvalidInput(format!(
-                "{method} works on normalized image coordinates and needs at least {required} bearings with z > 0, \
-                 got {front}; bearings {} have z <= 0 (use dlt for such wide fields of view)",
-                behind.join(", ")
-            )));
-        }
-    }
-    Ok(coplanar)
-}
-
-/// `b.z > 1e-9 |b|`, without the square root.
-fn in_front_of_image_plane(b: &Vector3<f64>) -> bool {
-    b.z > 0.0 && b.z * b.z > 1e-18 * b.norm_squared()
-}
-
-/// The first pair of object points closer than 1e-12 times the cloud's extent.
-///
-/// Points that close have projections on any direction closer than that too, so the points are bucketed by their
-/// projection on a direction no survey grid aligns with (n buckets, each a chain of point indices: linear in n)
-/// and compared only within a bucket and with the next one. A bucket that crowds (keys bunched in a few buckets)
-/// makes it fall back to a sweep over the sorted keys.
-fn find_duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
-    let n = points.len();
-    let direction = Vector3::new(3.0, 2.0, 1.0) / 14f64.sqrt();
-    let mut keys: Vec<f64> = Vec::with_capacity(n);
-    let (mut extent, mut lo, mut hi) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
-    // plain comparisons instead of f64::max / min: the points are finite (validated), so no NaN to order
-    for p in points {
-        let k = p.dot(&direction);
-        for a in [p.x.abs(), p.y.abs(), p.z.abs()] {
-            extent = if a > extent { a } else { extent };
-        }
-        lo = if k < lo { k } else { lo };
-        hi = if k > hi { k } else { hi };
-        keys.push(k);
-    }
-    let tol = 1e-12 * extent;
-    let close = |i: usize, j: usize| {
-        (keys[i] - keys[j]).abs() <= tol && (points[i] - points[j]).norm() <= tol
-    };
-    let mut found: Option<(usize, usize)> = None;
-    let mut note = |i: usize, j: usize| {
-        let pair = (i.min(j), i.max(j));
-        if found.is_none_or(|f| pair < f) {
-            found = Some(pair);
-        }
-    };
-    let width = (hi - lo) / n as f64;
-    if width > tol && width.is_finite() {
-        const END: u32 = u32::MAX;
-        let per_width = 1.0 / width;
-        // head[b]: the last point put in bucket b; next[i]: the point put in i's bucket before i
-        let mut head = vec![END; n + 1];
-        let mut next = vec![END; n];
-        let mut bucket = vec![0u32; n];
-        for (i, &k) in keys.iter().enumerate() {
-            let b = ((k - lo) * per_width).clamp(0.0, (n - 1) as f64) as usize;
-            bucket[i] = b as u32;
-            next[i] = head[b];
-            head[b] = i as u32;
-        }
-        let mut crowded = false;
-        'points: for i in 0..n {
-            let b = bucket[i] as usize;
-            // the points before i in its bucket, then every point of the next bucket
-            let mut steps = 0;
-            for mut j in [next[i], head[b + 1]] {
-                while j != END {
-                    steps += 1;
-                    if steps > CROWDED_BUCKET {
-                        crowded = true;
-                        break 'points;
-                    }
-                    if close(i, j as usize) {
-                        note(i, j as usize);
-                    }
-                    j = next[j as usize];
-                }
-            }
-        }
-        if !crowded {
-            return found;
-        }
-    }
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_unstable_by(|&a, &b| keys[a].total_cmp(&keys[b]));
-    for (k, &i) in order.iter().enumerate() {
-        for &j in &order[k + 1..] {
-            if keys[j] - keys[i] > tol {
-                break;
-            }
-            if close(i, j) {
-                note(i, j);
-            }
-        }
-    }
-    found
-}
-
-/// More candidates than this for one point in [`find_duplicate`] and it sorts instead.
-const CROWDED_BUCKET: usize = 16;
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shortcut_of_the_fit_test_agrees_with_the_cdf() {
+        for dof in [1i64, 2, 3, 7, 30, 394, 20_000] {
+            for alpha in [1e-3, 0.05, 0.3] {
+                for f in [0.0, 0.5, 0.9, 1.0] {
+                    let x = f * dof as f64;
+                    let exact = crate::stats::chi_square_cdf(x, dof as f64) <= 1.0 - alpha;
+                    assert!(exact, "dof {dof} alpha {alpha} x {x}");
+                    assert!(is_explained_with_dof(0.5 * x, dof, 1.0, alpha));
+                }
+            }
+        }
+    }
 
     #[test]
     fn method_names_round_trip() {
@@ -820,37 +654,5 @@ mod tests {
         }
         let err = Method::from_name("p4pf").unwrap_err();
         assert!(err.to_string().contains("dlt, epnp"), "{err}");
-    }
-
-    #[test]
-    fn duplicates_are_found_with_their_indices() {
-        let pts: Vec<_> = (0..10)
-            .map(|i| Vector3::new((i % 3) as f64, i as f64, 0.5))
-            .collect();
-        assert_eq!(find_duplicate(&pts), None);
-        let mut dup = pts.clone();
-        dup[7] = dup[2];
-        assert_eq!(find_duplicate(&dup), Some((2, 7)));
-        // many points, spread and bunched (one plane and one line of equal keys), and a near-duplicate
-        let mut rng = crate::rng::Rng::new(5);
-        let spread: Vec<_> = (0..500)
-            .map(|_| {
-                Vector3::new(
-                    rng.uniform_in(-9.0, 9.0),
-                    rng.uniform_in(-9.0, 9.0),
-                    rng.uniform_in(0.0, 1.0),
-                )
-            })
-            .collect();
-        let bunched: Vec<_> = (0..300)
-            .map(|i| Vector3::new(i as f64, -1.5 * i as f64, 0.0))
-            .collect();
-        for cloud in [spread, bunched] {
-            assert_eq!(find_duplicate(&cloud), None);
-            let mut near = cloud.clone();
-            near[250] = near[40] + Vector3::new(1e-14, 0.0, 0.0);
-            near[270] = near[260];
-            assert_eq!(find_duplicate(&near), Some((40, 250)));
-        }
     }
 }

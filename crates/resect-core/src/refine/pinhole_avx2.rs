@@ -1,21 +1,130 @@
-//! The pinhole sums of [`super::linearize_pinhole`] on AVX2 with FMA: two points a step. Each point's projection
-//! and residual come from [`super::pinhole_projection`] in scalar; the Jacobian columns of both points are then
-//! built in the four lanes of 256-bit registers, `(u_a, v_a, u_b, v_b)`, by the formulas of the SSE2 loop, and
-//! every sum of [`super::add_pinhole_products`] is a fused multiply-add. The lanes are folded back into the pairs of
-//! [`super::PinholeSums`] at the end (lanes 0 + 2 and 1 + 3), so both paths give the same sums up to rounding.
+//! The skew-free pinhole loops of the refinement on AVX2 with FMA. [`pinhole_sums`] takes two points a step in the
+//! four lanes of 256-bit registers, `(u_a, v_a, u_b, v_b)`: the projection (one division for both points, the checks
+//! of [`super::pinhole_projection`] as lane masks instead of branches) of a block of pairs first, then their
+//! Jacobian columns by the formulas of the SSE2 loop with every sum of [`super::add_pinhole_products`] a fused
+//! multiply-add. The lanes are folded back into the pairs of [`super::PinholeSums`] at the end (lanes 0 + 2 and
+//! 1 + 3), so both paths give the same sums up to rounding. [`pinhole_residual_norms`] takes four points a step, one
+//! to a lane.
 
-use super::{
-    add_pinhole_products, pinhole_projection, PinholeProjection, PinholeSums, BEHIND_CAMERA_PENALTY,
-};
+use super::{add_pinhole_products, PinholeSums, BEHIND_CAMERA_PENALTY, BEHIND_CAMERA_RESIDUAL_PX};
 use crate::camera::Pinhole;
 use crate::pose::Pose;
 use nalgebra::{Vector2, Vector3};
 use std::arch::x86_64::{
-    __m256d, _mm256_add_pd, _mm256_blend_pd, _mm256_castpd256_pd128, _mm256_extractf128_pd,
-    _mm256_fmadd_pd, _mm256_mul_pd, _mm256_permute_pd, _mm256_set1_pd, _mm256_setr_pd,
-    _mm256_setzero_pd, _mm256_sub_pd, _mm_add_pd, _mm_cvtsd_f64, _mm_unpackhi_pd,
+    __m256d, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blend_pd, _mm256_blendv_pd,
+    _mm256_castpd256_pd128, _mm256_cmp_pd, _mm256_div_pd, _mm256_extractf128_pd, _mm256_fmadd_pd,
+    _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_permute_pd, _mm256_set1_pd,
+    _mm256_setr_pd, _mm256_setzero_pd, _mm256_sqrt_pd, _mm256_sub_pd, _mm_add_pd, _mm_cvtsd_f64,
+    _mm_unpackhi_pd, _CMP_GT_OQ, _CMP_LT_OQ,
 };
 use wide::f64x2;
+
+/// Two points projected, lane by lane `(u_a, v_a, u_b, v_b)`: normalized image coordinates `n`, inverse depth `iz`
+/// (the same in both lanes of a point), pixel residual `e`, and `imaged`, all ones in the lanes of a point in
+/// front of the camera with a finite residual (the other lanes of `n`, `iz` and `e` are zeros), with `sq` its
+/// squared residual norm in both lanes.
+struct Pair {
+    n: __m256d,
+    iz: __m256d,
+    e: __m256d,
+    sq: __m256d,
+    imaged: __m256d,
+}
+
+impl Pair {
+    #[target_feature(enable = "avx2,fma")]
+    fn zero() -> Self {
+        let z = _mm256_setzero_pd();
+        Pair {
+            n: z,
+            iz: z,
+            e: z,
+            sq: z,
+            imaged: z,
+        }
+    }
+}
+
+/// Pairs of points projected ahead of their products in [`pinhole_sums`].
+const BLOCK_PAIRS: usize = 8;
+
+/// The pose's rows and the camera, laid out for [`project`].
+struct Frame {
+    /// `(R_0k, R_1k, R_0k, R_1k)` for k = 0, 1, 2, then `(t_0, t_1, t_0, t_1)`.
+    rows: [__m256d; 4],
+    /// `R_2k` in every lane for k = 0, 1, 2, then `t_2`.
+    depth: [__m256d; 4],
+    focal: __m256d,
+    centre: __m256d,
+}
+
+#[target_feature(enable = "avx2,fma")]
+fn frame(pose: &Pose, camera: &Pinhole) -> Frame {
+    let (r, t) = (&pose.rotation, &pose.translation);
+    let row = |k: usize| _mm256_setr_pd(r[(0, k)], r[(1, k)], r[(0, k)], r[(1, k)]);
+    Frame {
+        rows: [row(0), row(1), row(2), _mm256_setr_pd(t.x, t.y, t.x, t.y)],
+        depth: [
+            _mm256_set1_pd(r[(2, 0)]),
+            _mm256_set1_pd(r[(2, 1)]),
+            _mm256_set1_pd(r[(2, 2)]),
+            _mm256_set1_pd(t.z),
+        ],
+        focal: _mm256_setr_pd(camera.fx, camera.fy, camera.fx, camera.fy),
+        centre: _mm256_setr_pd(camera.cx, camera.cy, camera.cx, camera.cy),
+    }
+}
+
+/// Points `a` and `b` observed at `pa` and `pb`, projected through `f`; `present` masks out `b` (zero lanes 2, 3)
+/// when there is no second point.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn project(
+    f: &Frame,
+    (a, b): (&Vector3<f64>, &Vector3<f64>),
+    (pa, pb): (&Vector2<f64>, &Vector2<f64>),
+    present: __m256d,
+) -> Pair {
+    let x = _mm256_setr_pd(a.x, a.x, b.x, b.x);
+    let y = _mm256_setr_pd(a.y, a.y, b.y, b.y);
+    let z = _mm256_setr_pd(a.z, a.z, b.z, b.z);
+    let along = |m: &[__m256d; 4]| {
+        _mm256_fmadd_pd(
+            m[2],
+            z,
+            _mm256_fmadd_pd(m[1], y, _mm256_fmadd_pd(m[0], x, m[3])),
+        )
+    };
+    let (p, depth) = (along(&f.rows), along(&f.depth));
+    let iz = _mm256_div_pd(_mm256_set1_pd(1.0), depth);
+    let n = _mm256_mul_pd(p, iz);
+    let pixel = _mm256_setr_pd(pa.x, pa.y, pb.x, pb.y);
+    let e = _mm256_fmadd_pd(f.focal, n, _mm256_sub_pd(f.centre, pixel));
+    let e2 = _mm256_mul_pd(e, e);
+    let sq = _mm256_add_pd(e2, _mm256_permute_pd::<0b0101>(e2));
+    // in front and finite: depth > 0 and a squared residual below infinity (false for NaN)
+    let imaged = _mm256_and_pd(
+        present,
+        _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_GT_OQ>(depth, _mm256_setzero_pd()),
+            _mm256_cmp_pd::<_CMP_LT_OQ>(sq, _mm256_set1_pd(f64::INFINITY)),
+        ),
+    );
+    Pair {
+        n: _mm256_and_pd(n, imaged),
+        iz: _mm256_and_pd(iz, imaged),
+        e: _mm256_and_pd(e, imaged),
+        sq,
+        imaged,
+    }
+}
+
+/// All ones in every lane, and in lanes 0, 1 only (a step without its second point).
+#[target_feature(enable = "avx2,fma")]
+fn presence() -> (__m256d, __m256d) {
+    let all = f64::from_bits(u64::MAX);
+    (_mm256_set1_pd(all), _mm256_setr_pd(all, all, 0.0, 0.0))
+}
 
 /// The cost, the sums of [`PinholeSums`] and the completeness over the points of `xs`, as the SSE2 loop gives them.
 #[target_feature(enable = "avx2,fma")]
@@ -25,75 +134,135 @@ pub(super) fn pinhole_sums(
     pixels: &[Vector2<f64>],
     camera: &Pinhole,
 ) -> (f64, PinholeSums, bool) {
-    let (fx, fy) = (camera.fx, camera.fy);
-    let one = _mm256_set1_pd(1.0);
+    let f = frame(pose, camera);
+    let (both, first) = presence();
     let zero = _mm256_setzero_pd();
+    let one = _mm256_set1_pd(1.0);
     let alternate = _mm256_setr_pd(-1.0, 1.0, -1.0, 1.0);
+    // per lane: a quarter of the squared norm (each point's two lanes make half of it), half the penalty
+    let quarter = _mm256_set1_pd(0.25);
+    let half_penalty = _mm256_set1_pd(0.5 * BEHIND_CAMERA_PENALTY);
     let mut acc = [zero; 20];
-    let (mut cost, mut complete) = (0.0, true);
+    let (mut cost, mut missed) = (zero, zero);
     let n = xs.len().min(pixels.len());
-    for i in (0..n).step_by(2) {
-        // a point left out (behind the camera, past the end) is all zeros with a zero weight: its lanes add nothing
-        let (a, ma) = weighted(
-            pinhole_projection(pose, &xs[i], &pixels[i], camera),
-            &mut cost,
-        );
-        let (b, mb) = match i + 1 < n {
-            true => weighted(
-                pinhole_projection(pose, &xs[i + 1], &pixels[i + 1], camera),
-                &mut cost,
-            ),
-            false => (PinholeProjection::default(), 0.0),
-        };
-        // every point imaged (a missing second point of the last step counts as imaged)
-        complete &= ma > 0.0 && (mb > 0.0 || i + 1 >= n);
-        let f = _mm256_setr_pd(fx * ma, fy * ma, fx * mb, fy * mb);
-        let nv = _mm256_setr_pd(a.nx, a.ny, b.nx, b.ny);
-        let iz = _mm256_setr_pd(a.iz, a.iz, b.iz, b.iz);
-        let swapped = _mm256_permute_pd::<0b0101>(nv); // (y, x) per point
-        let xy = _mm256_mul_pd(nv, swapped); // x y in both lanes
-        let one_plus = _mm256_add_pd(one, _mm256_mul_pd(nv, nv)); // (1 + x^2, 1 + y^2)
-                                                                  // columns 1, 2, 3: (-x y, -(1 + y^2)), (1 + x^2, x y), (-y, x); q = f / z; column 6: -(f x, f y) / z
-        let operands = [
-            _mm256_mul_pd(
-                f,
-                _mm256_sub_pd(zero, _mm256_blend_pd::<0b1010>(xy, one_plus)),
-            ),
-            _mm256_mul_pd(f, _mm256_blend_pd::<0b1010>(one_plus, xy)),
-            _mm256_mul_pd(f, _mm256_mul_pd(swapped, alternate)),
-            _mm256_mul_pd(f, iz),
-            _mm256_sub_pd(zero, _mm256_mul_pd(_mm256_mul_pd(f, nv), iz)),
-            _mm256_setr_pd(a.e0 * ma, a.e1 * ma, b.e0 * mb, b.e1 * mb),
-        ];
-        add_pinhole_products(&mut acc, &operands, |a, b, s| _mm256_fmadd_pd(a, b, s));
-    }
-    (cost, folded(&acc), complete)
-}
-
-/// A point and its weight (1, or 0 with zeros for a point the camera cannot image), its cost (the penalty for
-/// such a point) added to `cost`.
-#[inline(always)]
-fn weighted(p: Option<PinholeProjection>, cost: &mut f64) -> (PinholeProjection, f64) {
-    match p {
-        Some(p) => {
-            *cost += 0.5 * (p.e0 * p.e0 + p.e1 * p.e1);
-            (p, 1.0)
+    // the points of a block are projected first and their products added after, so that the divisions of a
+    // block overlap instead of each holding up the products of its pair
+    let mut block: [Pair; BLOCK_PAIRS] = std::array::from_fn(|_| Pair::zero());
+    for start in (0..n).step_by(2 * BLOCK_PAIRS) {
+        let pairs = (n - start).div_ceil(2).min(BLOCK_PAIRS);
+        for (k, slot) in block[..pairs].iter_mut().enumerate() {
+            let i = start + 2 * k;
+            let j = (i + 1).min(n - 1);
+            let present = if i + 1 < n { both } else { first };
+            *slot = project(&f, (&xs[i], &xs[j]), (&pixels[i], &pixels[j]), present);
+            let lane_cost =
+                _mm256_blendv_pd(half_penalty, _mm256_mul_pd(quarter, slot.sq), slot.imaged);
+            cost = _mm256_add_pd(cost, _mm256_and_pd(lane_cost, present));
+            missed = _mm256_or_pd(missed, _mm256_andnot_pd(slot.imaged, present));
         }
-        None => {
-            *cost += BEHIND_CAMERA_PENALTY;
-            (PinholeProjection::default(), 0.0)
+        for p in &block[..pairs] {
+            let fm = _mm256_and_pd(f.focal, p.imaged);
+            let swapped = _mm256_permute_pd::<0b0101>(p.n); // (y, x) per point
+            let xy = _mm256_mul_pd(p.n, swapped); // x y in both lanes
+            let one_plus = _mm256_add_pd(one, _mm256_mul_pd(p.n, p.n)); // (1 + x^2, 1 + y^2)
+                                                                        // columns 1, 2, 3: (-x y, -(1 + y^2)), (1 + x^2, x y), (-y, x); q = f / z; column 6: -(f x, f y) / z
+            let operands = [
+                _mm256_mul_pd(
+                    fm,
+                    _mm256_sub_pd(zero, _mm256_blend_pd::<0b1010>(xy, one_plus)),
+                ),
+                _mm256_mul_pd(fm, _mm256_blend_pd::<0b1010>(one_plus, xy)),
+                _mm256_mul_pd(fm, _mm256_mul_pd(swapped, alternate)),
+                _mm256_mul_pd(fm, p.iz),
+                _mm256_sub_pd(zero, _mm256_mul_pd(_mm256_mul_pd(fm, p.n), p.iz)),
+                p.e,
+            ];
+            add_pinhole_products(&mut acc, &operands, |a, b, s| _mm256_fmadd_pd(a, b, s));
         }
     }
+    let total = folded(&cost);
+    let complete = _mm256_movemask_pd(missed) == 0;
+    (
+        total.as_array()[0] + total.as_array()[1],
+        PinholeSums {
+            sums: std::array::from_fn(|k| folded(&acc[k])),
+        },
+        complete,
+    )
 }
 
-/// The two points' halves added: the pairs of [`PinholeSums`].
+/// The norm of every point's residual, [`BEHIND_CAMERA_RESIDUAL_PX`] for a point the camera cannot image (what
+/// `pinhole_error` gives, up to rounding): four points a step, one to a lane, so that a division and a square root
+/// serve four points.
 #[target_feature(enable = "avx2,fma")]
-fn folded(acc: &[__m256d; 20]) -> PinholeSums {
-    let pair = |v: &__m256d| {
-        let s = _mm_add_pd(_mm256_castpd256_pd128(*v), _mm256_extractf128_pd::<1>(*v));
-        f64x2::new([_mm_cvtsd_f64(s), _mm_cvtsd_f64(_mm_unpackhi_pd(s, s))])
-    };
-    PinholeSums {
-        sums: std::array::from_fn(|k| pair(&acc[k])),
+pub(super) fn pinhole_residual_norms(
+    pose: &Pose,
+    xs: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    camera: &Pinhole,
+) -> Vec<f64> {
+    let (r, t) = (&pose.rotation, &pose.translation);
+    let splat = _mm256_set1_pd;
+    let behind = splat(BEHIND_CAMERA_RESIDUAL_PX);
+    let n = xs.len().min(pixels.len());
+    let mut norms = Vec::with_capacity(n);
+    for (points, observed) in xs[..n].chunks(4).zip(pixels[..n].chunks(4)) {
+        // a short last step repeats its last point; the extra lanes are not kept
+        let at = |k: usize| k.min(points.len() - 1);
+        let lanes =
+            |v: &dyn Fn(usize) -> f64| _mm256_setr_pd(v(at(0)), v(at(1)), v(at(2)), v(at(3)));
+        let (x, y, z) = (
+            lanes(&|k| points[k].x),
+            lanes(&|k| points[k].y),
+            lanes(&|k| points[k].z),
+        );
+        let row = |i: usize, ti: f64| {
+            _mm256_fmadd_pd(
+                splat(r[(i, 2)]),
+                z,
+                _mm256_fmadd_pd(
+                    splat(r[(i, 1)]),
+                    y,
+                    _mm256_fmadd_pd(splat(r[(i, 0)]), x, splat(ti)),
+                ),
+            )
+        };
+        let (p0, p1, depth) = (row(0, t.x), row(1, t.y), row(2, t.z));
+        let iz = _mm256_div_pd(splat(1.0), depth);
+        let e0 = _mm256_fmadd_pd(
+            splat(camera.fx),
+            _mm256_mul_pd(p0, iz),
+            _mm256_sub_pd(splat(camera.cx), lanes(&|k| observed[k].x)),
+        );
+        let e1 = _mm256_fmadd_pd(
+            splat(camera.fy),
+            _mm256_mul_pd(p1, iz),
+            _mm256_sub_pd(splat(camera.cy), lanes(&|k| observed[k].y)),
+        );
+        let sq = _mm256_fmadd_pd(e0, e0, _mm256_mul_pd(e1, e1));
+        let imaged = _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_GT_OQ>(depth, _mm256_setzero_pd()),
+            _mm256_cmp_pd::<_CMP_LT_OQ>(sq, splat(f64::INFINITY)),
+        );
+        let norm = _mm256_blendv_pd(behind, _mm256_sqrt_pd(sq), imaged);
+        let (low, high) = (
+            _mm256_castpd256_pd128(norm),
+            _mm256_extractf128_pd::<1>(norm),
+        );
+        let four = [
+            _mm_cvtsd_f64(low),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(low, low)),
+            _mm_cvtsd_f64(high),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(high, high)),
+        ];
+        norms.extend_from_slice(&four[..points.len()]);
     }
+    norms
+}
+
+/// The two points' halves of one sum added: a pair of [`PinholeSums`].
+#[target_feature(enable = "avx2,fma")]
+fn folded(v: &__m256d) -> f64x2 {
+    let s = _mm_add_pd(_mm256_castpd256_pd128(*v), _mm256_extractf128_pd::<1>(*v));
+    f64x2::new([_mm_cvtsd_f64(s), _mm_cvtsd_f64(_mm_unpackhi_pd(s, s))])
 }

@@ -1,0 +1,397 @@
+//! The checks of a central PnP problem and its normalized frame, in as few passes over the points as the checks
+//! allow: shapes, finiteness, counts, duplicates, degeneracy (collinear points, a method given the wrong kind of
+//! scene), then the unit bearings and the scene centred and scaled for the solvers and the refinement.
+
+use super::geometry::{self, shapes_of_covariance, Similarity, COLLINEAR_RATIO};
+use super::Method;
+use crate::error::{Error, Result};
+use crate::refine::FRAME_MEAN_DISTANCE;
+use nalgebra::{Matrix3, Vector2, Vector3};
+use std::borrow::Cow;
+use wide::f64x4;
+
+/// A checked problem: whether its points are coplanar, its unit bearings, and its object points in the frame of
+/// `sim` (`Similarity::normalizing(.., FRAME_MEAN_DISTANCE)`).
+pub(crate) struct Prepared<'a> {
+    pub coplanar: bool,
+    pub bearings: Cow<'a, [Vector3<f64>]>,
+    pub sim: Similarity,
+    pub normalized: Vec<Vector3<f64>>,
+}
+
+/// The problem checked and normalized; the first failing check's error.
+pub(crate) fn prepare<'a>(
+    object_points: &[Vector3<f64>],
+    bearings: &'a [Vector3<f64>],
+    method: Method,
+    pixels: Option<&[Vector2<f64>]>,
+) -> Result<Prepared<'a>> {
+    let n = object_points.len();
+    if bearings.len() != n {
+        return Err(Error::InvalidInput(format!(
+            "object_points has {n} points but bearings has {}; give one bearing per object point",
+            bearings.len()
+        )));
+    }
+    if let Some(px) = pixels {
+        geometry::check_pixels(px, n)?;
+    }
+    let scan = scan(object_points);
+    if !scan.finite {
+        let i = object_points
+            .iter()
+            .position(|p| !p.iter().all(|v| v.is_finite()))
+            .unwrap_or(0);
+        return Err(Error::InvalidInput(format!(
+            "object_points[{i}] = {} is not finite",
+            fmt_point(&object_points[i])
+        )));
+    }
+    let (bearings, in_front) = unit_bearings(bearings)?;
+    let required = method.min_points(true).min(method.min_points(false));
+    if n < required {
+        return Err(Error::TooFewPoints {
+            method: method.name(),
+            required,
+            actual: n,
+        });
+    }
+    if let Some((i, j)) = find_duplicate(object_points, &scan) {
+        return Err(Error::InvalidInput(format!(
+            "object_points[{i}] and object_points[{j}] are the same point {}; remove duplicates",
+            fmt_point(&object_points[i])
+        )));
+    }
+    let (sim, normalized, covariance) = normalize(object_points, &scan).ok_or_else(|| {
+        Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
+    })?;
+    let (flatness, thinness) = shapes_of_covariance(&covariance);
+    if flatness < COLLINEAR_RATIO {
+        return Err(geometry::collinear_error());
+    }
+    let coplanar = thinness < geometry::COPLANAR_RATIO;
+    if !method.supports(coplanar) {
+        let (what, other) = if coplanar {
+            ("coplanar", "non-coplanar")
+        } else {
+            ("non-coplanar", "coplanar")
+        };
+        return Err(Error::Degenerate(format!(
+            "{method} works on {other} object points only and these are {what}; use method \"auto\" or another \
+             method for {what} points"
+        )));
+    }
+    let required = method.min_points(coplanar);
+    if n < required {
+        return Err(Error::TooFewPoints {
+            method: method.name(),
+            required,
+            actual: n,
+        });
+    }
+    if method.needs_positive_z() && in_front < required {
+        let behind: Vec<String> = bearings
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| !in_front_of_image_plane(b))
+            .map(|(i, _)| i.to_string())
+            .collect();
+        return Err(Error::InvalidInput(format!(
+            "{method} works on normalized image coordinates and needs at least {required} bearings with z > 0, \
+             got {in_front}; bearings {} have z <= 0 (use dlt for such wide fields of view)",
+            behind.join(", ")
+        )));
+    }
+    Ok(Prepared {
+        coplanar,
+        bearings,
+        sim,
+        normalized,
+    })
+}
+
+fn fmt_point(p: &Vector3<f64>) -> String {
+    format!("({}, {}, {})", p.x, p.y, p.z)
+}
+
+/// What one pass over the object points gives the checks: whether every coordinate is finite, the largest
+/// absolute coordinate, the sum of the points, and their projections (`keys`) on the duplicate check's direction
+/// with their range.
+struct Scan {
+    finite: bool,
+    extent: f64,
+    sum: Vector3<f64>,
+    keys: Vec<f64>,
+    low: f64,
+    high: f64,
+}
+
+/// The direction the duplicate check projects on, one no survey grid aligns with: (3, 2, 1) / sqrt(14).
+const KEY_DIRECTION: [f64; 3] = [
+    0.801_783_725_737_273_1,
+    0.534_522_483_824_848_8,
+    0.267_261_241_912_424_4,
+];
+
+fn scan(points: &[Vector3<f64>]) -> Scan {
+    let [dx, dy, dz] = KEY_DIRECTION;
+    let mut keys = Vec::with_capacity(points.len());
+    let mut finite = true;
+    // one accumulator per coordinate, so that no chain of dependent maxima runs through the loop; plain
+    // comparisons, since a NaN only has to leave `finite` false
+    let (mut ex, mut ey, mut ez) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut sum = Vector3::zeros();
+    for p in points {
+        finite &= p.x.is_finite() & p.y.is_finite() & p.z.is_finite();
+        let (ax, ay, az) = (p.x.abs(), p.y.abs(), p.z.abs());
+        ex = if ax > ex { ax } else { ex };
+        ey = if ay > ey { ay } else { ey };
+        ez = if az > ez { az } else { ez };
+        let k = dx * p.x + dy * p.y + dz * p.z;
+        low = if k < low { k } else { low };
+        high = if k > high { k } else { high };
+        sum += p;
+        keys.push(k);
+    }
+    Scan {
+        finite,
+        extent: ex.max(ey).max(ez),
+        sum,
+        keys,
+        low,
+        high,
+    }
+}
+
+/// The bearings at unit length (the given ones when they are already, to rounding), and how many are in front of
+/// the image plane; an error for the first one that is not a finite non-zero direction.
+fn unit_bearings(bearings: &[Vector3<f64>]) -> Result<(Cow<'_, [Vector3<f64>]>, usize)> {
+    let (mut valid, mut unit, mut in_front) = (true, true, 0);
+    for b in bearings {
+        let sq = b.norm_squared();
+        valid &= b.x.is_finite() & b.y.is_finite() & b.z.is_finite() & (sq > 0.0);
+        unit &= (sq - 1.0).abs() <= 4.0 * f64::EPSILON;
+        in_front += usize::from(in_front_of_image_plane(b));
+    }
+    if !valid {
+        let i = bearings
+            .iter()
+            .position(|b| !b.iter().all(|v| v.is_finite()) || b.norm_squared() <= 0.0)
+            .unwrap_or(0);
+        return Err(Error::InvalidInput(format!(
+            "bearings[{i}] = {} is not a finite non-zero direction",
+            fmt_point(&bearings[i])
+        )));
+    }
+    if unit {
+        return Ok((Cow::Borrowed(bearings), in_front));
+    }
+    let mut scaled = Vec::with_capacity(bearings.len());
+    // four square roots at a time
+    for chunk in bearings.chunks(4) {
+        let sq: [f64; 4] = std::array::from_fn(|k| chunk.get(k).map_or(1.0, |b| b.norm_squared()));
+        let inverse = (f64x4::ONE / f64x4::from(sq).sqrt()).to_array();
+        scaled.extend(chunk.iter().zip(inverse).map(|(b, s)| b * s));
+    }
+    Ok((Cow::Owned(scaled), in_front))
+}
+
+/// `b.z > 1e-9 |b|`, without the square root.
+fn in_front_of_image_plane(b: &Vector3<f64>) -> bool {
+    (b.z > 0.0) & (b.z * b.z > 1e-18 * b.norm_squared())
+}
+
+/// `Similarity::normalizing(points, FRAME_MEAN_DISTANCE)`, the points in its frame and the covariance of the
+/// centred points, from the scan's sum and one pass; `None` when the points coincide.
+fn normalize(
+    points: &[Vector3<f64>],
+    scan: &Scan,
+) -> Option<(Similarity, Vec<Vector3<f64>>, Matrix3<f64>)> {
+    let n = points.len() as f64;
+    let centroid = scan.sum / n;
+    let mut centred = Vec::with_capacity(points.len());
+    let (mut xx, mut xy, mut xz, mut yy, mut yz, mut zz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut distances = f64x4::ZERO;
+    for chunk in points.chunks(4) {
+        let mut sq = [0.0; 4];
+        for (p, s) in chunk.iter().zip(&mut sq) {
+            let d = p - centroid;
+            *s = d.norm_squared();
+            xx += d.x * d.x;
+            xy += d.x * d.y;
+            xz += d.x * d.z;
+            yy += d.y * d.y;
+            yz += d.y * d.z;
+            zz += d.z * d.z;
+            centred.push(d);
+        }
+        // four square roots at a time
+        distances += f64x4::from(sq).sqrt();
+    }
+    let distance = distances.reduce_add();
+    let mean = distance / n;
+    let scale = FRAME_MEAN_DISTANCE / mean;
+    if !(mean > 0.0 && scale.is_finite() && centroid.iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    for d in &mut centred {
+        *d *= scale;
+    }
+    let covariance = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) / n;
+    Some((Similarity { centroid, scale }, centred, covariance))
+}
+
+/// The first pair of object points closer than 1e-12 times the cloud's extent.
+///
+/// Points that close have projections on any direction closer than that too, so the points are bucketed by their
+/// projection on a direction no survey grid aligns with (n buckets, each a chain of point indices: linear in n)
+/// and compared only within a bucket and with the next one. A bucket that crowds (keys bunched in a few buckets)
+/// makes it fall back to a sweep over the sorted keys.
+fn find_duplicate(points: &[Vector3<f64>], scan: &Scan) -> Option<(usize, usize)> {
+    let n = points.len();
+    let keys = &scan.keys;
+    let tol = 1e-12 * scan.extent;
+    let close = |i: usize, j: usize| {
+        (keys[i] - keys[j]).abs() <= tol && (points[i] - points[j]).norm() <= tol
+    };
+    let mut found: Option<(usize, usize)> = None;
+    let mut note = |i: usize, j: usize| {
+        let pair = (i.min(j), i.max(j));
+        if found.is_none_or(|f| pair < f) {
+            found = Some(pair);
+        }
+    };
+    let width = (scan.high - scan.low) / n as f64;
+    if width > tol && width.is_finite() {
+        const END: u32 = u32::MAX;
+        let per_width = 1.0 / width;
+        // head[b]: the last point put in bucket b; next[i]: the point put in i's bucket before i
+        let mut head = vec![END; n + 1];
+        let mut next = vec![END; n];
+        let mut bucket = vec![0u32; n];
+        for (i, &k) in keys.iter().enumerate() {
+            let b = ((k - scan.low) * per_width).clamp(0.0, (n - 1) as f64) as usize;
+            bucket[i] = b as u32;
+            next[i] = head[b];
+            head[b] = i as u32;
+        }
+        let mut crowded = false;
+        'points: for i in 0..n {
+            let b = bucket[i] as usize;
+            // the points before i in its bucket, then every point of the next bucket
+            let mut steps = 0;
+            for mut j in [next[i], head[b + 1]] {
+                while j != END {
+                    steps += 1;
+                    if steps > CROWDED_BUCKET {
+                        crowded = true;
+                        break 'points;
+                    }
+                    if close(i, j as usize) {
+                        note(i, j as usize);
+                    }
+                    j = next[j as usize];
+                }
+            }
+        }
+        if !crowded {
+            return found;
+        }
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_unstable_by(|&a, &b| keys[a].total_cmp(&keys[b]));
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if keys[j] - keys[i] > tol {
+                break;
+            }
+            if close(i, j) {
+                note(i, j);
+            }
+        }
+    }
+    found
+}
+
+/// More candidates than this for one point in [`find_duplicate`] and it sorts instead.
+const CROWDED_BUCKET: usize = 16;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn duplicate(points: &[Vector3<f64>]) -> Option<(usize, usize)> {
+        find_duplicate(points, &scan(points))
+    }
+
+    #[test]
+    fn duplicates_are_found_with_their_indices() {
+        let pts: Vec<_> = (0..10)
+            .map(|i| Vector3::new((i % 3) as f64, i as f64, 0.5))
+            .collect();
+        assert_eq!(duplicate(&pts), None);
+        let mut dup = pts.clone();
+        dup[7] = dup[2];
+        assert_eq!(duplicate(&dup), Some((2, 7)));
+        // many points, spread and bunched (one plane and one line of equal keys), and a near-duplicate
+        let mut rng = crate::rng::Rng::new(5);
+        let spread: Vec<_> = (0..500)
+            .map(|_| {
+                Vector3::new(
+                    rng.uniform_in(-9.0, 9.0),
+                    rng.uniform_in(-9.0, 9.0),
+                    rng.uniform_in(0.0, 1.0),
+                )
+            })
+            .collect();
+        let bunched: Vec<_> = (0..300)
+            .map(|i| Vector3::new(i as f64, -1.5 * i as f64, 0.0))
+            .collect();
+        for cloud in [spread, bunched] {
+            assert_eq!(duplicate(&cloud), None);
+            let mut near = cloud.clone();
+            near[250] = near[40] + Vector3::new(1e-14, 0.0, 0.0);
+            near[270] = near[260];
+            assert_eq!(duplicate(&near), Some((40, 250)));
+        }
+    }
+
+    #[test]
+    fn the_one_pass_frame_is_the_similarity_and_covariance_of_the_cloud() {
+        let mut rng = crate::rng::Rng::new(9);
+        let pts: Vec<_> = (0..57)
+            .map(|_| {
+                Vector3::new(
+                    rng.uniform_in(-3.0, 5.0),
+                    rng.uniform_in(1e4, 1e4 + 2.0),
+                    rng.uniform_in(-1.0, 0.0),
+                )
+            })
+            .collect();
+        let (sim, normalized, cov) = normalize(&pts, &scan(&pts)).unwrap();
+        let reference = Similarity::normalizing(&pts, FRAME_MEAN_DISTANCE).unwrap();
+        assert!((sim.centroid - reference.centroid).norm() < 1e-12 * 1e4);
+        assert!((sim.scale / reference.scale - 1.0).abs() < 1e-12);
+        for (a, p) in normalized.iter().zip(&pts) {
+            assert!((a - reference.apply(p)).norm() < 1e-9);
+        }
+        let (flat, thin) = shapes_of_covariance(&cov);
+        let (flat_ref, thin_ref) = geometry::shape_ratios(&pts);
+        assert!((flat - flat_ref).abs() < 1e-9 && (thin - thin_ref).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_first_bad_bearing_is_named() {
+        let mut bs = vec![Vector3::new(0.1, 0.2, 1.0); 6];
+        bs[3] = Vector3::zeros();
+        bs[4] = Vector3::new(f64::NAN, 0.0, 1.0);
+        let err = unit_bearings(&bs).unwrap_err().to_string();
+        assert!(err.contains("bearings[3]"), "{err}");
+        bs[3] = Vector3::new(0.0, 0.0, -2.0);
+        bs[4] = Vector3::new(3.0, 4.0, 0.0);
+        let (unit, in_front) = unit_bearings(&bs).unwrap();
+        assert_eq!(in_front, 4);
+        assert!(unit.iter().all(|b| (b.norm() - 1.0).abs() < 1e-15));
+    }
+}

@@ -1,0 +1,118 @@
+//! Small symmetric positive-definite systems of a size known at compile time: the Cholesky factor `A = L L^T`
+//! written out over fixed-size arrays, so that the loops unroll (the normal equations of a pose, 6 x 6, are
+//! factored at every step of a refinement; nalgebra's general decomposition takes several times as long there).
+
+use nalgebra::{SMatrix, SVector};
+
+/// The Cholesky factor of a symmetric positive-definite `D x D` matrix: `l` lower triangular by rows, with the
+/// reciprocals of its diagonal.
+#[derive(Debug, Clone, Copy)]
+pub struct Cholesky<const D: usize> {
+    l: [[f64; D]; D],
+    inverse_diagonal: [f64; D],
+}
+
+impl<const D: usize> Cholesky<D> {
+    /// The factor of `a` (its lower triangle is read); `None` when a pivot is not positive (or is NaN), that is,
+    /// when `a` is not positive definite to working precision.
+    pub fn new(a: &SMatrix<f64, D, D>) -> Option<Self> {
+        let mut l = [[0.0; D]; D];
+        let mut inverse_diagonal = [0.0; D];
+        for j in 0..D {
+            let mut pivot = a[(j, j)];
+            for k in 0..j {
+                pivot -= l[j][k] * l[j][k];
+            }
+            if !(pivot > 0.0 && pivot.is_finite()) {
+                return None;
+            }
+            let diagonal = pivot.sqrt();
+            l[j][j] = diagonal;
+            inverse_diagonal[j] = 1.0 / diagonal;
+            for i in j + 1..D {
+                let mut s = a[(i, j)];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inverse_diagonal[j];
+            }
+        }
+        Some(Self {
+            l,
+            inverse_diagonal,
+        })
+    }
+
+    /// `x` with `A x = b`: forward substitution with `L`, then back substitution with `L^T`.
+    pub fn solve(&self, b: &SVector<f64, D>) -> SVector<f64, D> {
+        let mut y = [0.0; D];
+        for i in 0..D {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= self.l[i][k] * y[k];
+            }
+            y[i] = s * self.inverse_diagonal[i];
+        }
+        for i in (0..D).rev() {
+            let mut s = y[i];
+            for k in i + 1..D {
+                s -= self.l[k][i] * y[k];
+            }
+            y[i] = s * self.inverse_diagonal[i];
+        }
+        SVector::from(y)
+    }
+
+    /// `A^-1`, column by column (symmetric to rounding).
+    pub fn inverse(&self) -> SMatrix<f64, D, D> {
+        let mut out = SMatrix::<f64, D, D>::zeros();
+        for j in 0..D {
+            let column = self.solve(&SVector::from_fn(|i, _| f64::from(u8::from(i == j))));
+            out.set_column(j, &column);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+    use nalgebra::{Matrix6, Vector6};
+
+    fn random_spd(rng: &mut Rng, conditioning: f64) -> Matrix6<f64> {
+        let m = Matrix6::from_fn(|_, _| rng.uniform_in(-1.0, 1.0));
+        m * m.transpose() + Matrix6::identity() * conditioning
+    }
+
+    #[test]
+    fn solves_and_inverts_as_the_general_decomposition() {
+        let mut rng = Rng::new(3);
+        for k in 0..50 {
+            let a = random_spd(&mut rng, 10f64.powi(-(k % 8)));
+            let b = Vector6::from_fn(|_, _| rng.uniform_in(-5.0, 5.0));
+            let ours = Cholesky::new(&a).unwrap();
+            let reference = a.cholesky().unwrap();
+            let (x, x_ref) = (ours.solve(&b), reference.solve(&b));
+            assert!((x - x_ref).norm() <= 1e-9 * x_ref.norm(), "{k}");
+            assert!((a * x - b).norm() <= 1e-8 * b.norm() * a.norm() * x.norm().max(1.0));
+            let (inv, inv_ref) = (ours.inverse(), reference.inverse());
+            assert!((inv - inv_ref).norm() <= 1e-9 * inv_ref.norm(), "{k}");
+        }
+    }
+
+    #[test]
+    fn refuses_what_is_not_positive_definite() {
+        let mut a = Matrix6::<f64>::identity();
+        a[(3, 3)] = -1e-3;
+        assert!(Cholesky::new(&a).is_none());
+        a[(3, 3)] = 0.0;
+        assert!(Cholesky::new(&a).is_none());
+        a[(3, 3)] = f64::NAN;
+        assert!(Cholesky::new(&a).is_none());
+        // rank 5: the last pivot is rounding, not positive or far below the others
+        let v = Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
+        let rank_one = v * v.transpose();
+        assert!(Cholesky::new(&rank_one).is_none());
+    }
+}
