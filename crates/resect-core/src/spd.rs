@@ -18,10 +18,13 @@ impl<const D: usize> Cholesky<D> {
     pub fn new(a: &SMatrix<f64, D, D>) -> Option<Self> {
         let mut l = [[0.0; D]; D];
         let mut inverse_diagonal = [0.0; D];
+        // every loop runs over 0..D with the triangle as a condition, so that the compiler unrolls them all
         for j in 0..D {
             let mut pivot = a[(j, j)];
-            for k in 0..j {
-                pivot -= l[j][k] * l[j][k];
+            for k in 0..D {
+                if k < j {
+                    pivot -= l[j][k] * l[j][k];
+                }
             }
             if !(pivot > 0.0 && pivot.is_finite()) {
                 return None;
@@ -29,12 +32,16 @@ impl<const D: usize> Cholesky<D> {
             let diagonal = pivot.sqrt();
             l[j][j] = diagonal;
             inverse_diagonal[j] = 1.0 / diagonal;
-            for i in j + 1..D {
-                let mut s = a[(i, j)];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
+            for i in 0..D {
+                if i > j {
+                    let mut s = a[(i, j)];
+                    for k in 0..D {
+                        if k < j {
+                            s -= l[i][k] * l[j][k];
+                        }
+                    }
+                    l[i][j] = s * inverse_diagonal[j];
                 }
-                l[i][j] = s * inverse_diagonal[j];
             }
         }
         Some(Self {
@@ -48,15 +55,19 @@ impl<const D: usize> Cholesky<D> {
         let mut y = [0.0; D];
         for i in 0..D {
             let mut s = b[i];
-            for k in 0..i {
-                s -= self.l[i][k] * y[k];
+            for k in 0..D {
+                if k < i {
+                    s -= self.l[i][k] * y[k];
+                }
             }
             y[i] = s * self.inverse_diagonal[i];
         }
         for i in (0..D).rev() {
             let mut s = y[i];
-            for k in i + 1..D {
-                s -= self.l[k][i] * y[k];
+            for k in 0..D {
+                if k > i {
+                    s -= self.l[k][i] * y[k];
+                }
             }
             y[i] = s * self.inverse_diagonal[i];
         }

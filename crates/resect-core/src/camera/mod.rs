@@ -355,30 +355,8 @@ impl Camera {
         pixels: &[Vector2<f64>],
     ) -> std::result::Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
         if let Some(pin) = self.as_pinhole().filter(|p| p.is_valid()) {
-            let (per_fx, per_fy) = (1.0 / pin.fx, 1.0 / pin.fy);
-            let mut fast: Vec<Vector3<f64>> = Vec::with_capacity(pixels.len());
-            // four square roots at a time
-            for chunk in pixels.chunks(4) {
-                let mut xy = [(0.0, 0.0); 4];
-                for (px, v) in chunk.iter().zip(&mut xy) {
-                    let y = (px.y - pin.cy) * per_fy;
-                    *v = ((px.x - pin.cx - pin.skew * y) * per_fx, y);
-                }
-                let sq: [f64; 4] =
-                    std::array::from_fn(|k| xy[k].0 * xy[k].0 + xy[k].1 * xy[k].1 + 1.0);
-                let inverse = (wide::f64x4::ONE / wide::f64x4::from(sq).sqrt()).to_array();
-                fast.extend(
-                    xy[..chunk.len()]
-                        .iter()
-                        .zip(inverse)
-                        .map(|(&(x, y), s)| Vector3::new(x * s, y * s, s)),
-                );
-            }
             // a pixel so far out that the sum of squares overflows takes the careful path below
-            if fast
-                .iter()
-                .all(|b| b.iter().all(|v| v.is_finite()) && b.z > 0.0)
-            {
+            if let Some(fast) = pinhole_bearings(&pin, pixels) {
                 return Ok(fast);
             }
         }
@@ -540,4 +518,33 @@ impl CameraModel for Camera {
             Err(UnprojectError::NotFinite)
         }
     }
+}
+
+/// The unit bearings of a valid pinhole's pixels, four a step (one square root and one division serve four
+/// pixels); `None` when one of them is not finite.
+fn pinhole_bearings(pin: &Pinhole, pixels: &[Vector2<f64>]) -> Option<Vec<Vector3<f64>>> {
+    use wide::f64x4;
+    let (per_fx, per_fy) = (f64x4::splat(1.0 / pin.fx), f64x4::splat(1.0 / pin.fy));
+    let (cx, cy, skew) = (
+        f64x4::splat(pin.cx),
+        f64x4::splat(pin.cy),
+        f64x4::splat(pin.skew),
+    );
+    let mut out = Vec::with_capacity(pixels.len());
+    let mut finite = f64x4::splat(f64::from_bits(u64::MAX));
+    for chunk in pixels.chunks(4) {
+        // a short last step repeats its last pixel; the extra lanes are not kept
+        let at = |k: usize| chunk[k.min(chunk.len() - 1)];
+        let (p0, p1, p2, p3) = (at(0), at(1), at(2), at(3));
+        let u = f64x4::new([p0.x, p1.x, p2.x, p3.x]);
+        let v = f64x4::new([p0.y, p1.y, p2.y, p3.y]);
+        let y = (v - cy) * per_fy;
+        let x = (u - cx - skew * y) * per_fx;
+        let s = f64x4::ONE / (x * x + y * y + f64x4::ONE).sqrt();
+        let (bx, by) = (x * s, y * s);
+        finite &= bx.is_finite() & by.is_finite() & s.is_finite() & s.simd_gt(f64x4::ZERO);
+        let (bx, by, bz) = (bx.to_array(), by.to_array(), s.to_array());
+        out.extend((0..chunk.len()).map(|k| Vector3::new(bx[k], by[k], bz[k])));
+    }
+    finite.all().then_some(out)
 }

@@ -568,18 +568,26 @@ fn is_explained_with_dof(cost: f64, dof: i64, sigma: f64, significance: f64) -> 
         return true;
     }
     let statistic = 2.0 * cost / (sigma * sigma);
-    // F(dof; dof), the CDF at the mean, falls from 0.683 at one degree of freedom towards 1/2: a statistic at or
-    // below its mean passes any test at a significance up to 0.3 without an evaluation of F
-    if statistic <= dof as f64 && significance <= MEAN_PASSES_UP_TO {
+    // F at the mean, F(dof; dof), falls from 0.683 at one degree of freedom towards 1/2, and F one standard
+    // deviation above it, F(dof + sqrt(2 dof); dof), from 0.880 towards Phi(1) = 0.841: a statistic up to there
+    // passes a test at a significance up to 0.3 (at the mean) or 0.1 without an evaluation of F
+    let k = dof as f64;
+    if (statistic <= k && significance <= MEAN_PASSES_UP_TO)
+        || (statistic <= k + (2.0 * k).sqrt() && significance <= ONE_SIGMA_PASSES_UP_TO)
+    {
         return true;
     }
     // F(x) <= 1 - alpha is x <= chi2_{1 - alpha}: one evaluation of the CDF instead of a quantile search
-    crate::stats::chi_square_cdf(statistic, dof as f64) <= 1.0 - significance
+    crate::stats::chi_square_cdf(statistic, k) <= 1.0 - significance
 }
 
 /// The largest significance at which a chi-square statistic equal to its mean passes (`1 - F(1; 1) = 0.317`,
 /// rounded down).
 const MEAN_PASSES_UP_TO: f64 = 0.3;
+
+/// The largest significance at which a chi-square statistic one standard deviation above its mean passes
+/// (`1 - F(1 + sqrt 2; 1) = 0.120`, rounded down).
+const ONE_SIGMA_PASSES_UP_TO: f64 = 0.1;
 
 fn is_finite_pose(p: &Pose) -> bool {
     p.rotation
@@ -634,13 +642,37 @@ mod tests {
 
     #[test]
     fn the_shortcut_of_the_fit_test_agrees_with_the_cdf() {
+        // the bounds behind the shortcuts, over small and large degrees of freedom
+        for dof in (1..=3000).chain([10_000, 100_000, 1_000_000]) {
+            let k = dof as f64;
+            assert!(
+                crate::stats::chi_square_cdf(k, k) <= 1.0 - MEAN_PASSES_UP_TO,
+                "{dof}"
+            );
+            let one_sigma = k + (2.0 * k).sqrt();
+            assert!(
+                crate::stats::chi_square_cdf(one_sigma, k) <= 1.0 - ONE_SIGMA_PASSES_UP_TO,
+                "{dof}"
+            );
+        }
+        // and the test with them against the CDF alone, on both sides of the bounds
         for dof in [1i64, 2, 3, 7, 30, 394, 20_000] {
-            for alpha in [1e-3, 0.05, 0.3] {
-                for f in [0.0, 0.5, 0.9, 1.0] {
-                    let x = f * dof as f64;
-                    let exact = crate::stats::chi_square_cdf(x, dof as f64) <= 1.0 - alpha;
-                    assert!(exact, "dof {dof} alpha {alpha} x {x}");
-                    assert!(is_explained_with_dof(0.5 * x, dof, 1.0, alpha));
+            let k = dof as f64;
+            for alpha in [1e-3, 0.05, 0.1, 0.3, 0.5] {
+                for x in [
+                    0.0,
+                    0.5 * k,
+                    k,
+                    k + 0.5 * (2.0 * k).sqrt(),
+                    k + (2.0 * k).sqrt(),
+                    2.0 * k + 9.0,
+                ] {
+                    let exact = crate::stats::chi_square_cdf(x, k) <= 1.0 - alpha;
+                    assert_eq!(
+                        is_explained_with_dof(0.5 * x, dof, 1.0, alpha),
+                        exact,
+                        "{dof} {alpha} {x}"
+                    );
                 }
             }
         }

@@ -134,46 +134,87 @@ const KEY_DIRECTION: [f64; 3] = [
 ];
 
 fn scan(points: &[Vector3<f64>]) -> Scan {
-    let [dx, dy, dz] = KEY_DIRECTION;
+    let [dx, dy, dz] = KEY_DIRECTION.map(f64x4::splat);
     let mut keys = Vec::with_capacity(points.len());
-    let mut finite = true;
-    // one accumulator per coordinate, so that no chain of dependent maxima runs through the loop; plain
-    // comparisons, since a NaN only has to leave `finite` false
-    let (mut ex, mut ey, mut ez) = (0.0f64, 0.0f64, 0.0f64);
-    let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut sum = Vector3::zeros();
-    for p in points {
-        finite &= p.x.is_finite() & p.y.is_finite() & p.z.is_finite();
-        let (ax, ay, az) = (p.x.abs(), p.y.abs(), p.z.abs());
-        ex = if ax > ex { ax } else { ex };
-        ey = if ay > ey { ay } else { ey };
-        ez = if az > ez { az } else { ez };
-        let k = dx * p.x + dy * p.y + dz * p.z;
-        low = if k < low { k } else { low };
-        high = if k > high { k } else { high };
-        sum += p;
-        keys.push(k);
-    }
+    // `c 0` is zero for a finite coordinate and NaN otherwise: the sum is zero when all are finite
+    let mut non_finite = f64x4::ZERO;
+    let mut extent = [f64x4::ZERO; 3];
+    let (mut low, mut high) = (f64x4::splat(f64::INFINITY), f64x4::splat(f64::NEG_INFINITY));
+    let mut sum = [f64x4::ZERO; 3];
+    for_lanes(points, |[x, y, z], weight, count| {
+        non_finite += (x + y * f64x4::ZERO + z * f64x4::ZERO) * f64x4::ZERO;
+        for (e, c) in extent.iter_mut().zip([x, y, z]) {
+            *e = e.fast_max(c.abs());
+        }
+        let k = x * dx + y * dy + z * dz;
+        low = low.fast_min(k);
+        high = high.fast_max(k);
+        for (s, c) in sum.iter_mut().zip([x, y, z]) {
+            *s += c * weight;
+        }
+        let k = k.to_array();
+        match count {
+            4 => keys.extend_from_slice(&k),
+            m => keys.extend_from_slice(&k[..m]),
+        }
+    });
+    let [ex, ey, ez] = extent.map(|e| e.to_array().into_iter().fold(0.0, f64::max));
     Scan {
-        finite,
+        finite: non_finite.to_array() == [0.0; 4],
         extent: ex.max(ey).max(ez),
-        sum,
+        sum: Vector3::from(sum.map(|s| s.reduce_add())),
         keys,
-        low,
-        high,
+        low: low.to_array().into_iter().fold(f64::INFINITY, f64::min),
+        high: high
+            .to_array()
+            .into_iter()
+            .fold(f64::NEG_INFINITY, f64::max),
+    }
+}
+
+/// `step(coordinates, weight, count)` on the points four at a time: their coordinates as lanes (`x`, `y`, `z`),
+/// the weight of each lane (1 for a point, 0 for the padding of a short last step, which repeats its last point)
+/// and how many points the step holds.
+fn for_lanes(points: &[Vector3<f64>], mut step: impl FnMut([f64x4; 3], f64x4, usize)) {
+    let lanes =
+        |p: &[Vector3<f64>; 4]| [0, 1, 2].map(|k| f64x4::new([p[0][k], p[1][k], p[2][k], p[3][k]]));
+    let mut chunks = points.chunks_exact(4);
+    for chunk in &mut chunks {
+        let four: &[Vector3<f64>; 4] = chunk.try_into().expect("a chunk of four");
+        step(lanes(four), f64x4::ONE, 4);
+    }
+    let rest = chunks.remainder();
+    if let Some(last) = rest.last() {
+        let padded: [Vector3<f64>; 4] = std::array::from_fn(|k| *rest.get(k).unwrap_or(last));
+        let weight = f64x4::new(std::array::from_fn(|k| f64::from(u8::from(k < rest.len()))));
+        step(lanes(&padded), weight, rest.len());
     }
 }
 
 /// The bearings at unit length (the given ones when they are already, to rounding), and how many are in front of
 /// the image plane; an error for the first one that is not a finite non-zero direction.
 fn unit_bearings(bearings: &[Vector3<f64>]) -> Result<(Cow<'_, [Vector3<f64>]>, usize)> {
-    let (mut valid, mut unit, mut in_front) = (true, true, 0);
-    for b in bearings {
-        let sq = b.norm_squared();
-        valid &= b.x.is_finite() & b.y.is_finite() & b.z.is_finite() & (sq > 0.0);
-        unit &= (sq - 1.0).abs() <= 4.0 * f64::EPSILON;
-        in_front += usize::from(in_front_of_image_plane(b));
-    }
+    // `c 0` sums to zero over finite coordinates (see `scan`); padding lanes repeat a bearing and count nothing
+    let (mut non_finite, mut zero, mut off_unit) = (f64x4::ZERO, false, false);
+    let mut in_front = 0;
+    let all = f64x4::splat(f64::from_bits(u64::MAX));
+    for_lanes(bearings, |[x, y, z], weight, _| {
+        non_finite += (x + y * f64x4::ZERO + z * f64x4::ZERO) * f64x4::ZERO;
+        let sq = x * x + y * y + z * z;
+        zero |= sq.simd_le(f64x4::ZERO).any();
+        off_unit |= (sq - f64x4::ONE)
+            .abs()
+            .simd_gt(f64x4::splat(4.0 * f64::EPSILON))
+            .any();
+        // z > 1e-9 |b| without the square root, in the lanes that hold a bearing
+        let front = z.simd_gt(f64x4::ZERO)
+            & (z * z).simd_gt(sq * 1e-18)
+            & weight.simd_gt(f64x4::ZERO)
+            & all;
+        in_front += front.to_bitmask().count_ones() as usize;
+    });
+    let valid = non_finite.to_array() == [0.0; 4] && !zero;
+    let unit = !off_unit;
     if !valid {
         let i = bearings
             .iter()
@@ -211,24 +252,27 @@ fn normalize(
     let n = points.len() as f64;
     let centroid = scan.sum / n;
     let mut centred = Vec::with_capacity(points.len());
-    let (mut xx, mut xy, mut xz, mut yy, mut yz, mut zz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let centre = [centroid.x, centroid.y, centroid.z].map(f64x4::splat);
+    // the six products of the covariance and the distances, four points at a time (padding lanes are zeros)
+    let mut products = [f64x4::ZERO; 6];
     let mut distances = f64x4::ZERO;
-    for chunk in points.chunks(4) {
-        let mut sq = [0.0; 4];
-        for (p, s) in chunk.iter().zip(&mut sq) {
-            let d = p - centroid;
-            *s = d.norm_squared();
-            xx += d.x * d.x;
-            xy += d.x * d.y;
-            xz += d.x * d.z;
-            yy += d.y * d.y;
-            yz += d.y * d.z;
-            zz += d.z * d.z;
-            centred.push(d);
+    for_lanes(points, |coordinates, weight, count| {
+        let [x, y, z] = [0, 1, 2].map(|k| (coordinates[k] - centre[k]) * weight);
+        for (sum, product) in products
+            .iter_mut()
+            .zip([x * x, x * y, x * z, y * y, y * z, z * z])
+        {
+            *sum += product;
         }
-        // four square roots at a time
-        distances += f64x4::from(sq).sqrt();
-    }
+        distances += (x * x + y * y + z * z).sqrt();
+        let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
+        let point = |k: usize| Vector3::new(x[k], y[k], z[k]);
+        match count {
+            4 => centred.extend_from_slice(&[point(0), point(1), point(2), point(3)]),
+            m => centred.extend((0..m).map(point)),
+        }
+    });
+    let [xx, xy, xz, yy, yz, zz] = products.map(|p| p.reduce_add());
     let distance = distances.reduce_add();
     let mean = distance / n;
     let scale = FRAME_MEAN_DISTANCE / mean;
@@ -379,6 +423,33 @@ mod tests {
         let (flat, thin) = shapes_of_covariance(&cov);
         let (flat_ref, thin_ref) = geometry::shape_ratios(&pts);
         assert!((flat - flat_ref).abs() < 1e-9 && (thin - thin_ref).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_first_non_finite_object_point_is_named() {
+        let mut rng = crate::rng::Rng::new(2);
+        let mut pts: Vec<_> = (0..11)
+            .map(|_| Vector3::new(rng.normal(), rng.normal(), rng.normal()))
+            .collect();
+        let bs = vec![Vector3::new(0.0, 0.0, 1.0); 11];
+        assert!(prepare(&pts, &bs, Method::Auto, None).is_ok());
+        for (i, bad) in [(10, f64::NAN), (4, f64::INFINITY), (8, f64::NEG_INFINITY)] {
+            let kept = pts[i].y;
+            pts[i].y = bad;
+            assert!(!scan(&pts).finite);
+            let err = prepare(&pts, &bs, Method::Auto, None)
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(err.contains(&format!("object_points[{i}]")), "{err}");
+            pts[i].y = kept;
+        }
+        // huge but finite coordinates are finite
+        let huge: Vec<_> = pts
+            .iter()
+            .map(|_| Vector3::new(1e300, -1e300, 1e300))
+            .collect();
+        assert!(scan(&huge).finite);
     }
 
     #[test]
