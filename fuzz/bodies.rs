@@ -142,7 +142,7 @@ pub fn ransac(data: &[u8]) {
     };
     let points: Vec<Vector3<f64>> = (0..n).map(|_| r.vector3()).collect();
     let directions: Vec<Vector3<f64>> = (0..n).map(|_| r.vector3()).collect();
-    if r.byte() % 2 == 0 {
+    if r.byte().is_multiple_of(2) {
         if let Ok(found) = ransac_pnp(&points, &directions, None, &options) {
             assert!(finite_pose(&found.pose));
         }

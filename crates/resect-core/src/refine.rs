@@ -34,6 +34,8 @@ use wide::f64x2;
 
 #[cfg(target_arch = "x86_64")]
 mod pinhole_avx2;
+#[cfg(target_arch = "x86_64")]
+mod pinhole_avx512;
 
 /// Residual (pixels, on the first coordinate) of a point that the camera cannot image.
 pub const BEHIND_CAMERA_RESIDUAL_PX: f64 = 1e6;
@@ -424,8 +426,9 @@ fn linearize_pinhole(
     }
 }
 
-/// The cost, sums and completeness of [`linearize_pinhole`]: on AVX2 with FMA when the processor has them
-/// ([`pinhole_avx2`], two points a step), else on SSE2 ([`pinhole_sums_sse2`]).
+/// The cost, sums and completeness of [`linearize_pinhole`]: on AVX-512 when the processor has it ([`pinhole_avx512`],
+/// four points a step), else on AVX2 with FMA ([`pinhole_avx2`], two points a step), else on SSE2
+/// ([`pinhole_sums_sse2`]).
 #[allow(unsafe_code)]
 fn pinhole_sums(
     pose: &Pose,
@@ -435,6 +438,10 @@ fn pinhole_sums(
 ) -> (f64, PinholeSums, bool) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2_fma() {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the function's only requirement is a processor with AVX-512F, AVX2 and FMA, checked here.
+            return unsafe { pinhole_avx512::pinhole_sums(pose, xs, pixels, camera) };
+        }
         // SAFETY: the function's only requirement is a processor with AVX2 and FMA, checked just above.
         return unsafe { pinhole_avx2::pinhole_sums(pose, xs, pixels, camera) };
     }
@@ -875,8 +882,8 @@ fn norms(n: usize, residual: impl Fn(usize) -> Vector2<f64>) -> Vec<f64> {
     (0..n).map(|i| residual(i).norm()).collect()
 }
 
-/// The residual norms of [`pinhole_error`] over all points, in one loop (on AVX2 with FMA two points a step,
-/// [`pinhole_avx2`], when the processor has them).
+/// The residual norms of [`pinhole_error`] over all points, in one loop (on AVX-512 eight points a step,
+/// [`pinhole_avx512`], or on AVX2 with FMA four, [`pinhole_avx2`], when the processor has them).
 #[allow(unsafe_code)]
 fn pinhole_residual_norms(
     pose: &Pose,
@@ -886,6 +893,10 @@ fn pinhole_residual_norms(
 ) -> Vec<f64> {
     #[cfg(target_arch = "x86_64")]
     if has_avx2_fma() {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the function's only requirement is a processor with AVX-512F, AVX2 and FMA, checked here.
+            return unsafe { pinhole_avx512::pinhole_residual_norms(pose, xs, pixels, camera) };
+        }
         // SAFETY: the function's only requirement is a processor with AVX2 and FMA, checked just above.
         return unsafe { pinhole_avx2::pinhole_residual_norms(pose, xs, pixels, camera) };
     }
@@ -1158,8 +1169,8 @@ mod tests {
                     + Vector2::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-1.0, 1.0))
             })
             .collect();
-        // the dispatched sums (AVX2 where the processor has it, two points a step: 31 points leave one alone)
-        // against the SSE2 loop
+        // the dispatched sums (AVX-512 or AVX2 where the processor has them, four or two points a step: 31 points
+        // leave a short last step) against the SSE2 loop
         let (sse2, dispatched) = (
             pinhole_sums_sse2(&pose, &pts, &pixels, &cam),
             pinhole_sums(&pose, &pts, &pixels, &cam),
@@ -1169,6 +1180,19 @@ mod tests {
             (a.0 - b.0).norm() <= 1e-12 * a.0.norm() && (a.1 - b.1).norm() <= 1e-12 * a.1.norm()
         );
         assert!((sse2.0 - dispatched.0).abs() <= 1e-12 * sse2.0 && sse2.2 == dispatched.2);
+        // and the AVX2 loop alone, where the dispatch above took AVX-512
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2_fma() {
+            #[allow(unsafe_code)]
+            // SAFETY: AVX2 and FMA are checked just above.
+            let avx2 = unsafe { pinhole_avx2::pinhole_sums(&pose, &pts, &pixels, &cam) };
+            let c = avx2.1.matrices();
+            assert!(
+                (a.0 - c.0).norm() <= 1e-12 * a.0.norm()
+                    && (a.1 - c.1).norm() <= 1e-12 * a.1.norm()
+            );
+            assert!((sse2.0 - avx2.0).abs() <= 1e-12 * sse2.0 && sse2.2 == avx2.2);
+        }
         // the dispatched residual norms (four points a step on AVX2) against the scalar residuals
         let norms = pinhole_residual_norms(&pose, &pts, &pixels, &cam);
         assert_eq!(norms.len(), pts.len());
@@ -1180,6 +1204,16 @@ mod tests {
             );
         }
         assert!(norms.contains(&BEHIND_CAMERA_RESIDUAL_PX));
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2_fma() {
+            #[allow(unsafe_code)]
+            // SAFETY: AVX2 and FMA are checked just above.
+            let avx2 = unsafe { pinhole_avx2::pinhole_residual_norms(&pose, &pts, &pixels, &cam) };
+            assert_eq!(avx2.len(), norms.len());
+            for (a, b) in avx2.iter().zip(&norms) {
+                assert!((a - b).abs() <= 1e-9 * b.max(1.0), "{a} {b}");
+            }
+        }
         let fast = linearize_pinhole(&pose, &pts, &pixels, &cam);
         let generic = linearize(&pose, &pts, &|p, xs, i| {
             reprojection_residual(p, &xs[i], &pixels[i], &cam)

@@ -21,6 +21,9 @@ use nalgebra::Vector3;
 pub const ALL_TRIPLES_UP_TO: usize = 5;
 /// Random triples beside the widest one above [`ALL_TRIPLES_UP_TO`] points.
 const RANDOM_TRIPLES: usize = 2;
+/// Random triples above [`PRE_REFINE_ABOVE`] points, where the start is refined on a subset before all points
+/// (a start in the right basin is enough there, and the widest triple is the best conditioned).
+const RANDOM_TRIPLES_PRE_REFINED: usize = 1;
 /// The most points a start is scored on.
 const SCORE_POINTS: usize = 24;
 /// Distinct starts refined for up to [`ALL_TRIPLES_UP_TO`] points.
@@ -59,7 +62,12 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
         // the widest triple of the scored points: spread like the whole cloud at a fraction of the cost
         triples.push(widest_triple(&sub_points).map(|k| subset[k]));
         let mut rng = Rng::new(0x5eed_f00d ^ n as u64);
-        for _ in 0..RANDOM_TRIPLES {
+        let random = if n > PRE_REFINE_ABOVE {
+            RANDOM_TRIPLES_PRE_REFINED
+        } else {
+            RANDOM_TRIPLES
+        };
+        for _ in 0..random {
             triples.push(rng.distinct_triple(n));
         }
     }

@@ -26,11 +26,9 @@ use crate::error::{Error, Result};
 use crate::pose::Pose;
 use crate::precision::{information_matrix, PosePrecision};
 use crate::prior::PosePrior;
-use crate::refine::{
-    bearing_residual, refine_bearings, refine_reprojection, reprojection_residual, LmOptions,
-    LmResult,
-};
+use crate::refine::{bearing_residual, reprojection_residual, LmOptions, LmResult};
 use crate::refine::{max_rotation_std, refine_in_frame, Observations};
+use geometry::Similarity;
 use nalgebra::{Vector2, Vector3};
 use prepare::{prepare, Prepared};
 
@@ -366,7 +364,7 @@ pub fn solve_pnp_all(
             ("starts", Stat::Count(count)),
             ("path", Stat::Text("fast".into())),
         ];
-        let polished = pre_refine(&candidates, object_points, &bearings, camera);
+        let polished = pre_refine(&candidates, (&sim, &normalized), observations);
         if let Ok(found) = report(&polished, candidates, stats) {
             if is_easy(&found[0], object_points, options, camera.is_some()) {
                 return Ok(found);
@@ -393,34 +391,34 @@ struct Problem<'a> {
 
 /// The fast path's starts refined on a strided subset of the points first (above
 /// [`auto_fast::PRE_REFINE_ABOVE`] points; unchanged below), so that the refinement on all points starts next to
-/// its minimum and needs two or three passes over them.
+/// its minimum and needs two or three passes over them. The subset is taken from the problem's normalized frame
+/// (`sim`, `normalized`), which serves the refinement of the subset as well.
 fn pre_refine(
     starts: &[Pose],
-    object_points: &[Vector3<f64>],
-    bearings: &[Vector3<f64>],
-    camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
+    (sim, normalized): (&Similarity, &[Vector3<f64>]),
+    observations: Observations<'_>,
 ) -> Vec<Pose> {
-    let n = object_points.len();
+    let n = normalized.len();
     if n <= auto_fast::PRE_REFINE_ABOVE {
         return starts.to_vec();
     }
     let subset = auto_fast::subset_indices(n);
-    let xs: Vec<Vector3<f64>> = subset.iter().map(|&i| object_points[i]).collect();
+    let xs: Vec<Vector3<f64>> = subset.iter().map(|&i| normalized[i]).collect();
     let loose = auto_fast::pre_refine_options();
-    match camera {
-        Some((model, pixels)) => {
+    let refined = |observations: Observations<'_>| -> Vec<Pose> {
+        starts
+            .iter()
+            .map(|s| refine_in_frame(s, sim, &xs, observations, None, &loose).pose)
+            .collect()
+    };
+    match observations {
+        Observations::Pixels(pixels, model) => {
             let px: Vec<Vector2<f64>> = subset.iter().map(|&i| pixels[i]).collect();
-            starts
-                .iter()
-                .map(|s| refine_reprojection(s, &xs, &px, model, &loose).pose)
-                .collect()
+            refined(Observations::Pixels(&px, model))
         }
-        None => {
+        Observations::Bearings(bearings) => {
             let bs: Vec<Vector3<f64>> = subset.iter().map(|&i| bearings[i]).collect();
-            starts
-                .iter()
-                .map(|s| refine_bearings(s, &xs, &bs, &loose).pose)
-                .collect()
+            refined(Observations::Bearings(&bs))
         }
     }
 }

@@ -1,0 +1,279 @@
+//! The skew-free pinhole loops of the refinement on AVX-512: [`pinhole_sums`] is the loop of [`super::pinhole_avx2`]
+//! with four points a step in the eight lanes of 512-bit registers, `(u_a, v_a, u_b, v_b, u_c, v_c, u_d, v_d)`, so
+//! that one fused multiply-add serves four points' products. The checks of [`super::pinhole_projection`] are lane
+//! masks; the lanes are folded back into the pairs of [`super::PinholeSums`] at the end (the even lanes, the odd
+//! lanes). [`pinhole_residual_norms`] takes eight points a step, one to a lane.
+
+use super::{add_pinhole_products, PinholeSums, BEHIND_CAMERA_PENALTY, BEHIND_CAMERA_RESIDUAL_PX};
+use crate::camera::Pinhole;
+use crate::pose::Pose;
+use nalgebra::{Vector2, Vector3};
+use std::arch::x86_64::{
+    __m512d, __mmask8, _mm256_add_pd, _mm256_castpd256_pd128, _mm256_extractf128_pd, _mm512_add_pd,
+    _mm512_castpd512_pd256, _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_extractf64x4_pd,
+    _mm512_fmadd_pd, _mm512_mask_blend_pd, _mm512_maskz_mov_pd, _mm512_mul_pd, _mm512_permute_pd,
+    _mm512_reduce_add_pd, _mm512_set1_pd, _mm512_setr_pd, _mm512_setzero_pd, _mm512_sqrt_pd,
+    _mm512_sub_pd, _mm_add_pd, _mm_cvtsd_f64, _mm_unpackhi_pd, _CMP_GT_OQ, _CMP_LT_OQ,
+};
+use wide::f64x2;
+
+/// Four points projected, lane by lane: normalized image coordinates `n`, inverse depth `iz`, pixel residual `e`
+/// (zeros in the lanes of a point not imaged), the squared residual norm `sq` in both lanes of a point, and the
+/// mask of the lanes of points in front of the camera with a finite residual.
+#[derive(Clone, Copy)]
+struct Quad {
+    n: __m512d,
+    iz: __m512d,
+    e: __m512d,
+    sq: __m512d,
+    imaged: __mmask8,
+}
+
+/// The pose's rows and the camera, laid out for [`project`] (see [`super::pinhole_avx2`]).
+struct Frame {
+    rows: [__m512d; 4],
+    depth: [__m512d; 4],
+    focal: __m512d,
+    centre: __m512d,
+}
+
+/// The lanes `(a, b)` repeated four times.
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn pairs(a: f64, b: f64) -> __m512d {
+    _mm512_setr_pd(a, b, a, b, a, b, a, b)
+}
+
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn frame(pose: &Pose, camera: &Pinhole) -> Frame {
+    let (r, t) = (&pose.rotation, &pose.translation);
+    Frame {
+        rows: [
+            pairs(r[(0, 0)], r[(1, 0)]),
+            pairs(r[(0, 1)], r[(1, 1)]),
+            pairs(r[(0, 2)], r[(1, 2)]),
+            pairs(t.x, t.y),
+        ],
+        depth: [
+            _mm512_set1_pd(r[(2, 0)]),
+            _mm512_set1_pd(r[(2, 1)]),
+            _mm512_set1_pd(r[(2, 2)]),
+            _mm512_set1_pd(t.z),
+        ],
+        focal: pairs(camera.fx, camera.fy),
+        centre: pairs(camera.cx, camera.cy),
+    }
+}
+
+/// The four points `x` observed at `px`, projected through `f`; `present` masks out the lanes of padding points.
+#[target_feature(enable = "avx512f,avx2,fma")]
+#[inline]
+fn project(f: &Frame, x: [&Vector3<f64>; 4], px: [&Vector2<f64>; 4], present: __mmask8) -> Quad {
+    let coordinate = |k: usize| {
+        let [a, b, c, d] = x.map(|p| p[k]);
+        _mm512_setr_pd(a, a, b, b, c, c, d, d)
+    };
+    let (cx, cy, cz) = (coordinate(0), coordinate(1), coordinate(2));
+    let along = |m: &[__m512d; 4]| {
+        _mm512_fmadd_pd(
+            m[2],
+            cz,
+            _mm512_fmadd_pd(m[1], cy, _mm512_fmadd_pd(m[0], cx, m[3])),
+        )
+    };
+    let (p, depth) = (along(&f.rows), along(&f.depth));
+    let iz = _mm512_div_pd(_mm512_set1_pd(1.0), depth);
+    let n = _mm512_mul_pd(p, iz);
+    let [a, b, c, d] = px;
+    let pixel = _mm512_setr_pd(a.x, a.y, b.x, b.y, c.x, c.y, d.x, d.y);
+    let e = _mm512_fmadd_pd(f.focal, n, _mm512_sub_pd(f.centre, pixel));
+    let e2 = _mm512_mul_pd(e, e);
+    let sq = _mm512_add_pd(e2, _mm512_permute_pd::<0b0101_0101>(e2));
+    // in front and finite: depth > 0 and a squared residual below infinity (false for NaN)
+    let imaged = present
+        & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(depth, _mm512_setzero_pd())
+        & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(sq, _mm512_set1_pd(f64::INFINITY));
+    Quad {
+        n: _mm512_maskz_mov_pd(imaged, n),
+        iz: _mm512_maskz_mov_pd(imaged, iz),
+        e: _mm512_maskz_mov_pd(imaged, e),
+        sq,
+        imaged,
+    }
+}
+
+/// Steps of four points projected ahead of their products.
+const BLOCK_QUADS: usize = 4;
+
+/// The cost, the sums of [`PinholeSums`] and the completeness over the points of `xs`, as the SSE2 loop gives them.
+#[target_feature(enable = "avx512f,avx2,fma")]
+pub(super) fn pinhole_sums(
+    pose: &Pose,
+    xs: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    camera: &Pinhole,
+) -> (f64, PinholeSums, bool) {
+    let f = frame(pose, camera);
+    let zero = _mm512_setzero_pd();
+    let one = _mm512_set1_pd(1.0);
+    let alternate = pairs(-1.0, 1.0);
+    // per lane: a quarter of the squared norm (each point's two lanes make half of it), half the penalty
+    let quarter = _mm512_set1_pd(0.25);
+    let half_penalty = _mm512_set1_pd(0.5 * BEHIND_CAMERA_PENALTY);
+    let mut acc = [zero; 20];
+    let (mut cost, mut missed) = (zero, 0u8);
+    let n = xs.len().min(pixels.len());
+    let empty = Quad {
+        n: zero,
+        iz: zero,
+        e: zero,
+        sq: zero,
+        imaged: 0,
+    };
+    let mut block = [empty; BLOCK_QUADS];
+    for start in (0..n).step_by(4 * BLOCK_QUADS) {
+        let quads = (n - start).div_ceil(4).min(BLOCK_QUADS);
+        for (k, slot) in block[..quads].iter_mut().enumerate() {
+            let i = start + 4 * k;
+            // a short last step repeats its last point in lanes that `present` leaves out
+            let at = |o: usize| (i + o).min(n - 1);
+            let present = ((1u32 << (2 * (n - i).min(4))) - 1) as u8;
+            *slot = project(
+                &f,
+                [&xs[at(0)], &xs[at(1)], &xs[at(2)], &xs[at(3)]],
+                [
+                    &pixels[at(0)],
+                    &pixels[at(1)],
+                    &pixels[at(2)],
+                    &pixels[at(3)],
+                ],
+                present,
+            );
+            let lane_cost =
+                _mm512_mask_blend_pd(slot.imaged, half_penalty, _mm512_mul_pd(quarter, slot.sq));
+            cost = _mm512_add_pd(cost, _mm512_maskz_mov_pd(present, lane_cost));
+            missed |= present & !slot.imaged;
+        }
+        for q in &block[..quads] {
+            let fm = _mm512_maskz_mov_pd(q.imaged, f.focal);
+            let swapped = _mm512_permute_pd::<0b0101_0101>(q.n); // (y, x) per point
+            let xy = _mm512_mul_pd(q.n, swapped); // x y in both lanes
+            let one_plus = _mm512_add_pd(one, _mm512_mul_pd(q.n, q.n)); // (1 + x^2, 1 + y^2)
+                                                                        // columns 1, 2, 3: (-x y, -(1 + y^2)), (1 + x^2, x y), (-y, x); q = f / z; column 6: -(f x, f y) / z
+            let odd: __mmask8 = 0b1010_1010;
+            let operands = [
+                _mm512_mul_pd(
+                    fm,
+                    _mm512_sub_pd(zero, _mm512_mask_blend_pd(odd, xy, one_plus)),
+                ),
+                _mm512_mul_pd(fm, _mm512_mask_blend_pd(odd, one_plus, xy)),
+                _mm512_mul_pd(fm, _mm512_mul_pd(swapped, alternate)),
+                _mm512_mul_pd(fm, q.iz),
+                _mm512_sub_pd(zero, _mm512_mul_pd(_mm512_mul_pd(fm, q.n), q.iz)),
+                q.e,
+            ];
+            add_pinhole_products(&mut acc, &operands, |a, b, s| _mm512_fmadd_pd(a, b, s));
+        }
+    }
+    (
+        _mm512_reduce_add_pd(cost),
+        PinholeSums {
+            sums: std::array::from_fn(|k| folded(&acc[k])),
+        },
+        missed == 0,
+    )
+}
+
+/// The four points' parts of one sum added: a pair of [`PinholeSums`].
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn folded(v: &__m512d) -> f64x2 {
+    let half = _mm256_add_pd(_mm512_castpd512_pd256(*v), _mm512_extractf64x4_pd::<1>(*v));
+    let s = _mm_add_pd(
+        _mm256_castpd256_pd128(half),
+        _mm256_extractf128_pd::<1>(half),
+    );
+    f64x2::new([_mm_cvtsd_f64(s), _mm_cvtsd_f64(_mm_unpackhi_pd(s, s))])
+}
+
+/// The norm of every point's residual, [`BEHIND_CAMERA_RESIDUAL_PX`] for a point the camera cannot image (what
+/// `pinhole_error` gives, up to rounding): eight points a step, one to a lane.
+#[target_feature(enable = "avx512f,avx2,fma")]
+pub(super) fn pinhole_residual_norms(
+    pose: &Pose,
+    xs: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    camera: &Pinhole,
+) -> Vec<f64> {
+    let (r, t) = (&pose.rotation, &pose.translation);
+    let splat = _mm512_set1_pd;
+    let behind = splat(BEHIND_CAMERA_RESIDUAL_PX);
+    let n = xs.len().min(pixels.len());
+    let mut norms = Vec::with_capacity(n);
+    let mut lanes = [0.0; 8];
+    for (points, observed) in xs[..n].chunks(8).zip(pixels[..n].chunks(8)) {
+        // a short last step repeats its last point; the extra lanes are not kept
+        let at = |k: usize| k.min(points.len() - 1);
+        let gather = |v: &dyn Fn(usize) -> f64| {
+            _mm512_setr_pd(
+                v(at(0)),
+                v(at(1)),
+                v(at(2)),
+                v(at(3)),
+                v(at(4)),
+                v(at(5)),
+                v(at(6)),
+                v(at(7)),
+            )
+        };
+        let (x, y, z) = (
+            gather(&|k| points[k].x),
+            gather(&|k| points[k].y),
+            gather(&|k| points[k].z),
+        );
+        let row = |i: usize, ti: f64| {
+            _mm512_fmadd_pd(
+                splat(r[(i, 2)]),
+                z,
+                _mm512_fmadd_pd(
+                    splat(r[(i, 1)]),
+                    y,
+                    _mm512_fmadd_pd(splat(r[(i, 0)]), x, splat(ti)),
+                ),
+            )
+        };
+        let (p0, p1, depth) = (row(0, t.x), row(1, t.y), row(2, t.z));
+        let iz = _mm512_div_pd(splat(1.0), depth);
+        let e0 = _mm512_fmadd_pd(
+            splat(camera.fx),
+            _mm512_mul_pd(p0, iz),
+            _mm512_sub_pd(splat(camera.cx), gather(&|k| observed[k].x)),
+        );
+        let e1 = _mm512_fmadd_pd(
+            splat(camera.fy),
+            _mm512_mul_pd(p1, iz),
+            _mm512_sub_pd(splat(camera.cy), gather(&|k| observed[k].y)),
+        );
+        let sq = _mm512_fmadd_pd(e0, e0, _mm512_mul_pd(e1, e1));
+        let imaged = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(depth, _mm512_setzero_pd())
+            & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(sq, splat(f64::INFINITY));
+        let norm = _mm512_mask_blend_pd(imaged, behind, _mm512_sqrt_pd(sq));
+        store(&mut lanes, norm);
+        norms.extend_from_slice(&lanes[..points.len()]);
+    }
+    norms
+}
+
+/// The eight lanes of `v`, in order.
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn store(out: &mut [f64; 8], v: __m512d) {
+    let halves = [_mm512_castpd512_pd256(v), _mm512_extractf64x4_pd::<1>(v)];
+    for (h, half) in halves.iter().enumerate() {
+        let pairs = [
+            _mm256_castpd256_pd128(*half),
+            _mm256_extractf128_pd::<1>(*half),
+        ];
+        for (p, pair) in pairs.iter().enumerate() {
+            out[4 * h + 2 * p] = _mm_cvtsd_f64(*pair);
+            out[4 * h + 2 * p + 1] = _mm_cvtsd_f64(_mm_unpackhi_pd(*pair, *pair));
+        }
+    }
+}
