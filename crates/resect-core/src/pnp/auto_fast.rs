@@ -2,8 +2,9 @@
 //! the best of them refined by Levenberg-Marquardt, and a cheap test of whether the answer can be trusted.
 //!
 //! Starts: every triple of up to [`ALL_TRIPLES_UP_TO`] points, else the widest triple and a few seeded random
-//! ones. Each P3P pose is scored by the angular cost ([`bearing_cost_until`]) on at most `SCORE_POINTS` evenly spread
-//! points, and the best [`REFINED_SMALL`] (small n) or [`REFINED_LARGE`] distinct starts are refined.
+//! ones (none above [`PRE_REFINE_ABOVE`] points). Each P3P pose is scored by the angular cost
+//! ([`bearing_cost_until`]) on at most `SCORE_POINTS` evenly spread points, and the best [`REFINED_SMALL`] (small
+//! n) or [`REFINED_LARGE`] distinct starts are refined.
 //!
 //! The answer is kept only when the problem is easy: non-coplanar points, every point in front of the camera, a
 //! cost the noise explains (the chi-square test of [`super::is_explained_by_noise`] at [`FIT_SIGNIFICANCE`]) and
@@ -21,9 +22,11 @@ use nalgebra::Vector3;
 pub const ALL_TRIPLES_UP_TO: usize = 5;
 /// Random triples beside the widest one above [`ALL_TRIPLES_UP_TO`] points.
 const RANDOM_TRIPLES: usize = 2;
-/// Random triples above [`PRE_REFINE_ABOVE`] points, where the start is refined on a subset before all points
-/// (a start in the right basin is enough there, and the widest triple is the best conditioned).
-const RANDOM_TRIPLES_PRE_REFINED: usize = 1;
+/// Random triples above [`PRE_REFINE_ABOVE`] points: none. The widest triple is the best conditioned, its start
+/// is refined on a subset before all points, and an answer that fails the fit test sends the problem to the full
+/// multi-start anyway (on the crane paper's scenes, n = 100 to 1000 at 1 to 20 px with the matching sigma, the
+/// widest triple alone was accepted in every one of 300 scenes per case).
+const RANDOM_TRIPLES_PRE_REFINED: usize = 0;
 /// The most points a start is scored on.
 const SCORE_POINTS: usize = 24;
 /// Distinct starts refined for up to [`ALL_TRIPLES_UP_TO`] points.

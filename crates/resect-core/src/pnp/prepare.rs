@@ -314,10 +314,17 @@ fn find_duplicate(points: &[Vector3<f64>], scan: &Scan) -> Option<(usize, usize)
         let mut head = vec![END; n + 1];
         let mut next = vec![END; n];
         let mut bucket = vec![0u32; n];
-        for (i, &k) in keys.iter().enumerate() {
-            let b = ((k - scan.low) * per_width).clamp(0.0, (n - 1) as f64) as usize;
-            bucket[i] = b as u32;
-            next[i] = head[b];
+        let last = (n - 1) as f64;
+        for (i, ((&k, b_i), next_i)) in keys.iter().zip(&mut bucket).zip(&mut next).enumerate() {
+            // keys are finite and at least `low`, so the position is at least 0 (rounding aside)
+            let position = (k - scan.low) * per_width;
+            let b = if position < last {
+                position.max(0.0)
+            } else {
+                last
+            } as usize;
+            *b_i = b as u32;
+            *next_i = head[b];
             head[b] = i as u32;
         }
         let mut crowded = false;
