@@ -241,7 +241,7 @@ pub fn invert_equilibrated<const D: usize>(a: &SMatrix<f64, D, D>) -> Option<SMa
         return None;
     }
     let scaled = SMatrix::<f64, D, D>::from_fn(|i, j| a[(i, j)] * d[i] * d[j]);
-    let inv = crate::spd::Cholesky::new(&scaled)?.inverse();
+    let inv = crate::spd::Ldlt::new(&scaled)?.inverse();
     let out = SMatrix::<f64, D, D>::from_fn(|i, j| inv[(i, j)] * d[i] * d[j]);
     out.iter().all(|v| v.is_finite()).then_some(out)
 }

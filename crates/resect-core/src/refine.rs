@@ -28,7 +28,7 @@ use crate::camera::{CameraModel, Pinhole};
 use crate::pnp::geometry::{symmetric_eigenvalues, tangent_basis, Similarity};
 use crate::pose::{matrix_from_rvec, Pose};
 use crate::prior::PosePrior;
-use crate::spd::Cholesky;
+use crate::spd::Ldlt;
 use nalgebra::{Matrix2x3, Matrix2x6, Matrix6, Vector2, Vector3, Vector6};
 use wide::f64x2;
 
@@ -771,7 +771,7 @@ where
         for k in 0..6 {
             m[(k, k)] += ridge * a[(k, k)].max(1e-12 * max_diag);
         }
-        let Some(chol) = Cholesky::new(&m) else {
+        let Some(chol) = Ldlt::new(&m) else {
             if !damped {
                 break Termination::NoProgress;
             }
@@ -794,7 +794,7 @@ where
         previous_predicted = relative;
         if damped && lambda < LIGHT_DAMPING {
             if final_step && next <= options.relative_cost_tolerance {
-                let newton = Cholesky::new(&a).map_or(step, |c| c.solve(&(-g)));
+                let newton = Ldlt::new(&a).map_or(step, |c| c.solve(&(-g)));
                 corrected = Some(pose);
                 pose = apply_step(&pose, &newton);
                 break Termination::CostTolerance;

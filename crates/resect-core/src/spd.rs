@@ -1,56 +1,56 @@
-//! Small symmetric positive-definite systems of a size known at compile time: the Cholesky factor `A = L L^T`
-//! written out over fixed-size arrays, so that the loops unroll (the normal equations of a pose, 6 x 6, are
-//! factored at every step of a refinement; nalgebra's general decomposition takes several times as long there).
+//! Small symmetric positive-definite systems of a size known at compile time: the factorization `A = L D L^T`
+//! (the square-root-free form of Cholesky's) written out over fixed-size arrays, so that the loops unroll and
+//! each column waits on one division instead of a square root and a division (the normal equations of a pose,
+//! 6 x 6, are factored at every step of a refinement; nalgebra's general decomposition takes several times as
+//! long there).
 
 use nalgebra::{SMatrix, SVector};
 
-/// The Cholesky factor of a symmetric positive-definite `D x D` matrix: `l` lower triangular by rows, with the
-/// reciprocals of its diagonal.
+/// `A = L D L^T` of a symmetric positive-definite `D x D` matrix: `l` unit lower triangular by rows (its
+/// diagonal not stored), and the reciprocals of the pivots `D`.
 #[derive(Debug, Clone, Copy)]
-pub struct Cholesky<const D: usize> {
+pub struct Ldlt<const D: usize> {
     l: [[f64; D]; D],
-    inverse_diagonal: [f64; D],
+    inverse_pivot: [f64; D],
 }
 
-impl<const D: usize> Cholesky<D> {
-    /// The factor of `a` (its lower triangle is read); `None` when a pivot is not positive (or is NaN), that is,
-    /// when `a` is not positive definite to working precision.
+impl<const D: usize> Ldlt<D> {
+    /// The factors of `a` (its lower triangle is read); `None` when a pivot is not positive (or is not finite),
+    /// that is, when `a` is not positive definite to working precision.
     pub fn new(a: &SMatrix<f64, D, D>) -> Option<Self> {
         let mut l = [[0.0; D]; D];
-        let mut inverse_diagonal = [0.0; D];
+        // ld[i][k] = l[i][k] d[k], kept so that each product is formed once
+        let mut ld = [[0.0; D]; D];
+        let mut inverse_pivot = [0.0; D];
         // every loop runs over 0..D with the triangle as a condition, so that the compiler unrolls them all
         for j in 0..D {
             let mut pivot = a[(j, j)];
             for k in 0..D {
                 if k < j {
-                    pivot -= l[j][k] * l[j][k];
+                    pivot -= l[j][k] * ld[j][k];
                 }
             }
             if !(pivot > 0.0 && pivot.is_finite()) {
                 return None;
             }
-            let diagonal = pivot.sqrt();
-            l[j][j] = diagonal;
-            inverse_diagonal[j] = 1.0 / diagonal;
+            inverse_pivot[j] = 1.0 / pivot;
             for i in 0..D {
                 if i > j {
                     let mut s = a[(i, j)];
                     for k in 0..D {
                         if k < j {
-                            s -= l[i][k] * l[j][k];
+                            s -= l[i][k] * ld[j][k];
                         }
                     }
-                    l[i][j] = s * inverse_diagonal[j];
+                    ld[i][j] = s;
+                    l[i][j] = s * inverse_pivot[j];
                 }
             }
         }
-        Some(Self {
-            l,
-            inverse_diagonal,
-        })
+        Some(Self { l, inverse_pivot })
     }
 
-    /// `x` with `A x = b`: forward substitution with `L`, then back substitution with `L^T`.
+    /// `x` with `A x = b`: forward substitution with `L`, the pivots, then back substitution with `L^T`.
     pub fn solve(&self, b: &SVector<f64, D>) -> SVector<f64, D> {
         let mut y = [0.0; D];
         for i in 0..D {
@@ -60,7 +60,10 @@ impl<const D: usize> Cholesky<D> {
                     s -= self.l[i][k] * y[k];
                 }
             }
-            y[i] = s * self.inverse_diagonal[i];
+            y[i] = s;
+        }
+        for i in 0..D {
+            y[i] *= self.inverse_pivot[i];
         }
         for i in (0..D).rev() {
             let mut s = y[i];
@@ -69,7 +72,7 @@ impl<const D: usize> Cholesky<D> {
                     s -= self.l[k][i] * y[k];
                 }
             }
-            y[i] = s * self.inverse_diagonal[i];
+            y[i] = s;
         }
         SVector::from(y)
     }
@@ -102,7 +105,7 @@ mod tests {
         for k in 0..50 {
             let a = random_spd(&mut rng, 10f64.powi(-(k % 8)));
             let b = Vector6::from_fn(|_, _| rng.uniform_in(-5.0, 5.0));
-            let ours = Cholesky::new(&a).unwrap();
+            let ours = Ldlt::new(&a).unwrap();
             let reference = a.cholesky().unwrap();
             let (x, x_ref) = (ours.solve(&b), reference.solve(&b));
             assert!((x - x_ref).norm() <= 1e-9 * x_ref.norm(), "{k}");
@@ -116,14 +119,14 @@ mod tests {
     fn refuses_what_is_not_positive_definite() {
         let mut a = Matrix6::<f64>::identity();
         a[(3, 3)] = -1e-3;
-        assert!(Cholesky::new(&a).is_none());
+        assert!(Ldlt::new(&a).is_none());
         a[(3, 3)] = 0.0;
-        assert!(Cholesky::new(&a).is_none());
+        assert!(Ldlt::new(&a).is_none());
         a[(3, 3)] = f64::NAN;
-        assert!(Cholesky::new(&a).is_none());
+        assert!(Ldlt::new(&a).is_none());
         // rank 5: the last pivot is rounding, not positive or far below the others
         let v = Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
         let rank_one = v * v.transpose();
-        assert!(Cholesky::new(&rank_one).is_none());
+        assert!(Ldlt::new(&rank_one).is_none());
     }
 }

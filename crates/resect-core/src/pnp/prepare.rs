@@ -194,39 +194,32 @@ fn for_lanes(points: &[Vector3<f64>], mut step: impl FnMut([f64x4; 3], f64x4, us
 /// The bearings at unit length (the given ones when they are already, to rounding), and how many are in front of
 /// the image plane; an error for the first one that is not a finite non-zero direction.
 fn unit_bearings(bearings: &[Vector3<f64>]) -> Result<(Cow<'_, [Vector3<f64>]>, usize)> {
-    // `c 0` sums to zero over finite coordinates (see `scan`); padding lanes repeat a bearing and count nothing
-    let (mut non_finite, mut zero, mut off_unit) = (f64x4::ZERO, false, false);
-    let mut in_front = 0;
-    let all = f64x4::splat(f64::from_bits(u64::MAX));
+    // the common case first, in lanes: every squared norm within rounding of 1 (which a NaN or an infinity is
+    // not), and the count of bearings in front (padding lanes repeat a bearing and count nothing)
+    let (mut off_unit, mut in_front) = (f64x4::ZERO, 0);
+    let (tolerance, all) = (
+        f64x4::splat(4.0 * f64::EPSILON),
+        f64x4::splat(f64::from_bits(u64::MAX)),
+    );
     for_lanes(bearings, |[x, y, z], weight, _| {
-        non_finite += (x + y * f64x4::ZERO + z * f64x4::ZERO) * f64x4::ZERO;
         let sq = x * x + y * y + z * z;
-        zero |= sq.simd_le(f64x4::ZERO).any();
-        off_unit |= (sq - f64x4::ONE)
-            .abs()
-            .simd_gt(f64x4::splat(4.0 * f64::EPSILON))
-            .any();
+        off_unit |= (sq - f64x4::ONE).abs().simd_le(tolerance) ^ all;
         // z > 1e-9 |b| without the square root, in the lanes that hold a bearing
-        let front = z.simd_gt(f64x4::ZERO)
-            & (z * z).simd_gt(sq * 1e-18)
-            & weight.simd_gt(f64x4::ZERO)
-            & all;
+        let front =
+            z.simd_gt(f64x4::ZERO) & (z * z).simd_gt(sq * 1e-18) & weight.simd_gt(f64x4::ZERO);
         in_front += front.to_bitmask().count_ones() as usize;
     });
-    let valid = non_finite.to_array() == [0.0; 4] && !zero;
-    let unit = !off_unit;
-    if !valid {
-        let i = bearings
-            .iter()
-            .position(|b| !b.iter().all(|v| v.is_finite()) || b.norm_squared() <= 0.0)
-            .unwrap_or(0);
+    if !off_unit.any() {
+        return Ok((Cow::Borrowed(bearings), in_front));
+    }
+    if let Some(i) = bearings
+        .iter()
+        .position(|b| !b.iter().all(|v| v.is_finite()) || b.norm_squared() <= 0.0)
+    {
         return Err(Error::InvalidInput(format!(
             "bearings[{i}] = {} is not a finite non-zero direction",
             fmt_point(&bearings[i])
         )));
-    }
-    if unit {
-        return Ok((Cow::Borrowed(bearings), in_front));
     }
     let mut scaled = Vec::with_capacity(bearings.len());
     // four square roots at a time
@@ -289,7 +282,7 @@ fn normalize(
 /// The first pair of object points closer than 1e-12 times the cloud's extent.
 ///
 /// Points that close have projections on any direction closer than that too, so the points are bucketed by their
-/// projection on a direction no survey grid aligns with (n buckets, each a chain of point indices: linear in n)
+/// projection on a direction no survey grid aligns with (4 n buckets, each a chain of point indices: linear in n)
 /// and compared only within a bucket and with the next one. A bucket that crowds (keys bunched in a few buckets)
 /// makes it fall back to a sweep over the sorted keys.
 fn find_duplicate(points: &[Vector3<f64>], scan: &Scan) -> Option<(usize, usize)> {
@@ -306,23 +299,25 @@ fn find_duplicate(points: &[Vector3<f64>], scan: &Scan) -> Option<(usize, usize)
             found = Some(pair);
         }
     };
-    let width = (scan.high - scan.low) / n as f64;
+    // BUCKETS_PER_POINT buckets a point: most are empty, so that most chains end at once
+    let buckets = BUCKETS_PER_POINT * n;
+    let width = (scan.high - scan.low) / buckets as f64;
     if width > tol && width.is_finite() {
         const END: u32 = u32::MAX;
         let per_width = 1.0 / width;
         // head[b]: the last point put in bucket b; next[i]: the point put in i's bucket before i
-        let mut head = vec![END; n + 1];
+        let mut head = vec![END; buckets + 1];
         let mut next = vec![END; n];
         let mut bucket = vec![0u32; n];
-        let last = (n - 1) as f64;
+        let last = (buckets - 1) as f64;
         for (i, ((&k, b_i), next_i)) in keys.iter().zip(&mut bucket).zip(&mut next).enumerate() {
             // keys are finite and at least `low`, so the position is at least 0 (rounding aside)
             let position = (k - scan.low) * per_width;
-            let b = if position < last {
+            let b = (if position < last {
                 position.max(0.0)
             } else {
                 last
-            } as usize;
+            }) as i32 as usize;
             *b_i = b as u32;
             *next_i = head[b];
             head[b] = i as u32;
@@ -364,6 +359,9 @@ fn find_duplicate(points: &[Vector3<f64>], scan: &Scan) -> Option<(usize, usize)
     }
     found
 }
+
+/// Buckets per point in [`find_duplicate`].
+const BUCKETS_PER_POINT: usize = 4;
 
 /// More candidates than this for one point in [`find_duplicate`] and it sorts instead.
 const CROWDED_BUCKET: usize = 16;
