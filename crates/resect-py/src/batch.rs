@@ -2,7 +2,7 @@
 //! solved by the same entry points as one call (`pnp::solve_pnp`, `robust::ransac_pnp`) on a rayon pool with the
 //! GIL released, columnar output. A problem that fails gives its error text and never stops the batch.
 
-use crate::camera::{try_unproject_all, PyCamera};
+use crate::camera::{try_directions_all, try_unproject_all, PyCamera};
 use crate::convert::{points2_unchecked, points3_unchecked};
 use crate::errors::InputError;
 use crate::solve::{wang_zhao_options, WangZhaoTuple};
@@ -55,10 +55,12 @@ fn solve_one(
     task: &Task,
     seed: u64,
 ) -> Result<Row, String> {
-    let bearings = try_unproject_all(camera, px).map_err(|m| format!("InputError: {m}"))?;
+    let input_error = |m: String| format!("InputError: {m}");
     match task {
         Task::Direct(method, options) => {
-            let s = pnp::solve_pnp(obj, &bearings, *method, options, Some((camera, px)))
+            // as `solve_pnp` gives them: the rays' directions, scaled by the solver where it reads them
+            let directions = try_directions_all(camera, px).map_err(input_error)?;
+            let s = pnp::solve_pnp(obj, &directions, *method, options, Some((camera, px)))
                 .map_err(|e| error_text(&e))?;
             Ok(Row {
                 pose: s.pose,
@@ -70,6 +72,7 @@ fn solve_one(
             })
         }
         Task::Ransac(options) => {
+            let bearings = try_unproject_all(camera, px).map_err(input_error)?;
             let options = RansacOptions {
                 seed,
                 ..options.clone()

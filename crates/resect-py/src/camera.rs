@@ -210,19 +210,43 @@ pub fn unproject_all(
     try_unproject_all(camera, pixels).map_err(InputError::new_err)
 }
 
+/// The rays' directions of every pixel ([`core::Camera::directions_all`]), or an InputError naming the first pixel
+/// that cannot be undistorted.
+pub fn directions_all(
+    camera: &core::Camera,
+    pixels: &[Vector2<f64>],
+) -> PyResult<Vec<Vector3<f64>>> {
+    try_directions_all(camera, pixels).map_err(InputError::new_err)
+}
+
+/// [`directions_all`] with the message alone (no GIL needed).
+pub fn try_directions_all(
+    camera: &core::Camera,
+    pixels: &[Vector2<f64>],
+) -> Result<Vec<Vector3<f64>>, String> {
+    camera
+        .directions_all(pixels)
+        .map_err(|(i, e)| undistortion_message(pixels, i, e))
+}
+
 /// Bearings of every pixel, or the message naming the first pixel that cannot be undistorted (no GIL needed).
 pub fn try_unproject_all(
     camera: &core::Camera,
     pixels: &[Vector2<f64>],
 ) -> Result<Vec<Vector3<f64>>, String> {
-    camera.unproject_all(pixels).map_err(|(i, e)| {
-        let p = pixels[i];
-        format!(
-            "pixel {i} ({}, {}) cannot be turned into a bearing ({e:?}): the distortion model is not \
-             invertible there; check the calibration or drop the point",
-            p.x, p.y
-        )
-    })
+    camera
+        .unproject_all(pixels)
+        .map_err(|(i, e)| undistortion_message(pixels, i, e))
+}
+
+/// The message for pixel `i`, which the camera cannot turn into a bearing.
+fn undistortion_message(pixels: &[Vector2<f64>], i: usize, e: core::UnprojectError) -> String {
+    let p = pixels[i];
+    format!(
+        "pixel {i} ({}, {}) cannot be turned into a bearing ({e:?}): the distortion model is not invertible \
+         there; check the calibration or drop the point",
+        p.x, p.y
+    )
 }
 
 /// A rig of central cameras (built by the Python class resect.Rig).

@@ -1,6 +1,6 @@
 //! Central PnP of resect_core::pnp, with the GIL released around the solver.
 
-use crate::camera::{unproject_all, PyCamera};
+use crate::camera::{directions_all, PyCamera};
 use crate::convert::{array1, array_from_matrix3, matrix3, points2, points3, to_py_err, vector};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -145,7 +145,8 @@ pub fn solve_pnp<'py>(
         )));
         }
         let method = Method::from_name(method).map_err(to_py_err)?;
-        let bearings = unproject_all(&camera.inner, &px)?;
+        // the rays' directions: the solver scales the ones it reads to unit length
+        let bearings = directions_all(&camera.inner, &px)?;
         let options = SolveOptions {
             refine,
             lm: LmOptions {

@@ -367,6 +367,33 @@ impl Camera {
             .collect()
     }
 
+    /// The direction of every pixel's ray, for a solver that scales its bearings itself
+    /// ([`crate::pnp::solve_pnp_all`]): through a pinhole `(x, y, 1)` in normalized image coordinates (no square
+    /// root or division per pixel), through any other model (or a pixel so far out that `x^2 + y^2` overflows) the
+    /// unit bearing of [`Camera::unproject_all`].
+    pub fn directions_all(
+        &self,
+        pixels: &[Vector2<f64>],
+    ) -> std::result::Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+        if let Some(pin) = self.as_pinhole().filter(|p| p.is_valid()) {
+            let (per_fx, per_fy) = (1.0 / pin.fx, 1.0 / pin.fy);
+            let directions: Vec<Vector3<f64>> = pixels
+                .iter()
+                .map(|px| {
+                    let y = (px.y - pin.cy) * per_fy;
+                    Vector3::new((px.x - pin.cx - pin.skew * y) * per_fx, y, 1.0)
+                })
+                .collect();
+            if directions
+                .iter()
+                .fold(true, |ok, d| ok & (d.x * d.x + d.y * d.y).is_finite())
+            {
+                return Ok(directions);
+            }
+        }
+        self.unproject_all(pixels)
+    }
+
     /// Whether a pixel lies on the image, `[-0.5, width - 0.5] x [-0.5, height - 0.5]` (true when the size is
     /// unknown and the pixel is finite).
     pub fn is_in_image(&self, pixel: &Vector2<f64>) -> bool {

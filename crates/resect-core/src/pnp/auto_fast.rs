@@ -43,15 +43,18 @@ pub const FIT_SIGNIFICANCE: f64 = 1e-3;
 
 /// The starts of the fast path (poses of the normalized scene), best score first, at most `keep` of them, each
 /// at least `DISTINCT_ANGLE` from the ones before it in attitude, and above [`ALL_TRIPLES_UP_TO`] points none
-/// scoring beyond `SCORE_RATIO` times the best.
+/// scoring beyond `SCORE_RATIO` times the best. `bearings` may be any finite non-zero directions: the few read are
+/// scaled to unit length here.
 pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usize) -> Vec<Pose> {
     let n = points.len();
     if n < 3 || bearings.len() != n {
         return Vec::new();
     }
     let subset = subset_indices(n);
+    // the bearings read here at unit length (the caller's may be any finite non-zero directions)
+    let unit = |i: usize| bearings[i].normalize();
     let (sub_points, sub_bearings): (Vec<Vector3<f64>>, Vec<Vector3<f64>>) =
-        subset.iter().map(|&i| (points[i], bearings[i])).unzip();
+        subset.iter().map(|&i| (points[i], unit(i))).unzip();
     let mut triples: Vec<[usize; 3]> = Vec::with_capacity(10);
     if n <= ALL_TRIPLES_UP_TO {
         for i in 0..n {
@@ -83,7 +86,7 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
     let mut best = f64::INFINITY;
     for t in triples {
         let p = [points[t[0]], points[t[1]], points[t[2]]];
-        let b = [bearings[t[0]], bearings[t[1]], bearings[t[2]]];
+        let b = [unit(t[0]), unit(t[1]), unit(t[2])];
         for pose in p3p(&p, &b).iter() {
             // a score past SCORE_RATIO times the best so far is past the final bound too, and when only the best
             // start is kept, a score past the best is of no use: stop summing there

@@ -30,7 +30,9 @@ use crate::refine::{bearing_residual, reprojection_residual, LmOptions, LmResult
 use crate::refine::{max_rotation_std, refine_in_frame, Observations};
 use geometry::Similarity;
 use nalgebra::{Vector2, Vector3};
-use prepare::{prepare, Prepared};
+use prepare::prepare;
+use std::borrow::Cow;
+use std::cell::OnceCell;
 
 /// A central PnP method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -304,12 +306,11 @@ pub fn solve_pnp_all(
     options: &SolveOptions,
     camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
 ) -> Result<Vec<Solution>> {
-    let Prepared {
-        coplanar,
-        bearings,
-        sim,
-        normalized,
-    } = prepare(object_points, bearings, method, camera.map(|c| c.1))?;
+    let prepared = prepare(object_points, bearings, method, camera.map(|c| c.1))?;
+    let (coplanar, sim, normalized) = (prepared.coplanar, prepared.sim, &prepared.normalized);
+    // unit bearings where a solver or the refinement on bearings reads them (the fast path on pixels does not)
+    let unit_bearings: OnceCell<Cow<'_, [Vector3<f64>]>> = OnceCell::new();
+    let bearings = || &**unit_bearings.get_or_init(|| prepared.unit_bearings());
     let prior = options.prior.filter(|p| !p.is_empty());
     if let Some(p) = &prior {
         p.validate()?;
@@ -319,7 +320,7 @@ pub fn solve_pnp_all(
         .unwrap_or(if camera.is_some() { 1.0 } else { 1e-3 });
     let observations = match camera {
         Some((model, pixels)) => Observations::Pixels(pixels, model),
-        None => Observations::Bearings(&bearings),
+        None => Observations::Bearings(bearings()),
     };
     // every start is refined in the frame normalized above
     let prior_rows = prior.as_ref().map(|p| (p, sigma));
@@ -327,13 +328,13 @@ pub fn solve_pnp_all(
         true => refine_in_frame(
             start,
             &sim,
-            &normalized,
+            normalized,
             observations,
             prior_rows,
             &options.lm,
         ),
         false => {
-            let mut r = evaluate(start, object_points, &bearings, camera);
+            let mut r = evaluate(start, object_points, bearings(), camera);
             r.cost += prior.map_or(0.0, |p| p.cost(start, sigma));
             r
         }
@@ -357,21 +358,22 @@ pub fn solve_pnp_all(
         } else {
             auto_fast::REFINED_LARGE
         };
-        let starts = auto_fast::fast_starts(&normalized, &bearings, keep);
+        // the fast starts scale the few bearings they read
+        let starts = auto_fast::fast_starts(normalized, prepared.bearings, keep);
         let count = starts.len();
         let candidates: Vec<Pose> = starts.iter().map(|p| sim.pose_to_original(p)).collect();
         let stats = vec![
             ("starts", Stat::Count(count)),
             ("path", Stat::Text("fast".into())),
         ];
-        let polished = pre_refine(&candidates, (&sim, &normalized), observations);
+        let polished = pre_refine(&candidates, (&sim, normalized), observations);
         if let Ok(found) = report(&polished, candidates, stats) {
             if is_easy(&found[0], object_points, options, camera.is_some()) {
                 return Ok(found);
             }
         }
     }
-    let (raw, mut stats) = method.solve_reporting(&normalized, &bearings, options);
+    let (raw, mut stats) = method.solve_reporting(normalized, bearings(), options);
     if method == Method::Auto {
         stats.push(("path", Stat::Text("full".into())));
     }

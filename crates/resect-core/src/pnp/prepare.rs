@@ -1,6 +1,8 @@
 //! The checks of a central PnP problem and its normalized frame, in as few passes over the points as the checks
 //! allow: shapes, finiteness, counts, duplicates, degeneracy (collinear points, a method given the wrong kind of
-//! scene), then the unit bearings and the scene centred and scaled for the solvers and the refinement.
+//! scene), then the scene centred and scaled for the solvers and the refinement. The bearings are checked, and
+//! scaled to unit length only where a solver reads them ([`Prepared::unit_bearings`]): a refinement on pixels
+//! does not.
 
 use super::geometry::{self, shapes_of_covariance, Similarity, COLLINEAR_RATIO};
 use super::Method;
@@ -10,11 +12,13 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use std::borrow::Cow;
 use wide::f64x4;
 
-/// A checked problem: whether its points are coplanar, its unit bearings, and its object points in the frame of
+/// A checked problem: whether its points are coplanar, its bearings (finite, non-zero, not always unit), whether
+/// they are unit already, and its object points in the frame of
 /// `sim` (`Similarity::normalizing(.., FRAME_MEAN_DISTANCE)`).
 pub(crate) struct Prepared<'a> {
     pub coplanar: bool,
-    pub bearings: Cow<'a, [Vector3<f64>]>,
+    pub bearings: &'a [Vector3<f64>],
+    pub unit: bool,
     pub sim: Similarity,
     pub normalized: Vec<Vector3<f64>>,
 }
@@ -47,7 +51,7 @@ pub(crate) fn prepare<'a>(
             fmt_point(&object_points[i])
         )));
     }
-    let (bearings, in_front) = unit_bearings(bearings)?;
+    let (unit, in_front) = check_bearings(bearings)?;
     let required = method.min_points(true).min(method.min_points(false));
     if n < required {
         return Err(Error::TooFewPoints {
@@ -105,6 +109,7 @@ pub(crate) fn prepare<'a>(
     Ok(Prepared {
         coplanar,
         bearings,
+        unit,
         sim,
         normalized,
     })
@@ -191,9 +196,19 @@ fn for_lanes(points: &[Vector3<f64>], mut step: impl FnMut([f64x4; 3], f64x4, us
     }
 }
 
-/// The bearings at unit length (the given ones when they are already, to rounding), and how many are in front of
-/// the image plane; an error for the first one that is not a finite non-zero direction.
-fn unit_bearings(bearings: &[Vector3<f64>]) -> Result<(Cow<'_, [Vector3<f64>]>, usize)> {
+impl Prepared<'_> {
+    /// The bearings at unit length: the given ones when they are already.
+    pub fn unit_bearings(&self) -> Cow<'_, [Vector3<f64>]> {
+        match self.unit {
+            true => Cow::Borrowed(self.bearings),
+            false => Cow::Owned(scaled_to_unit(self.bearings)),
+        }
+    }
+}
+
+/// Whether the bearings are at unit length already (to rounding), and how many are in front of the image plane; an
+/// error for the first one that is not a finite non-zero direction.
+fn check_bearings(bearings: &[Vector3<f64>]) -> Result<(bool, usize)> {
     // the common case first, in lanes: every squared norm within rounding of 1 (which a NaN or an infinity is
     // not), and the count of bearings in front (padding lanes repeat a bearing and count nothing)
     let (mut off_unit, mut in_front) = (f64x4::ZERO, 0);
@@ -210,7 +225,7 @@ fn unit_bearings(bearings: &[Vector3<f64>]) -> Result<(Cow<'_, [Vector3<f64>]>, 
         in_front += front.to_bitmask().count_ones() as usize;
     });
     if !off_unit.any() {
-        return Ok((Cow::Borrowed(bearings), in_front));
+        return Ok((true, in_front));
     }
     if let Some(i) = bearings
         .iter()
@@ -221,14 +236,18 @@ fn unit_bearings(bearings: &[Vector3<f64>]) -> Result<(Cow<'_, [Vector3<f64>]>, 
             fmt_point(&bearings[i])
         )));
     }
-    let mut scaled = Vec::with_capacity(bearings.len());
-    // four square roots at a time
-    for chunk in bearings.chunks(4) {
+    Ok((false, in_front))
+}
+
+/// Finite non-zero directions scaled to unit length, four square roots at a time.
+pub(crate) fn scaled_to_unit(directions: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    let mut scaled = Vec::with_capacity(directions.len());
+    for chunk in directions.chunks(4) {
         let sq: [f64; 4] = std::array::from_fn(|k| chunk.get(k).map_or(1.0, |b| b.norm_squared()));
         let inverse = (f64x4::ONE / f64x4::from(sq).sqrt()).to_array();
         scaled.extend(chunk.iter().zip(inverse).map(|(b, s)| b * s));
     }
-    Ok((Cow::Owned(scaled), in_front))
+    scaled
 }
 
 /// `b.z > 1e-9 |b|`, without the square root.
@@ -462,12 +481,14 @@ mod tests {
         let mut bs = vec![Vector3::new(0.1, 0.2, 1.0); 6];
         bs[3] = Vector3::zeros();
         bs[4] = Vector3::new(f64::NAN, 0.0, 1.0);
-        let err = unit_bearings(&bs).unwrap_err().to_string();
+        let err = check_bearings(&bs).unwrap_err().to_string();
         assert!(err.contains("bearings[3]"), "{err}");
         bs[3] = Vector3::new(0.0, 0.0, -2.0);
         bs[4] = Vector3::new(3.0, 4.0, 0.0);
-        let (unit, in_front) = unit_bearings(&bs).unwrap();
-        assert_eq!(in_front, 4);
+        assert_eq!(check_bearings(&bs).unwrap(), (false, 4));
+        let unit = scaled_to_unit(&bs);
         assert!(unit.iter().all(|b| (b.norm() - 1.0).abs() < 1e-15));
+        assert_eq!(check_bearings(&unit).unwrap(), (true, 4));
+        assert!((unit[4] - Vector3::new(0.6, 0.8, 0.0)).norm() < 1e-15);
     }
 }
