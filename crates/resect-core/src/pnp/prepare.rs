@@ -209,34 +209,37 @@ impl Prepared<'_> {
 /// Whether the bearings are at unit length already (to rounding), and how many are in front of the image plane; an
 /// error for the first one that is not a finite non-zero direction.
 fn check_bearings(bearings: &[Vector3<f64>]) -> Result<(bool, usize)> {
-    // the common case first, in lanes: every squared norm within rounding of 1 (which a NaN or an infinity is
-    // not), and the count of bearings in front (padding lanes repeat a bearing and count nothing)
-    let (mut off_unit, mut in_front) = (f64x4::ZERO, 0);
-    let (tolerance, all) = (
+    // in lanes: whether every squared norm is within rounding of 1, whether any is not positive and finite (which
+    // a NaN, an infinity, a zero and an overflow are not), and the count of bearings in front (padding lanes
+    // repeat a bearing and count nothing)
+    let (mut off_unit, mut suspect, mut in_front) = (f64x4::ZERO, f64x4::ZERO, 0);
+    let all = f64x4::splat(f64::from_bits(u64::MAX));
+    let (tolerance, infinity) = (
         f64x4::splat(4.0 * f64::EPSILON),
-        f64x4::splat(f64::from_bits(u64::MAX)),
+        f64x4::splat(f64::INFINITY),
     );
     for_lanes(bearings, |[x, y, z], weight, _| {
         let sq = x * x + y * y + z * z;
         off_unit |= (sq - f64x4::ONE).abs().simd_le(tolerance) ^ all;
+        suspect |= (sq.simd_gt(f64x4::ZERO) & sq.simd_lt(infinity)) ^ all;
         // z > 1e-9 |b| without the square root, in the lanes that hold a bearing
         let front =
             z.simd_gt(f64x4::ZERO) & (z * z).simd_gt(sq * 1e-18) & weight.simd_gt(f64x4::ZERO);
         in_front += front.to_bitmask().count_ones() as usize;
     });
-    if !off_unit.any() {
-        return Ok((true, in_front));
+    // the exact check only for a suspect (an overflowing square of a finite bearing passes it)
+    if suspect.any() {
+        if let Some(i) = bearings
+            .iter()
+            .position(|b| !b.iter().all(|v| v.is_finite()) || b.iter().all(|v| *v == 0.0))
+        {
+            return Err(Error::InvalidInput(format!(
+                "bearings[{i}] = {} is not a finite non-zero direction",
+                fmt_point(&bearings[i])
+            )));
+        }
     }
-    if let Some(i) = bearings
-        .iter()
-        .position(|b| !b.iter().all(|v| v.is_finite()) || b.norm_squared() <= 0.0)
-    {
-        return Err(Error::InvalidInput(format!(
-            "bearings[{i}] = {} is not a finite non-zero direction",
-            fmt_point(&bearings[i])
-        )));
-    }
-    Ok((false, in_front))
+    Ok((!off_unit.any(), in_front))
 }
 
 /// Finite non-zero directions scaled to unit length, four square roots at a time.
@@ -245,7 +248,13 @@ pub(crate) fn scaled_to_unit(directions: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
     for chunk in directions.chunks(4) {
         let sq: [f64; 4] = std::array::from_fn(|k| chunk.get(k).map_or(1.0, |b| b.norm_squared()));
         let inverse = (f64x4::ONE / f64x4::from(sq).sqrt()).to_array();
-        scaled.extend(chunk.iter().zip(inverse).map(|(b, s)| b * s));
+        scaled.extend(chunk.iter().zip(inverse).map(|(b, s)| {
+            // a square that overflows or underflows: scaled by the largest coordinate first
+            match s > 0.0 && s.is_finite() {
+                true => b * s,
+                false => (b / b.amax()).normalize(),
+            }
+        }));
     }
     scaled
 }
@@ -490,5 +499,14 @@ mod tests {
         assert!(unit.iter().all(|b| (b.norm() - 1.0).abs() < 1e-15));
         assert_eq!(check_bearings(&unit).unwrap(), (true, 4));
         assert!((unit[4] - Vector3::new(0.6, 0.8, 0.0)).norm() < 1e-15);
+        // squares past the range of f64, both ways
+        let extreme = [
+            Vector3::new(3e200, 0.0, -4e200),
+            Vector3::new(0.0, 3e-200, 4e-200),
+        ];
+        assert!(!check_bearings(&extreme).unwrap().0);
+        let unit = scaled_to_unit(&extreme);
+        assert!((unit[0] - Vector3::new(0.6, 0.0, -0.8)).norm() < 1e-15);
+        assert!((unit[1] - Vector3::new(0.0, 0.6, 0.8)).norm() < 1e-15);
     }
 }
