@@ -274,20 +274,19 @@ fn refine_observations(
     if object_points.is_empty() {
         return invalid(pose, 0);
     }
-    let sim =
-        Similarity::normalizing_rms(object_points, FRAME_RMS_DISTANCE).unwrap_or(Similarity {
-            centroid: Vector3::zeros(),
-            scale: 1.0,
-        });
+    let sim = Similarity::normalizing(object_points, FRAME_MEAN_DISTANCE).unwrap_or(Similarity {
+        centroid: Vector3::zeros(),
+        scale: 1.0,
+    });
     let xs = sim.apply_all(object_points);
     refine_in_frame(pose, &sim, &xs, observations, prior, options)
 }
 
-/// The root-mean-square distance from the centroid of the refinement's normalized scene ([`refine_in_frame`]).
-pub(crate) const FRAME_RMS_DISTANCE: f64 = 1.732_050_807_568_877_2; // sqrt(3)
+/// The mean distance from the centroid of the refinement's normalized scene ([`refine_in_frame`]).
+pub(crate) const FRAME_MEAN_DISTANCE: f64 = 1.732_050_807_568_877_2; // sqrt(3)
 
 /// The refinement of `pose` (original frame) on the scene `xs = sim(object points)`, normalized by
-/// `Similarity::normalizing_rms(.., FRAME_RMS_DISTANCE)` (a caller that has it already saves the passes): the loop
+/// `Similarity::normalizing(.., FRAME_MEAN_DISTANCE)` (a caller that has it already saves the passes): the loop
 /// of the observations' kind (pixels through a pinhole camera written out, pixels through any other camera,
 /// bearings), with the prior's rows when there is one.
 pub(crate) fn refine_in_frame(

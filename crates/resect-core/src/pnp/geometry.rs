@@ -176,14 +176,6 @@ impl Similarity {
             .then_some(Self { centroid, scale })
     }
 
-    /// The similarity that sends `points` to root-mean-square distance `rms_distance` from the origin; `None`
-    /// when all points coincide or a coordinate is not finite.
-    pub fn normalizing_rms(points: &[Vector3<f64>], rms_distance: f64) -> Option<Self> {
-        let (centroid, cov) = centred_covariance(points)?;
-        let scale = rms_distance / cov.trace().sqrt();
-        (scale.is_finite() && scale > 0.0).then_some(Self { centroid, scale })
-    }
-
     /// The image of one point.
     pub fn apply(&self, p: &Vector3<f64>) -> Vector3<f64> {
         (p - self.centroid) * self.scale

@@ -7,14 +7,14 @@
 use super::geometry::{self, shapes_of_covariance, Similarity, COLLINEAR_RATIO};
 use super::Method;
 use crate::error::{Error, Result};
-use crate::refine::FRAME_RMS_DISTANCE;
+use crate::refine::FRAME_MEAN_DISTANCE;
 use nalgebra::{Matrix3, Vector2, Vector3};
 use std::borrow::Cow;
 use wide::f64x4;
 
 /// A checked problem: whether its points are coplanar, its bearings (finite, non-zero, not always unit), whether
 /// they are unit already, and its object points in the frame of
-/// `sim` (`Similarity::normalizing_rms(.., FRAME_RMS_DISTANCE)`).
+/// `sim` (`Similarity::normalizing(.., FRAME_MEAN_DISTANCE)`).
 pub(crate) struct Prepared<'a> {
     pub coplanar: bool,
     pub bearings: &'a [Vector3<f64>],
@@ -119,18 +119,13 @@ fn fmt_point(p: &Vector3<f64>) -> String {
     format!("({}, {}, {})", p.x, p.y, p.z)
 }
 
-/// What one pass over the object points gives the checks and the frame: whether every coordinate is finite, the
-/// largest absolute coordinate, the first and second moments of the points about the first one (`origin`: a
-/// point of the cloud, so that the moments keep their digits for a cloud far from the world's origin), and the
-/// points' projections (`keys`) on the duplicate check's direction with their range.
+/// What one pass over the object points gives the checks: whether every coordinate is finite, the largest
+/// absolute coordinate, the sum of the points, and their projections (`keys`) on the duplicate check's direction
+/// with their range.
 struct Scan {
     finite: bool,
     extent: f64,
-    origin: Vector3<f64>,
-    /// `sum (p - origin)`
     sum: Vector3<f64>,
-    /// `sum (p - origin)(p - origin)^T`: xx, xy, xz, yy, yz, zz
-    products: [f64; 6],
     keys: Vec<f64>,
     low: f64,
     high: f64,
@@ -145,15 +140,12 @@ const KEY_DIRECTION: [f64; 3] = [
 
 fn scan(points: &[Vector3<f64>]) -> Scan {
     let [dx, dy, dz] = KEY_DIRECTION.map(f64x4::splat);
-    let origin = points.first().copied().unwrap_or_else(Vector3::zeros);
-    let centre = [origin.x, origin.y, origin.z].map(f64x4::splat);
     let mut keys = Vec::with_capacity(points.len());
     // `c 0` is zero for a finite coordinate and NaN otherwise: the sum is zero when all are finite
     let mut non_finite = f64x4::ZERO;
     let mut extent = [f64x4::ZERO; 3];
     let (mut low, mut high) = (f64x4::splat(f64::INFINITY), f64x4::splat(f64::NEG_INFINITY));
     let mut sum = [f64x4::ZERO; 3];
-    let mut products = [f64x4::ZERO; 6];
     for_lanes(points, |[x, y, z], weight, count| {
         non_finite += (x + y * f64x4::ZERO + z * f64x4::ZERO) * f64x4::ZERO;
         for (e, c) in extent.iter_mut().zip([x, y, z]) {
@@ -162,16 +154,8 @@ fn scan(points: &[Vector3<f64>]) -> Scan {
         let k = x * dx + y * dy + z * dz;
         low = low.fast_min(k);
         high = high.fast_max(k);
-        // about the origin, padding lanes zero
-        let [u, v, w] = [(x, 0), (y, 1), (z, 2)].map(|(c, i)| (c - centre[i]) * weight);
-        for (s, c) in sum.iter_mut().zip([u, v, w]) {
-            *s += c;
-        }
-        for (s, product) in products
-            .iter_mut()
-            .zip([u * u, u * v, u * w, v * v, v * w, w * w])
-        {
-            *s += product;
+        for (s, c) in sum.iter_mut().zip([x, y, z]) {
+            *s += c * weight;
         }
         let k = k.to_array();
         match count {
@@ -183,9 +167,7 @@ fn scan(points: &[Vector3<f64>]) -> Scan {
     Scan {
         finite: non_finite.to_array() == [0.0; 4],
         extent: ex.max(ey).max(ez),
-        origin,
         sum: Vector3::from(sum.map(|s| s.reduce_add())),
-        products: products.map(|p| p.reduce_add()),
         keys,
         low: low.to_array().into_iter().fold(f64::INFINITY, f64::min),
         high: high
@@ -282,24 +264,47 @@ fn in_front_of_image_plane(b: &Vector3<f64>) -> bool {
     (b.z > 0.0) & (b.z * b.z > 1e-18 * b.norm_squared())
 }
 
-/// `Similarity::normalizing_rms(points, FRAME_RMS_DISTANCE)` from the scan's moments, the points in its frame (one
-/// pass) and the covariance of the cloud; `None` when the points coincide.
+/// `Similarity::normalizing(points, FRAME_MEAN_DISTANCE)`, the points in its frame and the covariance of the
+/// centred points, from the scan's sum and one pass; `None` when the points coincide.
 fn normalize(
     points: &[Vector3<f64>],
     scan: &Scan,
 ) -> Option<(Similarity, Vec<Vector3<f64>>, Matrix3<f64>)> {
     let n = points.len() as f64;
-    let mean = scan.sum / n;
-    let [xx, xy, xz, yy, yz, zz] = scan.products.map(|p| p / n);
-    let covariance = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) - mean * mean.transpose();
-    let centroid = scan.origin + mean;
-    let rms = covariance.trace().sqrt();
-    let scale = FRAME_RMS_DISTANCE / rms;
-    if !(rms > 0.0 && scale.is_finite() && centroid.iter().all(|v| v.is_finite())) {
+    let centroid = scan.sum / n;
+    let mut centred = Vec::with_capacity(points.len());
+    let centre = [centroid.x, centroid.y, centroid.z].map(f64x4::splat);
+    // the six products of the covariance and the distances, four points at a time (padding lanes are zeros)
+    let mut products = [f64x4::ZERO; 6];
+    let mut distances = f64x4::ZERO;
+    for_lanes(points, |coordinates, weight, count| {
+        let [x, y, z] = [0, 1, 2].map(|k| (coordinates[k] - centre[k]) * weight);
+        for (sum, product) in products
+            .iter_mut()
+            .zip([x * x, x * y, x * z, y * y, y * z, z * z])
+        {
+            *sum += product;
+        }
+        distances += (x * x + y * y + z * z).sqrt();
+        let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
+        let point = |k: usize| Vector3::new(x[k], y[k], z[k]);
+        match count {
+            4 => centred.extend_from_slice(&[point(0), point(1), point(2), point(3)]),
+            m => centred.extend((0..m).map(point)),
+        }
+    });
+    let [xx, xy, xz, yy, yz, zz] = products.map(|p| p.reduce_add());
+    let distance = distances.reduce_add();
+    let mean = distance / n;
+    let scale = FRAME_MEAN_DISTANCE / mean;
+    if !(mean > 0.0 && scale.is_finite() && centroid.iter().all(|v| v.is_finite())) {
         return None;
     }
-    let sim = Similarity { centroid, scale };
-    Some((sim, sim.apply_all(points), covariance))
+    for d in &mut centred {
+        *d *= scale;
+    }
+    let covariance = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) / n;
+    Some((Similarity { centroid, scale }, centred, covariance))
 }
 
 /// The first pair of object points closer than 1e-12 times the cloud's extent.
@@ -442,7 +447,7 @@ mod tests {
             })
             .collect();
         let (sim, normalized, cov) = normalize(&pts, &scan(&pts)).unwrap();
-        let reference = Similarity::normalizing_rms(&pts, FRAME_RMS_DISTANCE).unwrap();
+        let reference = Similarity::normalizing(&pts, FRAME_MEAN_DISTANCE).unwrap();
         assert!((sim.centroid - reference.centroid).norm() < 1e-12 * 1e4);
         assert!((sim.scale / reference.scale - 1.0).abs() < 1e-12);
         for (a, p) in normalized.iter().zip(&pts) {
