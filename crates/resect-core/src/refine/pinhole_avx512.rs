@@ -102,7 +102,7 @@ fn project(f: &Frame, x: [&Vector3<f64>; 4], px: [&Vector2<f64>; 4], present: __
 }
 
 /// Steps of four points projected ahead of their products.
-const BLOCK_QUADS: usize = 4;
+const BLOCK_QUADS: usize = 8;
 
 /// The cost, the sums of [`PinholeSums`] and the completeness over the points of `xs`, as the SSE2 loop gives them.
 #[target_feature(enable = "avx512f,avx2,fma")]
