@@ -1191,7 +1191,7 @@ mod tests {
             cy: 240.0,
             skew: 0.0,
         };
-        let (pose, mut pts) = scene(&mut rng, 30, 1.0);
+        let (pose, mut pts) = scene(&mut rng, 70, 1.0);
         pts.push(pose.inverse().transform(&Vector3::new(0.5, 0.2, -3.0))); // behind the camera
         let pixels: Vec<_> = pts
             .iter()
@@ -1201,8 +1201,8 @@ mod tests {
                     + Vector2::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-1.0, 1.0))
             })
             .collect();
-        // the dispatched sums (AVX-512 or AVX2 where the processor has them, four or two points a step: 31 points
-        // leave a short last step) against the SSE2 loop
+        // the dispatched sums (AVX-512 or AVX2 where the processor has them, four or two points a step: 71 points
+        // make several blocks and a short last step) against the SSE2 loop
         let (sse2, dispatched) = (
             pinhole_sums_sse2(&pose, &pts, &pixels, &cam),
             pinhole_sums(&pose, &pts, &pixels, &cam),
