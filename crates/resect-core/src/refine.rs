@@ -448,7 +448,7 @@ fn pinhole_sums(
     pinhole_sums_sse2(pose, xs, pixels, camera)
 }
 
-/// Whether the processor runs the [`pinhole_avx2`] loops.
+/// Whether the processor has AVX2 and FMA, which the [`pinhole_avx2`] and [`pinhole_avx512`] loops both need.
 #[cfg(target_arch = "x86_64")]
 fn has_avx2_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")

@@ -131,14 +131,7 @@ pub fn check_pixels(pixels: &[Vector2<f64>], n: usize) -> crate::Result<()> {
             pixels.len()
         )));
     }
-    // a flag over all pixels first (no branch per pixel), the culprit looked up after
-    let finite = pixels
-        .iter()
-        .fold(true, |ok, p| ok & p.x.is_finite() & p.y.is_finite());
-    if let Some(i) = (!finite)
-        .then(|| pixels.iter().position(|p| !p.iter().all(|v| v.is_finite())))
-        .flatten()
-    {
+    if let Some(i) = pixels.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
         return Err(crate::Error::InvalidInput(format!(
             "pixels[{i}] = ({}, {}) is not finite",
             pixels[i].x, pixels[i].y

@@ -243,7 +243,7 @@ fn check_bearings(bearings: &[Vector3<f64>]) -> Result<(bool, usize)> {
 }
 
 /// Finite non-zero directions scaled to unit length, four square roots at a time.
-pub(crate) fn scaled_to_unit(directions: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+fn scaled_to_unit(directions: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
     let mut scaled = Vec::with_capacity(directions.len());
     for chunk in directions.chunks(4) {
         let sq: [f64; 4] = std::array::from_fn(|k| chunk.get(k).map_or(1.0, |b| b.norm_squared()));

@@ -162,10 +162,11 @@ pub(super) fn pinhole_sums(
         }
         for p in &block[..pairs] {
             let fm = _mm256_and_pd(f.focal, p.imaged);
-            let swapped = _mm256_permute_pd::<0b0101>(p.n); // (y, x) per point
-            let xy = _mm256_mul_pd(p.n, swapped); // x y in both lanes
-            let one_plus = _mm256_add_pd(one, _mm256_mul_pd(p.n, p.n)); // (1 + x^2, 1 + y^2)
-                                                                        // columns 1, 2, 3: (-x y, -(1 + y^2)), (1 + x^2, x y), (-y, x); q = f / z; column 6: -(f x, f y) / z
+            // (y, x) per point, x y in both lanes, and (1 + x^2, 1 + y^2)
+            let swapped = _mm256_permute_pd::<0b0101>(p.n);
+            let xy = _mm256_mul_pd(p.n, swapped);
+            let one_plus = _mm256_add_pd(one, _mm256_mul_pd(p.n, p.n));
+            // columns 1, 2, 3: (-x y, -(1 + y^2)), (1 + x^2, x y), (-y, x); q = f / z; column 6: -(f x, f y) / z
             let operands = [
                 _mm256_mul_pd(
                     fm,

@@ -155,10 +155,11 @@ pub(super) fn pinhole_sums(
         }
         for q in &block[..quads] {
             let fm = _mm512_maskz_mov_pd(q.imaged, f.focal);
-            let swapped = _mm512_permute_pd::<0b0101_0101>(q.n); // (y, x) per point
-            let xy = _mm512_mul_pd(q.n, swapped); // x y in both lanes
-            let one_plus = _mm512_add_pd(one, _mm512_mul_pd(q.n, q.n)); // (1 + x^2, 1 + y^2)
-                                                                        // columns 1, 2, 3: (-x y, -(1 + y^2)), (1 + x^2, x y), (-y, x); q = f / z; column 6: -(f x, f y) / z
+            // (y, x) per point, x y in both lanes, and (1 + x^2, 1 + y^2)
+            let swapped = _mm512_permute_pd::<0b0101_0101>(q.n);
+            let xy = _mm512_mul_pd(q.n, swapped);
+            let one_plus = _mm512_add_pd(one, _mm512_mul_pd(q.n, q.n));
+            // columns 1, 2, 3: (-x y, -(1 + y^2)), (1 + x^2, x y), (-y, x); q = f / z; column 6: -(f x, f y) / z
             let odd: __mmask8 = 0b1010_1010;
             let operands = [
                 _mm512_mul_pd(
