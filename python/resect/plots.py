@@ -189,6 +189,9 @@ def speed_figure(report: dict, out: Path) -> Path:
     scaling = report["scaling"]
     ns = [int(n) for n in scaling["times_us"]]
     axes[1].plot(ns, list(scaling["us_per_point"].values()), label="resect-auto", **_style("resect-auto"))
+    for name, peer in scaling.get("peers", {}).items():
+        axes[1].plot([int(n) for n in peer["us_per_point"]], list(peer["us_per_point"].values()), label=name,
+                     **_style(name))
     axes[1].set_xlabel("number of points n")
     axes[1].set_ylabel("median time per point (us)")
     for ax in axes:

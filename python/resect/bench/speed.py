@@ -16,7 +16,8 @@ Parts:
   Chang's protocol (``rs.sim.chen_chang_scene``, n = 50, W = 50 deg, S = 0.5 deg); PoseLib's per-ray inputs are
   built inside its timed call (the ratio's reference), and its time with them prebuilt is reported beside.
 - ``scaling``: ``rs.solve_pnp(method="auto")`` time per point from n = 10 to 100,000 (10,000 with ``quick``),
-  and the time per added point between consecutive n (free of the fixed cost per call).
+  and the time per added point between consecutive n (free of the fixed cost per call); OpenCV's SQPNP and EPNP
+  beside.
 """
 
 from __future__ import annotations
@@ -232,24 +233,48 @@ def bench_gpnp(scenes: int, reps: int) -> dict:
     return out
 
 
-def bench_scaling(ns: tuple[int, ...], reps: int) -> dict:
-    """``auto`` time per point against n."""
-    per_point = {}
-    times = {}
-    for n in ns:
-        s = wang_zhao_scene(n=n, noise_px=1.0, seed=31 + n)
-        r = max(3, reps // max(1, n // 100))
-        t = _median_us(lambda q: solve_pnp(q.object_points, q.image_points, q.camera), [s], r)
-        times[n] = t
-        per_point[n] = t / n
-    spread = max(per_point.values()) / min(per_point.values())
+def _spreads(times: dict[int, float]) -> dict:
+    """Time per point and per added point (between consecutive n) from median times per call, with the spread
+    (largest over smallest) of each."""
+    per_point = {n: t / n for n, t in times.items()}
+    ordered = sorted(times)
     # the cost of one more point between consecutive n: a fixed cost per call (validation, starts, the result's
     # objects) weighs on the time per point at small n but not on this
-    ordered = sorted(times)
     marginal = {b: (times[b] - times[a]) / (b - a) for a, b in zip(ordered, ordered[1:])}
-    marginal_spread = max(marginal.values()) / min(marginal.values()) if marginal else None
-    return {"times_us": times, "us_per_point": per_point, "spread": spread,
-            "us_per_added_point": marginal, "spread_added_point": marginal_spread}
+    return {"times_us": times, "us_per_point": per_point, "spread": max(per_point.values()) / min(per_point.values()),
+            "us_per_added_point": marginal,
+            "spread_added_point": max(marginal.values()) / min(marginal.values()) if marginal else None}
+
+
+def bench_scaling(ns: tuple[int, ...], budget_s: float, rounds: int = 5) -> dict:
+    """``auto`` time per point against n, and OpenCV's SQPNP and EPNP beside (whose time per point carries their
+    own fixed cost per call). Each n gets about ``budget_s`` seconds of calls, in ``rounds`` blocks of back-to-back
+    calls (each after an untimed one) taking turns with the other n."""
+    K = _pinhole_K()
+    calls: dict[str, Callable] = {"resect-auto": lambda s: solve_pnp(s.object_points, s.image_points, s.camera)}
+    for name, peer in _pnp_peers().items():
+        if name.startswith("opencv"):
+            calls[name] = lambda s, p=peer: p(s.object_points, s.image_points, K)
+    scenes = {n: wang_zhao_scene(n=n, noise_px=1.0, seed=31 + n) for n in ns}
+    clock = time.perf_counter
+    samples: dict[str, dict[int, list[float]]] = {name: {n: [] for n in ns} for name in calls}
+    block: dict[tuple[str, int], int] = {}
+    for _ in range(rounds):
+        for n in ns:
+            for name, call in calls.items():
+                s = scenes[n]
+                t0 = clock()
+                call(s)
+                if (name, n) not in block:  # the block's length from this first call's time
+                    block[name, n] = max(1, int(budget_s / rounds / max(clock() - t0, 1e-7)))
+                for _ in range(block[name, n]):
+                    t0 = clock()
+                    call(s)
+                    samples[name][n].append(clock() - t0)
+    times = {name: {n: float(np.median(v) * 1e6) for n, v in per_n.items()} for name, per_n in samples.items()}
+    out = _spreads(times.pop("resect-auto"))
+    out["peers"] = {name: _spreads(t) for name, t in times.items()}
+    return out
 
 
 def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progress: bool = True,
@@ -269,7 +294,7 @@ def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progre
     report["gpnp"] = bench_gpnp(1, 1) if smoke else bench_gpnp(2 * scale, 3 * scale)
     say("scaling ...", flush=True)
     ns = (10, 100) if smoke else (10, 100, 1000, 10_000) if quick else (10, 100, 1000, 10_000, 100_000)
-    report["scaling"] = bench_scaling(ns, reps=2 if smoke else 10 * scale)
+    report["scaling"] = bench_scaling(ns, budget_s=0.002 if smoke else 0.1 * scale, rounds=1 if smoke else 5)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
@@ -320,4 +345,7 @@ def table(report: dict) -> str:
         lines.append("auto, us per added point: " + ", ".join(f"to n={n} {_fmt(v)}"
                                                             for n, v in s["us_per_added_point"].items())
                      + f"; spread {_fmt(s['spread_added_point'])}")
+    for name, p in s.get("peers", {}).items():
+        lines.append(f"{name}, us per point: " + ", ".join(f"n={n} {_fmt(v)}" for n, v in p["us_per_point"].items())
+                     + f"; spread {_fmt(p['spread'])}; per added point spread {_fmt(p['spread_added_point'])}")
     return "\n".join(lines)
