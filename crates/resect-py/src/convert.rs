@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+    ToPyArray,
 };
 use pyo3::prelude::*;
 use resect_core::{Error, ErrorKind};
@@ -78,6 +79,26 @@ pub fn points2(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector
     rows_of::<2, _>(a, name, true, Vector2::from)
 }
 
+/// InputError naming `name` and the index of the first non-finite coordinate of `points`, if any (the message of
+/// [`points3`] and [`points2`], for points read unchecked).
+pub fn check_finite<const C: usize>(
+    points: &[nalgebra::SVector<f64, C>],
+    name: &str,
+) -> PyResult<()> {
+    match points
+        .iter()
+        .flat_map(|p| p.iter())
+        .position(|x| !x.is_finite())
+    {
+        None => Ok(()),
+        Some(at) => Err(InputError::new_err(format!(
+            "{name} holds a non-finite value (NaN or inf) at index ({}, {})",
+            at / C,
+            at % C
+        ))),
+    }
+}
+
 /// An (N, 3) float64 array as points, non-finite values kept (for a batch, whose problems are checked one by
 /// one by the solver).
 pub fn points3_unchecked(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector3<f64>>> {
@@ -131,12 +152,19 @@ pub fn array_from_points2<'py>(py: Python<'py>, pts: &[Vector2<f64>]) -> Bound<'
 
 /// A matrix as a (3, 3) array.
 pub fn array_from_matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
-    let rows = [
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ];
-    PyArray2::from_owned_array(py, Array2::from(rows.to_vec()))
+    array_from_rows(py, m.transpose().as_slice(), 3)
+}
+
+/// `values` in row-major order as an array of `columns` columns, copied into numpy's own memory (cheaper than
+/// handing numpy an owned buffer, which takes a container object too).
+pub fn array_from_rows<'py>(
+    py: Python<'py>,
+    values: &[f64],
+    columns: usize,
+) -> Bound<'py, PyArray2<f64>> {
+    numpy::ndarray::ArrayView2::from_shape((values.len() / columns, columns), values)
+        .expect("whole rows")
+        .to_pyarray(py)
 }
 
 /// A slice as a 1-D array.
@@ -151,12 +179,37 @@ pub fn stats_dict<'py>(
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
     use resect_core::pnp::Stat;
     let d = pyo3::types::PyDict::new(py);
+    let mut strings = STAT_STRINGS.lock().unwrap_or_else(|e| e.into_inner());
     for (key, value) in stats {
+        let key = stat_string(py, &mut strings, key);
         match value {
             Stat::Count(c) => d.set_item(key, c)?,
             Stat::Value(v) => d.set_item(key, v)?,
-            Stat::Text(t) => d.set_item(key, t)?,
+            Stat::Text(t) => d.set_item(key, stat_string(py, &mut strings, t))?,
         }
     }
     Ok(d)
+}
+
+/// The Python strings of the stats' names and labels made so far (a few dozen: the names are fixed and the labels
+/// few), so that a dict of stats neither builds nor hashes its keys anew. Only taken with the GIL held.
+static STAT_STRINGS: std::sync::Mutex<Vec<(String, Py<pyo3::types::PyString>)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// The most strings [`STAT_STRINGS`] keeps; later ones are made on each use.
+const STAT_STRINGS_KEPT: usize = 256;
+
+fn stat_string<'py>(
+    py: Python<'py>,
+    strings: &mut Vec<(String, Py<pyo3::types::PyString>)>,
+    s: &str,
+) -> Bound<'py, pyo3::types::PyString> {
+    if let Some((_, made)) = strings.iter().find(|(k, _)| k == s) {
+        return made.bind(py).clone();
+    }
+    let made = pyo3::types::PyString::intern(py, s);
+    if strings.len() < STAT_STRINGS_KEPT {
+        strings.push((s.to_owned(), made.clone().unbind()));
+    }
+    made
 }

@@ -3,8 +3,7 @@
 use crate::convert::matrix3;
 use crate::errors::InputError;
 use nalgebra::{Matrix3, Matrix6, Vector3};
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
+use numpy::{PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use resect_core::pnp::{with_precision_stats, Stats};
@@ -187,7 +186,7 @@ impl PyPosePrior {
 
 /// A 6 x 6 matrix as an array.
 pub fn array_from_matrix6<'py>(py: Python<'py>, m: &Matrix6<f64>) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_fn((6, 6), |(i, j)| m[(i, j)]).into_pyarray(py)
+    crate::convert::array_from_rows(py, m.transpose().as_slice(), 6)
 }
 
 /// Put a pose's precision into its dict: `covariance` (6 x 6, rotation increment then centre) and the stats

@@ -1,7 +1,10 @@
 //! Central PnP of resect_core::pnp, with the GIL released around the solver.
 
 use crate::camera::{directions_all, PyCamera};
-use crate::convert::{array1, array_from_matrix3, matrix3, points2, points3, to_py_err, vector};
+use crate::convert::{
+    array1, array_from_matrix3, check_finite, matrix3, points2, points2_unchecked, points3,
+    points3_unchecked, to_py_err, vector,
+};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -135,8 +138,13 @@ pub fn solve_pnp<'py>(
     first_only: bool,
 ) -> PyResult<Vec<SolutionTuple<'py>>> {
     crate::errors::guard(|| {
-        let obj = points3(&object_points, "object_points")?;
-        let px = points2(&image_points, "image_points")?;
+        // read unchecked: the core checks every value, and a failure is named here as points3 and points2 would
+        let obj = points3_unchecked(&object_points, "object_points")?;
+        let px = points2_unchecked(&image_points, "image_points")?;
+        let non_finite = || {
+            check_finite(&obj, "object_points")?;
+            check_finite(&px, "image_points")
+        };
         if obj.len() != px.len() {
             return Err(crate::errors::InputError::new_err(format!(
             "object_points has {} rows but image_points has {}; give one image point per object point",
@@ -146,7 +154,7 @@ pub fn solve_pnp<'py>(
         }
         let method = Method::from_name(method).map_err(to_py_err)?;
         // the rays' directions: the solver scales the ones it reads to unit length
-        let bearings = directions_all(&camera.inner, &px)?;
+        let bearings = directions_all(&camera.inner, &px).or_else(|e| non_finite().and(Err(e)))?;
         let options = SolveOptions {
             refine,
             lm: LmOptions {
@@ -162,7 +170,7 @@ pub fn solve_pnp<'py>(
         let cam = camera.inner;
         let solutions = py
             .detach(|| pnp::solve_pnp_all(&obj, &bearings, method, &options, Some((&cam, &px))))
-            .map_err(to_py_err)?;
+            .or_else(|e| non_finite().and(Err(to_py_err(e))))?;
         let keep = if first_only { 1 } else { solutions.len() };
         solutions[..keep]
             .iter()

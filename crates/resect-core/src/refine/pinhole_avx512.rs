@@ -9,11 +9,13 @@ use crate::camera::Pinhole;
 use crate::pose::Pose;
 use nalgebra::{Vector2, Vector3};
 use std::arch::x86_64::{
-    __m512d, __mmask8, _mm256_add_pd, _mm256_castpd256_pd128, _mm256_extractf128_pd, _mm512_add_pd,
-    _mm512_castpd512_pd256, _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_extractf64x4_pd,
-    _mm512_fmadd_pd, _mm512_mask_blend_pd, _mm512_maskz_mov_pd, _mm512_mul_pd, _mm512_permute_pd,
-    _mm512_reduce_add_pd, _mm512_set1_pd, _mm512_setr_pd, _mm512_setzero_pd, _mm512_sqrt_pd,
-    _mm512_sub_pd, _mm_add_pd, _mm_cvtsd_f64, _mm_unpackhi_pd, _CMP_GT_OQ, _CMP_LT_OQ,
+    __m256d, __m512d, __m512i, __mmask8, _mm256_add_pd, _mm256_castpd256_pd128,
+    _mm256_extractf128_pd, _mm512_add_pd, _mm512_castpd256_pd512, _mm512_castpd512_pd256,
+    _mm512_cmp_pd_mask, _mm512_div_pd, _mm512_extractf64x4_pd, _mm512_fmadd_pd,
+    _mm512_mask_blend_pd, _mm512_maskz_mov_pd, _mm512_mul_pd, _mm512_permute_pd,
+    _mm512_permutex2var_pd, _mm512_reduce_add_pd, _mm512_set1_pd, _mm512_setr_epi64,
+    _mm512_setr_pd, _mm512_setzero_pd, _mm512_sqrt_pd, _mm512_sub_pd, _mm_add_pd, _mm_cvtsd_f64,
+    _mm_unpackhi_pd, _CMP_GT_OQ, _CMP_LT_OQ,
 };
 use wide::f64x2;
 
@@ -64,15 +66,69 @@ fn frame(pose: &Pose, camera: &Pinhole) -> Frame {
     }
 }
 
-/// The four points `x` observed at `px`, projected through `f`; `present` masks out the lanes of padding points.
+/// Four points' coordinates and pixels in the lanes of [`Quad`]: `(x_a, x_a, x_b, x_b, ..)` for each coordinate
+/// and `(u_a, v_a, u_b, v_b, ..)`.
+struct QuadInput {
+    coordinates: [__m512d; 3],
+    pixels: __m512d,
+}
+
+/// Eight consecutive values as one register (a plain load).
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn load8(values: &[f64]) -> __m512d {
+    let eight: [f64; 8] = values.try_into().expect("eight values");
+    bytemuck::cast(eight)
+}
+
+/// The lanes `(a, b, c, d, ..)` of a register as an index vector of [`_mm512_permutex2var_pd`].
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn indices(i: [i64; 8]) -> __m512i {
+    _mm512_setr_epi64(i[0], i[1], i[2], i[3], i[4], i[5], i[6], i[7])
+}
+
+/// Points `i .. i + 4` of the flat coordinates (`x y z` per point) and pixels (`u v`), by two loads and three
+/// lane permutations for the coordinates and one load for the pixels.
 #[target_feature(enable = "avx512f,avx2,fma")]
 #[inline]
-fn project(f: &Frame, x: [&Vector3<f64>; 4], px: [&Vector2<f64>; 4], present: __mmask8) -> Quad {
+fn four_points(xs: &[f64], pixels: &[f64], i: usize) -> QuadInput {
+    let low = load8(&xs[3 * i..3 * i + 8]);
+    let four: [f64; 4] = xs[3 * i + 8..3 * i + 12].try_into().expect("four values");
+    let high = _mm512_castpd256_pd512(bytemuck::cast::<[f64; 4], __m256d>(four));
+    // lanes 0-7 index `low` (values 0-7 of the 12), 8-11 index `high` (values 8-11)
+    let coordinate = |k: i64| {
+        let at = [k, k + 3, k + 6, k + 9];
+        _mm512_permutex2var_pd(
+            low,
+            indices([at[0], at[0], at[1], at[1], at[2], at[2], at[3], at[3]]),
+            high,
+        )
+    };
+    QuadInput {
+        coordinates: [coordinate(0), coordinate(1), coordinate(2)],
+        pixels: load8(&pixels[2 * i..2 * i + 8]),
+    }
+}
+
+/// The points from `i` to the end (fewer than four), the last one repeated in the lanes past the end.
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn last_points(xs: &[Vector3<f64>], pixels: &[Vector2<f64>], i: usize) -> QuadInput {
+    let at = |o: usize| (i + o).min(xs.len() - 1);
     let coordinate = |k: usize| {
-        let [a, b, c, d] = x.map(|p| p[k]);
+        let [a, b, c, d] = [0, 1, 2, 3].map(|o| xs[at(o)][k]);
         _mm512_setr_pd(a, a, b, b, c, c, d, d)
     };
-    let (cx, cy, cz) = (coordinate(0), coordinate(1), coordinate(2));
+    let [a, b, c, d] = [0, 1, 2, 3].map(|o| &pixels[at(o)]);
+    QuadInput {
+        coordinates: [coordinate(0), coordinate(1), coordinate(2)],
+        pixels: _mm512_setr_pd(a.x, a.y, b.x, b.y, c.x, c.y, d.x, d.y),
+    }
+}
+
+/// Four points projected through `f`; `present` masks out the lanes of padding points.
+#[target_feature(enable = "avx512f,avx2,fma")]
+#[inline]
+fn project(f: &Frame, input: &QuadInput, present: __mmask8) -> Quad {
+    let [cx, cy, cz] = input.coordinates;
     let along = |m: &[__m512d; 4]| {
         _mm512_fmadd_pd(
             m[2],
@@ -83,9 +139,7 @@ fn project(f: &Frame, x: [&Vector3<f64>; 4], px: [&Vector2<f64>; 4], present: __
     let (p, depth) = (along(&f.rows), along(&f.depth));
     let iz = _mm512_div_pd(_mm512_set1_pd(1.0), depth);
     let n = _mm512_mul_pd(p, iz);
-    let [a, b, c, d] = px;
-    let pixel = _mm512_setr_pd(a.x, a.y, b.x, b.y, c.x, c.y, d.x, d.y);
-    let e = _mm512_fmadd_pd(f.focal, n, _mm512_sub_pd(f.centre, pixel));
+    let e = _mm512_fmadd_pd(f.focal, n, _mm512_sub_pd(f.centre, input.pixels));
     let e2 = _mm512_mul_pd(e, e);
     let sq = _mm512_add_pd(e2, _mm512_permute_pd::<0b0101_0101>(e2));
     // in front and finite: depth > 0 and a squared residual below infinity (false for NaN)
@@ -130,24 +184,19 @@ pub(super) fn pinhole_sums(
         imaged: 0,
     };
     let mut block = [empty; BLOCK_QUADS];
+    let (xs, pixels) = (&xs[..n], &pixels[..n]);
+    let (flat_xs, flat_pixels): (&[f64], &[f64]) =
+        (bytemuck::cast_slice(xs), bytemuck::cast_slice(pixels));
     for start in (0..n).step_by(4 * BLOCK_QUADS) {
         let quads = (n - start).div_ceil(4).min(BLOCK_QUADS);
         for (k, slot) in block[..quads].iter_mut().enumerate() {
             let i = start + 4 * k;
             // a short last step repeats its last point in lanes that `present` leaves out
-            let at = |o: usize| (i + o).min(n - 1);
-            let present = ((1u32 << (2 * (n - i).min(4))) - 1) as u8;
-            *slot = project(
-                &f,
-                [&xs[at(0)], &xs[at(1)], &xs[at(2)], &xs[at(3)]],
-                [
-                    &pixels[at(0)],
-                    &pixels[at(1)],
-                    &pixels[at(2)],
-                    &pixels[at(3)],
-                ],
-                present,
-            );
+            let (input, present) = match n - i {
+                4.. => (four_points(flat_xs, flat_pixels, i), 0xff),
+                left => (last_points(xs, pixels, i), ((1u32 << (2 * left)) - 1) as u8),
+            };
+            *slot = project(&f, &input, present);
             let lane_cost =
                 _mm512_mask_blend_pd(slot.imaged, half_penalty, _mm512_mul_pd(quarter, slot.sq));
             cost = _mm512_add_pd(cost, _mm512_maskz_mov_pd(present, lane_cost));
@@ -209,27 +258,31 @@ pub(super) fn pinhole_residual_norms(
     let behind = splat(BEHIND_CAMERA_RESIDUAL_PX);
     let n = xs.len().min(pixels.len());
     let mut norms = Vec::with_capacity(n);
-    let mut lanes = [0.0; 8];
-    for (points, observed) in xs[..n].chunks(8).zip(pixels[..n].chunks(8)) {
-        // a short last step repeats its last point; the extra lanes are not kept
-        let at = |k: usize| k.min(points.len() - 1);
-        let gather = |v: &dyn Fn(usize) -> f64| {
-            _mm512_setr_pd(
-                v(at(0)),
-                v(at(1)),
-                v(at(2)),
-                v(at(3)),
-                v(at(4)),
-                v(at(5)),
-                v(at(6)),
-                v(at(7)),
-            )
+    let (xs, pixels) = (&xs[..n], &pixels[..n]);
+    let (flat_xs, flat_pixels): (&[f64], &[f64]) =
+        (bytemuck::cast_slice(xs), bytemuck::cast_slice(pixels));
+    for start in (0..n).step_by(8) {
+        let [x, y, z, u, v] = match n - start {
+            8.. => eight_points(
+                &flat_xs[3 * start..3 * start + 24],
+                &flat_pixels[2 * start..2 * start + 16],
+            ),
+            _ => {
+                // a short last step repeats its last point; the extra lanes are not kept
+                let at = |k: usize| (start + k).min(n - 1);
+                let gather = |v: &dyn Fn(usize) -> f64| {
+                    let l: [f64; 8] = std::array::from_fn(|k| v(at(k)));
+                    bytemuck::cast::<[f64; 8], __m512d>(l)
+                };
+                [
+                    gather(&|k| xs[k].x),
+                    gather(&|k| xs[k].y),
+                    gather(&|k| xs[k].z),
+                    gather(&|k| pixels[k].x),
+                    gather(&|k| pixels[k].y),
+                ]
+            }
         };
-        let (x, y, z) = (
-            gather(&|k| points[k].x),
-            gather(&|k| points[k].y),
-            gather(&|k| points[k].z),
-        );
         let row = |i: usize, ti: f64| {
             _mm512_fmadd_pd(
                 splat(r[(i, 2)]),
@@ -246,35 +299,50 @@ pub(super) fn pinhole_residual_norms(
         let e0 = _mm512_fmadd_pd(
             splat(camera.fx),
             _mm512_mul_pd(p0, iz),
-            _mm512_sub_pd(splat(camera.cx), gather(&|k| observed[k].x)),
+            _mm512_sub_pd(splat(camera.cx), u),
         );
         let e1 = _mm512_fmadd_pd(
             splat(camera.fy),
             _mm512_mul_pd(p1, iz),
-            _mm512_sub_pd(splat(camera.cy), gather(&|k| observed[k].y)),
+            _mm512_sub_pd(splat(camera.cy), v),
         );
         let sq = _mm512_fmadd_pd(e0, e0, _mm512_mul_pd(e1, e1));
         let imaged = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(depth, _mm512_setzero_pd())
             & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(sq, splat(f64::INFINITY));
         let norm = _mm512_mask_blend_pd(imaged, behind, _mm512_sqrt_pd(sq));
-        store(&mut lanes, norm);
-        norms.extend_from_slice(&lanes[..points.len()]);
+        let lanes: [f64; 8] = bytemuck::cast(norm);
+        norms.extend_from_slice(&lanes[..(n - start).min(8)]);
     }
     norms
 }
 
-/// The eight lanes of `v`, in order.
+/// Eight points' coordinates and pixels one to a lane, `[x, y, z, u, v]`, from their 24 flat coordinates and 16
+/// flat pixel values: three loads and two permutations for each coordinate, two loads and one permutation for each
+/// pixel value.
 #[target_feature(enable = "avx512f,avx2,fma")]
-fn store(out: &mut [f64; 8], v: __m512d) {
-    let halves = [_mm512_castpd512_pd256(v), _mm512_extractf64x4_pd::<1>(v)];
-    for (h, half) in halves.iter().enumerate() {
-        let pairs = [
-            _mm256_castpd256_pd128(*half),
-            _mm256_extractf128_pd::<1>(*half),
-        ];
-        for (p, pair) in pairs.iter().enumerate() {
-            out[4 * h + 2 * p] = _mm_cvtsd_f64(*pair);
-            out[4 * h + 2 * p + 1] = _mm_cvtsd_f64(_mm_unpackhi_pd(*pair, *pair));
-        }
-    }
+fn eight_points(xs: &[f64], pixels: &[f64]) -> [__m512d; 5] {
+    let [a, b, c] = [0, 8, 16].map(|o| load8(&xs[o..o + 8]));
+    // coordinate k of point j is value 3 j + k: points 0-4 (and 5 for k < 2) in a b, the rest in c
+    let coordinate = |k: i64| {
+        let from_ab = |j: i64| if 3 * j + k < 16 { 3 * j + k } else { 0 };
+        let ab = _mm512_permutex2var_pd(a, indices(std::array::from_fn(|j| from_ab(j as i64))), b);
+        let pick = |j: i64| {
+            if 3 * j + k < 16 {
+                j
+            } else {
+                3 * j + k - 16 + 8
+            }
+        };
+        _mm512_permutex2var_pd(ab, indices(std::array::from_fn(|j| pick(j as i64))), c)
+    };
+    let [p, q] = [0, 8].map(|o| load8(&pixels[o..o + 8]));
+    let pixel =
+        |k: i64| _mm512_permutex2var_pd(p, indices(std::array::from_fn(|j| 2 * j as i64 + k)), q);
+    [
+        coordinate(0),
+        coordinate(1),
+        coordinate(2),
+        pixel(0),
+        pixel(1),
+    ]
 }
