@@ -128,7 +128,20 @@ pub fn subset_indices(n: usize) -> Vec<usize> {
     (0..m).map(|k| k * n / m).collect()
 }
 
-/// Above this many points the starts are first refined on the [`subset_indices`] points.
+/// The indices of the points the starts are refined on first: `n / PRE_REFINE_SHARE` evenly strided, at least
+/// `SCORE_POINTS` and at most `PRE_REFINE_MOST`. On large problems a subset of 24 left the refinement on all points
+/// three steps from the start; a sixteenth of the points leaves two (12 % faster at n = 2000 and 10,000).
+pub fn pre_refine_indices(n: usize) -> Vec<usize> {
+    let m = (n / PRE_REFINE_SHARE)
+        .clamp(SCORE_POINTS, PRE_REFINE_MOST)
+        .min(n);
+    (0..m).map(|k| k * n / m).collect()
+}
+
+const PRE_REFINE_SHARE: usize = 16;
+const PRE_REFINE_MOST: usize = 1024;
+
+/// Above this many points the starts are first refined on the [`pre_refine_indices`] points.
 pub const PRE_REFINE_ABOVE: usize = 4 * SCORE_POINTS;
 
 /// The refinement on the subset: near its minimum is enough (relative decrease 1e-6, at most 20 steps).

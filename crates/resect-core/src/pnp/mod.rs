@@ -391,9 +391,9 @@ struct Problem<'a> {
     sigma: f64,
 }
 
-/// The fast path's starts refined on a strided subset of the points first (above
-/// [`auto_fast::PRE_REFINE_ABOVE`] points; unchanged below), so that the refinement on all points starts next to
-/// its minimum and needs two or three passes over them. The subset is taken from the problem's normalized frame
+/// The fast path's starts refined first on a strided subset of the points, [`auto_fast::pre_refine_indices`]
+/// (above [`auto_fast::PRE_REFINE_ABOVE`] points; unchanged below), so that the refinement on all points starts
+/// next to its minimum and needs two passes over them. The subset is taken from the problem's normalized frame
 /// (`sim`, `normalized`), which serves the refinement of the subset as well.
 fn pre_refine(
     starts: &[Pose],
@@ -404,7 +404,7 @@ fn pre_refine(
     if n <= auto_fast::PRE_REFINE_ABOVE {
         return starts.to_vec();
     }
-    let subset = auto_fast::subset_indices(n);
+    let subset = auto_fast::pre_refine_indices(n);
     let xs: Vec<Vector3<f64>> = subset.iter().map(|&i| normalized[i]).collect();
     let loose = auto_fast::pre_refine_options();
     let refined = |observations: Observations<'_>| -> Vec<Pose> {
