@@ -310,7 +310,7 @@ fn normalize(
 /// The first pair of object points closer than 1e-12 times the cloud's extent.
 ///
 /// Points that close have projections on any direction closer than that too, so the points are bucketed by their
-/// projection on a direction no survey grid aligns with (4 n buckets, each a chain of point indices: linear in n)
+/// projection on a direction no survey grid aligns with (8 n buckets, each a chain of point indices: linear in n)
 /// and compared only within a bucket and with the next one. A bucket that crowds (keys bunched in a few buckets)
 /// makes it fall back to a sweep over the sorted keys.
 fn find_duplicate(points: &[Vector3<f64>], scan: &Scan) -> Option<(usize, usize)> {
@@ -336,19 +336,20 @@ fn find_duplicate(points: &[Vector3<f64>], scan: &Scan) -> Option<(usize, usize)
         // head[b]: the last point put in bucket b; next[i]: the point put in i's bucket before i
         let mut head = vec![END; buckets + 1];
         let mut next = vec![END; n];
-        let mut bucket = vec![0u32; n];
         let last = (buckets - 1) as f64;
-        for (i, ((&k, b_i), next_i)) in keys.iter().zip(&mut bucket).zip(&mut next).enumerate() {
-            // keys are finite and at least `low`, so the position is at least 0 (rounding aside)
-            let position = (k - scan.low) * per_width;
-            let b = (if position < last {
-                position.max(0.0)
-            } else {
-                last
-            }) as i32 as usize;
-            *b_i = b as u32;
-            *next_i = head[b];
-            head[b] = i as u32;
+        // the bucket of each key, its position rounded to the nearest integer by adding 2^52 (exact for positions
+        // in [0, 2^51): keys closer than a bucket's width land in the same bucket or the next ones either way);
+        // keys are finite and at least `low`, so the position is at least 0, rounding aside
+        let bucket: Vec<u32> = keys
+            .iter()
+            .map(|&k| {
+                let position = ((k - scan.low) * per_width).clamp(0.0, last);
+                (position + ROUNDING).to_bits() as u32
+            })
+            .collect();
+        for (i, (&b, next_i)) in bucket.iter().zip(&mut next).enumerate() {
+            *next_i = head[b as usize];
+            head[b as usize] = i as u32;
         }
         let mut crowded = false;
         'points: for i in 0..n {
@@ -388,8 +389,11 @@ fn find_duplicate(points: &[Vector3<f64>], scan: &Scan) -> Option<(usize, usize)
     found
 }
 
+/// 2^52: a value in [0, 2^51) plus this holds its nearest integer in the low bits of its representation.
+const ROUNDING: f64 = 4_503_599_627_370_496.0;
+
 /// Buckets per point in [`find_duplicate`].
-const BUCKETS_PER_POINT: usize = 4;
+const BUCKETS_PER_POINT: usize = 8;
 
 /// More candidates than this for one point in [`find_duplicate`] and it sorts instead.
 const CROWDED_BUCKET: usize = 16;
