@@ -439,6 +439,39 @@ mod tests {
     }
 
     #[test]
+    fn near_duplicates_are_found_wherever_the_bucket_boundaries_fall() {
+        // one pair closer than the tolerance, in a random direction, at a random place: the buckets' check must
+        // agree with a comparison of every pair, whichever buckets the two keys fall in
+        let mut rng = crate::rng::Rng::new(17);
+        for trial in 0..300 {
+            let n = 5 + trial % 60;
+            let mut pts: Vec<_> = (0..n)
+                .map(|_| Vector3::new(rng.normal(), rng.normal(), rng.normal()))
+                .collect();
+            let (i, j) = (rng.below(n), rng.below(n));
+            let before = scan(&pts);
+            let tol = 1e-12 * before.extent;
+            let direction = Vector3::from(KEY_DIRECTION);
+            let inner = before.keys[i] > before.low && before.keys[i] < before.high;
+            if i != j && trial % 2 == 0 && inner {
+                // every other trial: the pair across a bucket boundary (the keys' range unchanged)
+                let width = (before.high - before.low) / (BUCKETS_PER_POINT * n) as f64;
+                let middle = ((before.keys[i] - before.low) / width).floor() + 0.5;
+                let boundary = before.low + middle * width - 0.3 * tol;
+                pts[i] += direction * (boundary - before.keys[i]);
+                pts[j] = pts[i] + direction * (0.9 * tol);
+            } else if i != j {
+                let random = Vector3::new(rng.normal(), rng.normal(), rng.normal()).normalize();
+                pts[j] = pts[i] + random * (0.9 * tol);
+            }
+            let brute = (0..n)
+                .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+                .find(|&(a, b)| (pts[a] - pts[b]).norm() <= 1e-12 * scan(&pts).extent);
+            assert_eq!(duplicate(&pts), brute, "trial {trial}");
+        }
+    }
+
+    #[test]
     fn the_one_pass_frame_is_the_similarity_and_covariance_of_the_cloud() {
         let mut rng = crate::rng::Rng::new(9);
         let pts: Vec<_> = (0..57)
