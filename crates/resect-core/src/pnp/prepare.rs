@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::refine::FRAME_MEAN_DISTANCE;
 use nalgebra::{Matrix3, Vector2, Vector3};
 use std::borrow::Cow;
-use wide::f64x4;
+use wide::{f64x2, f64x4};
 
 /// A checked problem: whether its points are coplanar, its bearings (finite, non-zero, not always unit), whether
 /// they are unit already, and its object points in the frame of
@@ -265,20 +265,22 @@ fn in_front_of_image_plane(b: &Vector3<f64>) -> bool {
 }
 
 /// `Similarity::normalizing(points, FRAME_MEAN_DISTANCE)`, the points in its frame and the covariance of the
-/// centred points, from the scan's sum and one pass; `None` when the points coincide.
+/// centred points, from the scan's sum and two passes (the moments, then the points in the frame); `None` when the
+/// points coincide.
 fn normalize(
     points: &[Vector3<f64>],
     scan: &Scan,
 ) -> Option<(Similarity, Vec<Vector3<f64>>, Matrix3<f64>)> {
     let n = points.len() as f64;
     let centroid = scan.sum / n;
-    let mut centred = Vec::with_capacity(points.len());
-    let centre = [centroid.x, centroid.y, centroid.z].map(f64x4::splat);
-    // the six products of the covariance and the distances, four points at a time (padding lanes are zeros)
-    let mut products = [f64x4::ZERO; 6];
-    let mut distances = f64x4::ZERO;
-    for_lanes(points, |coordinates, weight, count| {
-        let [x, y, z] = [0, 1, 2].map(|k| (coordinates[k] - centre[k]) * weight);
+    let centre = [centroid.x, centroid.y, centroid.z].map(f64x2::splat);
+    // the six products of the covariance and the distances, two points at a time: in pairs every sum stays in a
+    // register (with four lanes they spilled, and writing the centred points in the same loop cost more than a
+    // second pass); a lone last point is paired with itself at weight 0
+    let mut products = [f64x2::ZERO; 6];
+    let mut distances = f64x2::ZERO;
+    let mut add = |a: &Vector3<f64>, b: &Vector3<f64>, weight: f64x2| {
+        let [x, y, z] = [0, 1, 2].map(|k| (f64x2::new([a[k], b[k]]) - centre[k]) * weight);
         for (sum, product) in products
             .iter_mut()
             .zip([x * x, x * y, x * z, y * y, y * z, z * z])
@@ -286,25 +288,23 @@ fn normalize(
             *sum += product;
         }
         distances += (x * x + y * y + z * z).sqrt();
-        let (x, y, z) = (x.to_array(), y.to_array(), z.to_array());
-        let point = |k: usize| Vector3::new(x[k], y[k], z[k]);
-        match count {
-            4 => centred.extend_from_slice(&[point(0), point(1), point(2), point(3)]),
-            m => centred.extend((0..m).map(point)),
-        }
-    });
+    };
+    let mut pairs = points.chunks_exact(2);
+    for pair in &mut pairs {
+        add(&pair[0], &pair[1], f64x2::ONE);
+    }
+    if let [last] = pairs.remainder() {
+        add(last, last, f64x2::new([1.0, 0.0]));
+    }
     let [xx, xy, xz, yy, yz, zz] = products.map(|p| p.reduce_add());
-    let distance = distances.reduce_add();
-    let mean = distance / n;
+    let mean = distances.reduce_add() / n;
     let scale = FRAME_MEAN_DISTANCE / mean;
     if !(mean > 0.0 && scale.is_finite() && centroid.iter().all(|v| v.is_finite())) {
         return None;
     }
-    for d in &mut centred {
-        *d *= scale;
-    }
+    let normalized = points.iter().map(|p| (p - centroid) * scale).collect();
     let covariance = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) / n;
-    Some((Similarity { centroid, scale }, centred, covariance))
+    Some((Similarity { centroid, scale }, normalized, covariance))
 }
 
 /// The first pair of object points closer than 1e-12 times the cloud's extent.
@@ -472,7 +472,7 @@ mod tests {
     }
 
     #[test]
-    fn the_one_pass_frame_is_the_similarity_and_covariance_of_the_cloud() {
+    fn the_frame_is_the_similarity_and_covariance_of_the_cloud() {
         let mut rng = crate::rng::Rng::new(9);
         let pts: Vec<_> = (0..57)
             .map(|_| {
