@@ -1191,8 +1191,10 @@ mod tests {
             cy: 240.0,
             skew: 0.0,
         };
-        let (pose, mut pts) = scene(&mut rng, 70, 1.0);
-        pts.push(pose.inverse().transform(&Vector3::new(0.5, 0.2, -3.0))); // behind the camera
+        let (pose, mut pts) = scene(&mut rng, 69, 1.0);
+        // behind the camera, inside a full step of every loop (and the last point behind too)
+        pts.insert(33, pose.inverse().transform(&Vector3::new(0.5, 0.2, -3.0)));
+        pts.push(pose.inverse().transform(&Vector3::new(-0.4, 0.1, -2.0)));
         let pixels: Vec<_> = pts
             .iter()
             .map(|x| {

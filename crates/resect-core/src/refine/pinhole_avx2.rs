@@ -13,9 +13,10 @@ use nalgebra::{Vector2, Vector3};
 use std::arch::x86_64::{
     __m256d, _mm256_add_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_blend_pd, _mm256_blendv_pd,
     _mm256_castpd256_pd128, _mm256_cmp_pd, _mm256_div_pd, _mm256_extractf128_pd, _mm256_fmadd_pd,
-    _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_permute_pd, _mm256_set1_pd,
-    _mm256_setr_pd, _mm256_setzero_pd, _mm256_sqrt_pd, _mm256_sub_pd, _mm_add_pd, _mm_cvtsd_f64,
-    _mm_unpackhi_pd, _CMP_GT_OQ, _CMP_LT_OQ,
+    _mm256_movemask_pd, _mm256_mul_pd, _mm256_or_pd, _mm256_permute4x64_pd, _mm256_permute_pd,
+    _mm256_set1_pd, _mm256_setr_pd, _mm256_setzero_pd, _mm256_sqrt_pd, _mm256_sub_pd,
+    _mm256_unpackhi_pd, _mm256_unpacklo_pd, _mm_add_pd, _mm_cvtsd_f64, _mm_unpackhi_pd, _CMP_GT_OQ,
+    _CMP_LT_OQ,
 };
 use wide::f64x2;
 
@@ -75,19 +76,47 @@ fn frame(pose: &Pose, camera: &Pinhole) -> Frame {
     }
 }
 
-/// Points `a` and `b` observed at `pa` and `pb`, projected through `f`; `present` masks out `b` (zero lanes 2, 3)
-/// when there is no second point.
+/// Two points' coordinates and pixels in the lanes of [`Pair`]: `(x_a, x_a, x_b, x_b)` for each coordinate and
+/// `(u_a, v_a, u_b, v_b)`.
+struct PairInput {
+    coordinates: [__m256d; 3],
+    pixels: __m256d,
+}
+
+/// Four consecutive values as one register (a plain load).
+#[target_feature(enable = "avx2,fma")]
+fn load4(values: &[f64]) -> __m256d {
+    let four: [f64; 4] = values.try_into().expect("four values");
+    bytemuck::cast(four)
+}
+
+/// Points `i` and `i + 1` of the flat coordinates (`x y z` per point) and pixels (`u v`): coordinate `k` of both
+/// is lanes 0 and 3 of the four values from `3 i + k`, spread by one permutation; the pixels are one load.
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-fn project(
-    f: &Frame,
-    (a, b): (&Vector3<f64>, &Vector3<f64>),
-    (pa, pb): (&Vector2<f64>, &Vector2<f64>),
-    present: __m256d,
-) -> Pair {
-    let x = _mm256_setr_pd(a.x, a.x, b.x, b.x);
-    let y = _mm256_setr_pd(a.y, a.y, b.y, b.y);
-    let z = _mm256_setr_pd(a.z, a.z, b.z, b.z);
+fn two_points(xs: &[f64], pixels: &[f64], i: usize) -> PairInput {
+    let coordinate =
+        |k: usize| _mm256_permute4x64_pd::<0b11_11_00_00>(load4(&xs[3 * i + k..3 * i + k + 4]));
+    PairInput {
+        coordinates: [coordinate(0), coordinate(1), coordinate(2)],
+        pixels: load4(&pixels[2 * i..2 * i + 4]),
+    }
+}
+
+/// The last point alone, repeated in the lanes of the second.
+#[target_feature(enable = "avx2,fma")]
+fn last_point(a: &Vector3<f64>, pa: &Vector2<f64>) -> PairInput {
+    PairInput {
+        coordinates: [a.x, a.y, a.z].map(|c| _mm256_set1_pd(c)),
+        pixels: _mm256_setr_pd(pa.x, pa.y, pa.x, pa.y),
+    }
+}
+
+/// Two points projected through `f`; `present` masks out the second (zero lanes 2, 3) when there is none.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn project(f: &Frame, input: &PairInput, present: __m256d) -> Pair {
+    let [x, y, z] = input.coordinates;
     let along = |m: &[__m256d; 4]| {
         _mm256_fmadd_pd(
             m[2],
@@ -98,8 +127,7 @@ fn project(
     let (p, depth) = (along(&f.rows), along(&f.depth));
     let iz = _mm256_div_pd(_mm256_set1_pd(1.0), depth);
     let n = _mm256_mul_pd(p, iz);
-    let pixel = _mm256_setr_pd(pa.x, pa.y, pb.x, pb.y);
-    let e = _mm256_fmadd_pd(f.focal, n, _mm256_sub_pd(f.centre, pixel));
+    let e = _mm256_fmadd_pd(f.focal, n, _mm256_sub_pd(f.centre, input.pixels));
     let e2 = _mm256_mul_pd(e, e);
     let sq = _mm256_add_pd(e2, _mm256_permute_pd::<0b0101>(e2));
     // in front and finite: depth > 0 and a squared residual below infinity (false for NaN)
@@ -148,13 +176,18 @@ pub(super) fn pinhole_sums(
     // the points of a block are projected first and their products added after, so that the divisions of a
     // block overlap instead of each holding up the products of its pair
     let mut block: [Pair; BLOCK_PAIRS] = std::array::from_fn(|_| Pair::zero());
+    let (xs, pixels) = (&xs[..n], &pixels[..n]);
+    let (flat_xs, flat_pixels): (&[f64], &[f64]) =
+        (bytemuck::cast_slice(xs), bytemuck::cast_slice(pixels));
     for start in (0..n).step_by(2 * BLOCK_PAIRS) {
         let pairs = (n - start).div_ceil(2).min(BLOCK_PAIRS);
         for (k, slot) in block[..pairs].iter_mut().enumerate() {
             let i = start + 2 * k;
-            let j = (i + 1).min(n - 1);
-            let present = if i + 1 < n { both } else { first };
-            *slot = project(&f, (&xs[i], &xs[j]), (&pixels[i], &pixels[j]), present);
+            let (input, present) = match i + 1 < n {
+                true => (two_points(flat_xs, flat_pixels, i), both),
+                false => (last_point(&xs[i], &pixels[i]), first),
+            };
+            *slot = project(&f, &input, present);
             let lane_cost =
                 _mm256_blendv_pd(half_penalty, _mm256_mul_pd(quarter, slot.sq), slot.imaged);
             cost = _mm256_add_pd(cost, _mm256_and_pd(lane_cost, present));
@@ -207,16 +240,30 @@ pub(super) fn pinhole_residual_norms(
     let behind = splat(BEHIND_CAMERA_RESIDUAL_PX);
     let n = xs.len().min(pixels.len());
     let mut norms = Vec::with_capacity(n);
-    for (points, observed) in xs[..n].chunks(4).zip(pixels[..n].chunks(4)) {
-        // a short last step repeats its last point; the extra lanes are not kept
-        let at = |k: usize| k.min(points.len() - 1);
-        let lanes =
-            |v: &dyn Fn(usize) -> f64| _mm256_setr_pd(v(at(0)), v(at(1)), v(at(2)), v(at(3)));
-        let (x, y, z) = (
-            lanes(&|k| points[k].x),
-            lanes(&|k| points[k].y),
-            lanes(&|k| points[k].z),
-        );
+    let (xs, pixels) = (&xs[..n], &pixels[..n]);
+    let (flat_xs, flat_pixels): (&[f64], &[f64]) =
+        (bytemuck::cast_slice(xs), bytemuck::cast_slice(pixels));
+    for start in (0..n).step_by(4) {
+        let [x, y, z, u, v] = match n - start {
+            4.. => four_points(
+                &flat_xs[3 * start..3 * start + 12],
+                &flat_pixels[2 * start..2 * start + 8],
+            ),
+            _ => {
+                // a short last step repeats its last point; the extra lanes are not kept
+                let at = |k: usize| (start + k).min(n - 1);
+                let lanes = |v: &dyn Fn(usize) -> f64| {
+                    _mm256_setr_pd(v(at(0)), v(at(1)), v(at(2)), v(at(3)))
+                };
+                [
+                    lanes(&|k| xs[k].x),
+                    lanes(&|k| xs[k].y),
+                    lanes(&|k| xs[k].z),
+                    lanes(&|k| pixels[k].x),
+                    lanes(&|k| pixels[k].y),
+                ]
+            }
+        };
         let row = |i: usize, ti: f64| {
             _mm256_fmadd_pd(
                 splat(r[(i, 2)]),
@@ -233,12 +280,12 @@ pub(super) fn pinhole_residual_norms(
         let e0 = _mm256_fmadd_pd(
             splat(camera.fx),
             _mm256_mul_pd(p0, iz),
-            _mm256_sub_pd(splat(camera.cx), lanes(&|k| observed[k].x)),
+            _mm256_sub_pd(splat(camera.cx), u),
         );
         let e1 = _mm256_fmadd_pd(
             splat(camera.fy),
             _mm256_mul_pd(p1, iz),
-            _mm256_sub_pd(splat(camera.cy), lanes(&|k| observed[k].y)),
+            _mm256_sub_pd(splat(camera.cy), v),
         );
         let sq = _mm256_fmadd_pd(e0, e0, _mm256_mul_pd(e1, e1));
         let imaged = _mm256_and_pd(
@@ -246,19 +293,32 @@ pub(super) fn pinhole_residual_norms(
             _mm256_cmp_pd::<_CMP_LT_OQ>(sq, splat(f64::INFINITY)),
         );
         let norm = _mm256_blendv_pd(behind, _mm256_sqrt_pd(sq), imaged);
-        let (low, high) = (
-            _mm256_castpd256_pd128(norm),
-            _mm256_extractf128_pd::<1>(norm),
-        );
-        let four = [
-            _mm_cvtsd_f64(low),
-            _mm_cvtsd_f64(_mm_unpackhi_pd(low, low)),
-            _mm_cvtsd_f64(high),
-            _mm_cvtsd_f64(_mm_unpackhi_pd(high, high)),
-        ];
-        norms.extend_from_slice(&four[..points.len()]);
+        let four: [f64; 4] = bytemuck::cast(norm);
+        norms.extend_from_slice(&four[..(n - start).min(4)]);
     }
     norms
+}
+
+/// Four points' coordinates and pixels one to a lane, `[x, y, z, u, v]`, from their 12 flat coordinates and 8 flat
+/// pixel values: coordinate `k` is lanes 0 and 3 of the values from `k` and from `6 + k`, the pixel values the even
+/// and the odd lanes of two loads.
+#[target_feature(enable = "avx2,fma")]
+fn four_points(xs: &[f64], pixels: &[f64]) -> [__m256d; 5] {
+    let coordinate = |k: usize| {
+        let first = _mm256_permute4x64_pd::<0b11_00_11_00>(load4(&xs[k..k + 4]));
+        let second = _mm256_permute4x64_pd::<0b11_00_11_00>(load4(&xs[6 + k..10 + k]));
+        _mm256_blend_pd::<0b1100>(first, second)
+    };
+    let (a, b) = (load4(&pixels[..4]), load4(&pixels[4..8]));
+    // unpacking gives (u_0, u_2, u_1, u_3): lanes 1 and 2 swapped back
+    let ordered = |v: __m256d| _mm256_permute4x64_pd::<0b11_01_10_00>(v);
+    [
+        coordinate(0),
+        coordinate(1),
+        coordinate(2),
+        ordered(_mm256_unpacklo_pd(a, b)),
+        ordered(_mm256_unpackhi_pd(a, b)),
+    ]
 }
 
 /// The two points' halves of one sum added: a pair of [`PinholeSums`].
