@@ -138,12 +138,15 @@ pub fn solve_pnp<'py>(
     first_only: bool,
 ) -> PyResult<Vec<SolutionTuple<'py>>> {
     crate::errors::guard(|| {
-        // read unchecked: the core checks every value, and a failure is named here as points3 and points2 would
+        // read unchecked: the core checks every value; an error is then blamed on the first non-finite value, if
+        // any, with the message of points3 and points2
         let obj = points3_unchecked(&object_points, "object_points")?;
         let px = points2_unchecked(&image_points, "image_points")?;
-        let non_finite = || {
-            check_finite(&obj, "object_points")?;
-            check_finite(&px, "image_points")
+        let blame = |other: PyErr| {
+            check_finite(&obj, "object_points")
+                .and_then(|()| check_finite(&px, "image_points"))
+                .err()
+                .unwrap_or(other)
         };
         if obj.len() != px.len() {
             return Err(crate::errors::InputError::new_err(format!(
@@ -154,7 +157,7 @@ pub fn solve_pnp<'py>(
         }
         let method = Method::from_name(method).map_err(to_py_err)?;
         // the rays' directions: the solver scales the ones it reads to unit length
-        let bearings = directions_all(&camera.inner, &px).or_else(|e| non_finite().and(Err(e)))?;
+        let bearings = directions_all(&camera.inner, &px).map_err(blame)?;
         let options = SolveOptions {
             refine,
             lm: LmOptions {
@@ -170,7 +173,7 @@ pub fn solve_pnp<'py>(
         let cam = camera.inner;
         let solutions = py
             .detach(|| pnp::solve_pnp_all(&obj, &bearings, method, &options, Some((&cam, &px))))
-            .or_else(|e| non_finite().and(Err(to_py_err(e))))?;
+            .map_err(|e| blame(to_py_err(e)))?;
         let keep = if first_only { 1 } else { solutions.len() };
         solutions[..keep]
             .iter()
