@@ -4,7 +4,8 @@
 //! Jacobian columns by the formulas of the SSE2 loop with every sum of [`super::add_pinhole_products`] a fused
 //! multiply-add. The lanes are folded back into the pairs of [`super::PinholeSums`] at the end (lanes 0 + 2 and
 //! 1 + 3), so both paths give the same sums up to rounding. [`pinhole_residual_norms`] takes four points a step, one
-//! to a lane.
+//! to a lane. Both read the points' coordinates and pixels as flat values, whole registers at a time, and spread
+//! them into their lanes by permutations.
 
 use super::{add_pinhole_products, PinholeSums, BEHIND_CAMERA_PENALTY, BEHIND_CAMERA_RESIDUAL_PX};
 use crate::camera::Pinhole;

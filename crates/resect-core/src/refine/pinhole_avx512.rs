@@ -2,7 +2,8 @@
 //! with four points a step in the eight lanes of 512-bit registers, `(u_a, v_a, u_b, v_b, u_c, v_c, u_d, v_d)`, so
 //! that one fused multiply-add serves four points' products. The checks of [`super::pinhole_projection`] are lane
 //! masks; the lanes are folded back into the pairs of [`super::PinholeSums`] at the end (the even lanes, the odd
-//! lanes). [`pinhole_residual_norms`] takes eight points a step, one to a lane.
+//! lanes). [`pinhole_residual_norms`] takes eight points a step, one to a lane. Both read the points' coordinates
+//! and pixels as flat values, whole registers at a time, and spread them into their lanes by permutations.
 
 use super::{add_pinhole_products, PinholeSums, BEHIND_CAMERA_PENALTY, BEHIND_CAMERA_RESIDUAL_PX};
 use crate::camera::Pinhole;
