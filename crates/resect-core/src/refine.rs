@@ -454,6 +454,17 @@ fn has_avx2_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
+/// The matched points and pixels as flat values (`x y z` and `u v` per point), both cut to the shorter, for the
+/// SIMD loops' loads.
+#[cfg(target_arch = "x86_64")]
+fn flat<'a>(xs: &'a [Vector3<f64>], pixels: &'a [Vector2<f64>]) -> (&'a [f64], &'a [f64]) {
+    let n = xs.len().min(pixels.len());
+    (
+        bytemuck::cast_slice(&xs[..n]),
+        bytemuck::cast_slice(&pixels[..n]),
+    )
+}
+
 /// [`pinhole_sums`] one point a step, its two rows in the lanes of SSE2 pairs.
 fn pinhole_sums_sse2(
     pose: &Pose,

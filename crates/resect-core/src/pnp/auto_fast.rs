@@ -124,7 +124,12 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
 
 /// The indices of at most `SCORE_POINTS` points evenly strided over `n`.
 pub fn subset_indices(n: usize) -> Vec<usize> {
-    let m = n.min(SCORE_POINTS);
+    strided(n, SCORE_POINTS)
+}
+
+/// The indices of `m` points (at most `n`) evenly strided over `n`.
+fn strided(n: usize, m: usize) -> Vec<usize> {
+    let m = m.min(n);
     (0..m).map(|k| k * n / m).collect()
 }
 
@@ -132,10 +137,10 @@ pub fn subset_indices(n: usize) -> Vec<usize> {
 /// `SCORE_POINTS` and at most `PRE_REFINE_MOST`. On large problems a subset of 24 left the refinement on all points
 /// three steps from the start; a sixteenth of the points leaves two (12 % faster at n = 2000 and 10,000).
 pub fn pre_refine_indices(n: usize) -> Vec<usize> {
-    let m = (n / PRE_REFINE_SHARE)
-        .clamp(SCORE_POINTS, PRE_REFINE_MOST)
-        .min(n);
-    (0..m).map(|k| k * n / m).collect()
+    strided(
+        n,
+        (n / PRE_REFINE_SHARE).clamp(SCORE_POINTS, PRE_REFINE_MOST),
+    )
 }
 
 const PRE_REFINE_SHARE: usize = 16;

@@ -7,7 +7,9 @@
 //! to a lane. Both read the points' coordinates and pixels as flat values, whole registers at a time, and spread
 //! them into their lanes by permutations.
 
-use super::{add_pinhole_products, PinholeSums, BEHIND_CAMERA_PENALTY, BEHIND_CAMERA_RESIDUAL_PX};
+use super::{
+    add_pinhole_products, flat, PinholeSums, BEHIND_CAMERA_PENALTY, BEHIND_CAMERA_RESIDUAL_PX,
+};
 use crate::camera::Pinhole;
 use crate::pose::Pose;
 use nalgebra::{Vector2, Vector3};
@@ -178,8 +180,7 @@ pub(super) fn pinhole_sums(
     // block overlap instead of each holding up the products of its pair
     let mut block: [Pair; BLOCK_PAIRS] = std::array::from_fn(|_| Pair::zero());
     let (xs, pixels) = (&xs[..n], &pixels[..n]);
-    let (flat_xs, flat_pixels): (&[f64], &[f64]) =
-        (bytemuck::cast_slice(xs), bytemuck::cast_slice(pixels));
+    let (flat_xs, flat_pixels) = flat(xs, pixels);
     for start in (0..n).step_by(2 * BLOCK_PAIRS) {
         let pairs = (n - start).div_ceil(2).min(BLOCK_PAIRS);
         for (k, slot) in block[..pairs].iter_mut().enumerate() {
@@ -242,8 +243,7 @@ pub(super) fn pinhole_residual_norms(
     let n = xs.len().min(pixels.len());
     let mut norms = Vec::with_capacity(n);
     let (xs, pixels) = (&xs[..n], &pixels[..n]);
-    let (flat_xs, flat_pixels): (&[f64], &[f64]) =
-        (bytemuck::cast_slice(xs), bytemuck::cast_slice(pixels));
+    let (flat_xs, flat_pixels) = flat(xs, pixels);
     for start in (0..n).step_by(4) {
         let [x, y, z, u, v] = match n - start {
             4.. => four_points(

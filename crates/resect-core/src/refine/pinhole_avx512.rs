@@ -5,7 +5,9 @@
 //! lanes). [`pinhole_residual_norms`] takes eight points a step, one to a lane. Both read the points' coordinates
 //! and pixels as flat values, whole registers at a time, and spread them into their lanes by permutations.
 
-use super::{add_pinhole_products, PinholeSums, BEHIND_CAMERA_PENALTY, BEHIND_CAMERA_RESIDUAL_PX};
+use super::{
+    add_pinhole_products, flat, PinholeSums, BEHIND_CAMERA_PENALTY, BEHIND_CAMERA_RESIDUAL_PX,
+};
 use crate::camera::Pinhole;
 use crate::pose::Pose;
 use nalgebra::{Vector2, Vector3};
@@ -186,8 +188,7 @@ pub(super) fn pinhole_sums(
     };
     let mut block = [empty; BLOCK_QUADS];
     let (xs, pixels) = (&xs[..n], &pixels[..n]);
-    let (flat_xs, flat_pixels): (&[f64], &[f64]) =
-        (bytemuck::cast_slice(xs), bytemuck::cast_slice(pixels));
+    let (flat_xs, flat_pixels) = flat(xs, pixels);
     for start in (0..n).step_by(4 * BLOCK_QUADS) {
         let quads = (n - start).div_ceil(4).min(BLOCK_QUADS);
         for (k, slot) in block[..quads].iter_mut().enumerate() {
@@ -260,8 +261,7 @@ pub(super) fn pinhole_residual_norms(
     let n = xs.len().min(pixels.len());
     let mut norms = Vec::with_capacity(n);
     let (xs, pixels) = (&xs[..n], &pixels[..n]);
-    let (flat_xs, flat_pixels): (&[f64], &[f64]) =
-        (bytemuck::cast_slice(xs), bytemuck::cast_slice(pixels));
+    let (flat_xs, flat_pixels) = flat(xs, pixels);
     for start in (0..n).step_by(8) {
         let [x, y, z, u, v] = match n - start {
             8.. => eight_points(
