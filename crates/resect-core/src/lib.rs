@@ -1,26 +1,26 @@
 //! resect: camera pose estimation (space resection, PnP) for central cameras and generalized imaging devices.
 //!
-//! Layering: camera models turn pixels into bearings (or rays); solvers work on bearings; robust estimation and
-//! refinement sit on top. See the crate's `docs/` for the conventions.
+//! Layering, from the bottom: poses, errors, statistics and [`geometry`] (shared maths); [`camera`] models (pixels
+//! to bearings or rays); [`refine`] (Levenberg-Marquardt); the solvers of [`pnp`] (central) and [`gpnp`]
+//! (generalized) and the RANSAC loop of [`robust`]; the validated entry points of [`estimate`]; and
+//! [`triangulation`] (forward intersection, stereo). See the project's `docs/architecture.md`.
 #![deny(missing_docs)]
 
 pub mod camera;
 pub mod error;
+pub mod estimate;
+pub mod geometry;
 pub mod gpnp;
-pub mod intersect;
 pub mod metrics;
 pub mod pnp;
-pub mod poly;
 pub mod pose;
-pub mod precision;
-pub mod prior;
 pub mod refine;
-pub mod rigid;
+pub mod report;
 pub mod rng;
 pub mod robust;
 pub mod sim;
-pub mod spd;
 pub mod stats;
+pub mod triangulation;
 
 pub use error::{Error, ErrorKind, Result};
 pub use pose::Pose;

@@ -106,6 +106,22 @@ impl Pose {
     pub fn to_photogrammetric(&self) -> (Matrix3<f64>, Vector3<f64>) {
         (photo_from_cv(&self.rotation), self.center())
     }
+
+    /// Whether every entry of the rotation and the translation is finite.
+    pub fn is_finite(&self) -> bool {
+        self.rotation
+            .iter()
+            .chain(self.translation.iter())
+            .all(|v| v.is_finite())
+    }
+
+    /// Whether two poses of a unit-sized scene (a problem's normalized frame) count as one: rotations less than
+    /// `tolerance` radians apart and translations less than `tolerance (1 + the larger norm)` apart.
+    pub fn same_as(&self, other: &Pose, tolerance: f64) -> bool {
+        let scale = 1.0 + self.translation.norm().max(other.translation.norm());
+        rotation_angle(&self.rotation, &other.rotation) < tolerance
+            && (self.translation - other.translation).norm() < tolerance * scale
+    }
 }
 
 /// `diag(1, -1, -1) R`: turns our rotation into the photogrammetric one and back (the map is its own inverse).

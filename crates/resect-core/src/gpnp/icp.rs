@@ -5,7 +5,7 @@
 //! From `(R_0, t_0)`: Step 1 transforms the points, `P*_m = R_0 P_m + t_0`; Step 2 takes their closest points on
 //! the lines, `P'_m = v v^T (P*_m - c) + c` (eq. 16); Step 3 fits the rigid transform minimizing
 //! `E = 1/n sum |R P_m + t - P'_m|^2` by the SVD method of K. S. Arun, T. S. Huang, S. D. Blostein, "Least-squares
-//! fitting of two 3-D point sets", IEEE TPAMI 9(5), 1987 ([`crate::rigid::fit_rigid`]); Step 4 stops when the
+//! fitting of two 3-D point sets", IEEE TPAMI 9(5), 1987 ([`crate::geometry::rigid::fit_rigid`]); Step 4 stops when the
 //! relative decrease `(E_old - E) / E_old` falls below [`IcpOptions::relative_tolerance`]. Each iteration cannot
 //! increase eq. (18), so the iteration converges monotonically to a local minimum. An iteration cap and an exact
 //! fit (`E` at the rounding level of the scene's size) also stop it.
@@ -15,7 +15,7 @@
 
 use crate::camera::Rays;
 use crate::pose::Pose;
-use crate::rigid::fit_rigid;
+use crate::geometry::rigid::fit_rigid;
 use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;

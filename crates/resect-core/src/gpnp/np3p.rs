@@ -20,13 +20,13 @@
 //! (working the signs through, the two `+-` of the paper's (8) are one sign), and squaring again the eighth-order
 //! polynomial `L^2 - 4 M^2 B_2 = 0` in `t_1`, built here by exact polynomial arithmetic on the coefficient vectors.
 //!
-//! Every real root is found by [`crate::poly::real_roots`] (derivative-sequence isolation, double and close roots
+//! Every real root is found by [`crate::geometry::poly::real_roots`] (derivative-sequence isolation, double and close roots
 //! included). For each root and both signs of (5) and (6), `t_2` and `t_3` follow; the squarings introduced
 //! spurious roots, which eq. (4) rejects. The surviving triples are polished by Newton's method on the three
 //! side equations written on the ray parameters `s_k` (`Q_k = c_k + s_k v_k`; these are independent of the
 //! feet, hence well conditioned even when two lines are nearly parallel and their common perpendicular is far
 //! away), points behind their rays (`s_k <= 0`) are rejected, and the pose comes from the three point pairs by the
-//! Arun/Umeyama rigid fit ([`crate::rigid::fit_rigid`]).
+//! Arun/Umeyama rigid fit ([`crate::geometry::rigid::fit_rigid`]).
 //!
 //! Degenerate configurations go to [`super::special_cases`]: three rays through one point (the perspective case,
 //! P3P), a pair of parallel rays (partially parallel: the pair becomes `(l_1, l_2)`, `sin th12 = 0`, `B_2` is
@@ -37,27 +37,21 @@
 //! The problem is solved in a normalized frame (world points centred, both frames scaled by the inverse of the
 //! longest side, device frame centred on the ray origins), so the result does not depend on the units.
 
+use super::ray_geometry::{pose_on_rays, PARALLEL_SINE};
 use super::special_cases::{self, Geometry3};
 use crate::error::{Error, Result};
-use crate::poly;
+use crate::geometry::poly;
 use crate::pose::{rotation_angle, Pose};
-use crate::rigid::fit_rigid;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;
 
-/// Lines whose direction sine is below this count as parallel (feet by projection, the partially parallel case).
-pub const PARALLEL_SINE: f64 = 1e-9;
 /// A root whose eq. (4) residual (normalized frame, squared lengths) exceeds this before polishing is spurious. The
 /// octic's roots lose digits near double roots, so the bound is loose: Newton polishing and [`SIDE_TOLERANCE`]
 /// reject the spurious roots it lets through (at 1e-3, 24 of 10^6 random problems lost their true pose).
 const EQ4_PRE_TOLERANCE: f64 = 1e-1;
-/// After polishing, the side equations must hold to this (normalized squared lengths).
-const SIDE_TOLERANCE: f64 = 1e-10;
 /// `B_2` or `C_2` down to minus this are clamped to zero (tangent roots); below, the root is not real.
 const RADICAND_TOLERANCE: f64 = 1e-7;
-/// Newton steps on the ray parameters.
-const NEWTON_STEPS: usize = 8;
 /// The most solutions of an NP3P problem (the degree of the polynomial).
 pub const MAX_NP3P_SOLUTIONS: usize = 8;
 
@@ -355,103 +349,6 @@ fn general(p: &[V3; 3], c: &[V3; 3], v: &[V3; 3], pair: (usize, usize)) -> Vec<P
         }
     }
     out
-}
-
-/// The pose that puts the points `p` on the rays `(c, v)` at ray parameters polished from `s0` (Newton on the
-/// side equations, `side2` = the squared sides `|p0 p1|, |p0 p2|, |p1 p2|`); `None` for a spurious start or a
-/// point behind its ray (`s_k <= 0`).
-pub(crate) fn pose_on_rays(
-    p: &[V3; 3],
-    c: &[V3; 3],
-    v: &[V3; 3],
-    side2: &[f64; 3],
-    s0: [f64; 3],
-) -> Option<Pose> {
-    let s = polish_ray_parameters(c, v, side2, s0)?;
-    if s.iter().any(|sk| *sk <= 0.0) {
-        return None;
-    }
-    let q = [c[0] + v[0] * s[0], c[1] + v[1] * s[1], c[2] + v[2] * s[2]];
-    rigid_from_triangles(p, &q)
-}
-
-/// The rigid transform taking the triangle `p` onto the congruent triangle `q`. For three exact pairs this is the
-/// Arun/Umeyama least-squares fit ([`fit_rigid`]), which is used when the triads below cannot be formed; the
-/// closed form maps the orthonormal triad of `p` (first side, normal, their cross product) onto that of `q`, whose
-/// error grows like `longest / height` of the triangle instead of the square of it through the cross-covariance's
-/// second singular value, which matters for thin triangles.
-pub(crate) fn rigid_from_triangles(p: &[V3; 3], q: &[V3; 3]) -> Option<Pose> {
-    let triad = |x: &[V3; 3]| -> Option<Matrix3<f64>> {
-        let e1 = (x[1] - x[0]).try_normalize(1e-300)?;
-        let n = (x[1] - x[0]).cross(&(x[2] - x[0])).try_normalize(1e-300)?;
-        Some(Matrix3::from_columns(&[e1, n, e1.cross(&n)]))
-    };
-    let r = match (triad(p), triad(q)) {
-        (Some(a), Some(b)) => b * a.transpose(),
-        _ => {
-            let (r, t) = fit_rigid(p, q, None)?;
-            return Some(Pose::new(r, t));
-        }
-    };
-    let r = crate::pose::nearest_rotation(&r);
-    let (pc, qc) = ((p[0] + p[1] + p[2]) / 3.0, (q[0] + q[1] + q[2]) / 3.0);
-    Some(Pose::new(r, qc - r * pc))
-}
-
-/// Newton's method on `|Q_i - Q_j|^2 = D_ij^2` in the ray parameters; `None` when the equations do not hold
-/// to [`SIDE_TOLERANCE`] afterwards (a spurious root).
-pub(crate) fn polish_ray_parameters(
-    c: &[V3; 3],
-    v: &[V3; 3],
-    side2: &[f64; 3],
-    mut s: [f64; 3],
-) -> Option<[f64; 3]> {
-    const PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
-    let residual = |s: &[f64; 3]| {
-        let q = [c[0] + v[0] * s[0], c[1] + v[1] * s[1], c[2] + v[2] * s[2]];
-        let f = Vector3::from_fn(|k, _| {
-            let (i, j) = PAIRS[k];
-            (q[i] - q[j]).norm_squared() - side2[k]
-        });
-        (f, q)
-    };
-    let (mut f, mut q) = residual(&s);
-    for _ in 0..NEWTON_STEPS {
-        if f.amax() == 0.0 {
-            break;
-        }
-        let mut jac = Matrix3::zeros();
-        for (k, &(i, j)) in PAIRS.iter().enumerate() {
-            let d = q[i] - q[j];
-            jac[(k, i)] = 2.0 * d.dot(&v[i]);
-            jac[(k, j)] = -2.0 * d.dot(&v[j]);
-        }
-        let Some(step) = solve3(&jac, &(-f)) else {
-            break;
-        };
-        let trial = [s[0] + step[0], s[1] + step[1], s[2] + step[2]];
-        let (ft, qt) = residual(&trial);
-        if ft.amax().is_nan() || ft.amax() >= f.amax() {
-            break;
-        }
-        (s, f, q) = (trial, ft, qt);
-    }
-    (f.amax() <= SIDE_TOLERANCE && s.iter().all(|x| x.is_finite())).then_some(s)
-}
-
-/// `a x = b` for a 3 x 3 system by the adjugate (Cramer's rule); `None` when `a` is singular or the solution is
-/// not finite. Newton steps on three equations do not need pivoting's accuracy (a step that does not lower the
-/// residual is rejected), and this is several times cheaper than an LU factorization.
-fn solve3(a: &Matrix3<f64>, b: &V3) -> Option<V3> {
-    let (c0, c1, c2) = (a.column(0), a.column(1), a.column(2));
-    let (x0, x1, x2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
-    let det = c0.dot(&x0);
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    // Rows of the inverse are the cross products over the determinant.
-    let x = V3::new(x0.dot(b), x1.dot(b), x2.dot(b)) / det;
-    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// Poses closer than 1e-9 (rotation angle, translation relative to its size) count as one.

@@ -23,10 +23,10 @@
 //!   (a translation along the rays, a rotation about the points' line); no pose is returned, and the public entry
 //!   point reports a `Degenerate` error that names the case ([`rays_all_parallel`], [`points_collinear`]).
 
-use super::np3p::PARALLEL_SINE;
-use crate::pnp::geometry::{shape_ratios, COLLINEAR_RATIO};
+use super::ray_geometry::{pose_on_rays, PARALLEL_SINE};
+use crate::geometry::shape::{COLLINEAR_RATIO, shape_ratios};
 use crate::pnp::p3p::p3p;
-use crate::poly;
+use crate::geometry::poly;
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Vector2, Vector3};
 
@@ -366,7 +366,7 @@ fn plane_poses(p: &[V3; 3], c: &[V3; 3], v: &[V3; 3], r: &PlaneRays) -> Vec<Pose
                 if side_residual(&co, &vo, &side2, &s)
                     <= PLANE_PRE_TOLERANCE * (1.0 + side2[0] + side2[1])
                 {
-                    out.extend(super::np3p::pose_on_rays(&po, &co, &vo, &side2, s));
+                    out.extend(pose_on_rays(&po, &co, &vo, &side2, s));
                 }
             }
         }
@@ -411,18 +411,4 @@ pub fn rays_all_parallel(directions: &[V3]) -> bool {
 /// undetermined), with the threshold of the central PnP entry point.
 pub fn points_collinear(points: &[V3]) -> bool {
     shape_ratios(points).0 < COLLINEAR_RATIO
-}
-
-/// Whether all lines pass through one point (a perspective, i.e. central, device), and that point.
-pub fn common_centre(origins: &[V3], directions: &[V3]) -> Option<V3> {
-    let centre = virtual_centre(origins, directions);
-    let size = 1.0 + origins.iter().fold(centre.norm(), |m, x| m.max(x.norm()));
-    origins
-        .iter()
-        .zip(directions)
-        .all(|(c, v)| {
-            let d = centre - c;
-            (d - v * d.dot(v)).norm() <= CONCURRENT_TOLERANCE * 1e2 * size
-        })
-        .then_some(centre)
 }

@@ -25,9 +25,10 @@
 //! [`MAX_POINTS`] well-spread points (greedy farthest-point subsets); with more points, a few such subsets are
 //! solved and ranked by the angular reprojection error over all points (the rest only score).
 
-use super::geometry::{bearing_cost, normalized_input};
+use crate::geometry::angular::bearing_cost;
+use crate::geometry::frame::normalized_input;
 use crate::pose::Pose;
-use crate::rigid::fit_rigid;
+use crate::geometry::rigid::fit_rigid;
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
 /// The most points the linear systems are built from (`K` then has 406 rows and 45 columns; about 2 ms per

@@ -19,7 +19,9 @@
 //!
 //! The solver never fails: it returns no pose for degenerate input and at most one pose otherwise.
 
-use super::geometry::{is_coplanar, principal_axes, rotation_to_z, tangent_basis, Similarity};
+use crate::geometry::frame::Frame;
+use crate::geometry::shape::{is_coplanar, principal_axes};
+use crate::geometry::tangent::{rotation_to_z, tangent_basis};
 use crate::pose::{nearest_rotation, Pose};
 use nalgebra::{DMatrix, Matrix3, Matrix3x4, SMatrix, SVector, SymmetricEigen, Vector3};
 
@@ -121,7 +123,7 @@ pub fn dlt_general(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Po
 }
 
 fn solve_general(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Option<Pose> {
-    let sim = Similarity::normalizing(points, 3f64.sqrt())?;
+    let sim = Frame::normalizing(points, 3f64.sqrt())?;
     let xs = sim.apply_all(points);
     let (map, nb) = normalize_bearings(bearings)?;
     // Normal equations of the 2n x 12 system, accumulated row by row (unknowns: P row-major).
@@ -219,7 +221,7 @@ fn solve_planar(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Option<Po
     // H ~ [R e1, R e2, t'] with t' = scale (R c + t), e_k the plane axes: R' = R W with W = axes.
     let r_plane = nearest_rotation(&Matrix3::from_columns(&[r1, r2, r1.cross(&r2)]));
     let r = r_plane * axes.transpose();
-    let sim = Similarity { centroid, scale };
+    let sim = Frame::central(centroid, scale);
     Some(sim.pose_to_original(&Pose::new(r, h3 / mu)))
 }
 

@@ -17,12 +17,14 @@
 //!   by Gauss-Newton from the N = 2 estimate.
 //!
 //! Every estimate is refined by Gauss-Newton on the distance residuals over all betas (Section 3.5, eq. 15),
-//! the pose follows from the camera-frame points by absolute orientation ([`crate::rigid::fit_rigid`]), and the
+//! the pose follows from the camera-frame points by absolute orientation ([`crate::geometry::rigid::fit_rigid`]), and the
 //! candidates are ranked by their angular reprojection error. World points are centred and scaled internally.
 
-use super::geometry::{bearing_cost, is_coplanar, principal_axes, Similarity};
+use crate::geometry::angular::bearing_cost;
+use crate::geometry::frame::Frame;
+use crate::geometry::shape::{is_coplanar, principal_axes};
 use crate::pose::{rotation_angle as rotation_angle_between, Pose};
-use crate::rigid::fit_rigid;
+use crate::geometry::rigid::fit_rigid;
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
 /// Gauss-Newton iterations on the betas (the paper's code uses 5; exact data converges quadratically).
@@ -36,7 +38,7 @@ pub fn epnp(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose> {
     if points.len() != bearings.len() || points.len() < 4 {
         return Vec::new();
     }
-    let Some(sim) = Similarity::normalizing(points, 3f64.sqrt()) else {
+    let Some(sim) = Frame::normalizing(points, 3f64.sqrt()) else {
         return Vec::new();
     };
     let xs = sim.apply_all(points);

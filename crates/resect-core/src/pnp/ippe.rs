@@ -27,7 +27,10 @@
 //! Both poses are returned, the one with the lower angular reprojection cost first. The solver never fails: it
 //! returns nothing for non-coplanar, collinear or otherwise degenerate input.
 
-use super::geometry::{bearing_cost, principal_axes, rotation_to_z, Similarity, COPLANAR_RATIO};
+use crate::geometry::angular::bearing_cost;
+use crate::geometry::frame::Frame;
+use crate::geometry::shape::{COPLANAR_RATIO, principal_axes};
+use crate::geometry::tangent::rotation_to_z;
 use crate::pose::Pose;
 use crate::refine::{refine_bearings, LmOptions};
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, SymmetricEigen, Vector2, Vector3};
@@ -99,7 +102,7 @@ fn solve(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Option<Vec<Pose>
         axes.column(1).into_owned(),
         axes.column(2).into_owned(),
     ]);
-    let sim = Similarity { centroid, scale };
+    let sim = Frame::central(centroid, scale);
     let mut poses: Vec<(f64, Pose)> = Vec::with_capacity(2);
     for r in rotations {
         let Some(t) = translation(&r, &used_plane, &image) else {

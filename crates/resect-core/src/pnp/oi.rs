@@ -8,7 +8,7 @@
 //!   `t(R) = (1/n) (I - (1/n) sum_j V_j)^{-1} sum_i (V_i - I) R p_i`;
 //! - for the current estimate, the points projected on their lines of sight `q_i = V_i (R^k p_i + t(R^k))`
 //!   (eq. 22) define an absolute orientation problem whose SVD solution is the next rotation (eq. 24-25):
-//!   `R^{k+1} = argmin_R sum_i |R p_i + t - q_i|^2` ([`crate::rigid::fit_rigid`]).
+//!   `R^{k+1} = argmin_R sum_i |R p_i + t - q_i|^2` ([`crate::geometry::rigid::fit_rigid`]).
 //!
 //! The error never increases (the paper's Section 3.2, global convergence); iterations stop when its relative
 //! decrease falls below a tolerance, when it reaches the rounding floor, or after a capped number of steps. The
@@ -16,9 +16,9 @@
 //! Section 4: the rotation of the absolute orientation between the object points and the image points lifted to
 //! the plane `z = 1` (the scaled orthographic model, in which all points share one depth).
 
-use super::{Stat, Stats};
+use crate::report::{Stat, Stats};
 use crate::pose::{nearest_rotation, Pose};
-use crate::rigid::fit_rigid;
+use crate::geometry::rigid::fit_rigid;
 use nalgebra::{Matrix3, Vector3};
 
 /// Default cap on the iterations. OI converges linearly, and slowly along the flat valley of a tilted planar

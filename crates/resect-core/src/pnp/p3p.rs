@@ -42,7 +42,8 @@
 //! [`p3p_many`] is the `Method::P3p` solver for more than three points: it solves on a few well-spread triples
 //! and ranks every solution by the angular cost over all points.
 
-use super::geometry::bearing_cost;
+use crate::geometry::angular::bearing_cost;
+use crate::geometry::shape::widest_triple;
 use crate::pose::{rotation_angle, Pose};
 use crate::rng::Rng;
 use nalgebra::{Matrix3, Vector3};
@@ -683,7 +684,7 @@ pub fn p3p_many(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose>
     if n == 3 {
         return triple_poses([0, 1, 2]).into_iter().collect();
     }
-    let mut triples = vec![widest_triple(points)];
+    let mut triples: Vec<[usize; 3]> = widest_triple(points).into_iter().collect();
     let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15 ^ n as u64);
     for _ in 0..EXTRA_TRIPLES {
         triples.push(rng.distinct_triple(n));
@@ -706,27 +707,6 @@ pub fn p3p_many(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose>
         }
     }
     out
-}
-
-/// A triple of large area: the point farthest from the centroid, the point farthest from it, and the point
-/// farthest from the line through both.
-pub(crate) fn widest_triple(points: &[Vector3<f64>]) -> [usize; 3] {
-    let centroid = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
-    let farthest = |score: &dyn Fn(&Vector3<f64>) -> f64, skip: &[usize]| {
-        let mut best = (f64::NEG_INFINITY, 0);
-        for (i, p) in points.iter().enumerate() {
-            let s = score(p);
-            if s > best.0 && !skip.contains(&i) {
-                best = (s, i);
-            }
-        }
-        best.1
-    };
-    let i = farthest(&|p| (p - centroid).norm_squared(), &[]);
-    let j = farthest(&|p| (p - points[i]).norm_squared(), &[i]);
-    let edge = points[j] - points[i];
-    let k = farthest(&|p| edge.cross(&(p - points[i])).norm_squared(), &[i, j]);
-    [i, j, k]
 }
 
 #[cfg(test)]

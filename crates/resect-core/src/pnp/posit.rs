@@ -25,8 +25,8 @@
 //!
 //! Points whose bearings have `b_z <= 0` have no normalized image point and are left out.
 
-use super::geometry::is_coplanar;
-use super::{Stat, Stats};
+use crate::geometry::shape::is_coplanar;
+use crate::report::{Stat, Stats};
 use crate::pose::{nearest_rotation, Pose};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 

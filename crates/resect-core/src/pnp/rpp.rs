@@ -21,20 +21,20 @@
 //! (rotating `R_y(beta)` with the other two angles fixed is a rotation about the tilt axis) written without the
 //! decomposition.
 
-use super::geometry::{principal_axes, tangent_basis};
+use crate::geometry::shape::principal_axes;
+use crate::geometry::tangent::tangent_basis;
 use super::oi::{
     oi_from_with, report, weak_perspective_rotation, LinesOfSight, OiOptions, OiResult,
 };
-use super::{Stat, Stats};
+use crate::report::{Stat, Stats};
+use crate::geometry::poly;
 use crate::pose::{matrix_from_rvec, rotation_angle, Pose};
-use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Tilt changes (rad) below this are the first pose itself.
 const MIN_TILT_CHANGE: f64 = 1e-5;
 /// Roots with `|tau|` beyond this (tilts near 180 deg: the plane seen from behind) are ignored.
 const MAX_TAU: f64 = 1e6;
-/// Newton steps that polish each root of the companion matrix.
-const ROOT_POLISH_STEPS: usize = 4;
 
 type Matrix9 = SMatrix<f64, 9, 9>;
 type Matrix3x9 = SMatrix<f64, 3, 9>;
@@ -126,17 +126,18 @@ pub fn tilt_minima(
     let c2 = form(&a1, &a1) + 2.0 * form(&a2, &a0);
     let c1 = 2.0 * form(&a1, &a0);
     let c0 = form(&a0, &a0);
-    // q'(1 + tau^2) - 4 tau q, highest degree first.
+    // q'(1 + tau^2) - 4 tau q, lowest degree first.
     let stationary = [
-        -c3,
-        4.0 * c4 - 2.0 * c2,
-        3.0 * (c3 - c1),
-        2.0 * c2 - 4.0 * c0,
         c1,
+        2.0 * c2 - 4.0 * c0,
+        3.0 * (c3 - c1),
+        4.0 * c4 - 2.0 * c2,
+        -c3,
     ];
-    real_roots(&stationary)
+    let slope = poly::derivative(&stationary);
+    poly::real_roots(&stationary)
         .into_iter()
-        .filter(|&tau| tau.abs() < MAX_TAU && derivative_at(&stationary, tau) > 0.0)
+        .filter(|&tau| tau.abs() < MAX_TAU && poly::eval(&slope, tau) > 0.0)
         .map(|tau| 2.0 * tau.atan())
         .filter(|beta| beta.abs() > MIN_TILT_CHANGE)
         .map(|beta| matrix_from_rvec(&(axis * beta)) * r1)
@@ -169,68 +170,6 @@ fn object_space_form(lines: &LinesOfSight, points: &[Vector3<f64>]) -> Matrix9 {
     m
 }
 
-/// Value of a polynomial (highest degree first).
-fn horner(coefficients: &[f64], x: f64) -> f64 {
-    coefficients.iter().fold(0.0, |acc, c| acc * x + c)
-}
-
-/// Derivative of a polynomial (highest degree first) at `x`.
-fn derivative_at(coefficients: &[f64], x: f64) -> f64 {
-    let degree = coefficients.len().saturating_sub(1);
-    coefficients[..degree]
-        .iter()
-        .enumerate()
-        .fold(0.0, |acc, (i, c)| acc * x + c * (degree - i) as f64)
-}
-
-/// The real roots of a polynomial (highest degree first) from the eigenvalues of its companion matrix, polished
-/// by Newton steps. Leading coefficients below 1e-13 of the largest are dropped.
-fn real_roots(coefficients: &[f64]) -> Vec<f64> {
-    let largest = coefficients.iter().fold(0.0f64, |a, c| a.max(c.abs()));
-    if !(largest.is_finite() && largest > 0.0) {
-        return Vec::new();
-    }
-    let scaled: Vec<f64> = coefficients.iter().map(|c| c / largest).collect();
-    let Some(lead) = scaled.iter().position(|c| c.abs() > 1e-13) else {
-        return Vec::new();
-    };
-    let p = &scaled[lead..];
-    let degree = p.len() - 1;
-    if degree == 0 {
-        return Vec::new();
-    }
-    let mut companion = DMatrix::<f64>::zeros(degree, degree);
-    for j in 0..degree {
-        companion[(0, j)] = -p[j + 1] / p[0];
-    }
-    for i in 1..degree {
-        companion[(i, i - 1)] = 1.0;
-    }
-    let eigenvalues = companion.complex_eigenvalues();
-    let mut roots = Vec::new();
-    for z in eigenvalues.iter() {
-        if !(z.re.is_finite() && z.im.abs() <= 1e-6 * (1.0 + z.re.abs())) {
-            continue;
-        }
-        let mut x = z.re;
-        for _ in 0..ROOT_POLISH_STEPS {
-            let d = derivative_at(p, x);
-            if d == 0.0 {
-                break;
-            }
-            let step = horner(p, x) / d;
-            if !step.is_finite() {
-                break;
-            }
-            x -= step;
-        }
-        if x.is_finite() {
-            roots.push(x);
-        }
-    }
-    roots
-}
-
 /// The RPP poses and the report of the best (`minima`: how many distinct minima were found, then the best
 /// pose's OI `iterations`, `objective`, `converged`) for [`super::Method::solve_reporting`].
 pub fn solve_reporting(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> (Vec<Pose>, Stats) {
@@ -245,21 +184,6 @@ pub fn solve_reporting(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> (V
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn real_roots_of_known_polynomials() {
-        // (x - 1)(x + 2)(x - 3)(x^2 + 1) has the real roots 1, -2, 3.
-        let mut roots = real_roots(&[1.0, -2.0, -4.0, 4.0, -5.0, 6.0]);
-        roots.sort_by(f64::total_cmp);
-        assert_eq!(roots.len(), 3);
-        for (r, e) in roots.iter().zip([-2.0, 1.0, 3.0]) {
-            assert!((r - e).abs() < 1e-12, "{r} vs {e}");
-        }
-        assert_eq!(real_roots(&[0.0, 0.0, 2.0, -1.0]), vec![0.5]);
-        assert!(real_roots(&[1.0, 0.0, 1.0]).is_empty());
-        assert!(real_roots(&[0.0, 0.0]).is_empty());
-        assert!((derivative_at(&[1.0, 0.0, 0.0], 3.0) - 6.0).abs() < 1e-15);
-    }
 
     #[test]
     fn the_quadratic_form_is_the_object_space_error() {

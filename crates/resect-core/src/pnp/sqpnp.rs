@@ -25,10 +25,10 @@
 //! nearest rotation. A minimum is kept when most points lie in front of the camera (cheirality), and all distinct
 //! minima are returned, least object-space error first.
 //!
-//! The input is centred and scaled internally ([`Similarity`](super::geometry::Similarity)); the method takes bearings in any direction (no
+//! The input is centred and scaled internally ([`Frame`](crate::geometry::frame::Frame)); the method takes bearings in any direction (no
 //! normalized image coordinates), three or more points, coplanar or not.
 
-use super::geometry::normalized_input;
+use crate::geometry::frame::normalized_input;
 use crate::pose::{nearest_rotation, Pose};
 use nalgebra::{Matrix3, SMatrix, SVector, SymmetricEigen, Vector3};
 

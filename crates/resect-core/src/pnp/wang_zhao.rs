@@ -41,8 +41,8 @@
 //! not stationary, and [`wang_zhao`] returns every distinct local minimum it reached (first run and re-runs), best
 //! first.
 
-use super::geometry::{is_coplanar, principal_axes};
-use super::{Stat, Stats};
+use crate::geometry::shape::{is_coplanar, principal_axes};
+use crate::report::{Stat, Stats};
 use crate::pose::{
     euler_yxz_from_matrix, matrix_from_euler_yxz, matrix_from_quaternion, matrix_from_rvec,
     photo_from_cv, rotation_angle, Pose,

@@ -13,7 +13,7 @@
 use super::ransac::Estimator;
 use crate::camera::{CameraModel, Rays};
 use crate::gpnp::np3p::np3p;
-use crate::gpnp::point_to_ray::refine_angular;
+use crate::refine::rays::refine_angular;
 use crate::pnp::p3p::p3p;
 use crate::pose::Pose;
 use crate::refine::{refine_bearings, refine_reprojection, LmOptions, LmResult};

@@ -1,20 +1,21 @@
-//! `auto`, the default central method: the most accurate and stable pose resect can give.
+//! The full multi-start of the central `auto`, the most accurate and stable pose resect can give.
 //!
 //! Every applicable solver contributes starts: EPnP (Lepetit et al. 2009), SQPnP (Terzakis & Lourakis 2020),
 //! every local minimum of Wang & Zhao's stable method (IEEE Access 7, 2019), the normalized DLT where it applies,
 //! IPPE (Collins & Bartoli 2014) and RPP (Schweighofer & Pinz 2006) on coplanar points, and Lambda Twist P3P
 //! (Persson & Nordberg 2018) on every triple of a small set or on well-spread triples of a large one. The entry
-//! point (`solve_pnp_all`) refines each start by Levenberg-Marquardt on the reprojection error, merges the ones
+//! point ([`super::solve_pnp_all`]) refines each start by Levenberg-Marquardt on the reprojection error, merges the ones
 //! that reach the same minimum and ranks the minima (every point in front of the camera first, then by cost), so
 //! the pose returned is the lowest-reprojection-error pose any of the solvers leads to, and the other minima are
 //! there to judge its ambiguity.
 
-use super::{dlt, epnp, geometry::is_coplanar, ippe, p3p, rpp, sqpnp, wang_zhao, SolveOptions};
-use crate::pose::{rotation_angle, Pose};
+use super::SolveOptions;
+use crate::estimate::auto::FULL_ALL_TRIPLES_UP_TO;
+use crate::estimate::rank::{distinct_by, SAME_START};
+use crate::geometry::shape::{is_coplanar, principal_axes};
+use crate::pnp::{dlt, epnp, ippe, p3p, rpp, sqpnp, wang_zhao};
+use crate::pose::Pose;
 use nalgebra::Vector3;
-
-/// Up to this many points, P3P runs on every triple (C(8, 3) = 56 triples).
-const ALL_TRIPLES_UP_TO: usize = 8;
 
 /// Starting poses of every applicable solver, near-duplicates removed (not refined, not ranked).
 pub fn auto_starts(
@@ -34,7 +35,7 @@ pub fn auto_starts(
     if n >= 6 || coplanar {
         starts.extend(dlt::dlt(points, bearings));
     }
-    if n <= ALL_TRIPLES_UP_TO {
+    if n <= FULL_ALL_TRIPLES_UP_TO {
         for i in 0..n {
             for j in i + 1..n {
                 for k in j + 1..n {
@@ -54,14 +55,14 @@ pub fn auto_starts(
             .collect();
         starts.extend(flipped);
     }
-    distinct(starts)
+    distinct_by(starts, SAME_START, |p| *p)
 }
 
 /// The other pose of the planar ambiguity of `pose`: the plane's normal reflected about the line of sight to the
 /// points' centroid, pivoting about that centroid (the two-fold ambiguity of Schweighofer & Pinz 2006 and of
 /// IPPE). `None` when the points have no plane or the normal is along the line of sight.
 fn planar_flip(pose: &Pose, points: &[Vector3<f64>]) -> Option<Pose> {
-    let (centroid, _, axes) = super::geometry::principal_axes(points)?;
+    let (centroid, _, axes) = principal_axes(points)?;
     let normal = pose.rotation * axes.column(2);
     let pivot = pose.transform(&centroid);
     let sight = pivot.try_normalize(1e-300)?;
@@ -75,26 +76,4 @@ fn planar_flip(pose: &Pose, points: &[Vector3<f64>]) -> Option<Pose> {
     let turn = crate::pose::matrix_from_rvec(&(axis / sin * angle));
     let rotation = turn * pose.rotation;
     Some(Pose::new(rotation, pivot - rotation * centroid))
-}
-
-/// The starts with near-duplicates (1e-6 rad and 1e-6 of the centre's distance) removed, order kept.
-fn distinct(starts: Vec<Pose>) -> Vec<Pose> {
-    let mut out: Vec<Pose> = Vec::with_capacity(starts.len());
-    for s in starts {
-        let finite = s
-            .rotation
-            .iter()
-            .chain(s.translation.iter())
-            .all(|v| v.is_finite());
-        let scale = 1.0 + s.center().norm();
-        if finite
-            && !out.iter().any(|q| {
-                rotation_angle(&q.rotation, &s.rotation) < 1e-6
-                    && (q.center() - s.center()).norm() < 1e-6 * scale
-            })
-        {
-            out.push(s);
-        }
-    }
-    out
 }

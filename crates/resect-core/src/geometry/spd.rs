@@ -88,6 +88,26 @@ impl<const D: usize> Ldlt<D> {
     }
 }
 
+/// The inverse of a symmetric positive definite matrix after scaling it to a unit diagonal (so that rotation and
+/// translation of very different units keep their precision); `None` when it is singular.
+pub fn invert_equilibrated<const D: usize>(a: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
+    let d = SMatrix::<f64, D, 1>::from_fn(|i, _| {
+        let v = a[(i, i)];
+        if v > 0.0 && v.is_finite() {
+            1.0 / v.sqrt()
+        } else {
+            0.0
+        }
+    });
+    if d.iter().any(|&v| v == 0.0) {
+        return None;
+    }
+    let scaled = SMatrix::<f64, D, D>::from_fn(|i, j| a[(i, j)] * d[i] * d[j]);
+    let inv = Ldlt::new(&scaled)?.inverse();
+    let out = SMatrix::<f64, D, D>::from_fn(|i, j| inv[(i, j)] * d[i] * d[j]);
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -202,6 +202,21 @@ pub fn real_roots(coefficients: &[f64]) -> Vec<f64> {
 mod tests {
     use super::*;
 
+    #[test]
+    fn real_roots_of_known_polynomials() {
+        // (x - 1)(x + 2)(x - 3)(x^2 + 1) has the real roots 1, -2, 3.
+        let mut roots = real_roots(&[6.0, -5.0, 4.0, -4.0, -2.0, 1.0]);
+        roots.sort_by(f64::total_cmp);
+        assert_eq!(roots.len(), 3);
+        for (r, e) in roots.iter().zip([-2.0, 1.0, 3.0]) {
+            assert!((r - e).abs() < 1e-12, "{r} vs {e}");
+        }
+        assert_eq!(real_roots(&[-1.0, 2.0, 0.0, 0.0]), vec![0.5]);
+        assert!(real_roots(&[1.0, 0.0, 1.0]).is_empty());
+        assert!(real_roots(&[0.0, 0.0]).is_empty());
+        assert!((eval(&derivative(&[0.0, 0.0, 1.0]), 3.0) - 6.0).abs() < 1e-15);
+    }
+
     fn from_roots(roots: &[f64], lead: f64) -> Vec<f64> {
         roots.iter().fold(vec![lead], |p, r| mul(&p, &[-r, 1.0]))
     }

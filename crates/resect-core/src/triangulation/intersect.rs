@@ -23,7 +23,7 @@
 
 use crate::camera::CameraModel;
 use crate::error::{Error, Result};
-use crate::pnp::geometry::tangent_basis;
+use crate::geometry::tangent::tangent_basis;
 use crate::pose::Pose;
 use crate::stats::chi_square_quantile;
 use nalgebra::{Matrix2, Matrix2x3, Matrix2x6, Matrix3, Matrix3x6, Matrix6, Vector2, Vector3};
@@ -222,7 +222,7 @@ fn fit(
             n += b.transpose() * w * b;
             g += b.transpose() * w * r;
         }
-        let inv = crate::precision::invert_equilibrated(&n).ok_or_else(|| {
+        let inv = crate::geometry::spd::invert_equilibrated(&n).ok_or_else(|| {
             Error::Degenerate(
                 "the observations of the point do not determine it (singular normal matrix)".into(),
             )
@@ -241,7 +241,7 @@ fn fit(
             .unwrap_or_else(Matrix2::zeros);
         n += b.transpose() * w * b;
     }
-    let inv = crate::precision::invert_equilibrated(&n).ok_or_else(|| {
+    let inv = crate::geometry::spd::invert_equilibrated(&n).ok_or_else(|| {
         Error::Degenerate("singular normal matrix at the intersected point".into())
     })?;
     Ok((x, inv))

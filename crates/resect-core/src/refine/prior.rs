@@ -18,7 +18,8 @@
 //! is `0.5 sigma_img^2 (sum (r_img / sigma_img)^2 + sum r_prior^2)`.
 
 use crate::error::{Error, Result};
-use crate::pnp::geometry::{tangent_basis, Similarity};
+use crate::geometry::frame::Frame;
+use crate::geometry::tangent::tangent_basis;
 use crate::pose::{rvec_from_matrix, Pose};
 use nalgebra::{Matrix2x3, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
@@ -132,7 +133,7 @@ impl PosePrior {
     }
 
     /// The prior of the normalized scene `x -> s (x - c)` (the centre and its sigma move with the points).
-    pub fn normalized(&self, sim: &Similarity) -> PosePrior {
+    pub fn normalized(&self, sim: &Frame) -> PosePrior {
         PosePrior {
             center: self.center.map(|c| CenterPrior {
                 center: sim.apply(&c.center),
@@ -237,7 +238,7 @@ fn inverse_left_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
 mod tests {
     use super::*;
     use crate::pose::matrix_from_rvec;
-    use crate::refine::apply_step;
+    use crate::refine::lm::apply_step;
 
     fn full_prior() -> PosePrior {
         PosePrior {

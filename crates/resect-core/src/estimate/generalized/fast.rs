@@ -1,67 +1,48 @@
 //! The fast path of the generalized `auto`: a few exact NP3P starts (C.-S. Chen, W.-Y. Chang, "On pose recovery
-//! for generalized visual sensors", IEEE TPAMI 26(7), 2004, Section 3.1; [`super::np3p`]) ranked on the data,
-//! the best of them refined on the angular error ([`super::point_to_ray::AngularRays::refine`], the steps of
-//! [`super::point_to_ray::refine_angular`]), and a cheap test of whether the answer can be trusted. The central
-//! `auto` has the same shape ([`crate::pnp::auto_fast`]).
+//! for generalized visual sensors", IEEE TPAMI 26(7), 2004, Section 3.1; [`crate::gpnp::np3p`]) ranked on the
+//! data, the best of them refined on the angular error ([`AngularRays::refine`], the steps of
+//! [`crate::refine::rays::refine_angular`]), and a cheap test of whether the answer can be trusted. The central
+//! `auto` has the same shape and parameters ([`crate::estimate::central::fast`], [`crate::estimate::auto`]).
 //!
 //! Starts, in two stages ([`FastPath::first_minima`], [`FastPath::more_minima`]): NP3P on every triple of up to
-//! [`ALL_TRIPLES_UP_TO`] points; above, on the widest triple first, and when its answer fails the test on
-//! [`RANDOM_TRIPLES`] seeded random ones (drawn in the canonical order of Algorithm 1's sampler, so that the order
+//! [`FAST_ALL_TRIPLES_UP_TO`] points; above, on the widest triple first, and when its answer fails the test on
+//! [`GENERALIZED_RANDOM_TRIPLES`] seeded random ones (drawn in the canonical order of Algorithm 1's sampler, so that the order
 //! of the correspondences does not matter). Each pose is scored by the angular cost on at most [`SCORE_POINTS`]
 //! points spread over that order, and the best [`REFINED_SMALL`] (small n) or [`REFINED_LARGE`] distinct starts
 //! of a stage are refined.
 //!
 //! The answer stands only when the problem is easy ([`FastPath::fit_holds`], [`attitude_pinned`]): every point in
-//! front along its ray, a cost the noise explains (the chi-square test of [`crate::pnp::is_explained_by_noise`] at
+//! front along its ray, a cost the noise explains (the chi-square test of [`is_explained_by_noise`] at
 //! [`FIT_SIGNIFICANCE`], with the caller's sigma or [`DEFAULT_SIGMA_RAD`]), no other refined minimum the noise
 //! explains at [`AMBIGUITY_SIGNIFICANCE`] and an attitude the noise pins down to [`AMBIGUITY_ANGLE_DEG`].
 //! Otherwise `auto` runs its full search (Algorithm 1, the NP3P triples, multi-start Algorithm 2 and the angular
 //! refinement of the best starts), so the hard problems get the same answer as before.
 
-use super::chen_chang_init::canonical_order;
-use super::np3p::np3p;
-use super::point_to_ray::{AngularMinimum, AngularRays};
-use super::GpnpSolution;
+use super::{rank_and_report, Found, GpnpMethod, GpnpOptions, GpnpSolution, NormalizedProblem};
 use crate::camera::Rays;
-use crate::pnp::is_explained_by_noise;
+use crate::estimate::auto::{
+    all_triples, refined_starts, AMBIGUITY_ANGLE_DEG, AMBIGUITY_SIGNIFICANCE, DEFAULT_SIGMA_RAD,
+    DISTINCT_START_ANGLE, FAST_ALL_TRIPLES_UP_TO, FIT_SIGNIFICANCE, GENERALIZED_RANDOM_TRIPLES,
+    SCORE_POINTS, SCORE_RATIO,
+};
+use crate::estimate::rank::SAME_MINIMUM;
+use crate::estimate::verdict::{attitude_pinned, is_explained_by_noise};
+use crate::geometry::shape::widest_triple;
+use crate::gpnp::chen_chang_init::canonical_order;
+use crate::gpnp::np3p::np3p;
 use crate::pose::{rotation_angle, Pose};
-use crate::refine::{max_rotation_std, LmOptions};
+use crate::refine::rays::{AngularMinimum, AngularRays};
+use crate::refine::LmOptions;
+use crate::report::{Stat, Stats};
 use crate::rng::Rng;
 use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;
 
-/// Up to this many points the fast path solves NP3P on every triple (C(5, 3) = 10).
-pub const ALL_TRIPLES_UP_TO: usize = 5;
-/// Random triples of the second stage above [`ALL_TRIPLES_UP_TO`] points.
-pub const RANDOM_TRIPLES: usize = 3;
-/// The most points a start is scored on.
-pub const SCORE_POINTS: usize = 24;
-/// Distinct starts refined for up to [`ALL_TRIPLES_UP_TO`] points.
-pub const REFINED_SMALL: usize = 2;
-/// Distinct starts refined per stage for more points.
-pub const REFINED_LARGE: usize = 1;
-/// Above [`ALL_TRIPLES_UP_TO`] points, a start whose score exceeds the best one's by this factor is not refined.
-const SCORE_RATIO: f64 = 10.0;
-/// Starts closer than this (radians) in attitude count as one.
-const DISTINCT_ANGLE: f64 = 0.02;
-/// Refined minima closer than this (radians) in attitude count as one.
-const SAME_MINIMUM_ANGLE: f64 = 1e-7;
-/// Significance of the fit test of the fast answer: a cost the noise explains at this level is accepted.
-pub const FIT_SIGNIFICANCE: f64 = 1e-3;
-/// Significance at which a second refined minimum counts as explained by the noise (an ambiguous problem).
-pub const AMBIGUITY_SIGNIFICANCE: f64 = 0.05;
-/// The attitude must be pinned down to this (degrees) at two standard deviations.
-pub const AMBIGUITY_ANGLE_DEG: f64 = 10.0;
-/// The noise of the ray directions the fit test assumes when the caller gives none (radians per tangent
-/// component, about 0.6 degrees): a wrong minimum of a well-posed problem fits far worse, and noisier data takes
-/// the full search.
-pub const DEFAULT_SIGMA_RAD: f64 = 0.01;
-
 /// A refined minimum of the normalized problem.
 pub type Minimum = AngularMinimum;
 
-/// The fast path on one normalized problem ([`super::Frame`]): its angular objective, the canonical order of the
+/// The fast path on one normalized problem ([`crate::geometry::frame::Frame`]): its angular objective, the canonical order of the
 /// points and the points the starts are scored on.
 pub struct FastPath<'a> {
     objective: AngularRays<'a>,
@@ -90,11 +71,11 @@ impl<'a> FastPath<'a> {
         &self.objective
     }
 
-    /// The first stage's minima, lowest cost first: every triple up to [`ALL_TRIPLES_UP_TO`] points, else the
+    /// The first stage's minima, lowest cost first: every triple up to [`FAST_ALL_TRIPLES_UP_TO`] points, else the
     /// widest one.
     pub fn first_minima(&self, options: &LmOptions) -> Vec<Minimum> {
         let n = self.points.len();
-        let triples: Vec<[usize; 3]> = if n <= ALL_TRIPLES_UP_TO {
+        let triples: Vec<[usize; 3]> = if n <= FAST_ALL_TRIPLES_UP_TO {
             all_triples(&self.order)
         } else {
             widest_triple(self.points).into_iter().collect()
@@ -102,15 +83,15 @@ impl<'a> FastPath<'a> {
         self.refine_best(&triples, Vec::new(), options)
     }
 
-    /// `minima` and the second stage's (above [`ALL_TRIPLES_UP_TO`] points: [`RANDOM_TRIPLES`] seeded random
+    /// `minima` and the second stage's (above [`FAST_ALL_TRIPLES_UP_TO`] points: [`GENERALIZED_RANDOM_TRIPLES`] seeded random
     /// triples), lowest cost first; `minima` unchanged for fewer points, whose first stage took every triple.
     pub fn more_minima(&self, minima: Vec<Minimum>, options: &LmOptions) -> Vec<Minimum> {
         let n = self.points.len();
-        if n <= ALL_TRIPLES_UP_TO {
+        if n <= FAST_ALL_TRIPLES_UP_TO {
             return minima;
         }
         let first = widest_triple(self.points);
-        let triples = random_triples(&self.order, RANDOM_TRIPLES, first);
+        let triples = random_triples(&self.order, GENERALIZED_RANDOM_TRIPLES, first);
         self.refine_best(&triples, minima, options)
     }
 
@@ -137,7 +118,7 @@ impl<'a> FastPath<'a> {
         }
         scored.sort_by(|a, b| a.0.total_cmp(&b.0));
         let bound = match scored.first() {
-            Some((best, _)) if n > ALL_TRIPLES_UP_TO => best * SCORE_RATIO,
+            Some((best, _)) if n > FAST_ALL_TRIPLES_UP_TO => best * SCORE_RATIO,
             _ => f64::INFINITY,
         };
         let keep = refined_starts(n);
@@ -146,14 +127,14 @@ impl<'a> FastPath<'a> {
             if starts.len() >= keep || score > bound {
                 break;
             }
-            let near = |q: &Pose| rotation_angle(&q.rotation, &pose.rotation) < DISTINCT_ANGLE;
+            let near = |q: &Pose| rotation_angle(&q.rotation, &pose.rotation) < DISTINCT_START_ANGLE;
             if !starts.iter().any(near) && !minima.iter().any(|m| near(&m.pose)) {
                 starts.push(pose);
             }
         }
         for s in &starts {
             if let Some(m) = self.objective.refine(s, options) {
-                if m.cost.is_finite() && is_finite_pose(&m.pose) {
+                if m.cost.is_finite() && m.pose.is_finite() {
                     minima.push(m);
                 }
             }
@@ -163,7 +144,7 @@ impl<'a> FastPath<'a> {
         for m in minima {
             if !distinct
                 .iter()
-                .any(|d| rotation_angle(&d.pose.rotation, &m.pose.rotation) < SAME_MINIMUM_ANGLE)
+                .any(|d| rotation_angle(&d.pose.rotation, &m.pose.rotation) < SAME_MINIMUM)
             {
                 distinct.push(m);
             }
@@ -186,67 +167,6 @@ impl<'a> FastPath<'a> {
                     && explained(m.cost, n, sigma, AMBIGUITY_SIGNIFICANCE)
             })
     }
-}
-
-/// How many starts a stage refines for `n` points.
-pub fn refined_starts(n: usize) -> usize {
-    if n <= ALL_TRIPLES_UP_TO {
-        REFINED_SMALL
-    } else {
-        REFINED_LARGE
-    }
-}
-
-/// The second half of the test: the attitude of the best solution pinned down to [`AMBIGUITY_ANGLE_DEG`] at two
-/// standard deviations with the noise `sigma` (false without a precision).
-pub fn attitude_pinned(best: &GpnpSolution, sigma: f64) -> bool {
-    best.precision.is_some_and(|p| {
-        let c = p.with_sigma(sigma).covariance_rotation_translation();
-        2.0 * max_rotation_std(&c) <= AMBIGUITY_ANGLE_DEG.to_radians()
-    })
-}
-
-/// The triangle of three points with a wide spread, found greedily: the point farthest from the centroid, the
-/// point farthest from it, and the point farthest from their line; `None` below three distinct points.
-pub fn widest_triple(points: &[V3]) -> Option<[usize; 3]> {
-    let n = points.len();
-    if n < 3 {
-        return None;
-    }
-    let centroid = points.iter().sum::<V3>() / n as f64;
-    let farthest = |from: &V3| {
-        (0..n)
-            .max_by(|&a, &b| {
-                (points[a] - from)
-                    .norm_squared()
-                    .total_cmp(&(points[b] - from).norm_squared())
-            })
-            .unwrap_or(0)
-    };
-    let i = farthest(&centroid);
-    let j = farthest(&points[i]);
-    let side = points[j] - points[i];
-    let k = (0..n)
-        .max_by(|&a, &b| {
-            let area = |m: usize| side.cross(&(points[m] - points[i])).norm_squared();
-            area(a).total_cmp(&area(b))
-        })
-        .unwrap_or(0);
-    (i != j && j != k && i != k).then_some([i, j, k])
-}
-
-/// Every triple, as indices in `order`.
-fn all_triples(order: &[usize]) -> Vec<[usize; 3]> {
-    let n = order.len();
-    let mut out = Vec::with_capacity(n * n.saturating_sub(1) * n.saturating_sub(2) / 6);
-    for i in 0..n {
-        for j in i + 1..n {
-            for k in j + 1..n {
-                out.push([order[i], order[j], order[k]]);
-            }
-        }
-    }
-    out
 }
 
 /// `count` seeded random triples drawn by position in `order` (n >= 3), none equal to `skip` or to another.
@@ -281,14 +201,51 @@ fn score_subset(order: &[usize]) -> Vec<usize> {
     (0..m).map(|k| order[k * n / m]).collect()
 }
 
-fn is_finite_pose(p: &Pose) -> bool {
-    p.rotation
-        .iter()
-        .chain(p.translation.iter())
-        .all(|v| v.is_finite())
-}
-
 /// The chi-square test of a minimum's cost against the noise `sigma` with `n` points at `significance`.
 fn explained(cost: f64, n: usize, sigma: f64, significance: f64) -> bool {
     (cost / (sigma * sigma)).is_finite() && is_explained_by_noise(cost, n, sigma, significance)
+}
+
+/// `auto`'s fast path: its solutions when the test of its answer passes after the first stage or
+/// the second (stats `minima`, `stage`, `path: fast`), else `None` (the full search follows).
+pub(crate) fn solve(problem: &NormalizedProblem<'_>, options: &GpnpOptions) -> Option<Vec<GpnpSolution>> {
+    let fast = FastPath::new(problem.xs, problem.nr);
+    let sigma = options.noise_sigma.unwrap_or(DEFAULT_SIGMA_RAD);
+    let mut minima = fast.first_minima(&options.lm);
+    let mut stage = 1;
+    if !fast.fit_holds(&minima, sigma) {
+        if problem.xs.len() <= FAST_ALL_TRIPLES_UP_TO {
+            return None;
+        }
+        minima = fast.more_minima(minima, &options.lm);
+        stage = 2;
+        if !fast.fit_holds(&minima, sigma) {
+            return None;
+        }
+    }
+    let stats: Stats = vec![
+        ("minima", Stat::Count(minima.len())),
+        ("stage", Stat::Count(stage)),
+        ("path", Stat::Text("fast".into())),
+    ];
+    let found: Vec<Found> = minima
+        .iter()
+        .map(|m| Found {
+            pose: m.pose,
+            iterations: m.iterations,
+            converged: m.converged,
+            information: m.information.map(|a| (m.cost, a)),
+        })
+        .collect();
+    let solutions = rank_and_report(
+        problem,
+        GpnpMethod::Auto,
+        true,
+        found,
+        &stats,
+        options,
+        Some(fast.objective()),
+    )
+    .ok()?;
+    attitude_pinned(solutions[0].precision.as_ref(), sigma, AMBIGUITY_ANGLE_DEG).then_some(solutions)
 }

@@ -1,25 +1,28 @@
-//! The checks of a central PnP problem and its normalized frame, in as few passes over the points as the checks
+//! The input checks of every entry point. A central PnP problem is checked and normalized, in as few passes over the points as the checks
 //! allow: shapes, finiteness, counts, duplicates, degeneracy (collinear points, a method given the wrong kind of
 //! scene), then the scene centred and scaled for the solvers and the refinement. The bearings are checked, and
 //! scaled to unit length only where a solver reads them ([`Prepared::unit_bearings`]): a refinement on pixels
 //! does not.
 
-use super::geometry::{self, shapes_of_covariance, Similarity, COLLINEAR_RATIO};
-use super::Method;
+use super::central::Method;
+use super::generalized::GpnpMethod;
+use crate::camera::Rays;
 use crate::error::{Error, Result};
-use crate::refine::FRAME_MEAN_DISTANCE;
+use crate::geometry::frame::{Frame, MEAN_DISTANCE};
+use crate::geometry::shape::{shape_ratios, shapes_of_covariance, COLLINEAR_RATIO, COPLANAR_RATIO};
+use crate::gpnp::special_cases;
 use nalgebra::{Matrix3, Vector2, Vector3};
 use std::borrow::Cow;
 use wide::{f64x2, f64x4};
 
 /// A checked problem: whether its points are coplanar, its bearings (finite, non-zero, not always unit), whether
 /// they are unit already, and its object points in the frame of
-/// `sim` (`Similarity::normalizing(.., FRAME_MEAN_DISTANCE)`).
+/// `frame` (`Frame::normalizing(.., MEAN_DISTANCE)`).
 pub(crate) struct Prepared<'a> {
     pub coplanar: bool,
     pub bearings: &'a [Vector3<f64>],
     pub unit: bool,
-    pub sim: Similarity,
+    pub frame: Frame,
     pub normalized: Vec<Vector3<f64>>,
 }
 
@@ -38,7 +41,7 @@ pub(crate) fn prepare<'a>(
         )));
     }
     if let Some(px) = pixels {
-        geometry::check_pixels(px, n)?;
+        check_pixels(px, n)?;
     }
     let scan = scan(object_points);
     if !scan.finite {
@@ -66,14 +69,14 @@ pub(crate) fn prepare<'a>(
             fmt_point(&object_points[i])
         )));
     }
-    let (sim, normalized, covariance) = normalize(object_points, &scan).ok_or_else(|| {
+    let (frame, normalized, covariance) = normalize(object_points, &scan).ok_or_else(|| {
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
     })?;
     let (flatness, thinness) = shapes_of_covariance(&covariance);
     if flatness < COLLINEAR_RATIO {
-        return Err(geometry::collinear_error());
+        return Err(collinear_error());
     }
-    let coplanar = thinness < geometry::COPLANAR_RATIO;
+    let coplanar = thinness < COPLANAR_RATIO;
     if !method.supports(coplanar) {
         let (what, other) = if coplanar {
             ("coplanar", "non-coplanar")
@@ -110,12 +113,92 @@ pub(crate) fn prepare<'a>(
         coplanar,
         bearings,
         unit,
-        sim,
+        frame,
         normalized,
     })
 }
 
-fn fmt_point(p: &Vector3<f64>) -> String {
+/// `Degenerate` when the points lie on one line (or coincide): no pose rotates them about that line uniquely.
+pub fn check_not_collinear(points: &[Vector3<f64>]) -> Result<()> {
+    if shape_ratios(points).0 < COLLINEAR_RATIO {
+        return Err(collinear_error());
+    }
+    Ok(())
+}
+
+/// The error for object points on one line.
+pub fn collinear_error() -> Error {
+    Error::Degenerate(
+        "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their line \
+         is undetermined)"
+            .into(),
+    )
+}
+
+/// `pixels` has one finite pixel per object point (`n` of them).
+pub fn check_pixels(pixels: &[Vector2<f64>], n: usize) -> Result<()> {
+    if pixels.len() != n {
+        return Err(Error::InvalidInput(format!(
+            "object_points has {n} points but pixels has {}; give one pixel per object point",
+            pixels.len()
+        )));
+    }
+    if let Some(i) = pixels.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        return Err(Error::InvalidInput(format!(
+            "pixels[{i}] = ({}, {}) is not finite",
+            pixels[i].x, pixels[i].y
+        )));
+    }
+    Ok(())
+}
+
+/// `Degenerate` for the two singular cases of a generalized problem: collinear points, or every ray parallel.
+pub fn check_singular(points: &[Vector3<f64>], rays: &Rays) -> Result<()> {
+    if special_cases::points_collinear(points) {
+        return Err(Error::Degenerate(
+            "object points are collinear (the colinear singular case of Chen & Chang, Section 3.1): the rotation \
+             about their line is undetermined; add a point off the line"
+                .into(),
+        ));
+    }
+    if special_cases::rays_all_parallel(&rays.directions) {
+        return Err(Error::Degenerate(
+            "all rays are parallel (the orthographic singular case of Chen & Chang, Section 3.2 Case 5): the \
+             translation along the rays is undetermined; a generalized pose needs rays in two directions at least"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Counts, finiteness and the singular cases of a generalized problem for `method`; the rays normalized.
+pub(crate) fn check_generalized(points: &[Vector3<f64>], rays: &Rays, method: GpnpMethod) -> Result<Rays> {
+    let n = points.len();
+    rays.check_count(n)?;
+    if let Some(i) = points.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        return Err(Error::InvalidInput(format!(
+            "object_points[{i}] = {} is not finite",
+            fmt_point(&points[i])
+        )));
+    }
+    let rays = Rays::new(rays.origins.clone(), rays.directions.clone())?;
+    if method == GpnpMethod::Np3p && n != 3 {
+        return Err(Error::InvalidInput(format!(
+            "np3p solves exactly 3 correspondences, got {n}; use method \"auto\" or \"chen-chang\" for more"
+        )));
+    }
+    if n < method.min_points() {
+        return Err(Error::TooFewPoints {
+            method: method.name(),
+            required: method.min_points(),
+            actual: n,
+        });
+    }
+    check_singular(points, &rays)?;
+    Ok(rays)
+}
+
+pub(crate) fn fmt_point(p: &Vector3<f64>) -> String {
     format!("({}, {}, {})", p.x, p.y, p.z)
 }
 
@@ -264,13 +347,13 @@ fn in_front_of_image_plane(b: &Vector3<f64>) -> bool {
     (b.z > 0.0) & (b.z * b.z > 1e-18 * b.norm_squared())
 }
 
-/// `Similarity::normalizing(points, FRAME_MEAN_DISTANCE)`, the points in its frame and the covariance of the
+/// `Frame::normalizing(points, MEAN_DISTANCE)`, the points in its frame and the covariance of the
 /// centred points, from the scan's sum and two passes (the moments, then the points in the frame); `None` when the
 /// points coincide.
 fn normalize(
     points: &[Vector3<f64>],
     scan: &Scan,
-) -> Option<(Similarity, Vec<Vector3<f64>>, Matrix3<f64>)> {
+) -> Option<(Frame, Vec<Vector3<f64>>, Matrix3<f64>)> {
     let n = points.len() as f64;
     let centroid = scan.sum / n;
     let centre = [centroid.x, centroid.y, centroid.z].map(f64x2::splat);
@@ -298,13 +381,13 @@ fn normalize(
     }
     let [xx, xy, xz, yy, yz, zz] = products.map(|p| p.reduce_add());
     let mean = distances.reduce_add() / n;
-    let scale = FRAME_MEAN_DISTANCE / mean;
+    let scale = MEAN_DISTANCE / mean;
     if !(mean > 0.0 && scale.is_finite() && centroid.iter().all(|v| v.is_finite())) {
         return None;
     }
     let normalized = points.iter().map(|p| (p - centroid) * scale).collect();
     let covariance = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) / n;
-    Some((Similarity { centroid, scale }, normalized, covariance))
+    Some((Frame::central(centroid, scale), normalized, covariance))
 }
 
 /// The first pair of object points closer than 1e-12 times the cloud's extent.
@@ -484,14 +567,14 @@ mod tests {
             })
             .collect();
         let (sim, normalized, cov) = normalize(&pts, &scan(&pts)).unwrap();
-        let reference = Similarity::normalizing(&pts, FRAME_MEAN_DISTANCE).unwrap();
-        assert!((sim.centroid - reference.centroid).norm() < 1e-12 * 1e4);
+        let reference = Frame::normalizing(&pts, MEAN_DISTANCE).unwrap();
+        assert!((sim.world_centre - reference.world_centre).norm() < 1e-12 * 1e4);
         assert!((sim.scale / reference.scale - 1.0).abs() < 1e-12);
         for (a, p) in normalized.iter().zip(&pts) {
             assert!((a - reference.apply(p)).norm() < 1e-9);
         }
         let (flat, thin) = shapes_of_covariance(&cov);
-        let (flat_ref, thin_ref) = geometry::shape_ratios(&pts);
+        let (flat_ref, thin_ref) = shape_ratios(&pts);
         assert!((flat - flat_ref).abs() < 1e-9 && (thin - thin_ref).abs() < 1e-9);
     }
 

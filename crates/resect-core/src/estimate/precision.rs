@@ -18,8 +18,9 @@
 use crate::pose::{
     euler_yxz_from_matrix, matrix_from_rvec, omega_phi_kappa_from_matrix, photo_from_cv, Pose,
 };
+use crate::geometry::eigen::largest_symmetric_eigenvalue;
 use crate::refine::{bearing_residual, reprojection_residual, Observations};
-use nalgebra::{Matrix2x6, Matrix3, Matrix6, SMatrix, Vector2, Vector3};
+use nalgebra::{Matrix2x6, Matrix3, Matrix6, Vector2, Vector3};
 
 /// `J^T J` of the image residuals at a pose (parametrization `(w, t)`); `None` when a point cannot be imaged.
 pub fn information_matrix(
@@ -104,7 +105,7 @@ impl PosePrecision {
         residual_count: usize,
         sigma: Option<f64>,
     ) -> Option<Self> {
-        let cofactor = invert_equilibrated(information)?;
+        let cofactor = crate::geometry::spd::invert_equilibrated(information)?;
         let redundancy = residual_count.saturating_sub(6);
         let s0 = if redundancy > 0 {
             (2.0 * cost / redundancy as f64).sqrt()
@@ -226,24 +227,11 @@ fn angle_jacobian(rotation: &Matrix3<f64>, angles: fn(&Matrix3<f64>) -> [f64; 3]
     j
 }
 
-/// The inverse of a symmetric positive definite matrix after scaling it to a unit diagonal (so that rotation and
-/// translation of very different units keep their precision); `None` when it is singular.
-pub fn invert_equilibrated<const D: usize>(a: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
-    let d = SMatrix::<f64, D, 1>::from_fn(|i, _| {
-        let v = a[(i, i)];
-        if v > 0.0 && v.is_finite() {
-            1.0 / v.sqrt()
-        } else {
-            0.0
-        }
-    });
-    if d.iter().any(|&v| v == 0.0) {
-        return None;
-    }
-    let scaled = SMatrix::<f64, D, D>::from_fn(|i, j| a[(i, j)] * d[i] * d[j]);
-    let inv = crate::spd::Ldlt::new(&scaled)?.inverse();
-    let out = SMatrix::<f64, D, D>::from_fn(|i, j| inv[(i, j)] * d[i] * d[j]);
-    out.iter().all(|v| v.is_finite()).then_some(out)
+/// The largest standard deviation (radians) of the rotation over all axes: the square root of the largest
+/// eigenvalue of the rotation block of a pose covariance.
+pub fn max_rotation_std(covariance: &Matrix6<f64>) -> f64 {
+    let block = covariance.fixed_view::<3, 3>(0, 0).into_owned();
+    largest_symmetric_eigenvalue(&block).max(0.0).sqrt()
 }
 
 #[cfg(test)]
@@ -262,9 +250,9 @@ mod tests {
             let h = 1e-7;
             let mut s = nalgebra::Vector6::zeros();
             s[k] = h;
-            let plus = crate::refine::apply_step(&pose, &s).center();
+            let plus = crate::refine::lm::apply_step(&pose, &s).center();
             s[k] = -h;
-            let minus = crate::refine::apply_step(&pose, &s).center();
+            let minus = crate::refine::lm::apply_step(&pose, &s).center();
             let col = (plus - minus) / (2.0 * h);
             for i in 0..3 {
                 assert!((t[(3 + i, k)] - col[i]).abs() < 1e-6, "{k} {i}");
@@ -295,13 +283,13 @@ mod tests {
         a[(5, 5)] = 1e-10;
         a[(0, 5)] = 1e1;
         a[(5, 0)] = 1e1;
-        let inv = invert_equilibrated(&a).unwrap();
+        let inv = crate::geometry::spd::invert_equilibrated(&a).unwrap();
         let lu = a.try_inverse().unwrap();
         assert!((inv - lu).norm() < 1e-9 * lu.norm(), "{inv} vs {lu}");
         // The (0, 5) block inverts in closed form: [[a, b], [b, d]]^-1 = [[d, -b], [-b, a]] / (a d - b^2).
         let det = 1e14 * 1e-10 - 1e2;
         assert!((inv[(5, 5)] - 1e14 / det).abs() < 1e-12 * (1e14 / det));
         assert!((inv[(0, 5)] + 1e1 / det).abs() < 1e-12 * (1e1 / det));
-        assert!(invert_equilibrated(&Matrix6::<f64>::zeros()).is_none());
+        assert!(crate::geometry::spd::invert_equilibrated(&Matrix6::<f64>::zeros()).is_none());
     }
 }

@@ -1,0 +1,345 @@
+//! The validated central entry points [`solve_pnp`] and [`solve_pnp_all`]: the input checked and normalized once
+//! ([`super::checks::prepare`]), the method's starts ([`Method`]; for `auto` the fast path of [`fast`] first, the
+//! full multi-start of [`full`] when its answer does not stand), each start refined by Levenberg-Marquardt in the
+//! normalized frame, the minima ranked and judged ([`rank_minima`]: ambiguity, precision) and reported as
+//! [`Solution`]s.
+
+pub mod fast;
+pub mod full;
+pub mod method;
+
+pub use method::Method;
+
+use super::auto::{AMBIGUITY_ANGLE_DEG, AMBIGUITY_SIGNIFICANCE};
+use super::checks::{prepare, Prepared};
+use super::precision::{information_matrix, PosePrecision};
+use super::rank::{distinct_by, SAME_MINIMUM};
+use super::verdict::{attitude_pinned, is_explained_with_dof, with_precision_stats};
+use crate::camera::CameraModel;
+use crate::error::{Error, Result};
+use crate::pnp::wang_zhao::WangZhaoOptions;
+use crate::pose::Pose;
+use crate::refine::prior::PosePrior;
+use crate::refine::{bearing_residual, reprojection_residual, LmOptions, LmResult, Termination};
+use crate::refine::{refine_in_frame, Observations};
+use crate::report::{Stat, Stats};
+use nalgebra::{Vector2, Vector3};
+use std::borrow::Cow;
+use std::cell::OnceCell;
+
+/// Options of [`solve_pnp`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveOptions {
+    /// Refine the best candidate with Levenberg-Marquardt (on pixels when a camera is given, else on bearings).
+    /// Default true.
+    pub refine: bool,
+    /// The refinement's options.
+    pub lm: LmOptions,
+    /// The standard deviation of the observation noise, in the units of the residuals (pixels per coordinate
+    /// with a camera, radians on the tangent plane without). `None`: 1 px with a camera, 1e-3 rad without in the
+    /// ambiguity test and as the weight of a prior, and the a-posteriori variance factor in the precision.
+    pub noise_sigma: Option<f64>,
+    /// Significance level of the ambiguity test (default 0.05): a second local minimum `j` makes the result
+    /// `ambiguous` when its residuals pass the chi-square goodness-of-fit test, `sum r_j^2 / sigma^2 <=
+    /// chi2_{1 - significance}(2n - 6)`, i.e. when the noise cannot rule it out.
+    pub ambiguity_significance: f64,
+    /// A pose is also `ambiguous` when the noise cannot pin its attitude down to this angle (degrees, default
+    /// 10, the crane paper's bad-pose bound): when `2 sigma_rot` of the first-order covariance exceeds it, the
+    /// cost valley is so flat that poses this far away are not ruled out (this is where two minima of the planar
+    /// ambiguity have merged into one).
+    pub ambiguity_angle_deg: f64,
+    /// The options of [`Method::WangZhao`].
+    pub wang_zhao: WangZhaoOptions,
+    /// Soft priors on the pose (centre, gravity, attitude): every candidate is refined with them and the lowest
+    /// total cost wins, so they select among the local minima. Their rows are weighted against the observations
+    /// with `noise_sigma` (or its default). Default none.
+    pub prior: Option<PosePrior>,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        Self {
+            refine: true,
+            lm: LmOptions::default(),
+            noise_sigma: None,
+            ambiguity_significance: AMBIGUITY_SIGNIFICANCE,
+            ambiguity_angle_deg: AMBIGUITY_ANGLE_DEG,
+            wang_zhao: WangZhaoOptions::default(),
+            prior: None,
+        }
+    }
+}
+
+/// The result of a PnP method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// The pose world -> camera.
+    pub pose: Pose,
+    /// `0.5 sum r^2` of the final residuals (pixels with a camera, tangent-plane units on bearings).
+    pub cost: f64,
+    /// Root mean square of the per-point residual norms (pixels with a camera).
+    pub rms: f64,
+    /// The residual norm of every point.
+    pub residuals: Vec<f64>,
+    /// Refinement steps taken (0 without refinement).
+    pub iterations: usize,
+    /// Whether the refinement converged; true for a closed-form pose returned without refinement.
+    pub converged: bool,
+    /// The method that produced the pose.
+    pub method: Method,
+    /// Whether another pose explains the data about as well (not detected by these methods yet: false).
+    pub ambiguous: bool,
+    /// The unrefined solver outputs, best first.
+    pub candidates: Vec<Pose>,
+    /// What the method reports beside the pose (empty for most methods).
+    pub stats: Stats,
+    /// The first-order precision of the pose (prior terms included), with `noise_sigma` when given, else the
+    /// a-posteriori variance factor; `None` when it cannot be computed (no redundancy and no sigma, a singular
+    /// normal matrix, a point behind the camera).
+    pub precision: Option<PosePrecision>,
+}
+
+/// Validate the input, solve with `method`, refine, and report the best pose.
+///
+/// `bearings[i]` is the (not necessarily unit) direction of `object_points[i]` in the camera frame. With
+/// `camera = Some((model, pixels))`, `pixels[i]` is the pixel of the same point and the refinement and the
+/// reported residuals are in pixels; without, they are on the bearings' tangent planes.
+
+/// Validate the input, solve with `method`, refine, and report the best pose.
+///
+/// `bearings[i]` is the (not necessarily unit) direction of `object_points[i]` in the camera frame. With
+/// `camera = Some((model, pixels))`, `pixels[i]` is the pixel of the same point and the refinement and the
+/// reported residuals are in pixels; without, they are on the bearings' tangent planes.
+pub fn solve_pnp(
+    object_points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+    method: Method,
+    options: &SolveOptions,
+    camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
+) -> Result<Solution> {
+    let mut all = solve_pnp_all(object_points, bearings, method, options, camera)?;
+    Ok(all.swap_remove(0))
+}
+
+/// Like [`solve_pnp`], but every distinct pose the method finds, each refined when `options.refine`, lowest
+/// cost first (never empty).
+pub fn solve_pnp_all(
+    object_points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+    method: Method,
+    options: &SolveOptions,
+    camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
+) -> Result<Vec<Solution>> {
+    let prepared = prepare(object_points, bearings, method, camera.map(|c| c.1))?;
+    let prior = options.prior.filter(|p| !p.is_empty());
+    if let Some(p) = &prior {
+        p.validate()?;
+    }
+    // unit bearings where a solver or the refinement on bearings reads them (the fast path on pixels does not)
+    let unit_bearings: OnceCell<Cow<'_, [Vector3<f64>]>> = OnceCell::new();
+    let unit = || &**unit_bearings.get_or_init(|| prepared.unit_bearings());
+    let observations = match camera {
+        Some((model, pixels)) => Observations::Pixels(pixels, model),
+        None => Observations::Bearings(unit()),
+    };
+    let problem = Problem {
+        method,
+        options,
+        object_points,
+        prepared: &prepared,
+        observations,
+        camera,
+        prior: prior.as_ref(),
+        sigma: options.noise_sigma.unwrap_or(default_sigma(camera.is_some())),
+    };
+    // A prior changes the objective the fast path's test is about: with one, the full search runs.
+    if method == Method::Auto && options.refine && !prepared.coplanar && prior.is_none() {
+        if let Some(found) = fast::solve(&problem) {
+            return Ok(found);
+        }
+    }
+    let (raw, mut stats) = method.solve_reporting(&prepared.normalized, unit(), options);
+    if method == Method::Auto {
+        stats.push(("path", Stat::Text("full".into())));
+    }
+    let candidates: Vec<Pose> = raw.iter().map(|p| prepared.frame.pose_to_original(p)).collect();
+    problem.refine_and_rank(&candidates, candidates.clone(), stats, unit)
+}
+
+/// The noise the verdicts assume when the caller gives none: 1 px on pixels, 1e-3 rad on bearings.
+fn default_sigma(pixels: bool) -> f64 {
+    if pixels {
+        1.0
+    } else {
+        1e-3
+    }
+}
+
+/// One checked central problem and what its starts are refined and judged with.
+pub(crate) struct Problem<'a> {
+    pub(crate) method: Method,
+    pub(crate) options: &'a SolveOptions,
+    pub(crate) object_points: &'a [Vector3<f64>],
+    pub(crate) prepared: &'a Prepared<'a>,
+    pub(crate) observations: Observations<'a>,
+    pub(crate) camera: Option<(&'a dyn CameraModel, &'a [Vector2<f64>])>,
+    pub(crate) prior: Option<&'a PosePrior>,
+    /// The noise of the verdicts and of the prior's weight (the caller's or [`default_sigma`]).
+    pub(crate) sigma: f64,
+}
+
+impl Problem<'_> {
+    /// Every start (original frame) refined in the normalized frame (or evaluated, without refinement), then
+    /// ranked and judged by [`rank_minima`]. `unit` gives the unit bearings (read only without refinement).
+    pub(crate) fn refine_and_rank<'u>(
+        &self,
+        starts: &[Pose],
+        candidates: Vec<Pose>,
+        stats: Stats,
+        unit: impl Fn() -> &'u [Vector3<f64>],
+    ) -> Result<Vec<Solution>> {
+        let prepared = self.prepared;
+        let prior_rows = self.prior.map(|p| (p, self.sigma));
+        let results: Vec<LmResult> = starts
+            .iter()
+            .map(|start| match self.options.refine {
+                true => refine_in_frame(
+                    start,
+                    &prepared.frame,
+                    &prepared.normalized,
+                    self.observations,
+                    prior_rows,
+                    &self.options.lm,
+                ),
+                false => {
+                    let mut r = evaluate(start, self.object_points, unit(), self.camera);
+                    r.cost += self.prior.map_or(0.0, |p| p.cost(start, self.sigma));
+                    r
+                }
+            })
+            .collect();
+        rank_minima(results, candidates, stats, self)
+    }
+
+    /// Whether every object point is in front of the camera under `pose`.
+    fn in_front(&self, pose: &Pose) -> bool {
+        self.object_points
+            .iter()
+            .all(|x| pose.transform(x).z > 0.0)
+    }
+}
+
+/// The refined starts as the method's distinct minima: poses that put every point in front of the camera first,
+/// then by cost; near-duplicates merged; each flagged `ambiguous` when another minimum in front passes the noise
+/// test or the attitude of the best is not pinned down (see [`SolveOptions`]).
+fn rank_minima(
+    results: Vec<LmResult>,
+    candidates: Vec<Pose>,
+    stats: Stats,
+    problem: &Problem<'_>,
+) -> Result<Vec<Solution>> {
+    let Problem {
+        method,
+        options,
+        object_points,
+        observations,
+        prior,
+        sigma,
+        ..
+    } = *problem;
+    let mut results: Vec<(bool, LmResult)> = results
+        .into_iter()
+        .filter(|r| r.cost.is_finite())
+        .map(|r| (problem.in_front(&r.pose), r))
+        .collect();
+    // Poses that put every point in front of the camera first, then by cost.
+    results.sort_by(|(fa, a), (fb, b)| fb.cmp(fa).then(a.cost.total_cmp(&b.cost)));
+    let frame = &problem.prepared.frame;
+    let distinct = distinct_by(results, SAME_MINIMUM, |(_, r)| frame.pose_to_normalized(&r.pose));
+    if distinct.is_empty() {
+        return Err(Error::NoSolution(format!(
+            "{method} found no pose for these {} points; check the correspondences or try another method",
+            object_points.len()
+        )));
+    }
+    let prior_rows = prior.map_or(0, |p| p.dimension());
+    let another_minimum = distinct.iter().skip(1).any(|(in_front, r)| {
+        *in_front
+            && is_explained_with_dof(
+                r.cost,
+                (2 * object_points.len() + prior_rows) as i64 - 6,
+                sigma,
+                options.ambiguity_significance,
+            )
+    });
+    let precision_of = |r: &LmResult| {
+        // the refinement's last normal matrix when it has one (the same J^T J), else a pass over the points
+        let mut info = match r.information {
+            Some(info) if prior.is_none() => info,
+            _ => information_matrix(&r.pose, object_points, observations)?,
+        };
+        if let Some(p) = prior {
+            info += p.information(&r.pose) * (sigma * sigma);
+        }
+        PosePrecision::new(
+            &info,
+            r.cost,
+            2 * object_points.len() + prior_rows,
+            options.noise_sigma,
+        )
+    };
+    let precisions: Vec<Option<PosePrecision>> =
+        distinct.iter().map(|(_, r)| precision_of(r)).collect();
+    let flat = !attitude_pinned(precisions[0].as_ref(), sigma, options.ambiguity_angle_deg);
+    let ambiguous = another_minimum || flat;
+    Ok(distinct
+        .into_iter()
+        .zip(precisions)
+        .map(|((_, r), precision)| Solution {
+            pose: r.pose,
+            cost: r.cost,
+            rms: r.rms,
+            residuals: r.residuals,
+            iterations: r.iterations,
+            converged: r.converged,
+            method,
+            ambiguous,
+            candidates: candidates.clone(),
+            stats: with_precision_stats(stats.clone(), precision.as_ref()),
+            precision,
+        })
+        .collect())
+}
+
+/// Residuals of an unrefined pose, in the units the refinement would use.
+fn evaluate(
+    pose: &Pose,
+    object_points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+    camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
+) -> LmResult {
+    let residuals: Vec<Vector2<f64>> = match camera {
+        Some((model, pixels)) => object_points
+            .iter()
+            .zip(pixels)
+            .map(|(x, px)| reprojection_residual(pose, x, px, model).0)
+            .collect(),
+        None => object_points
+            .iter()
+            .zip(bearings)
+            .map(|(x, b)| bearing_residual(pose, x, b).0)
+            .collect(),
+    };
+    let n = residuals.len().max(1) as f64;
+    let sq: f64 = residuals.iter().map(|r| r.norm_squared()).sum();
+    LmResult {
+        pose: *pose,
+        cost: 0.5 * sq,
+        rms: (sq / n).sqrt(),
+        residuals: residuals.iter().map(|r| r.norm()).collect(),
+        iterations: 0,
+        converged: true,
+        termination: Termination::GradientTolerance,
+        information: None,
+    }
+}

@@ -1,0 +1,135 @@
+//! The report of the generalized entry point: the poses found ranked in the normalized frame, duplicates merged,
+//! taken back to the original frame with both objectives (point-to-ray and angular) and the precision.
+
+use super::{Found, GpnpMethod, GpnpOptions, GpnpSolution, NormalizedProblem};
+use crate::error::{Error, Result};
+use crate::estimate::precision::{precision_of_residuals, PosePrecision};
+use crate::estimate::rank::SAME_MINIMUM;
+use crate::estimate::verdict::with_precision_stats;
+use crate::geometry::frame::Frame;
+use crate::gpnp::chen_chang_init::point_to_ray_error;
+use crate::metrics::point_to_ray_rms;
+use crate::pose::Pose;
+use crate::refine::frame_change::normal_to_original;
+use crate::refine::rays::{angular_errors, angular_residual, AngularRays};
+use crate::report::Stats;
+
+/// The poses found ranked in the normalized frame (by the angular cost when `angular_ranking`, else by eq. 18),
+/// duplicates removed, reported in the original frame with both objectives and the precision (never empty).
+///
+/// With `objective` (the fast path of `auto`), the ranking is by its angular cost and the precision comes from
+/// its normal matrix in the normalized frame ([`precision_from_normalized`]); without, from the angular errors
+/// and the residuals in the original frame.
+pub(crate) fn rank_and_report(
+    problem: &NormalizedProblem<'_>,
+    method: GpnpMethod,
+    angular_ranking: bool,
+    found: Vec<Found>,
+    stats: &Stats,
+    options: &GpnpOptions,
+    objective: Option<&AngularRays<'_>>,
+) -> Result<Vec<GpnpSolution>> {
+    let NormalizedProblem {
+        object_points,
+        rays,
+        frame,
+        xs,
+        nr,
+    } = *problem;
+    let n = xs.len();
+    // Rank in the normalized frame, remove duplicates, report in the original one.
+    let angular_cost = |p: &Pose| angular_errors(p, xs, nr).iter().map(|a| a * a).sum::<f64>();
+    let mut scored: Vec<(f64, Found)> = found
+        .into_iter()
+        .filter(|f| f.pose.is_finite())
+        .map(|f| {
+            let key = if let Some(o) = objective {
+                o.cost(&f.pose)
+            } else if angular_ranking {
+                angular_cost(&f.pose)
+            } else {
+                point_to_ray_error(&f.pose, xs, nr)
+            };
+            (key, f)
+        })
+        .filter(|(k, _)| k.is_finite())
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut distinct: Vec<Found> = Vec::new();
+    for (_, f) in scored {
+        if !distinct.iter().any(|d| d.pose.same_as(&f.pose, SAME_MINIMUM)) {
+            distinct.push(f);
+        }
+    }
+    if distinct.is_empty() {
+        return Err(Error::NoSolution(format!(
+            "{method} found no pose for these {n} correspondences; check them or try another method"
+        )));
+    }
+    let solutions: Vec<GpnpSolution> = distinct
+        .into_iter()
+        .map(|f| {
+            let pose = frame.pose_to_original(&f.pose);
+            let angles = angular_errors(&pose, object_points, rays);
+            let precision = match objective {
+                Some(o) => precision_from_normalized(o, frame, &f, options.noise_sigma),
+                None => precision_of_residuals(
+                    (0..n).map(|i| angular_residual(&pose, object_points, rays, i)),
+                    options.noise_sigma,
+                ),
+            };
+            GpnpSolution {
+                pose,
+                point_to_ray_rms: point_to_ray_rms(&pose, object_points, rays),
+                angular_rms_rad: (angles.iter().map(|a| a * a).sum::<f64>() / n as f64).sqrt(),
+                iterations: f.iterations,
+                converged: f.converged,
+                method,
+                stats: with_precision_stats(stats.clone(), precision.as_ref()),
+                precision,
+            }
+        })
+        // Coordinates near the f64 range can overflow on the way back from the normalized frame.
+        .filter(|s| s.pose.is_finite())
+        .collect();
+    if solutions.is_empty() {
+        return Err(Error::NoSolution(format!(
+            "{method}: the pose overflows in the input's units (coordinates up to {:.1e}); rescale the \
+             points and ray origins",
+            object_points
+                .iter()
+                .chain(rays.origins.iter())
+                .map(|p| p.amax())
+                .fold(0.0, f64::max)
+        )));
+    }
+    Ok(solutions)
+}
+
+/// The precision in the original frame of the pose `normalized` of the normalized frame, from the angular
+/// objective's `J^T J` there: with `t_o = t_n / s - R c_w + c_d` the increments map as `(w, dt_o) = T (w, dt_n)`,
+/// `T = [[I, 0], [[R c_w]x, I / s]]`, so `J_o = J_n T^-1` and `J_o^T J_o = T^-T J_n^T J_n T^-1` with
+/// `T^-1 = [[I, 0], [-s [R c_w]x, s I]]` (the residuals, hence the cost, are the same in both frames). `None` when
+/// a point is behind its ray (it has no Jacobian), as [`precision_of_residuals`].
+fn precision_from_normalized(
+    objective: &AngularRays<'_>,
+    frame: &Frame,
+    found: &Found,
+    sigma: Option<f64>,
+) -> Option<PosePrecision> {
+    let normalized = &found.pose;
+    let (cost, a) = match found.information {
+        Some(known) => known,
+        None => {
+            let at = objective.linearize(normalized);
+            (at.complete.then_some(at.cost)?, at.normal)
+        }
+    };
+    let information = normal_to_original(
+        &a,
+        &normalized.rotation,
+        &frame.world_centre,
+        frame.scale,
+    );
+    PosePrecision::new(&information, cost, 2 * objective.len(), sigma)
+}

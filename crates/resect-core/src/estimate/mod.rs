@@ -1,0 +1,18 @@
+//! The validated entry points, central and generalized alike, above the solvers of [`crate::pnp`] and
+//! [`crate::gpnp`]: one input check ([`checks`]), one normalization frame ([`crate::geometry::frame`]), one
+//! ranking of minima ([`rank`]), one set of verdicts ([`verdict`]: fit, ambiguity, precision), one fast/full
+//! `auto` with one set of parameters ([`auto`]), and the precision of a pose ([`precision`]). [`central`] and
+//! [`generalized`] are the PnP entry points, [`robust`](mod@robust) the RANSAC ones.
+
+pub mod auto;
+pub mod central;
+pub mod checks;
+pub mod generalized;
+pub mod precision;
+pub mod rank;
+pub mod robust;
+pub mod verdict;
+
+pub use central::{solve_pnp, solve_pnp_all, Method, Solution, SolveOptions};
+pub use generalized::{solve_gpnp, GpnpMethod, GpnpOptions, GpnpSolution};
+pub use robust::{ransac_gpnp, ransac_pnp, RobustSolution};

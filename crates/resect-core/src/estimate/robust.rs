@@ -1,0 +1,222 @@
+//! The validated robust entry points [`ransac_pnp`] and [`ransac_gpnp`]: the generic LO-RANSAC loop of
+//! [`crate::robust::ransac`] over the central and generalized absolute-pose estimators of
+//! [`crate::robust::estimators`].
+//!
+//! The returned pose is the best model of the loop refined on its inliers (Levenberg-Marquardt on the
+//! reprojection error with a camera, on the bearings without, on the angular error for rays), with the inlier set
+//! recomputed for the refined pose.
+
+use super::checks::{check_generalized, check_not_collinear, check_pixels, fmt_point};
+use super::generalized::GpnpMethod;
+use super::precision::{precision_of_residuals, PosePrecision};
+use crate::camera::{CameraModel, Rays};
+use crate::error::{Error, Result};
+use crate::pose::Pose;
+use crate::refine::rays::angular_residual;
+use crate::refine::{bearing_residual, reprojection_residual};
+use crate::robust::estimators::{CentralPose, CentralResidual, GeneralizedPose};
+use crate::robust::ransac::{self, Estimator, RansacOptions, RansacStats};
+use nalgebra::{Vector2, Vector3};
+
+type V3 = Vector3<f64>;
+
+/// The result of a robust pose estimation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustSolution {
+    /// The pose world -> camera (or device).
+    pub pose: Pose,
+    /// Which correspondences are inliers of `pose` (residual within the threshold).
+    pub inliers: Vec<bool>,
+    /// What the loop did.
+    pub stats: RansacStats,
+    /// Root mean square residual over the inliers, in the threshold's units (pixels with a camera, radians
+    /// otherwise).
+    pub rms: f64,
+    /// Whether the confidence was reached before `max_iterations` and the final refinement converged.
+    pub converged: bool,
+    /// The first-order precision of the pose on its inliers, with the a-posteriori variance factor (rescale
+    /// with [`PosePrecision::with_sigma`] for a known noise).
+    pub precision: Option<PosePrecision>,
+}
+
+/// The options' values and the scores against `n` data.
+fn validate_options(options: &RansacOptions, n: usize) -> Result<()> {
+    let t = options.threshold;
+    if !(t.is_finite() && t > 0.0) {
+        return Err(Error::InvalidInput(format!(
+            "threshold must be finite and > 0 (the inlier bound on the residual, in pixels with a camera, radians \
+             otherwise), got {t}"
+        )));
+    }
+    let c = options.confidence;
+    if !(c > 0.0 && c < 1.0) {
+        return Err(Error::InvalidInput(format!(
+            "confidence must be in (0, 1), e.g. 0.9999, got {c}"
+        )));
+    }
+    if options.max_iterations == 0 {
+        return Err(Error::InvalidInput(
+            "max_iterations must be at least 1".into(),
+        ));
+    }
+    if let Some(s) = &options.scores {
+        if s.len() != n {
+            return Err(Error::InvalidInput(format!(
+                "scores has {} values but there are {n} correspondences; give one score per correspondence (or \
+                 none)",
+                s.len()
+            )));
+        }
+        if let Some(i) = s.iter().position(|v| !v.is_finite()) {
+            return Err(Error::InvalidInput(format!(
+                "scores[{i}] = {} is not finite",
+                s[i]
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn validate_points(object_points: &[V3], required: usize, method: &'static str) -> Result<()> {
+    let n = object_points.len();
+    if n < required {
+        return Err(Error::TooFewPoints {
+            method,
+            required,
+            actual: n,
+        });
+    }
+    if let Some(i) = object_points
+        .iter()
+        .position(|p| !p.iter().all(|v| v.is_finite()))
+    {
+        return Err(Error::InvalidInput(format!(
+            "object_points[{i}] = {} is not finite",
+            fmt_point(&object_points[i])
+        )));
+    }
+    Ok(())
+}
+
+/// The RMS of the residual norms over the inliers.
+fn inlier_rms<E: Estimator<Model = Pose>>(est: &E, pose: &Pose, inliers: &[bool]) -> f64 {
+    let (sum, count) = inliers
+        .iter()
+        .enumerate()
+        .filter(|(_, &b)| b)
+        .fold((0.0, 0usize), |(s, c), (i, _)| {
+            (s + est.residual(pose, i), c + 1)
+        });
+    if count == 0 {
+        f64::NAN
+    } else {
+        (sum / count as f64).sqrt()
+    }
+}
+
+fn finish<E: Estimator<Model = Pose>>(
+    est: &E,
+    options: &RansacOptions,
+    what: &str,
+) -> Result<RobustSolution> {
+    let r = ransac::ransac(est, options).ok_or_else(|| {
+        Error::NoSolution(format!(
+            "{what} found no pose: every one of the samples drawn was degenerate or had no solution; check the \
+             correspondences (collinear or coincident points?) or raise max_iterations"
+        ))
+    })?;
+    let rms = inlier_rms(est, &r.model, &r.inliers);
+    Ok(RobustSolution {
+        pose: r.model,
+        inliers: r.inliers,
+        stats: r.stats,
+        rms,
+        converged: r.converged,
+        precision: None,
+    })
+}
+
+/// Robust central PnP: LO-RANSAC over P3P samples.
+///
+/// `bearings[i]` is the direction (any positive length) of `object_points[i]` in the camera frame. With
+/// `camera = Some((model, pixels))` the residual is the reprojection error in pixels (`options.threshold` in
+/// pixels) and the refinements are on the pixels; without, the residual is the angle between the bearing and the
+/// transformed point (`options.threshold` in radians) and the refinements are on the bearings. Needs 4 or more
+/// correspondences, not collinear.
+pub fn ransac_pnp(
+    object_points: &[V3],
+    bearings: &[V3],
+    camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
+    options: &RansacOptions,
+) -> Result<RobustSolution> {
+    let n = object_points.len();
+    if bearings.len() != n {
+        return Err(Error::InvalidInput(format!(
+            "object_points has {n} points but bearings has {}; give one bearing per object point",
+            bearings.len()
+        )));
+    }
+    if let Some((_, pixels)) = camera {
+        check_pixels(pixels, n)?;
+    }
+    // Three points fit up to four poses exactly: nothing to tell inliers from outliers.
+    validate_points(object_points, 4, "ransac_pnp")?;
+    check_not_collinear(object_points)?;
+    if let Some(i) = bearings
+        .iter()
+        .position(|b| !(b.iter().all(|v| v.is_finite()) && b.norm() > 0.0))
+    {
+        return Err(Error::InvalidInput(format!(
+            "bearings[{i}] = {} is not a finite non-zero direction",
+            fmt_point(&bearings[i])
+        )));
+    }
+    validate_options(options, n)?;
+    let unit: Vec<V3> = bearings.iter().map(|b| b.normalize()).collect();
+    let residual = match camera {
+        Some((camera, pixels)) => CentralResidual::Reprojection { camera, pixels },
+        None => CentralResidual::Angular,
+    };
+    let est = CentralPose::new(object_points, &unit, residual);
+    let mut found = finish(&est, options, "ransac_pnp")?;
+    let inliers = (0..n).filter(|&i| found.inliers[i]);
+    let pose = found.pose;
+    found.precision = match camera {
+        Some((model, pixels)) => precision_of_residuals(
+            inliers.map(|i| reprojection_residual(&pose, &object_points[i], &pixels[i], model)),
+            None,
+        ),
+        None => precision_of_residuals(
+            inliers.map(|i| bearing_residual(&pose, &object_points[i], &unit[i])),
+            None,
+        ),
+    };
+    Ok(found)
+}
+
+/// Robust generalized PnP: LO-RANSAC over NP3P samples on the rays of a generalized device.
+///
+/// Ray `i` of `rays` observes `object_points[i]`; the residual is the angle between the ray's direction and the
+/// direction from its origin to the transformed point (`options.threshold` in radians). Needs 4 or more
+/// correspondences, not collinear, and rays in more than one direction.
+pub fn ransac_gpnp(
+    object_points: &[V3],
+    rays: &Rays,
+    options: &RansacOptions,
+) -> Result<RobustSolution> {
+    let n = object_points.len();
+    rays.check_count(n)?;
+    validate_points(object_points, 4, "ransac_gpnp")?;
+    let rays = check_generalized(object_points, rays, GpnpMethod::Auto)?;
+    validate_options(options, n)?;
+    let est = GeneralizedPose::new(object_points, &rays);
+    let mut found = finish(&est, options, "ransac_gpnp")?;
+    let pose = found.pose;
+    found.precision = precision_of_residuals(
+        (0..n)
+            .filter(|&i| found.inliers[i])
+            .map(|i| angular_residual(&pose, object_points, &rays, i)),
+        None,
+    );
+    Ok(found)
+}

@@ -1,0 +1,107 @@
+//! The verdicts on a pose that every entry point shares: the chi-square test of whether the noise explains a
+//! minimum's cost (its fit, and whether a second minimum makes the problem ambiguous), whether the noise pins the
+//! attitude down, and the stats that say where the precision's sigma came from.
+
+use super::precision::{max_rotation_std, PosePrecision};
+use crate::report::{Stat, Stats};
+use crate::stats::chi_square_cdf;
+
+/// The stats of a pose with the source of its precision: `sigma_source` ("given" or "a-posteriori"), `sigma`,
+/// `sigma_a_posteriori` and `redundancy`.
+pub fn with_precision_stats(mut stats: Stats, precision: Option<&PosePrecision>) -> Stats {
+    if let Some(p) = precision {
+        stats.push(("sigma_source", Stat::Text(p.source.name().into())));
+        stats.push(("sigma", Stat::Value(p.sigma)));
+        stats.push(("sigma_a_posteriori", Stat::Value(p.sigma_a_posteriori)));
+        stats.push(("redundancy", Stat::Count(p.redundancy)));
+    }
+    stats
+}
+
+/// How many standard deviations of the attitude must stay within `ambiguity_angle_deg`.
+pub const AMBIGUITY_STD_FACTOR: f64 = 2.0;
+
+/// The chi-square goodness-of-fit test of a local minimum: `2 cost / sigma^2 <= chi2_{1 - alpha}(2n - 6)`.
+/// With no redundancy (n = 3) any exact second solution is explained by the noise.
+pub fn is_explained_by_noise(cost: f64, n: usize, sigma: f64, significance: f64) -> bool {
+    is_explained_with_dof(cost, 2 * n as i64 - 6, sigma, significance)
+}
+
+/// The goodness-of-fit test with `dof` degrees of freedom (residual components minus 6; prior rows included).
+pub(crate) fn is_explained_with_dof(cost: f64, dof: i64, sigma: f64, significance: f64) -> bool {
+    if dof <= 0 {
+        return true;
+    }
+    let statistic = 2.0 * cost / (sigma * sigma);
+    // F at the mean, F(dof; dof), falls from 0.683 at one degree of freedom towards 1/2, and F one standard
+    // deviation above it, F(dof + sqrt(2 dof); dof), from 0.880 towards Phi(1) = 0.841: a statistic up to there
+    // passes a test at a significance up to 0.3 (at the mean) or 0.1 without an evaluation of F
+    let k = dof as f64;
+    if (statistic <= k && significance <= MEAN_PASSES_UP_TO)
+        || (statistic <= k + (2.0 * k).sqrt() && significance <= ONE_SIGMA_PASSES_UP_TO)
+    {
+        return true;
+    }
+    // F(x) <= 1 - alpha is x <= chi2_{1 - alpha}: one evaluation of the CDF instead of a quantile search
+    chi_square_cdf(statistic, k) <= 1.0 - significance
+}
+
+/// The largest significance at which a chi-square statistic equal to its mean passes (`1 - F(1; 1) = 0.317`,
+/// rounded down).
+const MEAN_PASSES_UP_TO: f64 = 0.3;
+
+/// The largest significance at which a chi-square statistic one standard deviation above its mean passes
+/// (`1 - F(1 + sqrt 2; 1) = 0.120`, rounded down).
+const ONE_SIGMA_PASSES_UP_TO: f64 = 0.1;
+
+/// Whether the noise `sigma` pins the attitude down: [`AMBIGUITY_STD_FACTOR`] standard deviations of the rotation
+/// within `angle_deg` (false without a precision: a cost valley too flat to invert).
+pub fn attitude_pinned(precision: Option<&PosePrecision>, sigma: f64, angle_deg: f64) -> bool {
+    precision.is_some_and(|p| {
+        let c = p.with_sigma(sigma).covariance_rotation_translation();
+        AMBIGUITY_STD_FACTOR * max_rotation_std(&c) <= angle_deg.to_radians()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shortcut_of_the_fit_test_agrees_with_the_cdf() {
+        // the bounds behind the shortcuts, over small and large degrees of freedom
+        for dof in (1..=3000).chain([10_000, 100_000, 1_000_000]) {
+            let k = dof as f64;
+            assert!(
+                chi_square_cdf(k, k) <= 1.0 - MEAN_PASSES_UP_TO,
+                "{dof}"
+            );
+            let one_sigma = k + (2.0 * k).sqrt();
+            assert!(
+                chi_square_cdf(one_sigma, k) <= 1.0 - ONE_SIGMA_PASSES_UP_TO,
+                "{dof}"
+            );
+        }
+        // and the test with them against the CDF alone, on both sides of the bounds
+        for dof in [1i64, 2, 3, 7, 30, 394, 20_000] {
+            let k = dof as f64;
+            for alpha in [1e-3, 0.05, 0.1, 0.3, 0.5] {
+                for x in [
+                    0.0,
+                    0.5 * k,
+                    k,
+                    k + 0.5 * (2.0 * k).sqrt(),
+                    k + (2.0 * k).sqrt(),
+                    2.0 * k + 9.0,
+                ] {
+                    let exact = chi_square_cdf(x, k) <= 1.0 - alpha;
+                    assert_eq!(
+                        is_explained_with_dof(0.5 * x, dof, 1.0, alpha),
+                        exact,
+                        "{dof} {alpha} {x}"
+                    );
+                }
+            }
+        }
+    }
+}

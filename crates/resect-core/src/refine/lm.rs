@@ -1,0 +1,338 @@
+//! The Levenberg-Marquardt (and Gauss-Newton) minimization every pose refinement shares, on a 6-dof pose under a
+//! left rotation-vector increment.
+//!
+//! K. Levenberg, "A method for the solution of certain non-linear problems in least squares", Quart. Appl.
+//! Math. 2(2), 1944; D. W. Marquardt, "An algorithm for least-squares estimation of nonlinear parameters",
+//! SIAM J. Appl. Math. 11(2), 1963. The damping update is the one of H. B. Nielsen, "Damping parameter in
+//! Marquardt's method", IMM-REP-1999-05 (also Madsen, Nielsen & Tingleff, "Methods for non-linear least squares
+//! problems", 2004, Alg. 3.16): on success `lambda *= max(1/3, 1 - (2 rho - 1)^3)`, on failure `lambda *= nu`,
+//! `nu *= 2`, with the Marquardt scaling `A + lambda diag(A)`. The iteration loop allocates nothing.
+
+use crate::geometry::spd::Ldlt;
+use crate::pose::{matrix_from_rvec, Pose};
+use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector3, Vector6};
+use wide::f64x2;
+
+/// Damping beyond which a failed step ends the refinement (no decrease is possible at this precision).
+const MAX_LAMBDA: f64 = 1e16;
+/// Below this damping (relative to the diagonal) the damped step is close enough to the Gauss-Newton one for its
+/// predicted decrease to stand for the decrease the step would give.
+const LIGHT_DAMPING: f64 = 1e-2;
+/// Gauss-Newton halves a step at most this many times before it gives up.
+const MAX_HALVINGS: usize = 30;
+
+/// Options of the Levenberg-Marquardt refinement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LmOptions {
+    /// The cap on linearized steps (accepted or rejected). Default 100.
+    pub max_iterations: usize,
+    /// Stop when every column of the Jacobian is orthogonal to the residual vector to this cosine,
+    /// `max_k |J_k . r| / (|J_k| |r|)` (MINPACK's gtol). Default 1e-10.
+    pub gradient_tolerance: f64,
+    /// Stop when the step is below `step_tolerance (1 + |t'|)`, with `t'` the translation of the centred,
+    /// unit-scaled scene (rotation in radians). Default 1e-12.
+    pub step_tolerance: f64,
+    /// Stop when an accepted step lowers the cost by less than this fraction. Default 1e-12.
+    pub relative_cost_tolerance: f64,
+    /// The initial damping, relative to the diagonal of the normal matrix (Marquardt scaling). Default 1e-3.
+    pub initial_lambda: f64,
+}
+
+impl Default for LmOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 100,
+            gradient_tolerance: 1e-10,
+            step_tolerance: 1e-12,
+            relative_cost_tolerance: 1e-12,
+            initial_lambda: 1e-3,
+        }
+    }
+}
+
+/// Why the refinement stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Termination {
+    /// The residuals are zero or orthogonal to the Jacobian (`gradient_tolerance`).
+    GradientTolerance,
+    /// The step fell below `step_tolerance`.
+    StepTolerance,
+    /// The relative decrease of the cost fell below `relative_cost_tolerance`.
+    CostTolerance,
+    /// `max_iterations` steps were taken.
+    MaxIterations,
+    /// The damping grew past its limit without any decrease of the cost.
+    NoProgress,
+    /// The input was unusable: mismatched lengths, no points, or a non-finite cost at the start.
+    InvalidInput,
+}
+
+impl Termination {
+    /// Whether this termination means the refinement reached a minimum.
+    pub fn is_converged(self) -> bool {
+        matches!(
+            self,
+            Self::GradientTolerance | Self::StepTolerance | Self::CostTolerance
+        )
+    }
+}
+
+/// The cost `0.5 sum r^2`, the normal matrix `J^T J` and the gradient `J^T r` at a pose.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Linearization {
+    pub(crate) cost: f64,
+    pub(crate) normal: Matrix6<f64>,
+    pub(crate) gradient: Vector6<f64>,
+    /// Every residual had its Jacobian (no point behind the camera or outside the model's domain).
+    pub(crate) complete: bool,
+}
+
+impl Linearization {
+    /// A linearization whose completeness is not tracked (reported complete).
+    pub(crate) fn untracked((cost, normal, gradient): (f64, Matrix6<f64>, Vector6<f64>)) -> Self {
+        Self {
+            cost,
+            normal,
+            gradient,
+            complete: true,
+        }
+    }
+}
+
+
+/// The upper triangle of `J^T J` (21 entries, row by row) and `J^T r`, summed over points. The two rows of a point
+/// are the two lanes of a packed pair (`u_c u_d` beside `v_c v_d`, one SSE2 multiply and add per entry); the lanes
+/// are added at the end.
+#[derive(Clone, Copy)]
+pub(crate) struct NormalSums {
+    upper: [f64x2; 21],
+    gradient: [f64x2; 6],
+}
+
+impl NormalSums {
+    pub(crate) fn new() -> Self {
+        Self {
+            upper: [f64x2::ZERO; 21],
+            gradient: [f64x2::ZERO; 6],
+        }
+    }
+
+    /// Add the two rows of one point.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, j: &Matrix2x6<f64>, r: &Vector2<f64>) {
+        let rows: [f64x2; 6] = std::array::from_fn(|c| f64x2::new([j[(0, c)], j[(1, c)]]));
+        let r = f64x2::new([r[0], r[1]]);
+        let mut idx = 0;
+        for c in 0..6 {
+            self.gradient[c] += rows[c] * r;
+            for d in c..6 {
+                self.upper[idx] += rows[c] * rows[d];
+                idx += 1;
+            }
+        }
+    }
+
+    /// `(J^T J, J^T r)`.
+    pub(crate) fn matrices(&self) -> (Matrix6<f64>, Vector6<f64>) {
+        let mut a = Matrix6::zeros();
+        let mut idx = 0;
+        for c in 0..6 {
+            for d in c..6 {
+                let sum = self.upper[idx].reduce_add();
+                a[(c, d)] = sum;
+                a[(d, c)] = sum;
+                idx += 1;
+            }
+        }
+        let g = Vector6::from_fn(|c, _| self.gradient[c].reduce_add());
+        (a, g)
+    }
+}
+
+/// The pose after the step `(w, dt)`.
+pub(crate) fn apply_step(pose: &Pose, step: &Vector6<f64>) -> Pose {
+    let w = Vector3::new(step[0], step[1], step[2]);
+    let dt = Vector3::new(step[3], step[4], step[5]);
+    Pose::new(matrix_from_rvec(&w) * pose.rotation, pose.translation + dt)
+}
+
+/// MINPACK's gtol test: the largest cosine between a Jacobian column and the residual vector.
+fn gradient_cosine(a: &Matrix6<f64>, g: &Vector6<f64>, cost: f64) -> f64 {
+    let rnorm = (2.0 * cost).sqrt();
+    (0..6)
+        .map(|k| {
+            let jn = a[(k, k)].sqrt();
+            if jn > 0.0 {
+                g[k].abs() / (jn * rnorm)
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The minimization every pose refinement shares: Levenberg-Marquardt (`damped`, Nielsen's update of the damping
+/// with Marquardt's diagonal scaling) or Gauss-Newton with step halving (`!damped`), on a 6-dof pose under the
+/// left rotation increment of [`apply_step`]. `linearize` gives the cost `0.5 sum r^2`, `J^T J` and `J^T r` (the
+/// damped iteration linearizes every trial); `cost_at` the cost alone (the halvings of Gauss-Newton). `None` when
+/// the cost at the start is not finite; else the [`Minimum`]: the pose reached, the steps taken, why it stopped
+/// and the linearization there.
+///
+/// With `final_step`, a damped iteration whose next correction would leave a negligible decrease applies that
+/// last Gauss-Newton correction without a pass over the points to verify it, as a classical adjustment applies
+/// its last correction. The decrease left after the step is estimated from the observed rate: with `d_k` the
+/// predicted decrease of step `k` relative to the cost, the next is taken as `d_k * (d_k / d_(k-1))` (exact for
+/// linear convergence, an overestimate for the quadratic convergence near a small-residual minimum), and the
+/// step is applied unverified when that is below `relative_cost_tolerance` (light damping only). The
+/// linearization returned is then the one before the step ([`Minimum::corrected`]); the caller evaluates the cost
+/// at the pose.
+pub(crate) fn minimize_pose<L, C>(
+    start: Pose,
+    options: &LmOptions,
+    damped: bool,
+    final_step: bool,
+    linearize: L,
+    cost_at: C,
+) -> Option<Minimum>
+where
+    L: Fn(&Pose) -> Linearization,
+    C: Fn(&Pose) -> f64,
+{
+    let mut pose = start;
+    let mut at = linearize(&pose);
+    if !at.cost.is_finite() {
+        return None;
+    }
+    let (mut cost, mut a, mut g) = (at.cost, at.normal, at.gradient);
+    let mut lambda = if damped {
+        options.initial_lambda.max(0.0)
+    } else {
+        0.0
+    };
+    let mut nu = 2.0;
+    let mut iterations = 0;
+    let mut corrected = None;
+    let mut previous_predicted = f64::NAN; // no rate before the second step
+    let termination = loop {
+        if cost == 0.0 || gradient_cosine(&a, &g, cost) <= options.gradient_tolerance {
+            break Termination::GradientTolerance;
+        }
+        if iterations >= options.max_iterations {
+            break Termination::MaxIterations;
+        }
+        iterations += 1;
+        let max_diag = (0..6).map(|k| a[(k, k)]).fold(0.0, f64::max);
+        if max_diag.is_nan() || max_diag <= 0.0 {
+            break Termination::NoProgress;
+        }
+        let mut m = a;
+        let ridge = if damped { lambda } else { 1e-14 };
+        for k in 0..6 {
+            m[(k, k)] += ridge * a[(k, k)].max(1e-12 * max_diag);
+        }
+        let Some(chol) = Ldlt::new(&m) else {
+            if !damped {
+                break Termination::NoProgress;
+            }
+            lambda = if lambda > 0.0 { lambda * nu } else { 1e-12 };
+            nu *= 2.0;
+            if lambda > MAX_LAMBDA {
+                break Termination::NoProgress;
+            }
+            continue;
+        };
+        let step = chol.solve(&(-g));
+        if step.norm() <= options.step_tolerance * (1.0 + pose.translation.norm()) {
+            break Termination::StepTolerance;
+        }
+        // The decrease the linear model predicts for this step; when the damping is light and it is below the
+        // cost tolerance, the minimum is reached to that tolerance without a pass over the points to try it.
+        let predicted = -(g.dot(&step) + 0.5 * step.dot(&(a * step)));
+        let relative = predicted / cost;
+        let next = relative * (relative / previous_predicted);
+        previous_predicted = relative;
+        if damped && lambda < LIGHT_DAMPING {
+            if final_step && next <= options.relative_cost_tolerance {
+                let newton = Ldlt::new(&a).map_or(step, |c| c.solve(&(-g)));
+                corrected = Some(pose);
+                pose = apply_step(&pose, &newton);
+                break Termination::CostTolerance;
+            }
+            if predicted <= options.relative_cost_tolerance * cost {
+                break Termination::CostTolerance;
+            }
+        }
+        if !damped {
+            // Gauss-Newton: the full step, halved until the cost decreases.
+            let mut scale = 1.0;
+            let mut accepted = None;
+            for _ in 0..=MAX_HALVINGS {
+                let trial = apply_step(&pose, &(step * scale));
+                let c = cost_at(&trial);
+                if c.is_finite() && c < cost {
+                    accepted = Some((trial, c));
+                    break;
+                }
+                scale *= 0.5;
+            }
+            let Some((trial, _)) = accepted else {
+                break Termination::NoProgress;
+            };
+            let previous = cost;
+            pose = trial;
+            at = linearize(&pose);
+            (cost, a, g) = (at.cost, at.normal, at.gradient);
+            if previous - cost <= options.relative_cost_tolerance * previous {
+                break Termination::CostTolerance;
+            }
+            continue;
+        }
+        // The trial is linearized at once (one pass over the points instead of a cost pass and, on success, a
+        // linearization pass); a rejected trial's normal matrix is dropped.
+        let trial = apply_step(&pose, &step);
+        let trial_at = linearize(&trial);
+        let trial_cost = trial_at.cost;
+        if trial_cost.is_finite() && trial_cost < cost {
+            let decrease = cost - trial_cost;
+            let rho = if predicted > 0.0 {
+                decrease / predicted
+            } else {
+                1.0
+            };
+            let previous = cost;
+            pose = trial;
+            at = trial_at;
+            (cost, a, g) = (at.cost, at.normal, at.gradient);
+            lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+            nu = 2.0;
+            if decrease <= options.relative_cost_tolerance * previous {
+                break Termination::CostTolerance;
+            }
+        } else {
+            lambda = if lambda > 0.0 { lambda * nu } else { 1e-12 };
+            nu *= 2.0;
+            if lambda > MAX_LAMBDA {
+                break Termination::NoProgress;
+            }
+        }
+    };
+    Some(Minimum {
+        pose,
+        iterations,
+        termination,
+        at,
+        corrected,
+    })
+}
+
+/// Where [`minimize_pose`] stopped: the pose, the steps solved, why it stopped, and the linearization at the pose
+/// (at [`Minimum::corrected`] when that is set).
+pub(crate) struct Minimum {
+    pub(crate) pose: Pose,
+    pub(crate) iterations: usize,
+    pub(crate) termination: Termination,
+    pub(crate) at: Linearization,
+    /// The pose before a last correction applied unverified (`final_step`), where `at` was computed.
+    pub(crate) corrected: Option<Pose>,
+}
+

@@ -1,0 +1,400 @@
+//! Levenberg-Marquardt refinement of a pose with analytic Jacobians, in parts: the minimization ([`lm`]), the
+//! residuals ([`residuals`]), the written-out pinhole loops behind one kernel dispatch ([`pinhole`]), the angular
+//! residuals of rays ([`rays`]), soft priors ([`prior`]) and the change of frame of normal matrices
+//! ([`frame_change`]).
+//!
+//! The world points are centred and scaled internally ([`Frame`]; a central camera images `s p` like `p` for
+//! `s > 0`), so the step tolerance is independent of the scene's units.
+
+pub mod frame_change;
+pub mod lm;
+pub mod pinhole;
+pub mod prior;
+pub mod rays;
+pub mod residuals;
+
+pub use lm::{LmOptions, Termination};
+pub use residuals::{
+    bearing_residual, pinhole_error, reprojection_error, reprojection_residual,
+    BEHIND_CAMERA_RESIDUAL_PX, BEHIND_CAMERA_RESIDUAL_TANGENT,
+};
+
+use crate::camera::CameraModel;
+use crate::geometry::frame::{Frame, MEAN_DISTANCE};
+use crate::pose::Pose;
+use frame_change::normal_to_original;
+use lm::{minimize_pose, Linearization, Minimum, NormalSums};
+use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector3};
+use pinhole::{linearize_pinhole, pinhole_residual_norms};
+use prior::PosePrior;
+
+/// The outcome of a refinement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LmResult {
+    /// The refined pose (the starting pose if nothing could be done).
+    pub pose: Pose,
+    /// `0.5 sum r^2` over all residual components.
+    pub cost: f64,
+    /// Root mean square of the per-point residual norms (pixels, or tangent units for bearings).
+    pub rms: f64,
+    /// The residual norm of every point.
+    pub residuals: Vec<f64>,
+    /// Linearized steps solved (accepted or rejected).
+    pub iterations: usize,
+    /// Whether a convergence criterion was met (see [`Termination::is_converged`]).
+    pub converged: bool,
+    /// Why the refinement stopped.
+    pub termination: Termination,
+    /// `J^T J` of the residuals at the pose in the `(w, t)` parametrization, when the refinement gives it (every
+    /// point imaged, no prior): the information matrix of the pose for unit noise. It is the refinement's last
+    /// linearization, which may lie one negligible correction before the pose (see `minimize_pose`): about 1e-7
+    /// relative.
+    pub information: Option<Matrix6<f64>>,
+}
+
+impl LmResult {
+    /// The result of a refinement that could not start (mismatched lengths, no points, a non-finite cost): the
+    /// start unchanged, infinite cost and residuals.
+    pub fn invalid(pose: &Pose, n: usize) -> LmResult {
+        LmResult {
+            pose: *pose,
+            cost: f64::INFINITY,
+            rms: f64::INFINITY,
+            residuals: vec![f64::INFINITY; n],
+            iterations: 0,
+            converged: false,
+            termination: Termination::InvalidInput,
+            information: None,
+        }
+    }
+}
+
+/// What a pose is measured against: pixels through a camera, or unit bearings.
+#[derive(Clone, Copy)]
+pub enum Observations<'a> {
+    /// Pixels and the camera that measured them.
+    Pixels(&'a [Vector2<f64>], &'a dyn CameraModel),
+    /// Bearings in the camera frame.
+    Bearings(&'a [Vector3<f64>]),
+}
+
+
+/// Refine a pose on the pixel reprojection error through `camera` (`pixels[i]` observes `object_points[i]`).
+pub fn refine_reprojection(
+    pose: &Pose,
+    object_points: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    camera: &dyn CameraModel,
+    options: &LmOptions,
+) -> LmResult {
+    let observations = Observations::Pixels(pixels, camera);
+    refine_observations(pose, object_points, observations, None, options)
+}
+
+/// Refine a pose on the tangent-plane error of unit bearings (`bearings[i]` observes `object_points[i]`).
+pub fn refine_bearings(
+    pose: &Pose,
+    object_points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+    options: &LmOptions,
+) -> LmResult {
+    let observations = Observations::Bearings(bearings);
+    refine_observations(pose, object_points, observations, None, options)
+}
+
+/// Refine a pose on its observations (pixels or bearings) and the soft terms of a [`PosePrior`], whose rows are
+
+/// Every refinement: the scene centred and scaled (a central camera images `s p` like `p`), then
+/// [`refine_in_frame`].
+fn refine_observations(
+    pose: &Pose,
+    object_points: &[Vector3<f64>],
+    observations: Observations<'_>,
+    prior: Option<(&PosePrior, f64)>,
+    options: &LmOptions,
+) -> LmResult {
+    if object_points.is_empty() {
+        return LmResult::invalid(pose, 0);
+    }
+    let sim = Frame::normalizing(object_points, MEAN_DISTANCE)
+        .unwrap_or(Frame::central(Vector3::zeros(), 1.0));
+    let xs = sim.apply_all(object_points);
+    refine_in_frame(pose, &sim, &xs, observations, prior, options)
+}
+
+/// The refinement of `pose` (original frame) on the scene `xs = sim(object points)`, normalized by
+/// `Frame::normalizing(.., MEAN_DISTANCE)` (a caller that has it already saves the passes): the loop
+/// of the observations' kind (pixels through a pinhole camera written out, pixels through any other camera,
+/// bearings), with the prior's rows when there is one.
+pub(crate) fn refine_in_frame(
+    pose: &Pose,
+    sim: &Frame,
+    xs: &[Vector3<f64>],
+    observations: Observations<'_>,
+    prior: Option<(&PosePrior, f64)>,
+    options: &LmOptions,
+) -> LmResult {
+    let n = xs.len();
+    if n == 0 {
+        return LmResult::invalid(pose, 0);
+    }
+    let frame = (sim, xs);
+    match observations {
+        Observations::Pixels(pixels, camera) if pixels.len() == n => match camera.as_pinhole() {
+            Some(pin) if pin.skew == 0.0 => run(
+                pose,
+                frame,
+                options,
+                prior,
+                |pose, xs| linearize_pinhole(pose, xs, pixels, &pin),
+                |pose, xs| pinhole_residual_norms(pose, xs, pixels, &pin),
+            ),
+            _ => run(
+                pose,
+                frame,
+                options,
+                prior,
+                |pose, xs| {
+                    linearize(pose, xs, &|p, xs, i| {
+                        reprojection_residual(p, &xs[i], &pixels[i], camera)
+                    })
+                },
+                |pose, xs| {
+                    norms(xs.len(), |i| {
+                        reprojection_error(pose, &xs[i], &pixels[i], camera)
+                    })
+                },
+            ),
+        },
+        Observations::Bearings(bearings) if bearings.len() == n => run(
+            pose,
+            frame,
+            options,
+            prior,
+            |pose, xs| {
+                linearize(pose, xs, &|p, xs, i| {
+                    bearing_residual(p, &xs[i], &bearings[i])
+                })
+            },
+            |pose, xs| norms(xs.len(), |i| bearing_residual(pose, &xs[i], &bearings[i]).0),
+        ),
+        _ => LmResult::invalid(pose, n),
+    }
+}
+
+/// The [`Linearization`] of per-point residuals at a pose (of the normalized scene).
+pub(crate) fn linearize<F>(pose: &Pose, xs: &[Vector3<f64>], residual: &F) -> Linearization
+where
+    F: Fn(&Pose, &[Vector3<f64>], usize) -> (Vector2<f64>, Option<Matrix2x6<f64>>),
+{
+    let (mut cost, mut sums, mut complete) = (0.0, NormalSums::new(), true);
+    for i in 0..xs.len() {
+        let (r, j) = residual(pose, xs, i);
+        cost += 0.5 * r.norm_squared();
+        match j {
+            Some(j) => sums.add(&j, &r),
+            None => complete = false,
+        }
+    }
+    let (normal, gradient) = sums.matrices();
+    Linearization {
+        cost,
+        normal,
+        gradient,
+        complete,
+    }
+}
+
+/// The norms of `n` residuals.
+fn norms(n: usize, residual: impl Fn(usize) -> Vector2<f64>) -> Vec<f64> {
+    (0..n).map(|i| residual(i).norm()).collect()
+}
+
+/// The refinement of one pose on the normalized scene: `linearize_all` gives the cost, `J^T J` and `J^T r` over
+/// all points at a pose, `residual_norms` the norm of every point's residual.
+fn run<L, E>(
+    start: &Pose,
+    (sim, xs): (&Frame, &[Vector3<f64>]),
+    options: &LmOptions,
+    prior: Option<(&PosePrior, f64)>,
+    linearize_all: L,
+    residual_norms: E,
+) -> LmResult
+where
+    L: Fn(&Pose, &[Vector3<f64>]) -> Linearization,
+    E: Fn(&Pose, &[Vector3<f64>]) -> Vec<f64>,
+{
+    let n = xs.len();
+    // The prior's rows are added to the observations' (the prior's centre moves with the normalization).
+    let prior = prior.map(|(p, weight)| (p.normalized(sim), weight));
+    let Some(found) = minimize_pose(
+        sim.pose_to_normalized(start),
+        options,
+        true,
+        true,
+        |p| {
+            let mut at = linearize_all(p, xs);
+            if let Some((prior, weight)) = &prior {
+                prior.accumulate(p, *weight, &mut at.cost, &mut at.normal, &mut at.gradient);
+            }
+            at
+        },
+        // the damped iteration takes the cost from the linearization of each trial
+        |p| linearize_all(p, xs).cost + prior.map_or(0.0, |(q, w)| q.cost(p, w)),
+    ) else {
+        return LmResult::invalid(start, n);
+    };
+    let Minimum {
+        mut pose,
+        iterations,
+        termination,
+        at,
+        corrected,
+    } = found;
+    // the residual norms, their sum of squares and the cost (with the prior's share) at a pose
+    let residuals_at = |pose: &Pose| -> (Vec<f64>, f64, f64) {
+        let r = residual_norms(pose, xs);
+        let sq = r.iter().map(|r| r * r).sum::<f64>();
+        let cost = 0.5 * sq + prior.map_or(0.0, |(q, w)| q.cost(pose, w));
+        (r, sq, cost)
+    };
+    let (mut residuals, mut sq, mut cost) = residuals_at(&pose);
+    let mut linearized = pose;
+    match corrected {
+        // the last correction did not lower the cost beyond rounding: the pose before it stands
+        Some(before) if cost.is_nan() || cost > at.cost * (1.0 + 1e-12) => {
+            pose = before;
+            linearized = before;
+            (residuals, sq, cost) = residuals_at(&pose);
+        }
+        Some(before) => linearized = before,
+        None => {}
+    }
+    let rms = (sq / n as f64).sqrt();
+    let information = (at.complete && prior.is_none())
+        .then(|| normal_to_original(&at.normal, &linearized.rotation, &sim.world_centre, sim.scale));
+    LmResult {
+        pose: sim.pose_to_original(&pose),
+        cost,
+        rms,
+        residuals,
+        iterations,
+        converged: termination.is_converged(),
+        termination,
+        information,
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Pinhole;
+    use crate::pose::{matrix_from_rvec, rotation_angle};
+    use crate::rng::Rng;
+
+
+    pub(crate) fn scene(rng: &mut Rng, n: usize, scale: f64) -> (Pose, Vec<Vector3<f64>>) {
+        let pose = Pose::new(rng.rotation(), Vector3::new(0.1, -0.2, 6.0) * scale);
+        let pts = (0..n)
+            .map(|_| {
+                let c = Vector3::new(
+                    rng.uniform_in(-2.0, 2.0),
+                    rng.uniform_in(-2.0, 2.0),
+                    rng.uniform_in(-2.0, 2.0),
+                );
+                pose.inverse()
+                    .transform(&(c * scale + Vector3::new(0.0, 0.0, 6.0) * scale))
+            })
+            .collect();
+        (pose, pts)
+    }
+
+    #[test]
+    fn converges_to_the_true_pose_from_a_perturbed_start() {
+        let mut rng = Rng::new(32);
+        let cam = Pinhole::new(800.0, 800.0, 320.0, 240.0);
+        for scale in [1e-3, 1.0, 1e5] {
+            let (pose, pts) = scene(&mut rng, 15, scale);
+            let pixels: Vec<_> = pts
+                .iter()
+                .map(|x| cam.project(&pose.transform(x)).unwrap())
+                .collect();
+            let bearings: Vec<_> = pts.iter().map(|x| pose.transform(x).normalize()).collect();
+            let start = Pose::new(
+                matrix_from_rvec(&Vector3::new(0.05, -0.04, 0.03)) * pose.rotation,
+                pose.translation + Vector3::new(0.2, -0.1, 0.3) * scale,
+            );
+            for (name, res) in [
+                (
+                    "pixels",
+                    refine_reprojection(&start, &pts, &pixels, &cam, &LmOptions::default()),
+                ),
+                (
+                    "bearings",
+                    refine_bearings(&start, &pts, &bearings, &LmOptions::default()),
+                ),
+            ] {
+                let err = rotation_angle(&res.pose.rotation, &pose.rotation);
+                let cerr = (res.pose.center() - pose.center()).norm() / pose.center().norm();
+                assert!(res.converged, "{name} {scale}: {:?}", res.termination);
+                assert!(
+                    err < 1e-10 && cerr < 1e-10,
+                    "{name} {scale}: {err:e} {cerr:e}"
+                );
+                assert!(
+                    res.iterations > 1 && res.iterations < 50,
+                    "{name}: {} iterations",
+                    res.iterations
+                );
+                assert!(res.rms < 1e-8 && res.residuals.len() == pts.len());
+            }
+            // One iteration is not enough from this start: the cap is honoured and reported.
+            let capped = LmOptions {
+                max_iterations: 1,
+                ..LmOptions::default()
+            };
+            let res = refine_reprojection(&start, &pts, &pixels, &cam, &capped);
+            assert_eq!(res.iterations, 1);
+            assert!(!res.converged);
+            assert_eq!(res.termination, Termination::MaxIterations);
+        }
+    }
+
+    #[test]
+    fn the_refinement_gives_the_information_matrix_of_its_pose() {
+        let mut rng = Rng::new(33);
+        let cam = Pinhole {
+            fx: 700.0,
+            fy: 720.0,
+            cx: 300.0,
+            cy: 250.0,
+            skew: 0.0,
+        };
+        let (pose, pts) = scene(&mut rng, 12, 1e3);
+        let pixels: Vec<_> = pts
+            .iter()
+            .map(|x| cam.project(&pose.transform(x)).unwrap() + Vector2::new(0.3, -0.2))
+            .collect();
+        let bearings: Vec<_> = pts.iter().map(|x| pose.transform(x).normalize()).collect();
+        let start = Pose::new(
+            matrix_from_rvec(&Vector3::new(0.01, -0.02, 0.01)) * pose.rotation,
+            pose.translation,
+        );
+        let lm = LmOptions::default();
+        let by_pixels = refine_reprojection(&start, &pts, &pixels, &cam, &lm);
+        let by_bearings = refine_bearings(&start, &pts, &bearings, &lm);
+        for (res, obs) in [
+            (by_pixels, Observations::Pixels(&pixels, &cam)),
+            (by_bearings, Observations::Bearings(&bearings)),
+        ] {
+            let direct = crate::estimate::precision::information_matrix(&res.pose, &pts, obs).unwrap();
+            let from_lm = res.information.expect("every point imaged");
+            // the refinement's last linearization may sit one negligible correction before the pose
+            assert!(
+                (from_lm - direct).norm() <= 1e-6 * direct.norm(),
+                "{from_lm} vs {direct}"
+            );
+        }
+    }
+}
