@@ -5,10 +5,11 @@
 
 use nalgebra::{Vector2, Vector3};
 use resect_core::camera::{Camera, CameraModel, Rays};
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
-use resect_core::pnp::{solve_pnp_all, Method, SolveOptions};
+use resect_core::estimate::{ransac_gpnp, ransac_pnp};
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{solve_pnp_all, Method, SolveOptions};
 use resect_core::pose::Pose;
-use resect_core::robust::{ransac_gpnp, ransac_pnp, RansacOptions};
+use resect_core::robust::RansacOptions;
 
 /// Reads numbers from fuzz bytes: raw f64 bit patterns (NaN, inf, subnormals, huge) or tame values in
 /// [-32.768, 32.767], chosen by a mode byte, so that both the validation and the solvers' inner code are reached.

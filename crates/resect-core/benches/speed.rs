@@ -6,14 +6,15 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Vector2, Vector3};
 use resect_core::camera::CameraModel;
+use resect_core::estimate::ransac_pnp;
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::gpnp::np3p::np3p;
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pnp::p3p::p3p;
-use resect_core::pnp::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::{matrix_from_rvec, Pose};
 use resect_core::refine::{refine_reprojection, LmOptions};
 use resect_core::rng::Rng;
-use resect_core::robust::{ransac_pnp, RansacOptions};
+use resect_core::robust::RansacOptions;
 use resect_core::sim::{chen_chang_scene, wang_zhao_scene};
 use std::hint::black_box;
 

@@ -4,7 +4,7 @@
 //! refinement steps. The machine may be shared: compare two builds by running them in turns, several times each.
 
 use resect_core::camera::{Camera, CameraModel};
-use resect_core::pnp::{solve_pnp, Method, SolveOptions};
+use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::sim::wang_zhao_scene;
 use std::hint::black_box;
 use std::time::Instant;

@@ -1,8 +1,12 @@
 //! Timing of the generalized `auto` and of its fast path's stages on Chen & Chang's protocol at n = 50
 //! (`cargo run --release --example gpnp_timing`): medians over repeated calls, microseconds.
 
-use resect_core::gpnp::point_to_ray::{refine_angular, AngularRays};
-use resect_core::gpnp::{auto_fast, np3p::np3p, solve_gpnp, Frame, GpnpMethod, GpnpOptions};
+use resect_core::estimate::generalized::fast::FastPath;
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::geometry::frame::Frame;
+use resect_core::gpnp::np3p::np3p;
+use resect_core::geometry::shape::widest_triple;
+use resect_core::refine::rays::{normalized_rays, refine_angular, AngularRays};
 use resect_core::sim::chen_chang_scene;
 use std::hint::black_box;
 use std::time::Instant;
@@ -68,14 +72,14 @@ fn main() {
     println!("solve_gpnp auto        {}", median_us(reps, auto));
     let forced = || solve_gpnp(pts, rays, GpnpMethod::Auto, &full).unwrap();
     println!("solve_gpnp auto, full  {}", median_us(200, forced));
-    let frame = Frame::new(pts, rays).unwrap();
+    let frame = Frame::of_points_and_origins(pts, &rays.origins).unwrap();
     let normalize = || {
-        let f = Frame::new(pts, rays).unwrap();
-        (f.points(pts), f.rays(rays))
+        let f = Frame::of_points_and_origins(pts, &rays.origins).unwrap();
+        (f.apply_all(pts), normalized_rays(&f, rays))
     };
     println!("frame + normalize      {}", median_us(reps, normalize));
-    let (xs, nr) = (frame.points(pts), frame.rays(rays));
-    let t = auto_fast::widest_triple(&xs).unwrap();
+    let (xs, nr) = (frame.apply_all(pts), normalized_rays(&frame, rays));
+    let t = widest_triple(&xs).unwrap();
     let (p, c, v) = (
         t.map(|m| xs[m]),
         t.map(|m| nr.origins[m]),
@@ -87,18 +91,18 @@ fn main() {
     );
     // An octic with four real roots in [-3, 7] and a bound of its roots near 100 (as NP3P's in the normalized frame).
     let octic = [-3.0f64, 0.5, 2.0, 7.0].iter().fold(
-        resect_core::poly::mul(&[1.0, 0.0, 1.0], &[5.0, 2.0, 1.0]),
-        |p, r| resect_core::poly::mul(&p, &[-r, 1.0]),
+        resect_core::geometry::poly::mul(&[1.0, 0.0, 1.0], &[5.0, 2.0, 1.0]),
+        |p, r| resect_core::geometry::poly::mul(&p, &[-r, 1.0]),
     );
     println!(
         "real_roots (octic)     {}",
-        median_us(reps, || resect_core::poly::real_roots(&octic))
+        median_us(reps, || resect_core::geometry::poly::real_roots(&octic))
     );
     let lm = Default::default();
-    let fast = auto_fast::FastPath::new(&xs, &nr);
+    let fast = FastPath::new(&xs, &nr);
     println!(
         "FastPath::new          {}",
-        median_us(reps, || auto_fast::FastPath::new(&xs, &nr))
+        median_us(reps, || FastPath::new(&xs, &nr))
     );
     println!(
         "first_minima           {}",

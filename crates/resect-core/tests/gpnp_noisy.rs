@@ -2,9 +2,9 @@
 //! S = 1 and 5 deg): `auto` against the angular-error minimum started from the true pose, success rates, and the
 //! point-to-ray method of the paper (chen-chang) for comparison.
 
-use resect_core::gpnp::point_to_ray::refine_angular;
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pose::{rotation_angle, Pose};
+use resect_core::refine::rays::refine_angular;
 use resect_core::sim::chen_chang_scene;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -121,7 +121,7 @@ fn auto_poses_devices_where_no_triple_has_a_solution() {
         assert!(solve_gpnp(&s.object_points, &s.rays, GpnpMethod::ChenChang, &options).is_err());
         let reference = refine_angular(&s.pose_true, &s.object_points, &s.rays, &options.lm);
         let angle = |p: &Pose| {
-            let e = resect_core::gpnp::point_to_ray::angular_errors(p, &s.object_points, &s.rays);
+            let e = resect_core::refine::rays::angular_errors(p, &s.object_points, &s.rays);
             (e.iter().map(|a| a * a).sum::<f64>() / e.len() as f64).sqrt()
         };
         assert!(found[0].angular_rms_rad <= angle(&reference.pose) * (1.0 + 1e-9) + 1e-15);

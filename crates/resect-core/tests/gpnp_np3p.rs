@@ -2,9 +2,9 @@
 //! polynomial root finder on hard polynomials.
 
 use nalgebra::Vector3;
+use resect_core::geometry::poly::{mul, real_roots};
 use resect_core::gpnp::np3p::{np3p, np3p_reporting};
 use resect_core::gpnp::special_cases::Geometry3;
-use resect_core::poly::{mul, real_roots};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::sim::chen_chang_scene;
 

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 use resect_core::camera::Rays;
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::sim::chen_chang_scene;
 use resect_core::ErrorKind;

@@ -4,9 +4,9 @@
 
 use nalgebra::Vector3;
 use resect_core::camera::Rays;
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::gpnp::np3p::{np3p_reporting, np3p_with_case, Np3pCase};
 use resect_core::gpnp::special_cases::{classify3, Geometry3};
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::rng::Rng;
 

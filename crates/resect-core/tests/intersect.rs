@@ -3,9 +3,9 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector2, Vector3, Vector6};
 use resect_core::camera::{CameraModel, Photogrammetric, Pinhole};
-use resect_core::intersect::{intersect, IntersectOptions, Observed, Sighting};
 use resect_core::pose::{matrix_from_rvec, Pose};
 use resect_core::rng::Rng;
+use resect_core::triangulation::intersect::{intersect, IntersectOptions, Observed, Sighting};
 use resect_core::ErrorKind;
 
 /// A camera at `centre` looking at `target` with its image's up along +Z.

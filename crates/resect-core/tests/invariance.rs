@@ -8,8 +8,8 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 use proptest::prelude::*;
 use resect_core::camera::{CameraModel, Rays};
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
-use resect_core::pnp::{solve_pnp, Method, SolveOptions};
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::{matrix_from_rvec, rotation_angle, Pose};
 use resect_core::sim::{chen_chang_scene, wang_zhao_scene};
 

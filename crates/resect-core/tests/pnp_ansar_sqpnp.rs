@@ -4,9 +4,9 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use resect_core::camera::CameraModel;
+use resect_core::estimate::{solve_pnp, solve_pnp_all, Method, SolveOptions};
 use resect_core::metrics::attitude_error_deg;
 use resect_core::pnp::sqpnp::object_space_cost;
-use resect_core::pnp::{solve_pnp, solve_pnp_all, Method, SolveOptions};
 use resect_core::pose::{matrix_from_rvec, rotation_angle, Pose};
 use resect_core::refine::{refine_reprojection, LmOptions};
 use resect_core::sim::{self, CentralScene};

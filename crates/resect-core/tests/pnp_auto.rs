@@ -3,8 +3,8 @@
 //! attitude angles, and the ambiguity flag. Every statistic is over the same seeded scenes for every estimator.
 
 use resect_core::camera::CameraModel;
+use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::metrics::attitude_error_deg;
-use resect_core::pnp::{solve_pnp, Method, SolveOptions};
 use resect_core::refine::{refine_reprojection, LmOptions};
 use resect_core::sim::{wang_zhao_scene, CentralScene};
 

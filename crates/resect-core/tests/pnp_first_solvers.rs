@@ -3,7 +3,7 @@
 
 use nalgebra::{Vector2, Vector3};
 use resect_core::camera::{CameraModel, Pinhole};
-use resect_core::pnp::{solve_pnp, Method, SolveOptions};
+use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::refine::{refine_reprojection, LmOptions};
 use resect_core::rng::Rng;
@@ -450,7 +450,7 @@ fn nearly_coplanar_points_take_the_planar_route_and_refine_to_exact() {
     for (k, x) in s.points.iter_mut().enumerate() {
         x.z = 4e-4 * if k % 2 == 0 { 1.0 } else { -1.0 };
     }
-    assert!(resect_core::pnp::geometry::is_coplanar(&s.points));
+    assert!(resect_core::geometry::shape::is_coplanar(&s.points));
     s.bearings = s
         .points
         .iter()

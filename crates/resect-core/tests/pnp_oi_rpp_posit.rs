@@ -4,8 +4,9 @@
 //! bad-pose rates under noise; degenerate input.
 
 use nalgebra::Vector3;
+use resect_core::estimate::{solve_pnp, solve_pnp_all, Method, SolveOptions};
 use resect_core::metrics::attitude_error_deg;
-use resect_core::pnp::{oi, posit, rpp, solve_pnp, solve_pnp_all, Method, SolveOptions};
+use resect_core::pnp::{oi, posit, rpp};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::sim;
 use resect_core::ErrorKind;

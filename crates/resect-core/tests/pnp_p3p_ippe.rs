@@ -3,9 +3,9 @@
 //! validation of degenerate input.
 
 use nalgebra::{Matrix3, Vector3};
+use resect_core::estimate::{solve_pnp, solve_pnp_all, Method, SolveOptions};
 use resect_core::pnp::ippe::ippe;
 use resect_core::pnp::p3p::{p3p, PoseSet};
-use resect_core::pnp::{solve_pnp, solve_pnp_all, Method, SolveOptions};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::rng::Rng;
 use resect_core::sim;

@@ -5,9 +5,9 @@
 
 use nalgebra::Vector3;
 use resect_core::camera::CameraModel;
+use resect_core::estimate::{solve_pnp, Method, Solution, SolveOptions};
 use resect_core::metrics::attitude_error_deg;
-use resect_core::pnp::{solve_pnp, Method, Solution, SolveOptions};
-use resect_core::prior::{AttitudePrior, CenterPrior, GravityPrior, PosePrior};
+use resect_core::refine::prior::{AttitudePrior, CenterPrior, GravityPrior, PosePrior};
 use resect_core::refine::{refine_reprojection, LmOptions};
 use resect_core::rng::Rng;
 use resect_core::sim::{wang_zhao_scene, CentralScene};

@@ -5,11 +5,12 @@
 
 use nalgebra::{Matrix3, Vector3};
 use resect_core::camera::Pinhole;
+use resect_core::estimate::{solve_pnp, solve_pnp_all, Method, SolveOptions};
 use resect_core::metrics::attitude_error_deg;
 use resect_core::pnp::wang_zhao::{objective_at, Threshold, WangZhaoOptions};
-use resect_core::pnp::{solve_pnp, solve_pnp_all, Method, SolveOptions, Stat};
 use resect_core::pose::{matrix_from_euler_yxz, photo_from_cv, rotation_angle, Pose};
 use resect_core::refine::{refine_reprojection, LmOptions};
+use resect_core::report::Stat;
 use resect_core::sim;
 use resect_core::ErrorKind;
 

@@ -5,9 +5,9 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use resect_core::camera::{CameraModel, Photogrammetric};
-use resect_core::pnp::{solve_pnp, Method, SolveOptions};
+use resect_core::estimate::precision::SigmaSource;
+use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::Pose;
-use resect_core::precision::SigmaSource;
 use resect_core::rng::Rng;
 use resect_core::sim::wang_zhao_scene;
 

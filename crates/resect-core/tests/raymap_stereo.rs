@@ -8,12 +8,12 @@ use resect_core::camera::catadioptric::{
     catadioptric_device, catadioptric_device_with_focal, CatadioptricDevice,
 };
 use resect_core::camera::RayMap;
-use resect_core::gpnp::stereo::{
-    distance_to_matching_curve, matching_curve, ray_to_world, triangulate, MatchingCurveOptions,
-};
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pose::{matrix_from_rvec, rotation_angle, Pose};
 use resect_core::rng::Rng;
+use resect_core::triangulation::stereo::{
+    distance_to_matching_curve, matching_curve, ray_to_world, triangulate, MatchingCurveOptions,
+};
 use resect_core::ErrorKind;
 
 type V3 = Vector3<f64>;
@@ -86,7 +86,7 @@ fn simulated_device_is_non_central_and_its_marks_lie_on_the_true_rays() {
     let lines: Vec<(V3, V3)> = (0..rays.len())
         .map(|i| (rays.origins[i], rays.directions[i]))
         .collect();
-    let t = resect_core::gpnp::stereo::triangulate_many(&lines).unwrap();
+    let t = resect_core::triangulation::stereo::triangulate_many(&lines).unwrap();
     assert!(max(&t.residuals) > 0.05, "{:?}", max(&t.residuals));
     // The field of view is wide.
     let corner = dev.true_ray(&Vector2::new(100.0, 100.0)).unwrap().1;
@@ -381,7 +381,7 @@ fn ray_map_rejects_bad_input() {
 
 #[test]
 fn triangulation_flags_parallel_rays() {
-    use resect_core::gpnp::stereo::triangulate_many;
+    use resect_core::triangulation::stereo::triangulate_many;
     let d = V3::new(0.0, 0.0, 1.0);
     let err = triangulate_many(&[(V3::zeros(), d), (V3::new(1.0, 0.0, 0.0), -d)]).unwrap_err();
     assert_eq!(err.kind(), ErrorKind::Degenerate);

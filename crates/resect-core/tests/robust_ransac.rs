@@ -8,14 +8,13 @@
 
 use nalgebra::{Vector2, Vector3};
 use resect_core::camera::{CameraModel, Rays};
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{ransac_gpnp, ransac_pnp, RobustSolution};
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::metrics::rotation_angle_deg;
-use resect_core::pnp::{solve_pnp, Method, SolveOptions};
 use resect_core::rng::Rng;
 use resect_core::robust::ransac::LO_START_ITERATION;
-use resect_core::robust::{
-    adaptive_iterations, ransac_gpnp, ransac_pnp, RansacOptions, RobustSolution,
-};
+use resect_core::robust::{adaptive_iterations, RansacOptions};
 use resect_core::sim::{chen_chang_scene, wang_zhao_scene, CentralScene};
 use resect_core::ErrorKind;
 

@@ -4,13 +4,14 @@
 
 use nalgebra::Vector3;
 use resect_core::camera::{CameraModel, Rays};
+use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
+use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::gpnp::np3p::np3p;
-use resect_core::gpnp::point_to_ray::AngularRays;
-use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pnp::p3p::p3p;
-use resect_core::pnp::{solve_pnp, Method, SolveOptions, Stat};
 use resect_core::pose::{rotation_angle, Pose};
+use resect_core::refine::rays::AngularRays;
 use resect_core::refine::{refine_reprojection, LmOptions};
+use resect_core::report::Stat;
 use resect_core::rng::Rng;
 use resect_core::sim::{chen_chang_scene, wang_zhao_scene};
 
@@ -109,7 +110,7 @@ fn rig_scene(cameras: usize, n: usize, sigma: f64, seed: u64) -> (Vec<Vector3<f6
             + Vector3::z() * rng.uniform_in(-0.4, 0.4))
         .normalize();
         let x = c + v * rng.uniform_in(2.0, 20.0);
-        let (u1, u2) = resect_core::pnp::geometry::tangent_basis(&v);
+        let (u1, u2) = resect_core::geometry::tangent::tangent_basis(&v);
         let noisy = v + (u1 * rng.normal() + u2 * rng.normal()) * sigma;
         points.push(inverse.transform(&x));
         origins.push(c);
@@ -204,9 +205,9 @@ fn the_generalized_fast_path_reports_the_precision_of_its_residuals() {
         let sol = &solve_gpnp(&s.object_points, &s.rays, GpnpMethod::Auto, &options).unwrap()[0];
         assert_eq!(path(&sol.stats), "fast");
         let n = s.object_points.len();
-        let expected = resect_core::precision::precision_of_residuals(
+        let expected = resect_core::estimate::precision::precision_of_residuals(
             (0..n).map(|i| {
-                resect_core::gpnp::angular_residual(&sol.pose, &s.object_points, &s.rays, i)
+                resect_core::refine::rays::angular_residual(&sol.pose, &s.object_points, &s.rays, i)
             }),
             sigma,
         )

@@ -13,9 +13,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 use resect_core::camera::Camera;
-use resect_core::pnp::{self, Method, SolveOptions};
+use resect_core::estimate;
+use resect_core::estimate::{Method, SolveOptions};
 use resect_core::refine::LmOptions;
-use resect_core::robust::{self, RansacOptions};
+use resect_core::robust::RansacOptions;
 use resect_core::{pose, Error, ErrorKind, Pose};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -60,7 +61,7 @@ fn solve_one(
         Task::Direct(method, options) => {
             // as `solve_pnp` gives them: the rays' directions, scaled by the solver where it reads them
             let directions = try_directions_all(camera, px).map_err(input_error)?;
-            let s = pnp::solve_pnp(obj, &directions, *method, options, Some((camera, px)))
+            let s = estimate::solve_pnp(obj, &directions, *method, options, Some((camera, px)))
                 .map_err(|e| error_text(&e))?;
             Ok(Row {
                 pose: s.pose,
@@ -77,7 +78,7 @@ fn solve_one(
                 seed,
                 ..options.clone()
             };
-            let s = robust::ransac_pnp(obj, &bearings, Some((camera, px)), &options)
+            let s = estimate::ransac_pnp(obj, &bearings, Some((camera, px)), &options)
                 .map_err(|e| error_text(&e))?;
             let num_inliers = s.inliers.iter().filter(|&&b| b).count();
             Ok(Row {

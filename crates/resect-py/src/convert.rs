@@ -175,9 +175,9 @@ pub fn array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
 /// A method's reported quantities as a dict.
 pub fn stats_dict<'py>(
     py: Python<'py>,
-    stats: &resect_core::pnp::Stats,
+    stats: &resect_core::report::Stats,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
-    use resect_core::pnp::Stat;
+    use resect_core::report::Stat;
     let d = pyo3::types::PyDict::new(py);
     let mut strings = STAT_STRINGS.lock().unwrap_or_else(|e| e.into_inner());
     for (key, value) in stats {

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use resect_core::camera::catadioptric::{catadioptric_device_with_focal, CatadioptricDevice};
 use resect_core::camera::{RayMap, Rays};
-use resect_core::gpnp::stereo::{self, MatchingCurveOptions};
+use resect_core::triangulation::stereo::{self, MatchingCurveOptions};
 use resect_core::Pose;
 
 type RayArrays<'py> = (

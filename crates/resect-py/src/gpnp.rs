@@ -5,8 +5,9 @@ use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use resect_core::camera::Rays;
+use resect_core::estimate;
+use resect_core::estimate::{GpnpMethod, GpnpOptions, GpnpSolution};
 use resect_core::gpnp::np3p::Np3pCase;
-use resect_core::gpnp::{self, GpnpMethod, GpnpOptions, GpnpSolution};
 
 /// A solution as the tuple `resect.Pose._from_core` reads through `gpnp._pose`: (R, t, angular rms (rad),
 /// iterations, converged, method, stats, covariance); the stats hold both objectives and the precision's source.
@@ -76,7 +77,7 @@ pub fn solve_gpnp<'py>(
         options.init.triples = triples;
         options.init.seed = seed;
         let found = py
-            .detach(|| gpnp::solve_gpnp(&obj, &rays, method, &options))
+            .detach(|| estimate::solve_gpnp(&obj, &rays, method, &options))
             .map_err(to_py_err)?;
         let keep = if first_only { 1 } else { found.len() };
         found[..keep]
@@ -115,9 +116,9 @@ pub fn refine_gpnp_angular<'py>(
                 rays.len()
             )));
         }
-        gpnp::check_singular(&obj, &rays).map_err(to_py_err)?;
+        estimate::checks::check_singular(&obj, &rays).map_err(to_py_err)?;
         let res = py.detach(|| {
-            gpnp::point_to_ray::refine_angular(
+            resect_core::refine::rays::refine_angular(
                 &start,
                 &obj,
                 &rays,

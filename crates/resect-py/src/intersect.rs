@@ -8,7 +8,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use resect_core::intersect::{intersect, IntersectOptions, Observed, Sighting};
+use resect_core::triangulation::intersect::{intersect, IntersectOptions, Observed, Sighting};
 use resect_core::Pose;
 
 /// One image of a point as the Python layer passes it: (R, t, pose covariance (6, 6) in (w, C) or None, camera

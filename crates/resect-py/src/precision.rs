@@ -6,9 +6,10 @@ use nalgebra::{Matrix3, Matrix6, Vector3};
 use numpy::{PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use resect_core::pnp::{with_precision_stats, Stats};
-use resect_core::precision::{euler_yxz_std_deg, omega_phi_kappa_std_deg, PosePrecision};
-use resect_core::prior::{AttitudePrior, CenterPrior, GravityPrior, PosePrior};
+use resect_core::estimate::precision::{euler_yxz_std_deg, omega_phi_kappa_std_deg, PosePrecision};
+use resect_core::estimate::verdict::with_precision_stats;
+use resect_core::refine::prior::{AttitudePrior, CenterPrior, GravityPrior, PosePrior};
+use resect_core::report::Stats;
 use resect_core::Pose;
 
 /// Soft priors on a camera pose: an approximate centre (world units), the direction of gravity in the camera

@@ -6,7 +6,9 @@ use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use resect_core::camera::Rays;
-use resect_core::robust::{self, RansacOptions, RobustSolution};
+use resect_core::estimate;
+use resect_core::estimate::RobustSolution;
+use resect_core::robust::RansacOptions;
 
 fn solution_dict<'py>(
     py: Python<'py>,
@@ -87,7 +89,7 @@ pub fn ransac_pnp<'py>(
         );
         let cam = camera.inner;
         let s = py
-            .detach(|| robust::ransac_pnp(&obj, &bearings, Some((&cam, &px)), &opts))
+            .detach(|| estimate::ransac_pnp(&obj, &bearings, Some((&cam, &px)), &opts))
             .map_err(to_py_err)?;
         solution_dict(py, &s, sigma_px)
     })
@@ -126,7 +128,7 @@ pub fn ransac_gpnp<'py>(
             scores,
         );
         let s = py
-            .detach(|| robust::ransac_gpnp(&obj, &rays, &opts))
+            .detach(|| estimate::ransac_gpnp(&obj, &rays, &opts))
             .map_err(to_py_err)?;
         solution_dict(py, &s, sigma_rad)
     })

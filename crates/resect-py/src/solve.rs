@@ -9,8 +9,9 @@ use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use resect_core::estimate;
+use resect_core::estimate::{Method, Solution, SolveOptions};
 use resect_core::pnp::wang_zhao::{Threshold, WangZhaoOptions};
-use resect_core::pnp::{self, Method, Solution, SolveOptions};
 use resect_core::refine::{refine_reprojection, LmOptions, LmResult};
 use resect_core::Pose;
 
@@ -172,7 +173,9 @@ pub fn solve_pnp<'py>(
         };
         let cam = camera.inner;
         let solutions = py
-            .detach(|| pnp::solve_pnp_all(&obj, &bearings, method, &options, Some((&cam, &px))))
+            .detach(|| {
+                estimate::solve_pnp_all(&obj, &bearings, method, &options, Some((&cam, &px)))
+            })
             .map_err(|e| blame(to_py_err(e)))?;
         let keep = if first_only { 1 } else { solutions.len() };
         solutions[..keep]
@@ -205,7 +208,7 @@ pub fn refine_pnp_py<'py>(
             px.len()
         )));
         }
-        resect_core::pnp::geometry::check_not_collinear(&obj).map_err(to_py_err)?;
+        resect_core::estimate::checks::check_not_collinear(&obj).map_err(to_py_err)?;
         let options = LmOptions {
             max_iterations,
             ..LmOptions::default()

@@ -172,7 +172,11 @@ pub fn check_singular(points: &[Vector3<f64>], rays: &Rays) -> Result<()> {
 }
 
 /// Counts, finiteness and the singular cases of a generalized problem for `method`; the rays normalized.
-pub(crate) fn check_generalized(points: &[Vector3<f64>], rays: &Rays, method: GpnpMethod) -> Result<Rays> {
+pub(crate) fn check_generalized(
+    points: &[Vector3<f64>],
+    rays: &Rays,
+    method: GpnpMethod,
+) -> Result<Rays> {
     let n = points.len();
     rays.check_count(n)?;
     if let Some(i) = points.iter().position(|p| !p.iter().all(|v| v.is_finite())) {

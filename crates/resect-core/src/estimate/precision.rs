@@ -15,10 +15,10 @@
 //! Euler conversion (central differences of [`crate::pose::euler_yxz_from_matrix`] and
 //! [`crate::pose::omega_phi_kappa_from_matrix`] of the photogrammetric rotation with respect to `w`).
 
+use crate::geometry::eigen::largest_symmetric_eigenvalue;
 use crate::pose::{
     euler_yxz_from_matrix, matrix_from_rvec, omega_phi_kappa_from_matrix, photo_from_cv, Pose,
 };
-use crate::geometry::eigen::largest_symmetric_eigenvalue;
 use crate::refine::{bearing_residual, reprojection_residual, Observations};
 use nalgebra::{Matrix2x6, Matrix3, Matrix6, Vector2, Vector3};
 

@@ -72,10 +72,7 @@ mod tests {
         // the bounds behind the shortcuts, over small and large degrees of freedom
         for dof in (1..=3000).chain([10_000, 100_000, 1_000_000]) {
             let k = dof as f64;
-            assert!(
-                chi_square_cdf(k, k) <= 1.0 - MEAN_PASSES_UP_TO,
-                "{dof}"
-            );
+            assert!(chi_square_cdf(k, k) <= 1.0 - MEAN_PASSES_UP_TO, "{dof}");
             let one_sigma = k + (2.0 * k).sqrt();
             assert!(
                 chi_square_cdf(one_sigma, k) <= 1.0 - ONE_SIGMA_PASSES_UP_TO,

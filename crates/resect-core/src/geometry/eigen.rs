@@ -2,7 +2,6 @@
 
 use nalgebra::Matrix3;
 
-
 /// The eigenvalues of a symmetric 3 x 3 matrix, largest first, by the trigonometric solution of its
 /// characteristic cubic (O. K. Smith, "Eigenvalues of a symmetric 3 x 3 matrix", Comm. ACM 4(4), 1961); `None`
 /// for a multiple of the identity or a matrix with a NaN.
@@ -34,7 +33,6 @@ mod tests {
     use super::*;
     use crate::rng::Rng;
     use nalgebra::Vector3;
-
 
     #[test]
     fn the_largest_eigenvalue_in_closed_form_matches_the_iterative_one() {

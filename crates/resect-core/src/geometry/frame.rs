@@ -38,7 +38,10 @@ impl Frame {
 
     /// The frame of a generalized problem: the world points to mean distance [`MEAN_DISTANCE`], the device
     /// frame centred on the mean of `origins`; `None` when the points coincide or values are not finite.
-    pub fn of_points_and_origins(points: &[Vector3<f64>], origins: &[Vector3<f64>]) -> Option<Self> {
+    pub fn of_points_and_origins(
+        points: &[Vector3<f64>],
+        origins: &[Vector3<f64>],
+    ) -> Option<Self> {
         if origins.is_empty() {
             return None;
         }
@@ -55,12 +58,18 @@ impl Frame {
             return None;
         }
         let world_centre = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
-        let mean =
-            points.iter().map(|p| (p - world_centre).norm()).sum::<f64>() / points.len() as f64;
+        let mean = points
+            .iter()
+            .map(|p| (p - world_centre).norm())
+            .sum::<f64>()
+            / points.len() as f64;
         let scale = mean_distance / mean;
         (mean > 0.0
             && scale.is_finite()
-            && world_centre.iter().chain(device_centre.iter()).all(|v| v.is_finite()))
+            && world_centre
+                .iter()
+                .chain(device_centre.iter())
+                .all(|v| v.is_finite()))
         .then_some(Self {
             world_centre,
             device_centre,

@@ -86,7 +86,6 @@ fn centred_covariance(points: &[Vector3<f64>]) -> Option<(Vector3<f64>, Matrix3<
     cov.iter().all(|v| v.is_finite()).then_some((centroid, cov))
 }
 
-
 /// Whether the points count as coplanar (see [`COPLANAR_RATIO`]).
 pub fn is_coplanar(points: &[Vector3<f64>]) -> bool {
     shape_ratios(points).1 < COPLANAR_RATIO

@@ -14,8 +14,8 @@
 //! Algorithm 1 restarts Algorithm 2, and the lowest `E` wins.
 
 use crate::camera::Rays;
-use crate::pose::Pose;
 use crate::geometry::rigid::fit_rigid;
+use crate::pose::Pose;
 use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;

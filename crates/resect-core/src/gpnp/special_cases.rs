@@ -24,9 +24,9 @@
 //!   point reports a `Degenerate` error that names the case ([`rays_all_parallel`], [`points_collinear`]).
 
 use super::ray_geometry::{pose_on_rays, PARALLEL_SINE};
-use crate::geometry::shape::{COLLINEAR_RATIO, shape_ratios};
-use crate::pnp::p3p::p3p;
 use crate::geometry::poly;
+use crate::geometry::shape::{shape_ratios, COLLINEAR_RATIO};
+use crate::pnp::p3p::p3p;
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Vector2, Vector3};
 

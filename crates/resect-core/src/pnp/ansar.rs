@@ -27,8 +27,8 @@
 
 use crate::geometry::angular::bearing_cost;
 use crate::geometry::frame::normalized_input;
-use crate::pose::Pose;
 use crate::geometry::rigid::fit_rigid;
+use crate::pose::Pose;
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
 /// The most points the linear systems are built from (`K` then has 406 rows and 45 columns; about 2 ms per

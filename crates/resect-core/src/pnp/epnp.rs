@@ -22,9 +22,9 @@
 
 use crate::geometry::angular::bearing_cost;
 use crate::geometry::frame::Frame;
+use crate::geometry::rigid::fit_rigid;
 use crate::geometry::shape::{is_coplanar, principal_axes};
 use crate::pose::{rotation_angle as rotation_angle_between, Pose};
-use crate::geometry::rigid::fit_rigid;
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
 /// Gauss-Newton iterations on the betas (the paper's code uses 5; exact data converges quadratically).

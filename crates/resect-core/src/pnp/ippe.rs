@@ -29,7 +29,7 @@
 
 use crate::geometry::angular::bearing_cost;
 use crate::geometry::frame::Frame;
-use crate::geometry::shape::{COPLANAR_RATIO, principal_axes};
+use crate::geometry::shape::{principal_axes, COPLANAR_RATIO};
 use crate::geometry::tangent::rotation_to_z;
 use crate::pose::Pose;
 use crate::refine::{refine_bearings, LmOptions};

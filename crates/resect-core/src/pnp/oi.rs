@@ -16,9 +16,9 @@
 //! Section 4: the rotation of the absolute orientation between the object points and the image points lifted to
 //! the plane `z = 1` (the scaled orthographic model, in which all points share one depth).
 
-use crate::report::{Stat, Stats};
-use crate::pose::{nearest_rotation, Pose};
 use crate::geometry::rigid::fit_rigid;
+use crate::pose::{nearest_rotation, Pose};
+use crate::report::{Stat, Stats};
 use nalgebra::{Matrix3, Vector3};
 
 /// Default cap on the iterations. OI converges linearly, and slowly along the flat valley of a tilted planar

@@ -26,8 +26,8 @@
 //! Points whose bearings have `b_z <= 0` have no normalized image point and are left out.
 
 use crate::geometry::shape::is_coplanar;
-use crate::report::{Stat, Stats};
 use crate::pose::{nearest_rotation, Pose};
+use crate::report::{Stat, Stats};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// Default cap on the iterations.

@@ -21,14 +21,14 @@
 //! (rotating `R_y(beta)` with the other two angles fixed is a rotation about the tilt axis) written without the
 //! decomposition.
 
-use crate::geometry::shape::principal_axes;
-use crate::geometry::tangent::tangent_basis;
 use super::oi::{
     oi_from_with, report, weak_perspective_rotation, LinesOfSight, OiOptions, OiResult,
 };
-use crate::report::{Stat, Stats};
 use crate::geometry::poly;
+use crate::geometry::shape::principal_axes;
+use crate::geometry::tangent::tangent_basis;
 use crate::pose::{matrix_from_rvec, rotation_angle, Pose};
+use crate::report::{Stat, Stats};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Tilt changes (rad) below this are the first pose itself.

@@ -42,11 +42,11 @@
 //! first.
 
 use crate::geometry::shape::{is_coplanar, principal_axes};
-use crate::report::{Stat, Stats};
 use crate::pose::{
     euler_yxz_from_matrix, matrix_from_euler_yxz, matrix_from_quaternion, matrix_from_rvec,
     photo_from_cv, rotation_angle, Pose,
 };
+use crate::report::{Stat, Stats};
 use crate::stats::chi_square_quantile;
 use nalgebra::{Matrix3, Matrix3x6, Matrix4, Matrix6, SymmetricEigen, Vector3, Vector6};
 

@@ -99,7 +99,6 @@ impl Linearization {
     }
 }
 
-
 /// The upper triangle of `J^T J` (21 entries, row by row) and `J^T r`, summed over points. The two rows of a point
 /// are the two lanes of a packed pair (`u_c u_d` beside `v_c v_d`, one SSE2 multiply and add per entry); the lanes
 /// are added at the end.
@@ -335,4 +334,3 @@ pub(crate) struct Minimum {
     /// The pose before a last correction applied unverified (`final_step`), where `at` was computed.
     pub(crate) corrected: Option<Pose>,
 }
-

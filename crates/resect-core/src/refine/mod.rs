@@ -78,7 +78,6 @@ pub enum Observations<'a> {
     Bearings(&'a [Vector3<f64>]),
 }
 
-
 /// Refine a pose on the pixel reprojection error through `camera` (`pixels[i]` observes `object_points[i]`).
 pub fn refine_reprojection(
     pose: &Pose,
@@ -271,8 +270,14 @@ where
         None => {}
     }
     let rms = (sq / n as f64).sqrt();
-    let information = (at.complete && prior.is_none())
-        .then(|| normal_to_original(&at.normal, &linearized.rotation, &sim.world_centre, sim.scale));
+    let information = (at.complete && prior.is_none()).then(|| {
+        normal_to_original(
+            &at.normal,
+            &linearized.rotation,
+            &sim.world_centre,
+            sim.scale,
+        )
+    });
     LmResult {
         pose: sim.pose_to_original(&pose),
         cost,
@@ -285,14 +290,12 @@ where
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::camera::Pinhole;
     use crate::pose::{matrix_from_rvec, rotation_angle};
     use crate::rng::Rng;
-
 
     pub(crate) fn scene(rng: &mut Rng, n: usize, scale: f64) -> (Pose, Vec<Vector3<f64>>) {
         let pose = Pose::new(rng.rotation(), Vector3::new(0.1, -0.2, 6.0) * scale);
@@ -388,7 +391,8 @@ mod tests {
             (by_pixels, Observations::Pixels(&pixels, &cam)),
             (by_bearings, Observations::Bearings(&bearings)),
         ] {
-            let direct = crate::estimate::precision::information_matrix(&res.pose, &pts, obs).unwrap();
+            let direct =
+                crate::estimate::precision::information_matrix(&res.pose, &pts, obs).unwrap();
             let from_lm = res.information.expect("every point imaged");
             // the refinement's last linearization may sit one negligible correction before the pose
             assert!(

@@ -414,7 +414,10 @@ mod tests {
     fn angular_rays_match_the_residuals_of_ray_residual() {
         let s = chen_chang_scene(40, 50.0, 1.0, (10.0, 500.0), 3).unwrap();
         let frame = Frame::of_points_and_origins(&s.object_points, &s.rays.origins).unwrap();
-        let (xs, nr) = (frame.apply_all(&s.object_points), normalized_rays(&frame, &s.rays));
+        let (xs, nr) = (
+            frame.apply_all(&s.object_points),
+            normalized_rays(&frame, &s.rays),
+        );
         let objective = AngularRays::new(&xs, &nr);
         let problem = Problem {
             points: &xs,
@@ -453,7 +456,10 @@ mod tests {
     fn angular_rays_refine_to_the_minimum_of_refine_angular() {
         let s = chen_chang_scene(30, 50.0, 1.0, (10.0, 500.0), 4).unwrap();
         let frame = Frame::of_points_and_origins(&s.object_points, &s.rays.origins).unwrap();
-        let (xs, nr) = (frame.apply_all(&s.object_points), normalized_rays(&frame, &s.rays));
+        let (xs, nr) = (
+            frame.apply_all(&s.object_points),
+            normalized_rays(&frame, &s.rays),
+        );
         let truth = frame.pose_to_normalized(&s.pose_true);
         let start = Pose::new(
             matrix_from_rvec(&Vector3::new(0.05, 0.02, -0.04)) * truth.rotation,

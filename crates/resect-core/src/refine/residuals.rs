@@ -115,7 +115,6 @@ pub fn bearing_residual(
     (r, Some(chain_point_jacobian(&dr_dp, &rx)))
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -123,7 +122,6 @@ mod tests {
     use crate::refine::{refine_bearings, LmOptions, Termination};
     use crate::rng::Rng;
     use nalgebra::Vector6;
-
 
     fn scene(rng: &mut Rng, n: usize, scale: f64) -> (Pose, Vec<Vector3<f64>>) {
         let pose = Pose::new(rng.rotation(), Vector3::new(0.1, -0.2, 6.0) * scale);

@@ -13,9 +13,9 @@
 use super::ransac::Estimator;
 use crate::camera::{CameraModel, Rays};
 use crate::gpnp::np3p::np3p;
-use crate::refine::rays::refine_angular;
 use crate::pnp::p3p::p3p;
 use crate::pose::Pose;
+use crate::refine::rays::refine_angular;
 use crate::refine::{refine_bearings, refine_reprojection, LmOptions, LmResult};
 use nalgebra::{Vector2, Vector3};
 

@@ -35,7 +35,11 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
     let prepared = problem.prepared;
     let normalized = &prepared.normalized;
     // the fast starts scale the few bearings they read
-    let starts = fast_starts(normalized, prepared.bearings, refined_starts(normalized.len()));
+    let starts = fast_starts(
+        normalized,
+        prepared.bearings,
+        refined_starts(normalized.len()),
+    );
     let candidates: Vec<Pose> = starts
         .iter()
         .map(|p| prepared.frame.pose_to_original(p))
@@ -44,7 +48,11 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
         ("starts", Stat::Count(starts.len())),
         ("path", Stat::Text("fast".into())),
     ];
-    let polished = pre_refine(&candidates, (&prepared.frame, normalized), problem.observations);
+    let polished = pre_refine(
+        &candidates,
+        (&prepared.frame, normalized),
+        problem.observations,
+    );
     // the refinement reads the observations only (the unit bearings are never needed here)
     let no_bearings = || -> &[Vector3<f64>] { &[] };
     let found = problem

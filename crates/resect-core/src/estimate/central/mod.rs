@@ -150,7 +150,9 @@ pub fn solve_pnp_all(
         observations,
         camera,
         prior: prior.as_ref(),
-        sigma: options.noise_sigma.unwrap_or(default_sigma(camera.is_some())),
+        sigma: options
+            .noise_sigma
+            .unwrap_or(default_sigma(camera.is_some())),
     };
     // A prior changes the objective the fast path's test is about: with one, the full search runs.
     if method == Method::Auto && options.refine && !prepared.coplanar && prior.is_none() {
@@ -162,7 +164,10 @@ pub fn solve_pnp_all(
     if method == Method::Auto {
         stats.push(("path", Stat::Text("full".into())));
     }
-    let candidates: Vec<Pose> = raw.iter().map(|p| prepared.frame.pose_to_original(p)).collect();
+    let candidates: Vec<Pose> = raw
+        .iter()
+        .map(|p| prepared.frame.pose_to_original(p))
+        .collect();
     problem.refine_and_rank(&candidates, candidates.clone(), stats, unit)
 }
 
@@ -223,9 +228,7 @@ impl Problem<'_> {
 
     /// Whether every object point is in front of the camera under `pose`.
     fn in_front(&self, pose: &Pose) -> bool {
-        self.object_points
-            .iter()
-            .all(|x| pose.transform(x).z > 0.0)
+        self.object_points.iter().all(|x| pose.transform(x).z > 0.0)
     }
 }
 
@@ -255,7 +258,9 @@ fn rank_minima(
     // Poses that put every point in front of the camera first, then by cost.
     results.sort_by(|(fa, a), (fb, b)| fb.cmp(fa).then(a.cost.total_cmp(&b.cost)));
     let frame = &problem.prepared.frame;
-    let distinct = distinct_by(results, SAME_MINIMUM, |(_, r)| frame.pose_to_normalized(&r.pose));
+    let distinct = distinct_by(results, SAME_MINIMUM, |(_, r)| {
+        frame.pose_to_normalized(&r.pose)
+    });
     if distinct.is_empty() {
         return Err(Error::NoSolution(format!(
             "{method} found no pose for these {} points; check the correspondences or try another method",

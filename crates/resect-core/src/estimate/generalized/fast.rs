@@ -127,7 +127,8 @@ impl<'a> FastPath<'a> {
             if starts.len() >= keep || score > bound {
                 break;
             }
-            let near = |q: &Pose| rotation_angle(&q.rotation, &pose.rotation) < DISTINCT_START_ANGLE;
+            let near =
+                |q: &Pose| rotation_angle(&q.rotation, &pose.rotation) < DISTINCT_START_ANGLE;
             if !starts.iter().any(near) && !minima.iter().any(|m| near(&m.pose)) {
                 starts.push(pose);
             }
@@ -208,7 +209,10 @@ fn explained(cost: f64, n: usize, sigma: f64, significance: f64) -> bool {
 
 /// `auto`'s fast path: its solutions when the test of its answer passes after the first stage or
 /// the second (stats `minima`, `stage`, `path: fast`), else `None` (the full search follows).
-pub(crate) fn solve(problem: &NormalizedProblem<'_>, options: &GpnpOptions) -> Option<Vec<GpnpSolution>> {
+pub(crate) fn solve(
+    problem: &NormalizedProblem<'_>,
+    options: &GpnpOptions,
+) -> Option<Vec<GpnpSolution>> {
     let fast = FastPath::new(problem.xs, problem.nr);
     let sigma = options.noise_sigma.unwrap_or(DEFAULT_SIGMA_RAD);
     let mut minima = fast.first_minima(&options.lm);
@@ -247,5 +251,6 @@ pub(crate) fn solve(problem: &NormalizedProblem<'_>, options: &GpnpOptions) -> O
         Some(fast.objective()),
     )
     .ok()?;
-    attitude_pinned(solutions[0].precision.as_ref(), sigma, AMBIGUITY_ANGLE_DEG).then_some(solutions)
+    attitude_pinned(solutions[0].precision.as_ref(), sigma, AMBIGUITY_ANGLE_DEG)
+        .then_some(solutions)
 }

@@ -2,7 +2,9 @@
 //! stage (ICP, its multi-start, the paper's point-to-ray baselines); for `auto` also exact NP3P triples, the
 //! perspective approximation on all points and the angular refinement of the best distinct starts.
 
-use super::{from_lm, rank_and_report, Found, GpnpMethod, GpnpOptions, GpnpSolution, NormalizedProblem};
+use super::{
+    from_lm, rank_and_report, Found, GpnpMethod, GpnpOptions, GpnpSolution, NormalizedProblem,
+};
 use crate::camera::Rays;
 use crate::error::Result;
 use crate::estimate::rank::SAME_MINIMUM;

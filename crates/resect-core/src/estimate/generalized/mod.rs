@@ -190,7 +190,10 @@ pub fn solve_gpnp(
     let frame = Frame::of_points_and_origins(object_points, &rays.origins).ok_or_else(|| {
         Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
     })?;
-    let (xs, nr) = (frame.apply_all(object_points), normalized_rays(&frame, &rays));
+    let (xs, nr) = (
+        frame.apply_all(object_points),
+        normalized_rays(&frame, &rays),
+    );
     let problem = NormalizedProblem {
         object_points,
         rays: &rays,

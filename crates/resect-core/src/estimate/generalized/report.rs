@@ -57,7 +57,10 @@ pub(crate) fn rank_and_report(
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut distinct: Vec<Found> = Vec::new();
     for (_, f) in scored {
-        if !distinct.iter().any(|d| d.pose.same_as(&f.pose, SAME_MINIMUM)) {
+        if !distinct
+            .iter()
+            .any(|d| d.pose.same_as(&f.pose, SAME_MINIMUM))
+        {
             distinct.push(f);
         }
     }
@@ -125,11 +128,7 @@ fn precision_from_normalized(
             (at.complete.then_some(at.cost)?, at.normal)
         }
     };
-    let information = normal_to_original(
-        &a,
-        &normalized.rotation,
-        &frame.world_centre,
-        frame.scale,
-    );
+    let information =
+        normal_to_original(&a, &normalized.rotation, &frame.world_centre, frame.scale);
     PosePrecision::new(&information, cost, 2 * objective.len(), sigma)
 }

@@ -77,7 +77,6 @@ impl Kernel {
     }
 }
 
-
 /// [`linearize`] for a [`Pinhole`] camera without skew, written out. With `p = R X + t` and `(x, y) = (p_x, p_y) /
 /// p_z`, the rows are those of the image Jacobian in the parametrization `(w, d)`, `d = dt + t x w`, in which
 /// `dp = w x p + d` (the interaction matrix of visual servoing):
@@ -176,7 +175,6 @@ fn flat<'a>(xs: &'a [Vector3<f64>], pixels: &'a [Vector2<f64>]) -> (&'a [f64], &
         bytemuck::cast_slice(&pixels[..n]),
     )
 }
-
 
 /// The cost `0.5 r^2` of a point the camera cannot image.
 const BEHIND_CAMERA_PENALTY: f64 = 0.5 * BEHIND_CAMERA_RESIDUAL_PX * BEHIND_CAMERA_RESIDUAL_PX;
