@@ -4,8 +4,8 @@
 use resect_core::estimate::generalized::fast::FastPath;
 use resect_core::estimate::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::geometry::frame::Frame;
-use resect_core::gpnp::np3p::np3p;
 use resect_core::geometry::shape::widest_triple;
+use resect_core::gpnp::np3p::np3p;
 use resect_core::refine::rays::{normalized_rays, refine_angular, AngularRays};
 use resect_core::sim::chen_chang_scene;
 use std::hint::black_box;

@@ -1,7 +1,8 @@
 //! Errors of the public entry points.
 //!
 //! Minimal solvers never fail (they return zero or more poses); only the public entry points validate their
-//! input and return [`Error`](enum@Error). Every message says what was wrong and what to do about it.
+//! input and return [`Error`](enum@Error). Each variant carries what was wrong as fields (the argument, the index,
+//! the counts), and its message, written here once, says what was wrong and what to do about it.
 
 use thiserror::Error;
 
@@ -20,9 +21,65 @@ pub enum ErrorKind {
 /// An error of a public entry point.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum Error {
-    /// The input is malformed: the message names the argument and what was expected.
-    #[error("{0}")]
-    InvalidInput(String),
+    /// An argument that needs one entry per object point has another length.
+    #[error(
+        "{reference} has {expected} points but {argument} has {actual}; give one {} per {}",
+        singular(argument),
+        singular(reference).replace('_', " ")
+    )]
+    LengthMismatch {
+        /// The argument whose length is wrong (`bearings`, `pixels`, `rays`, `scores`, ...).
+        argument: &'static str,
+        /// Its length.
+        actual: usize,
+        /// The argument it must match (`object_points`).
+        reference: &'static str,
+        /// The length of that one.
+        expected: usize,
+    },
+    /// A value of an array argument is NaN or infinite.
+    #[error("{argument}[{index}] = {} is not finite", tuple(value))]
+    NotFinite {
+        /// The argument (`object_points`, `pixels`, ...).
+        argument: &'static str,
+        /// The row that holds the value.
+        index: usize,
+        /// The row's values.
+        value: Vec<f64>,
+    },
+    /// A direction (bearing) is not finite or is zero.
+    #[error(
+        "{argument}[{index}] = {} is not a finite non-zero direction",
+        tuple(value)
+    )]
+    NotADirection {
+        /// The argument (`bearings`).
+        argument: &'static str,
+        /// The row of the direction.
+        index: usize,
+        /// Its coordinates.
+        value: Vec<f64>,
+    },
+    /// A scalar parameter is outside the values it may take.
+    #[error("{parameter} must be {requirement}, got {value}")]
+    OutOfRange {
+        /// The parameter (`noise_sigma`, `confidence`, ...).
+        parameter: &'static str,
+        /// The value given.
+        value: f64,
+        /// What it must be (`finite and > 0 (radians)`, ...).
+        requirement: &'static str,
+    },
+    /// A name (a method, a case) that is not one of the choices.
+    #[error("unknown {what} {name:?}; choose one of: {}", choices.join(", "))]
+    UnknownName {
+        /// What was named (`PnP method`, `generalized PnP method`, `NP3P case`).
+        what: &'static str,
+        /// The name given.
+        name: String,
+        /// The names that exist.
+        choices: Vec<&'static str>,
+    },
     /// Fewer correspondences than the method needs.
     #[error("{method} needs at least {required} points, got {actual}; add correspondences or choose another method")]
     TooFewPoints {
@@ -33,24 +90,248 @@ pub enum Error {
         /// How many were given.
         actual: usize,
     },
-    /// The geometry does not determine a pose.
+    /// A method that takes an exact number of correspondences got another number.
+    #[error("{method} solves exactly {required} correspondences, got {actual}; {hint}")]
+    WrongCount {
+        /// The method.
+        method: &'static str,
+        /// The number it solves.
+        required: usize,
+        /// The number given.
+        actual: usize,
+        /// What to use instead.
+        hint: &'static str,
+    },
+    /// Two object points are the same point.
+    #[error(
+        "object_points[{first}] and object_points[{second}] are the same point {}; remove duplicates",
+        tuple(point)
+    )]
+    DuplicatePoints {
+        /// The first of the pair.
+        first: usize,
+        /// The second.
+        second: usize,
+        /// The point.
+        point: Vec<f64>,
+    },
+    /// A method works on coplanar (or on non-coplanar) object points only and was given the other kind.
+    #[error(
+        "{method} works on {} object points only and these are {}; use method \"auto\" or another method for {} points",
+        scene_kind(!coplanar), scene_kind(*coplanar), scene_kind(*coplanar)
+    )]
+    WrongSceneKind {
+        /// The method.
+        method: &'static str,
+        /// Whether the points given are coplanar.
+        coplanar: bool,
+    },
+    /// A method on normalized image coordinates got too few bearings in front of the image plane.
+    #[error(
+        "{method} works on normalized image coordinates and needs at least {required} bearings with z > 0, got \
+         {in_front}; bearings {} have z <= 0 (use dlt for such wide fields of view)",
+        list(behind)
+    )]
+    BehindImagePlane {
+        /// The method.
+        method: &'static str,
+        /// How many bearings with z > 0 it needs.
+        required: usize,
+        /// How many there are.
+        in_front: usize,
+        /// The indices of the others.
+        behind: Vec<usize>,
+    },
+    /// The object points lie on one line (or coincide).
+    #[error("{}", configuration.message())]
+    DegenerateConfiguration {
+        /// Which configuration.
+        configuration: Configuration,
+    },
+    /// The method found no pose.
+    #[error("{method} found no pose for these {count} {what}; check the correspondences or try another method")]
+    NoPoseFound {
+        /// The method.
+        method: &'static str,
+        /// How many correspondences it had.
+        count: usize,
+        /// What they are called (`points`, `correspondences`).
+        what: &'static str,
+    },
+    /// Any other malformed input: the message names the argument and what was expected.
+    #[error("{0}")]
+    InvalidInput(String),
+    /// Any other geometry that does not determine the result.
     #[error("{0}")]
     Degenerate(String),
-    /// No acceptable pose was found.
+    /// Any other failure to find an acceptable result.
     #[error("{0}")]
     NoSolution(String),
+}
+
+/// A configuration of the input that determines no pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Configuration {
+    /// The object points coincide.
+    CoincidentPoints,
+    /// The object points lie on one line: the rotation about it is undetermined.
+    CollinearPoints,
+    /// The object points of a generalized problem lie on one line (Chen & Chang's colinear singular case).
+    CollinearGeneralized,
+    /// Every ray is parallel (Chen & Chang's orthographic singular case).
+    ParallelRays,
+}
+
+impl Configuration {
+    /// The message of [`Error::DegenerateConfiguration`].
+    pub fn message(self) -> &'static str {
+        match self {
+            Configuration::CoincidentPoints => {
+                "object points coincide; a pose needs at least 3 distinct points"
+            }
+            Configuration::CollinearPoints => {
+                "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their \
+                 line is undetermined)"
+            }
+            Configuration::CollinearGeneralized => {
+                "object points are collinear (the colinear singular case of Chen & Chang, Section 3.1): the rotation \
+                 about their line is undetermined; add a point off the line"
+            }
+            Configuration::ParallelRays => {
+                "all rays are parallel (the orthographic singular case of Chen & Chang, Section 3.2 Case 5): the \
+                 translation along the rays is undetermined; a generalized pose needs rays in two directions at least"
+            }
+        }
+    }
+
+    /// The name Python gives the configuration (`configuration` attribute).
+    pub fn name(self) -> &'static str {
+        match self {
+            Configuration::CoincidentPoints => "coincident",
+            Configuration::CollinearPoints | Configuration::CollinearGeneralized => "collinear",
+            Configuration::ParallelRays => "parallel_rays",
+        }
+    }
+}
+
+/// `(a, b, c)` of a row of values.
+fn tuple(values: &[f64]) -> String {
+    let parts: Vec<String> = values.iter().map(|v| v.to_string()).collect();
+    format!("({})", parts.join(", "))
+}
+
+/// `0, 1, 2` of indices.
+fn list(indices: &[usize]) -> String {
+    let parts: Vec<String> = indices.iter().map(|i| i.to_string()).collect();
+    parts.join(", ")
+}
+
+/// The name of one entry of an argument: `bearing` of `bearings`, `object_point` of `object_points`.
+fn singular(argument: &str) -> &str {
+    argument.strip_suffix('s').unwrap_or(argument)
+}
+
+fn scene_kind(coplanar: bool) -> &'static str {
+    if coplanar {
+        "coplanar"
+    } else {
+        "non-coplanar"
+    }
 }
 
 impl Error {
     /// The class of this error.
     pub fn kind(&self) -> ErrorKind {
         match self {
-            Error::InvalidInput(_) | Error::TooFewPoints { .. } => ErrorKind::Input,
-            Error::Degenerate(_) => ErrorKind::Degenerate,
-            Error::NoSolution(_) => ErrorKind::NoSolution,
+            Error::DegenerateConfiguration { .. }
+            | Error::WrongSceneKind { .. }
+            | Error::Degenerate(_) => ErrorKind::Degenerate,
+            Error::NoPoseFound { .. } | Error::NoSolution(_) => ErrorKind::NoSolution,
+            _ => ErrorKind::Input,
         }
+    }
+
+    /// The argument at fault, where the error names one.
+    pub fn argument(&self) -> Option<&'static str> {
+        match self {
+            Error::LengthMismatch { argument, .. }
+            | Error::NotFinite { argument, .. }
+            | Error::NotADirection { argument, .. } => Some(argument),
+            Error::OutOfRange { parameter, .. } => Some(parameter),
+            Error::DuplicatePoints { .. } => Some("object_points"),
+            _ => None,
+        }
+    }
+
+    /// The same error with its argument renamed (`from` to `to`): an entry point that passes its caller's
+    /// argument on under another name (pixels for image_points) reports the caller's name.
+    pub fn renamed(mut self, from: &str, to: &'static str) -> Self {
+        match &mut self {
+            Error::LengthMismatch { argument, .. }
+            | Error::NotFinite { argument, .. }
+            | Error::NotADirection { argument, .. }
+                if *argument == from =>
+            {
+                *argument = to
+            }
+            _ => {}
+        }
+        self
     }
 }
 
 /// Result of a public entry point.
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// The error for a row of `argument` holding a NaN or an infinity (its first such row).
+pub fn not_finite<const D: usize>(
+    argument: &'static str,
+    rows: &[nalgebra::SVector<f64, D>],
+) -> Option<Error> {
+    let index = rows.iter().position(|p| !p.iter().all(|v| v.is_finite()))?;
+    Some(Error::NotFinite {
+        argument,
+        index,
+        value: rows[index].iter().copied().collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_name_the_argument_and_the_counts() {
+        let e = Error::LengthMismatch {
+            argument: "bearings",
+            actual: 3,
+            reference: "object_points",
+            expected: 4,
+        };
+        assert_eq!(
+            e.to_string(),
+            "object_points has 4 points but bearings has 3; give one bearing per object point"
+        );
+        assert_eq!(e.argument(), Some("bearings"));
+        let e = e.renamed("bearings", "image_points");
+        assert!(e.to_string().contains("image_points has 3"));
+        let e = not_finite(
+            "object_points",
+            &[nalgebra::Vector3::new(1.0, f64::NAN, 2.0)],
+        )
+        .unwrap();
+        assert_eq!(
+            e.to_string(),
+            "object_points[0] = (1, NaN, 2) is not finite"
+        );
+        assert_eq!(e.kind(), ErrorKind::Input);
+        let e = Error::WrongSceneKind {
+            method: "rpp",
+            coplanar: false,
+        };
+        assert!(e
+            .to_string()
+            .starts_with("rpp works on coplanar object points only and these are non-coplanar"));
+        assert_eq!(e.kind(), ErrorKind::Degenerate);
+    }
+}

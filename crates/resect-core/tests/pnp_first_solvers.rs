@@ -294,7 +294,10 @@ fn mismatched_counts_are_rejected_with_both_lengths() {
     )
     .unwrap_err();
     assert!(
-        matches!(err, Error::InvalidInput(ref m) if m.contains("pixels has 5")),
+        err.kind() == ErrorKind::Input && {
+            let m = err.to_string();
+            m.contains("pixels has 5")
+        },
         "{err}"
     );
 }
@@ -313,14 +316,20 @@ fn non_finite_values_are_rejected_with_their_index() {
     )
     .unwrap_err();
     assert!(
-        matches!(err, Error::InvalidInput(ref m) if m.contains("object_points[3]")),
+        err.kind() == ErrorKind::Input && {
+            let m = err.to_string();
+            m.contains("object_points[3]")
+        },
         "{err}"
     );
     let mut bs = s.bearings.clone();
     bs[5] = Vector3::zeros();
     let err = solve_pnp(&s.points, &bs, Method::Dlt, &SolveOptions::default(), None).unwrap_err();
     assert!(
-        matches!(err, Error::InvalidInput(ref m) if m.contains("bearings[5]")),
+        err.kind() == ErrorKind::Input && {
+            let m = err.to_string();
+            m.contains("bearings[5]")
+        },
         "{err}"
     );
 }
@@ -386,7 +395,10 @@ fn collinear_and_duplicate_points_are_rejected() {
     for method in Method::ALL {
         let err = solve_pnp(&line, &bs, *method, &SolveOptions::default(), None).unwrap_err();
         assert!(
-            matches!(err, Error::Degenerate(ref m) if m.starts_with("object points are collinear")),
+            err.kind() == ErrorKind::Degenerate && {
+                let m = err.to_string();
+                m.starts_with("object points are collinear")
+            },
             "{err}"
         );
     }
@@ -402,7 +414,10 @@ fn collinear_and_duplicate_points_are_rejected() {
     )
     .unwrap_err();
     assert!(
-        matches!(err, Error::InvalidInput(ref m) if m.contains("object_points[1]") && m.contains("object_points[6]")),
+        err.kind() == ErrorKind::Input && {
+            let m = err.to_string();
+            m.contains("object_points[1]") && m.contains("object_points[6]")
+        },
         "{err}"
     );
 }
@@ -416,7 +431,10 @@ fn epnp_needs_bearings_in_front_but_dlt_does_not() {
     }
     let err = solve_pnp(&s.points, &bs, Method::Epnp, &SolveOptions::default(), None).unwrap_err();
     assert!(
-        matches!(err, Error::InvalidInput(ref m) if m.contains("bearings 0, 1, 2, 3, 4")),
+        err.kind() == ErrorKind::Input && {
+            let m = err.to_string();
+            m.contains("bearings 0, 1, 2, 3, 4")
+        },
         "{err}"
     );
     // A bearing with z <= 0 is still a valid observation for the DLT (it does not divide by z): a point

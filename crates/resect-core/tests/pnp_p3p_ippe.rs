@@ -346,7 +346,10 @@ fn degenerate_input_gives_clean_errors() {
     )
     .unwrap_err();
     assert!(
-        matches!(err, Error::Degenerate(ref m) if m.contains("coplanar")),
+        err.kind() == ErrorKind::Degenerate && {
+            let m = err.to_string();
+            m.contains("coplanar")
+        },
         "{err}"
     );
     // Three coplanar points are too few for IPPE.

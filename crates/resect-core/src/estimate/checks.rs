@@ -7,7 +7,7 @@
 use super::central::Method;
 use super::generalized::GpnpMethod;
 use crate::camera::Rays;
-use crate::error::{Error, Result};
+use crate::error::{not_finite, Configuration, Error, Result};
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
 use crate::geometry::shape::{shape_ratios, shapes_of_covariance, COLLINEAR_RATIO, COPLANAR_RATIO};
 use crate::gpnp::special_cases;
@@ -34,80 +34,51 @@ pub(crate) fn prepare<'a>(
     pixels: Option<&[Vector2<f64>]>,
 ) -> Result<Prepared<'a>> {
     let n = object_points.len();
-    if bearings.len() != n {
-        return Err(Error::InvalidInput(format!(
-            "object_points has {n} points but bearings has {}; give one bearing per object point",
-            bearings.len()
-        )));
-    }
+    check_length("bearings", bearings.len(), n)?;
     if let Some(px) = pixels {
         check_pixels(px, n)?;
     }
     let scan = scan(object_points);
     if !scan.finite {
-        let i = object_points
-            .iter()
-            .position(|p| !p.iter().all(|v| v.is_finite()))
-            .unwrap_or(0);
-        return Err(Error::InvalidInput(format!(
-            "object_points[{i}] = {} is not finite",
-            fmt_point(&object_points[i])
-        )));
+        return Err(not_finite_points(object_points));
     }
     let (unit, in_front) = check_bearings(bearings)?;
-    let required = method.min_points(true).min(method.min_points(false));
-    if n < required {
-        return Err(Error::TooFewPoints {
-            method: method.name(),
-            required,
-            actual: n,
+    check_count(
+        method,
+        n,
+        method.min_points(true).min(method.min_points(false)),
+    )?;
+    if let Some((first, second)) = find_duplicate(object_points, &scan) {
+        return Err(Error::DuplicatePoints {
+            first,
+            second,
+            point: object_points[first].iter().copied().collect(),
         });
     }
-    if let Some((i, j)) = find_duplicate(object_points, &scan) {
-        return Err(Error::InvalidInput(format!(
-            "object_points[{i}] and object_points[{j}] are the same point {}; remove duplicates",
-            fmt_point(&object_points[i])
-        )));
-    }
-    let (frame, normalized, covariance) = normalize(object_points, &scan).ok_or_else(|| {
-        Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
-    })?;
+    let (frame, normalized, covariance) = normalize(object_points, &scan)
+        .ok_or_else(|| degenerate(Configuration::CoincidentPoints))?;
     let (flatness, thinness) = shapes_of_covariance(&covariance);
     if flatness < COLLINEAR_RATIO {
-        return Err(collinear_error());
+        return Err(degenerate(Configuration::CollinearPoints));
     }
     let coplanar = thinness < COPLANAR_RATIO;
     if !method.supports(coplanar) {
-        let (what, other) = if coplanar {
-            ("coplanar", "non-coplanar")
-        } else {
-            ("non-coplanar", "coplanar")
-        };
-        return Err(Error::Degenerate(format!(
-            "{method} works on {other} object points only and these are {what}; use method \"auto\" or another \
-             method for {what} points"
-        )));
-    }
-    let required = method.min_points(coplanar);
-    if n < required {
-        return Err(Error::TooFewPoints {
+        return Err(Error::WrongSceneKind {
             method: method.name(),
-            required,
-            actual: n,
+            coplanar,
         });
     }
+    let required = method.min_points(coplanar);
+    check_count(method, n, required)?;
     if method.needs_positive_z() && in_front < required {
-        let behind: Vec<String> = bearings
-            .iter()
-            .enumerate()
-            .filter(|(_, b)| !in_front_of_image_plane(b))
-            .map(|(i, _)| i.to_string())
-            .collect();
-        return Err(Error::InvalidInput(format!(
-            "{method} works on normalized image coordinates and needs at least {required} bearings with z > 0, \
-             got {in_front}; bearings {} have z <= 0 (use dlt for such wide fields of view)",
-            behind.join(", ")
-        )));
+        return Err(Error::BehindImagePlane {
+            method: method.name(),
+            required,
+            in_front,
+            behind: (0..n)
+                .filter(|&i| !in_front_of_image_plane(&bearings[i]))
+                .collect(),
+        });
     }
     Ok(Prepared {
         coplanar,
@@ -118,55 +89,66 @@ pub(crate) fn prepare<'a>(
     })
 }
 
-/// `Degenerate` when the points lie on one line (or coincide): no pose rotates them about that line uniquely.
-pub fn check_not_collinear(points: &[Vector3<f64>]) -> Result<()> {
-    if shape_ratios(points).0 < COLLINEAR_RATIO {
-        return Err(collinear_error());
+/// `argument` has `actual` entries where there are `expected` object points.
+pub fn check_length(argument: &'static str, actual: usize, expected: usize) -> Result<()> {
+    if actual != expected {
+        return Err(Error::LengthMismatch {
+            argument,
+            actual,
+            reference: "object_points",
+            expected,
+        });
     }
     Ok(())
 }
 
-/// The error for object points on one line.
-pub fn collinear_error() -> Error {
-    Error::Degenerate(
-        "object points are collinear; a pose needs at least 3 non-collinear points (the rotation about their line \
-         is undetermined)"
-            .into(),
-    )
+/// `method` needs at least `required` points and has `n`.
+fn check_count(method: Method, n: usize, required: usize) -> Result<()> {
+    if n < required {
+        return Err(Error::TooFewPoints {
+            method: method.name(),
+            required,
+            actual: n,
+        });
+    }
+    Ok(())
+}
+
+/// The error of a degenerate configuration.
+pub fn degenerate(configuration: Configuration) -> Error {
+    Error::DegenerateConfiguration { configuration }
+}
+
+/// The error for the first object point that is not finite (there is one).
+pub fn not_finite_points(object_points: &[Vector3<f64>]) -> Error {
+    not_finite("object_points", object_points).unwrap_or(Error::NotFinite {
+        argument: "object_points",
+        index: 0,
+        value: Vec::new(),
+    })
+}
+
+/// `Degenerate` when the points lie on one line (or coincide): no pose rotates them about that line uniquely.
+pub fn check_not_collinear(points: &[Vector3<f64>]) -> Result<()> {
+    if shape_ratios(points).0 < COLLINEAR_RATIO {
+        return Err(degenerate(Configuration::CollinearPoints));
+    }
+    Ok(())
 }
 
 /// `pixels` has one finite pixel per object point (`n` of them).
 pub fn check_pixels(pixels: &[Vector2<f64>], n: usize) -> Result<()> {
-    if pixels.len() != n {
-        return Err(Error::InvalidInput(format!(
-            "object_points has {n} points but pixels has {}; give one pixel per object point",
-            pixels.len()
-        )));
-    }
-    if let Some(i) = pixels.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
-        return Err(Error::InvalidInput(format!(
-            "pixels[{i}] = ({}, {}) is not finite",
-            pixels[i].x, pixels[i].y
-        )));
-    }
-    Ok(())
+    check_length("pixels", pixels.len(), n)?;
+    not_finite("pixels", pixels).map_or(Ok(()), Err)
 }
 
 /// `Degenerate` for the two singular cases of a generalized problem: collinear points, or every ray parallel.
 pub fn check_singular(points: &[Vector3<f64>], rays: &Rays) -> Result<()> {
     if special_cases::points_collinear(points) {
-        return Err(Error::Degenerate(
-            "object points are collinear (the colinear singular case of Chen & Chang, Section 3.1): the rotation \
-             about their line is undetermined; add a point off the line"
-                .into(),
-        ));
+        return Err(degenerate(Configuration::CollinearGeneralized));
     }
     if special_cases::rays_all_parallel(&rays.directions) {
-        return Err(Error::Degenerate(
-            "all rays are parallel (the orthographic singular case of Chen & Chang, Section 3.2 Case 5): the \
-             translation along the rays is undetermined; a generalized pose needs rays in two directions at least"
-                .into(),
-        ));
+        return Err(degenerate(Configuration::ParallelRays));
     }
     Ok(())
 }
@@ -179,17 +161,17 @@ pub(crate) fn check_generalized(
 ) -> Result<Rays> {
     let n = points.len();
     rays.check_count(n)?;
-    if let Some(i) = points.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
-        return Err(Error::InvalidInput(format!(
-            "object_points[{i}] = {} is not finite",
-            fmt_point(&points[i])
-        )));
+    if let Some(e) = not_finite("object_points", points) {
+        return Err(e);
     }
     let rays = Rays::new(rays.origins.clone(), rays.directions.clone())?;
     if method == GpnpMethod::Np3p && n != 3 {
-        return Err(Error::InvalidInput(format!(
-            "np3p solves exactly 3 correspondences, got {n}; use method \"auto\" or \"chen-chang\" for more"
-        )));
+        return Err(Error::WrongCount {
+            method: method.name(),
+            required: 3,
+            actual: n,
+            hint: "use method \"auto\" or \"chen-chang\" for more",
+        });
     }
     if n < method.min_points() {
         return Err(Error::TooFewPoints {
@@ -200,10 +182,6 @@ pub(crate) fn check_generalized(
     }
     check_singular(points, &rays)?;
     Ok(rays)
-}
-
-pub(crate) fn fmt_point(p: &Vector3<f64>) -> String {
-    format!("({}, {}, {})", p.x, p.y, p.z)
 }
 
 /// What one pass over the object points gives the checks: whether every coordinate is finite, the largest
@@ -320,10 +298,11 @@ fn check_bearings(bearings: &[Vector3<f64>]) -> Result<(bool, usize)> {
             .iter()
             .position(|b| !b.iter().all(|v| v.is_finite()) || b.iter().all(|v| *v == 0.0))
         {
-            return Err(Error::InvalidInput(format!(
-                "bearings[{i}] = {} is not a finite non-zero direction",
-                fmt_point(&bearings[i])
-            )));
+            return Err(Error::NotADirection {
+                argument: "bearings",
+                index: i,
+                value: bearings[i].iter().copied().collect(),
+            });
         }
     }
     Ok((!off_unit.any(), in_front))

@@ -6,11 +6,11 @@
 //! reprojection error with a camera, on the bearings without, on the angular error for rays), with the inlier set
 //! recomputed for the refined pose.
 
-use super::checks::{check_generalized, check_not_collinear, check_pixels, fmt_point};
+use super::checks::{check_generalized, check_length, check_not_collinear, check_pixels};
 use super::generalized::GpnpMethod;
 use super::precision::{precision_of_residuals, PosePrecision};
 use crate::camera::{CameraModel, Rays};
-use crate::error::{Error, Result};
+use crate::error::{not_finite, Error, Result};
 use crate::pose::Pose;
 use crate::refine::rays::angular_residual;
 use crate::refine::{bearing_residual, reprojection_residual};
@@ -43,35 +43,36 @@ pub struct RobustSolution {
 fn validate_options(options: &RansacOptions, n: usize) -> Result<()> {
     let t = options.threshold;
     if !(t.is_finite() && t > 0.0) {
-        return Err(Error::InvalidInput(format!(
-            "threshold must be finite and > 0 (the inlier bound on the residual, in pixels with a camera, radians \
-             otherwise), got {t}"
-        )));
+        return Err(Error::OutOfRange {
+            parameter: "threshold",
+            value: t,
+            requirement: "finite and > 0 (the inlier bound on the residual, in pixels with a camera, radians \
+                          otherwise)",
+        });
     }
     let c = options.confidence;
     if !(c > 0.0 && c < 1.0) {
-        return Err(Error::InvalidInput(format!(
-            "confidence must be in (0, 1), e.g. 0.9999, got {c}"
-        )));
+        return Err(Error::OutOfRange {
+            parameter: "confidence",
+            value: c,
+            requirement: "in (0, 1), e.g. 0.9999,",
+        });
     }
     if options.max_iterations == 0 {
-        return Err(Error::InvalidInput(
-            "max_iterations must be at least 1".into(),
-        ));
+        return Err(Error::OutOfRange {
+            parameter: "max_iterations",
+            value: 0.0,
+            requirement: "at least 1",
+        });
     }
     if let Some(s) = &options.scores {
-        if s.len() != n {
-            return Err(Error::InvalidInput(format!(
-                "scores has {} values but there are {n} correspondences; give one score per correspondence (or \
-                 none)",
-                s.len()
-            )));
-        }
-        if let Some(i) = s.iter().position(|v| !v.is_finite()) {
-            return Err(Error::InvalidInput(format!(
-                "scores[{i}] = {} is not finite",
-                s[i]
-            )));
+        check_length("scores", s.len(), n)?;
+        if let Some(index) = s.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NotFinite {
+                argument: "scores",
+                index,
+                value: vec![s[index]],
+            });
         }
     }
     Ok(())
@@ -86,16 +87,7 @@ fn validate_points(object_points: &[V3], required: usize, method: &'static str) 
             actual: n,
         });
     }
-    if let Some(i) = object_points
-        .iter()
-        .position(|p| !p.iter().all(|v| v.is_finite()))
-    {
-        return Err(Error::InvalidInput(format!(
-            "object_points[{i}] = {} is not finite",
-            fmt_point(&object_points[i])
-        )));
-    }
-    Ok(())
+    not_finite("object_points", object_points).map_or(Ok(()), Err)
 }
 
 /// The RMS of the residual norms over the inliers.
@@ -150,12 +142,7 @@ pub fn ransac_pnp(
     options: &RansacOptions,
 ) -> Result<RobustSolution> {
     let n = object_points.len();
-    if bearings.len() != n {
-        return Err(Error::InvalidInput(format!(
-            "object_points has {n} points but bearings has {}; give one bearing per object point",
-            bearings.len()
-        )));
-    }
+    check_length("bearings", bearings.len(), n)?;
     if let Some((_, pixels)) = camera {
         check_pixels(pixels, n)?;
     }
@@ -166,10 +153,11 @@ pub fn ransac_pnp(
         .iter()
         .position(|b| !(b.iter().all(|v| v.is_finite()) && b.norm() > 0.0))
     {
-        return Err(Error::InvalidInput(format!(
-            "bearings[{i}] = {} is not a finite non-zero direction",
-            fmt_point(&bearings[i])
-        )));
+        return Err(Error::NotADirection {
+            argument: "bearings",
+            index: i,
+            value: bearings[i].iter().copied().collect(),
+        });
     }
     validate_options(options, n)?;
     let unit: Vec<V3> = bearings.iter().map(|b| b.normalize()).collect();

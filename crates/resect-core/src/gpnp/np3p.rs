@@ -104,12 +104,10 @@ impl Np3pCase {
             .iter()
             .copied()
             .find(|c| c.name() == wanted)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Np3pCase::ALL.iter().map(|c| c.name()).collect();
-                Error::InvalidInput(format!(
-                    "unknown NP3P case {name:?}; choose one of: {}",
-                    names.join(", ")
-                ))
+            .ok_or_else(|| Error::UnknownName {
+                what: "NP3P case",
+                name: name.to_string(),
+                choices: Np3pCase::ALL.iter().map(|m| m.name()).collect(),
             })
     }
 }

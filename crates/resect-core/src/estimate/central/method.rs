@@ -77,12 +77,10 @@ impl Method {
             .iter()
             .copied()
             .find(|m| m.name() == wanted)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-                Error::InvalidInput(format!(
-                    "unknown PnP method {name:?}; choose one of: {}",
-                    names.join(", ")
-                ))
+            .ok_or_else(|| Error::UnknownName {
+                what: "PnP method",
+                name: name.to_string(),
+                choices: Method::ALL.iter().map(|m| m.name()).collect(),
             })
     }
 

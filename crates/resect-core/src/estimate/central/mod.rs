@@ -262,10 +262,11 @@ fn rank_minima(
         frame.pose_to_normalized(&r.pose)
     });
     if distinct.is_empty() {
-        return Err(Error::NoSolution(format!(
-            "{method} found no pose for these {} points; check the correspondences or try another method",
-            object_points.len()
-        )));
+        return Err(Error::NoPoseFound {
+            method: method.name(),
+            count: object_points.len(),
+            what: "points",
+        });
     }
     let prior_rows = prior.map_or(0, |p| p.dimension());
     let another_minimum = distinct.iter().skip(1).any(|(in_front, r)| {

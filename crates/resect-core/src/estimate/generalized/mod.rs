@@ -11,7 +11,7 @@ pub mod report;
 
 use super::checks::check_generalized;
 use crate::camera::Rays;
-use crate::error::{Error, Result};
+use crate::error::{Configuration, Error, Result};
 use crate::estimate::precision::PosePrecision;
 use crate::geometry::frame::Frame;
 use crate::gpnp::chen_chang_init::InitOptions;
@@ -78,12 +78,10 @@ impl GpnpMethod {
             .iter()
             .copied()
             .find(|m| m.name() == wanted)
-            .ok_or_else(|| {
-                let names: Vec<&str> = GpnpMethod::ALL.iter().map(|m| m.name()).collect();
-                Error::InvalidInput(format!(
-                    "unknown generalized PnP method {name:?}; choose one of: {}",
-                    names.join(", ")
-                ))
+            .ok_or_else(|| Error::UnknownName {
+                what: "generalized PnP method",
+                name: name.to_string(),
+                choices: GpnpMethod::ALL.iter().map(|m| m.name()).collect(),
             })
     }
 
@@ -181,15 +179,19 @@ pub fn solve_gpnp(
 ) -> Result<Vec<GpnpSolution>> {
     if let Some(sigma) = options.noise_sigma {
         if !(sigma.is_finite() && sigma > 0.0) {
-            return Err(Error::InvalidInput(format!(
-                "noise_sigma must be finite and > 0 (radians), got {sigma}"
-            )));
+            return Err(Error::OutOfRange {
+                parameter: "noise_sigma",
+                value: sigma,
+                requirement: "finite and > 0 (radians)",
+            });
         }
     }
     let rays = check_generalized(object_points, rays, method)?;
-    let frame = Frame::of_points_and_origins(object_points, &rays.origins).ok_or_else(|| {
-        Error::Degenerate("object points coincide; a pose needs at least 3 distinct points".into())
-    })?;
+    let frame = Frame::of_points_and_origins(object_points, &rays.origins).ok_or(
+        Error::DegenerateConfiguration {
+            configuration: Configuration::CoincidentPoints,
+        },
+    )?;
     let (xs, nr) = (
         frame.apply_all(object_points),
         normalized_rays(&frame, &rays),

@@ -65,9 +65,11 @@ pub(crate) fn rank_and_report(
         }
     }
     if distinct.is_empty() {
-        return Err(Error::NoSolution(format!(
-            "{method} found no pose for these {n} correspondences; check them or try another method"
-        )));
+        return Err(Error::NoPoseFound {
+            method: method.name(),
+            count: n,
+            what: "correspondences",
+        });
     }
     let solutions: Vec<GpnpSolution> = distinct
         .into_iter()
