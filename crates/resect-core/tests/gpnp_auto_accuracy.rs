@@ -1,28 +1,14 @@
-//! Generalized PnP under direction noise (Chen & Chang 2004, Section 5: W = 50 deg, depths 10-500, noise cone
-//! S = 1 and 5 deg): `auto` against the angular-error minimum started from the true pose, success rates, and the
-//! point-to-ray method of the paper (chen-chang) for comparison.
+//! The generalized `auto` under direction noise (Chen & Chang 2004, Section 5: W = 50 deg, depths 10-500, noise
+//! cone S = 1 and 5 deg): against the angular-error minimum started from the true pose, success rates, and the
+//! point-to-ray method of the paper (chen-chang) for comparison; and devices where no triple has a solution.
 
 use resect_core::gpnp::point_to_ray::refine_angular;
 use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
-use resect_core::pose::{rotation_angle, Pose};
+use resect_core::pose::Pose;
 use resect_core::sim::chen_chang_scene;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-fn errors(truth: &Pose, p: &Pose) -> (f64, f64) {
-    (
-        rotation_angle(&truth.rotation, &p.rotation).to_degrees(),
-        (truth.translation - p.translation).norm(),
-    )
-}
+mod common;
+use common::{median, rotation_deg_and_translation_distance, stat};
 
 #[test]
 fn auto_reaches_the_angular_minimum_under_noise() {
@@ -49,9 +35,9 @@ fn auto_reaches_the_angular_minimum_under_noise() {
                     refine_angular(&s.pose_true, &s.object_points, &s.rays, &options.lm);
                 let cc =
                     solve_gpnp(&s.object_points, &s.rays, GpnpMethod::ChenChang, &options).unwrap();
-                let (ar, at) = errors(&s.pose_true, &auto[0].pose);
-                let (rr, _) = errors(&s.pose_true, &reference.pose);
-                let (cr, ct) = errors(&s.pose_true, &cc[0].pose);
+                let (ar, at) = rotation_deg_and_translation_distance(&s.pose_true, &auto[0].pose);
+                let (rr, _) = rotation_deg_and_translation_distance(&s.pose_true, &reference.pose);
+                let (cr, ct) = rotation_deg_and_translation_distance(&s.pose_true, &cc[0].pose);
                 assert!(
                     auto[0].angular_rms_rad.is_finite() && auto[0].point_to_ray_rms.is_finite()
                 );
@@ -66,13 +52,13 @@ fn auto_reaches_the_angular_minimum_under_noise() {
             let row = (
                 s_deg,
                 n,
-                median(auto_rot),
-                median(ref_rot),
+                median(&mut auto_rot),
+                median(&mut ref_rot),
                 100.0 * auto_ok as f64 / scenes as f64,
                 100.0 * ref_ok as f64 / scenes as f64,
-                median(cc_rot),
-                median(auto_tr),
-                median(cc_tr),
+                median(&mut cc_rot),
+                median(&mut auto_tr),
+                median(&mut cc_tr),
             );
             table.push(row);
         }
@@ -106,14 +92,7 @@ fn auto_poses_devices_where_no_triple_has_a_solution() {
     for seed in [22_041_091u64, 22_041_168] {
         let s = chen_chang_scene(4, 50.0, 3.0, (10.0, 500.0), seed).unwrap();
         let found = solve_gpnp(&s.object_points, &s.rays, GpnpMethod::Auto, &options).unwrap();
-        let count = |name: &str| {
-            found[0]
-                .stats
-                .iter()
-                .find(|(k, _)| *k == name)
-                .map(|(_, v)| format!("{v:?}"))
-                .unwrap()
-        };
+        let count = |name: &str| format!("{:?}", stat(&found[0].stats, name).unwrap());
         assert_eq!(
             (count("candidates"), count("np3p_candidates")),
             ("Count(0)".into(), "Count(0)".into())

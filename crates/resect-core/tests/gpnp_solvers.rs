@@ -4,17 +4,14 @@
 use nalgebra::Vector3;
 use resect_core::camera::Rays;
 use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
-use resect_core::pose::{rotation_angle, Pose};
+use resect_core::pose::rotation_angle;
 use resect_core::sim::chen_chang_scene;
 use resect_core::ErrorKind;
 
-type V3 = Vector3<f64>;
+mod common;
+use common::rotation_or_translation_error;
 
-fn pose_error(truth: &Pose, p: &Pose) -> f64 {
-    let rot = rotation_angle(&truth.rotation, &p.rotation);
-    let tr = (truth.translation - p.translation).norm() / truth.translation.norm().max(1e-300);
-    rot.max(tr)
-}
+type V3 = Vector3<f64>;
 
 fn noise_free_worst(
     method: GpnpMethod,
@@ -29,7 +26,7 @@ fn noise_free_worst(
             let s = chen_chang_scene(n, w, 0.0, (10.0, 500.0), 1000 * n as u64 + seed).unwrap();
             let sol = solve_gpnp(&s.object_points, &s.rays, method, options)
                 .unwrap_or_else(|e| panic!("{method} n={n} seed={seed}: {e}"));
-            let e = pose_error(&s.pose_true, &sol[0].pose);
+            let e = rotation_or_translation_error(&s.pose_true, &sol[0].pose);
             assert!(sol[0].point_to_ray_rms.is_finite() && sol[0].angular_rms_rad.is_finite());
             if e > 1e-8 {
                 failures += 1;
@@ -142,7 +139,7 @@ fn np3p_method_returns_every_solution_and_names_round_trip() {
     .unwrap();
     assert!(sols
         .iter()
-        .any(|x| pose_error(&s.pose_true, &x.pose) < 1e-8));
+        .any(|x| rotation_or_translation_error(&s.pose_true, &x.pose) < 1e-8));
     assert!(sols.iter().all(|x| x.angular_rms_rad < 1e-8));
     // Three points fit up to 8 poses exactly: auto refuses them (np3p returns them all).
     let e = solve_gpnp(

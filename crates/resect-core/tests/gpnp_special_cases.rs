@@ -1,14 +1,18 @@
-//! The closed-form special cases of Chen & Chang 2004, Section 3.2, Cases 3 (parallel planes) and 4 (linear
-//! pushbroom): the true pose among the solutions on random noise-free instances, detection, the forced cases,
-//! and agreement with the general eighth-order path.
+//! The closed-form special cases of NP3P (Chen & Chang 2004, Section 3.2): each case detected and solved on a
+//! fixed triple (perspective, partially parallel, parallel planes; the singular orthographic case); and Cases 3
+//! (parallel planes) and 4 (linear pushbroom) on random noise-free instances: the true pose among the solutions,
+//! detection, the forced cases, and agreement with the general eighth-order path.
 
 use nalgebra::Vector3;
 use resect_core::camera::Rays;
-use resect_core::gpnp::np3p::{np3p_reporting, np3p_with_case, Np3pCase};
+use resect_core::gpnp::np3p::{np3p, np3p_reporting, np3p_with_case, Np3pCase};
 use resect_core::gpnp::special_cases::{classify3, Geometry3};
 use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
-use resect_core::pose::{rotation_angle, Pose};
+use resect_core::pose::Pose;
 use resect_core::rng::Rng;
+
+mod common;
+use common::{best_rotation_or_translation_error, rotation_or_translation_error, stat};
 
 type V3 = Vector3<f64>;
 
@@ -50,22 +54,88 @@ fn pushbroom_rays(q: &[V3; 3], n: &V3, c0: &V3, m: &V3) -> ([V3; 3], [V3; 3]) {
     (c, v)
 }
 
-fn error(truth: &Pose, p: &Pose) -> f64 {
-    let rot = rotation_angle(&truth.rotation, &p.rotation);
-    let tr = (truth.translation - p.translation).norm() / truth.translation.norm();
-    rot.max(tr)
-}
-
-fn best(truth: &Pose, poses: &[Pose]) -> f64 {
-    poses
-        .iter()
-        .map(|p| error(truth, p))
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// Every pose of `a` has a twin in `b` (within `tol`).
 fn contained(a: &[Pose], b: &[Pose], tol: f64) -> bool {
-    a.iter().all(|p| b.iter().any(|q| error(p, q) < tol))
+    a.iter()
+        .all(|p| b.iter().any(|q| rotation_or_translation_error(p, q) < tol))
+}
+
+/// The general eighth-order path on the same triple: whether it finds the truth (to 1e-9), and whether its
+/// solutions are those of the special case (both ways, to 1e-6).
+fn general_path(
+    p: &[V3; 3],
+    rays: (&[V3; 3], &[V3; 3]),
+    truth: &Pose,
+    poses: &[Pose],
+) -> (bool, bool) {
+    let (general, _) = np3p_with_case(p, rays, Np3pCase::General).unwrap();
+    let found = best_rotation_or_translation_error(truth, &general) < 1e-9;
+    let same = contained(poses, &general, 1e-6) && contained(&general, poses, 1e-6);
+    (found, same)
+}
+
+#[test]
+fn np3p_special_cases() {
+    let pts = [
+        V3::new(0.0, 0.0, 0.0),
+        V3::new(2.0, 0.0, 0.5),
+        V3::new(0.3, 1.5, -0.4),
+    ];
+    let truth = Pose::new(
+        resect_core::pose::matrix_from_rvec(&V3::new(0.3, -0.2, 0.5)),
+        V3::new(0.5, -1.0, 8.0),
+    );
+    let q: Vec<V3> = pts.iter().map(|p| truth.transform(p)).collect();
+    // Perspective: all rays from one centre (with origins moved along the rays, before and after the centre).
+    let centre = V3::new(0.2, 0.1, -0.3);
+    let dirs = [0, 1, 2].map(|k| (q[k] - centre).normalize());
+    let origins = [centre - dirs[0] * 1.0, centre + dirs[1] * 2.0, centre];
+    let (poses, g) = np3p_reporting(&pts, (&origins, &dirs));
+    assert!(matches!(g, Geometry3::Perspective { .. }), "{g:?}");
+    assert!(
+        best_rotation_or_translation_error(&truth, &poses) < 1e-9,
+        "{poses:?}"
+    );
+    // Partially parallel: rays 0 and 2 parallel.
+    let dirs = [
+        V3::new(0.0, 0.0, 1.0),
+        (q[1] - V3::new(1.0, 0.0, 0.0)).normalize(),
+        V3::new(0.0, 0.0, 1.0),
+    ];
+    let origins = [
+        q[0] - dirs[0] * 3.0,
+        V3::new(1.0, 0.0, 0.0),
+        q[2] - dirs[2] * 5.0,
+    ];
+    let (poses, g) = np3p_reporting(&pts, (&origins, &dirs));
+    assert!(matches!(g, Geometry3::PartiallyParallel { .. }), "{g:?}");
+    assert!(
+        best_rotation_or_translation_error(&truth, &poses) < 1e-9,
+        "{poses:?}"
+    );
+    // Parallel planes: every direction in the x-y plane, origins at different heights.
+    let origins = [0, 1, 2].map(|k| V3::new(-1.0 - k as f64, 0.5 * k as f64, q[k].z));
+    let dirs = [0, 1, 2].map(|k| (q[k] - origins[k]).normalize());
+    let (poses, g) = np3p_reporting(&pts, (&origins, &dirs));
+    assert!(matches!(g, Geometry3::ParallelPlanes { .. }), "{g:?}");
+    assert!(
+        best_rotation_or_translation_error(&truth, &poses) < 1e-9,
+        "{poses:?}"
+    );
+    // Singular: all rays parallel, collinear points; and NaN.
+    let par = [V3::z(); 3];
+    let origins = [0, 1, 2].map(|k| q[k] - V3::z() * 4.0);
+    assert_eq!(
+        np3p_reporting(&pts, (&origins, &par)).1,
+        Geometry3::Orthographic
+    );
+    assert!(np3p(&pts, (&origins, &par)).is_empty());
+    let line = [V3::zeros(), V3::new(1.0, 1.0, 1.0), V3::new(2.0, 2.0, 2.0)];
+    assert!(np3p(&line, (&origins, &dirs)).is_empty());
+    let mut bad = pts;
+    bad[1].x = f64::NAN;
+    assert!(np3p(&bad, (&origins, &dirs)).is_empty());
+    assert!(np3p(&pts, (&origins, &[V3::zeros(); 3])).is_empty());
 }
 
 #[test]
@@ -86,17 +156,13 @@ fn parallel_planes_recover_the_truth_and_agree_with_the_general_path() {
             "instance {i}: {} solutions from a quartic",
             poses.len()
         );
-        let e = best(&truth, &poses);
+        let e = best_rotation_or_translation_error(&truth, &poses);
         assert!(e < 1e-9, "instance {i}: best error {e:e} among {poses:?}");
         let (forced, _) = np3p_with_case(&p, (&c, &v), Np3pCase::ParallelPlanes).unwrap();
         assert_eq!(forced.len(), poses.len());
-        let (general, _) = np3p_with_case(&p, (&c, &v), Np3pCase::General).unwrap();
-        if best(&truth, &general) < 1e-9 {
-            general_found += 1;
-        }
-        if contained(&poses, &general, 1e-6) && contained(&general, &poses, 1e-6) {
-            agree += 1;
-        }
+        let (found, same) = general_path(&p, (&c, &v), &truth, &poses);
+        general_found += usize::from(found);
+        agree += usize::from(same);
     }
     assert_eq!(
         general_found, INSTANCES,
@@ -123,20 +189,16 @@ fn linear_pushbroom_recovers_the_truth_and_agrees_with_the_general_path() {
             "instance {i}: {g:?}"
         );
         assert!(poses.len() <= 4, "instance {i}: {} solutions", poses.len());
-        let e = best(&truth, &poses);
+        let e = best_rotation_or_translation_error(&truth, &poses);
         assert!(e < 1e-9, "instance {i}: best error {e:e} among {poses:?}");
         let (forced, _) = np3p_with_case(&p, (&c, &v), Np3pCase::LinearPushbroom).unwrap();
         assert_eq!(forced.len(), poses.len());
         // A pushbroom is a parallel-plane device: that solver gives the same poses.
         let (planes, _) = np3p_with_case(&p, (&c, &v), Np3pCase::ParallelPlanes).unwrap();
         assert!(contained(&poses, &planes, 1e-8) && contained(&planes, &poses, 1e-8));
-        let (general, _) = np3p_with_case(&p, (&c, &v), Np3pCase::General).unwrap();
-        if best(&truth, &general) < 1e-9 {
-            general_found += 1;
-        }
-        if contained(&poses, &general, 1e-6) && contained(&general, &poses, 1e-6) {
-            agree += 1;
-        }
+        let (found, same) = general_path(&p, (&c, &v), &truth, &poses);
+        general_found += usize::from(found);
+        agree += usize::from(same);
     }
     assert_eq!(
         general_found, INSTANCES,
@@ -204,15 +266,10 @@ fn solve_gpnp_np3p_reports_and_forces_the_case() {
     let (c, v) = pushbroom_rays(&q, &V3::z(), &V3::new(0.5, 0.0, 0.0), &m);
     let rays = Rays::new(c.to_vec(), v.to_vec()).unwrap();
     let found = solve_gpnp(&p, &rays, GpnpMethod::Np3p, &GpnpOptions::default()).unwrap();
-    let geometry = found[0]
-        .stats
-        .iter()
-        .find(|(k, _)| *k == "geometry")
-        .map(|(_, v)| format!("{v:?}"))
-        .unwrap();
+    let geometry = format!("{:?}", stat(&found[0].stats, "geometry").unwrap());
     assert!(geometry.contains("linear pushbroom"), "{geometry}");
     let poses: Vec<Pose> = found.iter().map(|s| s.pose).collect();
-    assert!(best(&truth, &poses) < 1e-9);
+    assert!(best_rotation_or_translation_error(&truth, &poses) < 1e-9);
     for case in [Np3pCase::General, Np3pCase::ParallelPlanes] {
         let options = GpnpOptions {
             np3p_case: case,
@@ -220,7 +277,10 @@ fn solve_gpnp_np3p_reports_and_forces_the_case() {
         };
         let forced = solve_gpnp(&p, &rays, GpnpMethod::Np3p, &options).unwrap();
         let poses: Vec<Pose> = forced.iter().map(|s| s.pose).collect();
-        assert!(best(&truth, &poses) < 1e-9, "{case:?}");
+        assert!(
+            best_rotation_or_translation_error(&truth, &poses) < 1e-9,
+            "{case:?}"
+        );
     }
     let options = GpnpOptions {
         np3p_case: Np3pCase::Perspective,

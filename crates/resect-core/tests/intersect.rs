@@ -8,16 +8,8 @@ use resect_core::pose::{matrix_from_rvec, Pose};
 use resect_core::rng::Rng;
 use resect_core::ErrorKind;
 
-/// A camera at `centre` looking at `target` with its image's up along +Z.
-fn looking_at(centre: Vector3<f64>, target: Vector3<f64>) -> Pose {
-    let z = (target - centre).normalize();
-    let x = z.cross(&Vector3::z()).normalize();
-    let y = z.cross(&x);
-    Pose::from_center(
-        Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]),
-        centre,
-    )
-}
+mod common;
+use common::looking_at;
 
 fn stations(target: Vector3<f64>) -> Vec<Pose> {
     [

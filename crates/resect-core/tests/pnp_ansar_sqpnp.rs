@@ -7,29 +7,16 @@ use resect_core::camera::CameraModel;
 use resect_core::metrics::attitude_error_deg;
 use resect_core::pnp::sqpnp::object_space_cost;
 use resect_core::pnp::{solve_pnp, solve_pnp_all, Method, SolveOptions};
-use resect_core::pose::{matrix_from_rvec, rotation_angle, Pose};
+use resect_core::pose::{matrix_from_rvec, Pose};
 use resect_core::refine::{refine_reprojection, LmOptions};
 use resect_core::sim::{self, CentralScene};
 use resect_core::ErrorKind;
 
-fn unrefined() -> SolveOptions {
-    SolveOptions {
-        refine: false,
-        ..SolveOptions::default()
-    }
-}
+mod common;
+use common::{collinear_points, is_finite_pose, rotation_and_centre_error, unrefined};
 
 fn scene(n: usize, noise_px: f64, planar: bool, attitude: Option<f64>, seed: u64) -> CentralScene {
     sim::wang_zhao_scene(n, noise_px, planar, attitude, seed).unwrap()
-}
-
-/// Rotation error (rad) and centre error relative to the centre's distance from the world origin.
-fn errors(truth: &Pose, pose: &Pose) -> (f64, f64) {
-    let c = truth.center();
-    (
-        rotation_angle(&truth.rotation, &pose.rotation),
-        (pose.center() - c).norm() / c.norm(),
-    )
 }
 
 /// Attitudes of the exactness sweep: random, then 0..80 deg in steps of 10.
@@ -57,7 +44,7 @@ fn noise_free_scenes_are_solved_exactly_without_refinement() {
                 let s = scene(n, 0.0, planar, attitude, 50_000 + k + 1000 * planar as u64);
                 let sol = solve_pnp(&s.object_points, &s.bearings(), method, &unrefined(), None)
                     .unwrap_or_else(|e| panic!("{method} planar={planar} n={n} k={k}: {e}"));
-                let (er, ec) = errors(&s.pose_true, &sol.pose);
+                let (er, ec) = rotation_and_centre_error(&s.pose_true, &sol.pose);
                 assert!(
                     er < 1e-8 && ec < 1e-8,
                     "{method} planar={planar} n={n} attitude={attitude:?} k={k}: rotation {er:e} rad, centre {ec:e}"
@@ -85,7 +72,7 @@ fn large_point_sets_are_subsampled_by_ansar_and_still_exact() {
                 None,
             )
             .unwrap();
-            let (er, ec) = errors(&s.pose_true, &sol.pose);
+            let (er, ec) = rotation_and_centre_error(&s.pose_true, &sol.pose);
             assert!(
                 er < 1e-8 && ec < 1e-8,
                 "planar={planar} n={n}: {er:e} {ec:e}"
@@ -260,20 +247,11 @@ fn noisy_four_point_bad_pose_rates() {
     assert!(failures.is_empty(), "{failures:?}");
 }
 
-fn finite(pose: &Pose) -> bool {
-    pose.rotation
-        .iter()
-        .chain(pose.translation.iter())
-        .all(|v| v.is_finite())
-}
-
 #[test]
 fn degenerate_input_gives_clean_errors() {
     for method in [Method::Ansar, Method::Sqpnp] {
         // Collinear points.
-        let line: Vec<Vector3<f64>> = (0..6)
-            .map(|i| Vector3::new(i as f64, 2.0 * i as f64, 1.0))
-            .collect();
+        let line: Vec<Vector3<f64>> = collinear_points();
         let bearings: Vec<Vector3<f64>> = line
             .iter()
             .map(|x| (x + Vector3::new(0.0, 0.0, 5.0)).normalize())
@@ -311,7 +289,7 @@ fn degenerate_input_gives_clean_errors() {
                         Ok(sols) => {
                             for sol in sols {
                                 assert!(
-                                    finite(&sol.pose) && sol.cost.is_finite(),
+                                    is_finite_pose(&sol.pose) && sol.cost.is_finite(),
                                     "{method} {what} planar={planar}: non-finite pose"
                                 );
                             }
@@ -342,7 +320,7 @@ fn sqpnp_handles_three_points() {
         )
         .unwrap();
         if sols.iter().any(|sol| {
-            let (er, ec) = errors(&s.pose_true, &sol.pose);
+            let (er, ec) = rotation_and_centre_error(&s.pose_true, &sol.pose);
             er < 1e-8 && ec < 1e-8
         }) {
             found += 1;

@@ -1,14 +1,18 @@
 //! DLT and EPnP through the public entry point: exactness on noise-free scenes at every size and scale, accuracy
-//! under the crane paper's noise protocol against Levenberg-Marquardt started from the truth, and input validation.
+//! under the crane paper's noise protocol against Levenberg-Marquardt started from the truth, input validation,
+//! EPnP's need of bearings in front, and the DLT's planar route for nearly coplanar points.
 
 use nalgebra::{Vector2, Vector3};
-use resect_core::camera::{CameraModel, Pinhole};
+use resect_core::camera::CameraModel;
 use resect_core::pnp::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::refine::{refine_reprojection, LmOptions};
 use resect_core::rng::Rng;
 use resect_core::sim;
 use resect_core::{Error, ErrorKind};
+
+mod common;
+use common::{rotation_and_centre_error, unrefined, wang_zhao_camera};
 
 struct Scene {
     pose: Pose,
@@ -38,30 +42,6 @@ fn scene(
     }
 }
 
-fn camera() -> Pinhole {
-    Pinhole::new(
-        sim::WANG_ZHAO_FOCAL_PX,
-        sim::WANG_ZHAO_FOCAL_PX,
-        0.5 * (sim::WANG_ZHAO_WIDTH as f64 - 1.0),
-        0.5 * (sim::WANG_ZHAO_HEIGHT as f64 - 1.0),
-    )
-}
-
-fn errors(truth: &Pose, pose: &Pose) -> (f64, f64) {
-    let c = truth.center();
-    (
-        rotation_angle(&truth.rotation, &pose.rotation),
-        (pose.center() - c).norm() / c.norm(),
-    )
-}
-
-fn unrefined() -> SolveOptions {
-    SolveOptions {
-        refine: false,
-        ..SolveOptions::default()
-    }
-}
-
 /// Worst rotation and relative centre errors of `method` without refinement over noise-free scenes.
 fn worst_exact_errors(
     method: Method,
@@ -78,7 +58,7 @@ fn worst_exact_errors(
             let sol = solve_pnp(&s.points, &s.bearings, method, &unrefined(), None)
                 .unwrap_or_else(|e| panic!("{method} planar={planar} n={n}: {e}"));
             assert_eq!(sol.iterations, 0);
-            let (er, ec) = errors(&s.pose, &sol.pose);
+            let (er, ec) = rotation_and_centre_error(&s.pose, &sol.pose);
             worst_r = worst_r.max(er);
             worst_c = worst_c.max(ec);
         }
@@ -113,7 +93,7 @@ fn noise_free_scenes_are_solved_exactly_without_refinement() {
 #[test]
 fn refinement_keeps_exact_solutions_exact() {
     let mut rng = Rng::new(7);
-    let cam = camera();
+    let cam = wang_zhao_camera();
     for method in [Method::Dlt, Method::Epnp] {
         for planar in [false, true] {
             let s = scene(&mut rng, 8, planar, 0.0, 1.0, Vector3::zeros());
@@ -129,7 +109,7 @@ fn refinement_keeps_exact_solutions_exact() {
                 .unwrap(),
                 solve_pnp(&s.points, &s.bearings, method, &opts, None).unwrap(),
             ] {
-                let (er, ec) = errors(&s.pose, &sol.pose);
+                let (er, ec) = rotation_and_centre_error(&s.pose, &sol.pose);
                 assert!(
                     er < 1e-10 && ec < 1e-10,
                     "{method} planar={planar}: {er:e} {ec:e}"
@@ -153,7 +133,7 @@ struct NoisyStats {
 
 fn noisy_stats(n: usize, planar: bool, trials: usize) -> NoisyStats {
     let mut rng = Rng::new(2024 + n as u64 + 100 * planar as u64);
-    let cam = camera();
+    let cam = wang_zhao_camera();
     let mut sums = [0.0; 3];
     let mut other_minimum = [0; 2];
     let (mut same, mut same_count) = ([0.0; 2], 0usize);
@@ -284,7 +264,7 @@ fn mismatched_counts_are_rejected_with_both_lengths() {
         err.to_string().contains("8 points") && err.to_string().contains("has 7"),
         "{err}"
     );
-    let cam = camera();
+    let cam = wang_zhao_camera();
     let err = solve_pnp(
         &s.points,
         &s.bearings,
@@ -457,7 +437,7 @@ fn nearly_coplanar_points_take_the_planar_route_and_refine_to_exact() {
         .map(|x| s.pose.transform(x).normalize())
         .collect();
     let raw = solve_pnp(&s.points, &s.bearings, Method::Dlt, &unrefined(), None).unwrap();
-    let (er, _) = errors(&s.pose, &raw.pose);
+    let (er, _) = rotation_and_centre_error(&s.pose, &raw.pose);
     assert!(er < 1e-2, "planar route: {er:e}");
     let refined = solve_pnp(
         &s.points,
@@ -467,7 +447,7 @@ fn nearly_coplanar_points_take_the_planar_route_and_refine_to_exact() {
         None,
     )
     .unwrap();
-    let (er, ec) = errors(&s.pose, &refined.pose);
+    let (er, ec) = rotation_and_centre_error(&s.pose, &refined.pose);
     assert!(
         er < 1e-10 && ec < 1e-10 && refined.converged,
         "refined: {er:e} {ec:e}"

@@ -5,29 +5,16 @@
 
 use nalgebra::Vector3;
 use resect_core::metrics::attitude_error_deg;
-use resect_core::pnp::{oi, posit, rpp, solve_pnp, solve_pnp_all, Method, SolveOptions};
+use resect_core::pnp::{oi, posit, rpp, solve_pnp, solve_pnp_all, Method};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::sim;
 use resect_core::ErrorKind;
 
-fn unrefined() -> SolveOptions {
-    SolveOptions {
-        refine: false,
-        ..SolveOptions::default()
-    }
-}
-
-/// Rotation error (rad) and centre error relative to the centre's distance from the world origin.
-fn errors(truth: &Pose, pose: &Pose) -> (f64, f64) {
-    let c = truth.center();
-    (
-        rotation_angle(&truth.rotation, &pose.rotation),
-        (pose.center() - c).norm() / c.norm(),
-    )
-}
+mod common;
+use common::{collinear_points, rotation_and_centre_error, unrefined};
 
 fn exact(truth: &Pose, pose: &Pose) -> bool {
-    let (r, c) = errors(truth, pose);
+    let (r, c) = rotation_and_centre_error(truth, pose);
     r < 1e-8 && c < 1e-8
 }
 
@@ -72,10 +59,15 @@ fn tally_scene(tally: &mut Tally, method: Method, scene: &sim::CentralScene) {
     let best = &all[0].pose;
     if exact(&truth, best) {
         tally.best_exact += 1;
-        tally.worst_exact_rotation = tally.worst_exact_rotation.max(errors(&truth, best).0);
+        tally.worst_exact_rotation = tally
+            .worst_exact_rotation
+            .max(rotation_and_centre_error(&truth, best).0);
     } else if all.iter().any(|s| exact(&truth, &s.pose)) {
         tally.truth_listed += 1;
-    } else if all.iter().any(|s| errors(&truth, &s.pose).0 < 1e-3) {
+    } else if all
+        .iter()
+        .any(|s| rotation_and_centre_error(&truth, &s.pose).0 < 1e-3)
+    {
         tally.inexact += 1;
     } else {
         tally.wrong_minimum += 1;
@@ -175,7 +167,7 @@ fn rpp_returns_both_planar_minima_at_large_tilt() {
                 two += 1;
                 // The second pose is a genuine, distinct minimum: OI started there stays there.
                 let second = &poses[1];
-                assert!(errors(&truth, second).0 > 1e-3);
+                assert!(rotation_and_centre_error(&truth, second).0 > 1e-3);
                 let (again, _, _) =
                     oi::oi_from(&scene.object_points, &bearings, &second.rotation).unwrap();
                 assert!(rotation_angle(&again.rotation, &second.rotation) < 1e-6);
@@ -301,9 +293,7 @@ fn bad_pose_rates_under_noise_for_the_record() {
 
 #[test]
 fn degenerate_input_is_an_error_or_valid_poses() {
-    let line: Vec<Vector3<f64>> = (0..6)
-        .map(|i| Vector3::new(i as f64, 2.0 * i as f64, 1.0))
-        .collect();
+    let line: Vec<Vector3<f64>> = collinear_points();
     let bearings: Vec<Vector3<f64>> = line
         .iter()
         .map(|p| (p + Vector3::new(0.0, 0.0, 10.0)).normalize())

@@ -1,21 +1,39 @@
-//! Lambda Twist P3P and IPPE: exactness of the minimal solver over many random problems, near-degenerate triples,
-//! exactness through the public entry point on the shared simulator's scenes, the planar ambiguity of IPPE, and
-//! validation of degenerate input.
+//! Lambda Twist P3P and IPPE: the minimal solver's solutions contain the true pose over many random problems (the
+//! miss count over 10^6 problems is the `#[ignore]` test, `cargo test --release --test pnp_p3p_ippe -- --ignored`),
+//! its time per call, near-degenerate triples, exactness through the public entry point on the shared simulator's
+//! scenes, the planar ambiguity of IPPE, and validation of degenerate input.
 
 use nalgebra::{Matrix3, Vector3};
 use resect_core::pnp::ippe::ippe;
 use resect_core::pnp::p3p::{p3p, PoseSet};
-use resect_core::pnp::{solve_pnp, solve_pnp_all, Method, SolveOptions};
+use resect_core::pnp::{solve_pnp, solve_pnp_all, Method};
 use resect_core::pose::{rotation_angle, Pose};
 use resect_core::rng::Rng;
 use resect_core::sim;
 use resect_core::{Error, ErrorKind};
 
-fn unrefined() -> SolveOptions {
-    SolveOptions {
-        refine: false,
-        ..SolveOptions::default()
-    }
+mod common;
+use common::{collinear_points, finds_truth, is_finite_pose, rotation_and_centre_error, unrefined};
+
+/// Three points uniform in the box `|x|, |y| <= half_width`, `near <= z <= far` of the camera frame of `pose`:
+/// their world coordinates and their unit bearings.
+fn triple_in_front(
+    rng: &mut Rng,
+    pose: &Pose,
+    half_width: f64,
+    (near, far): (f64, f64),
+) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
+    let inv = pose.inverse();
+    let cam: [Vector3<f64>; 3] = std::array::from_fn(|_| {
+        Vector3::new(
+            rng.uniform_in(-half_width, half_width),
+            rng.uniform_in(-half_width, half_width),
+            rng.uniform_in(near, far),
+        )
+    });
+    let world = cam.map(|p| inv.transform(&p));
+    let bearings = cam.map(|p| p.normalize());
+    (world, bearings)
 }
 
 /// A random P3P problem: a random camera, three points uniform in a box in front of it.
@@ -26,16 +44,7 @@ fn random_triple(rng: &mut Rng) -> (Pose, [Vector3<f64>; 3], [Vector3<f64>; 3]) 
         rng.uniform_in(-10.0, 10.0),
     );
     let pose = Pose::from_center(rng.rotation(), center);
-    let inv = pose.inverse();
-    let cam: [Vector3<f64>; 3] = std::array::from_fn(|_| {
-        Vector3::new(
-            rng.uniform_in(-2.0, 2.0),
-            rng.uniform_in(-2.0, 2.0),
-            rng.uniform_in(1.0, 6.0),
-        )
-    });
-    let world = cam.map(|p| inv.transform(&p));
-    let bearings = cam.map(|p| p.normalize());
+    let (world, bearings) = triple_in_front(rng, &pose, 2.0, (1.0, 6.0));
     (pose, world, bearings)
 }
 
@@ -53,13 +62,6 @@ fn best_error(truth: &Pose, set: &PoseSet, world: &[Vector3<f64>; 3]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-fn all_finite(p: &Pose) -> bool {
-    p.rotation
-        .iter()
-        .chain(p.translation.iter())
-        .all(|v| v.is_finite())
-}
-
 #[test]
 fn p3p_contains_the_true_pose_over_100k_random_problems() {
     const TRIALS: usize = 100_000;
@@ -72,7 +74,7 @@ fn p3p_contains_the_true_pose_over_100k_random_problems() {
         let (pose, world, bearings) = random_triple(&mut rng);
         let set = p3p(&world, &bearings);
         counts[set.len()] += 1;
-        assert!(set.iter().all(all_finite));
+        assert!(set.iter().all(is_finite_pose));
         if set.is_empty() {
             empty += 1;
         }
@@ -103,6 +105,39 @@ fn p3p_contains_the_true_pose_over_100k_random_problems() {
         "{misses} of {TRIALS} problems miss the true pose by more than 1e-9"
     );
     assert_eq!(misses_1e5, 0, "problems missed by more than 1e-5");
+}
+
+/// P3P misses over `count` random problems: a random rotation, points uniform in a box 2 to 12 units in front of
+/// the camera.
+fn p3p_misses(count: u64, seed: u64) -> u64 {
+    let mut rng = Rng::new(seed);
+    let mut misses = 0;
+    for _ in 0..count {
+        let truth = Pose::new(
+            rng.rotation(),
+            Vector3::new(rng.normal(), rng.normal(), rng.normal()),
+        );
+        let (world, bearings) = triple_in_front(&mut rng, &truth, 4.0, (2.0, 12.0));
+        if !finds_truth(p3p(&world, &bearings).as_slice(), &truth) {
+            misses += 1;
+        }
+    }
+    misses
+}
+
+#[test]
+fn p3p_finds_the_truth_on_random_problems() {
+    let p = p3p_misses(20_000, 1);
+    println!("misses: p3p {p} of 20000");
+    assert_eq!(p, 0, "p3p missed the truth in {p} of 20000 problems");
+}
+
+#[test]
+#[ignore = "10^6 random problems; run with --ignored"]
+fn p3p_miss_rate_over_a_million_problems() {
+    let p = p3p_misses(1_000_000, 3);
+    println!("misses: p3p {p} of 1000000");
+    assert!(p <= 10, "p3p missed the truth in {p} of 10^6 problems");
 }
 
 #[test]
@@ -169,7 +204,7 @@ fn p3p_degenerate_triples_give_nothing_or_genuine_poses() {
         let set = p3p(&world, &bearings);
         returned += set.len();
         for p in &set {
-            assert!(all_finite(p));
+            assert!(is_finite_pose(p));
             assert!(
                 // A triangle of relative thickness e determines the pose to about 1e-16 / e.
                 is_genuine_solution(p, &world, &bearings, 1e-6 + 1e-12 / offset.norm()),
@@ -207,14 +242,6 @@ fn p3p_degenerate_triples_give_nothing_or_genuine_poses() {
     assert!(!p3p(&w, &b).is_empty());
 }
 
-fn scene_errors(scene: &sim::CentralScene, pose: &Pose) -> (f64, f64) {
-    let c = scene.pose_true.center();
-    (
-        rotation_angle(&scene.pose_true.rotation, &pose.rotation),
-        (pose.center() - c).norm() / c.norm(),
-    )
-}
-
 /// Worst errors of `method` without refinement on noise-free simulator scenes: 200 random attitudes and, for each
 /// attitude angle 0, 10, ..., 80 deg, two scenes per size; sizes cycle through 4..=15.
 fn worst_sim_errors(method: Method, coplanar: bool) -> (f64, f64) {
@@ -233,7 +260,7 @@ fn worst_sim_errors(method: Method, coplanar: bool) -> (f64, f64) {
         let sol = solve_pnp(&s.object_points, &s.bearings(), method, &unrefined(), None)
             .unwrap_or_else(|e| panic!("{method} coplanar={coplanar} n={n} {attitude:?}: {e}"));
         assert_eq!(sol.iterations, 0);
-        let (er, ec) = scene_errors(&s, &sol.pose);
+        let (er, ec) = rotation_and_centre_error(&s.pose_true, &sol.pose);
         // IPPE seen fronto-parallel along the ray to the centroid: the closed form's square root leaves about
         // 2e-8 after its polish (see pnp::ippe); everywhere else 1e-8 holds with a wide margin.
         let tol = if method == Method::Ippe && attitude == Some(0.0) {
@@ -303,7 +330,7 @@ fn ippe_returns_both_poses_the_true_one_first() {
             2,
             "attitude {attitude}: both poses of the ambiguity"
         );
-        let (er, ec) = scene_errors(&s, &all[0].pose);
+        let (er, ec) = rotation_and_centre_error(&s.pose_true, &all[0].pose);
         assert!(er < 1e-9 && ec < 1e-9, "attitude {attitude}: {er:e} {ec:e}");
         assert!(all[0].cost < all[1].cost);
         let flip = rotation_angle(&all[0].pose.rotation, &all[1].pose.rotation);
@@ -319,9 +346,7 @@ fn ippe_returns_both_poses_the_true_one_first() {
 
 #[test]
 fn degenerate_input_gives_clean_errors() {
-    let line: Vec<Vector3<f64>> = (0..6)
-        .map(|i| Vector3::new(i as f64, 2.0 * i as f64, 1.0))
-        .collect();
+    let line: Vec<Vector3<f64>> = collinear_points();
     let pose = Pose::from_center(Matrix3::identity(), Vector3::new(0.5, 0.5, -10.0));
     let b: Vec<_> = line.iter().map(|x| pose.transform(x).normalize()).collect();
     for method in [Method::P3p, Method::Ippe] {
@@ -416,11 +441,11 @@ fn points_behind_the_camera_are_handled() {
         flipped[2] = -flipped[2];
         for &method in methods {
             match solve_pnp(&world, &flipped, method, &unrefined(), None) {
-                Ok(sol) => assert!(all_finite(&sol.pose) && sol.cost.is_finite()),
+                Ok(sol) => assert!(is_finite_pose(&sol.pose) && sol.cost.is_finite()),
                 Err(e) => assert_eq!(e.kind(), ErrorKind::NoSolution, "{e}"),
             }
             match solve_pnp(&world[..3], &flipped[..3], Method::P3p, &unrefined(), None) {
-                Ok(sol) => assert!(all_finite(&sol.pose)),
+                Ok(sol) => assert!(is_finite_pose(&sol.pose)),
                 Err(e) => assert_eq!(e.kind(), ErrorKind::NoSolution, "{e}"),
             }
         }

@@ -1,15 +1,18 @@
-//! The first-order pose covariance against Monte Carlo: over 2000 noisy copies of a scene (the crane example of
+//! The first-order precision of a `solve_pnp` pose (its covariance) against Monte Carlo: over 2000 noisy copies of a scene (the crane example of
 //! Wang & Zhao 2019 Section V.B, and their simulation protocol of Section V.A at n = 6 and n = 20), the predicted
 //! standard deviations of the centre and of the angles (alpha beta gamma, omega phi kappa) match the empirical
 //! ones within 10%, with the given sigma and with the a-posteriori variance factor.
 
-use nalgebra::{Matrix3, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 use resect_core::camera::{CameraModel, Photogrammetric};
 use resect_core::pnp::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::Pose;
 use resect_core::precision::SigmaSource;
 use resect_core::rng::Rng;
 use resect_core::sim::wang_zhao_scene;
+
+mod common;
+use common::looking_at;
 
 const COPIES: usize = 2000;
 const TOLERANCE: f64 = 0.10;
@@ -33,11 +36,7 @@ fn crane() -> (Vec<Vector3<f64>>, Pose) {
         ),
         |(lo, hi), p| (lo.inf(p), hi.sup(p)),
     );
-    let z = ((lo + hi) * 0.5 - c).normalize();
-    let x = z.cross(&Vector3::z()).normalize();
-    let y = z.cross(&x);
-    let r = Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]);
-    (pts, Pose::from_center(r, c))
+    (pts, looking_at(c, (lo + hi) * 0.5))
 }
 
 /// Mean and standard deviation of each column.

@@ -4,14 +4,16 @@
 //! report in the stats, and degenerate input.
 
 use nalgebra::{Matrix3, Vector3};
-use resect_core::camera::Pinhole;
 use resect_core::metrics::attitude_error_deg;
 use resect_core::pnp::wang_zhao::{objective_at, Threshold, WangZhaoOptions};
 use resect_core::pnp::{solve_pnp, solve_pnp_all, Method, SolveOptions, Stat};
-use resect_core::pose::{matrix_from_euler_yxz, photo_from_cv, rotation_angle, Pose};
+use resect_core::pose::{matrix_from_euler_yxz, photo_from_cv, Pose};
 use resect_core::refine::{refine_reprojection, LmOptions};
 use resect_core::sim;
 use resect_core::ErrorKind;
+
+mod common;
+use common::{collinear_points, rotation_and_centre_error, stat, wang_zhao_camera};
 
 fn options(wang_zhao: WangZhaoOptions) -> SolveOptions {
     SolveOptions {
@@ -19,14 +21,6 @@ fn options(wang_zhao: WangZhaoOptions) -> SolveOptions {
         wang_zhao,
         ..SolveOptions::default()
     }
-}
-
-fn errors(truth: &Pose, pose: &Pose) -> (f64, f64) {
-    let c = truth.center();
-    (
-        rotation_angle(&truth.rotation, &pose.rotation),
-        (pose.center() - c).norm() / c.norm(),
-    )
 }
 
 /// Total and largest attitude steps over every run of a solution's stats (`iterations*` keys).
@@ -53,7 +47,7 @@ fn noise_free_errors(scenes: &[(usize, bool, Option<f64>, u64)]) -> (f64, f64, u
         let (sum, max) = iterations(&sol.stats);
         steps += sum;
         largest = largest.max(max);
-        let (er, ec) = errors(&s.pose_true, &sol.pose);
+        let (er, ec) = rotation_and_centre_error(&s.pose_true, &sol.pose);
         worst_r = worst_r.max(er);
         worst_c = worst_c.max(ec);
         if er > 1e-8 || ec > 1e-8 {
@@ -61,7 +55,7 @@ fn noise_free_errors(scenes: &[(usize, bool, Option<f64>, u64)]) -> (f64, f64, u
             let all =
                 solve_pnp_all(&s.object_points, &bearings, Method::WangZhao, &opts, None).unwrap();
             let found = all.iter().any(|a| {
-                let (er, ec) = errors(&s.pose_true, &a.pose);
+                let (er, ec) = rotation_and_centre_error(&s.pose_true, &a.pose);
                 er <= 1e-8 && ec <= 1e-8
             });
             if !found {
@@ -192,12 +186,7 @@ struct Rates {
 
 /// Bad-pose counts (e_att >= 10 deg) of [paper variant, improved variant, EPnP, LM from the truth].
 fn noisy_rates(coplanar: bool, trials: usize) -> Rates {
-    let camera = Pinhole::new(
-        sim::WANG_ZHAO_FOCAL_PX,
-        sim::WANG_ZHAO_FOCAL_PX,
-        0.5 * (sim::WANG_ZHAO_WIDTH as f64 - 1.0),
-        0.5 * (sim::WANG_ZHAO_HEIGHT as f64 - 1.0),
-    );
+    let camera = wang_zhao_camera();
     let paper = options(WangZhaoOptions::paper());
     let improved = options(WangZhaoOptions::default());
     let mut rates = Rates {
@@ -287,12 +276,7 @@ fn stats_report_the_path_and_iterations() {
         None,
     )
     .unwrap();
-    let get = |key: &str| {
-        sol.stats
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, v)| v.clone())
-    };
+    let get = |key: &str| stat(&sol.stats, key);
     assert_eq!(get("path"), Some(Stat::Text("first pose accepted".into())));
     assert_eq!(get("local_minimum"), Some(Stat::Text("false".into())));
     assert!(matches!(get("iterations"), Some(Stat::Count(k)) if k > 0));
@@ -310,12 +294,7 @@ fn stats_report_the_path_and_iterations() {
         None,
     )
     .unwrap();
-    let get = |key: &str| {
-        sol.stats
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, v)| v.clone())
-    };
+    let get = |key: &str| stat(&sol.stats, key);
     assert_eq!(get("local_minimum"), Some(Stat::Text("true".into())));
     for key in ["iterations_g1", "iterations_g2", "iterations_g3"] {
         assert!(
@@ -327,14 +306,12 @@ fn stats_report_the_path_and_iterations() {
     assert!(
         matches!(get("path"), Some(Stat::Text(p)) if p.starts_with("G column") || p == "first pose kept")
     );
-    assert!(errors(&s.pose_true, &sol.pose).0 < 1e-8);
+    assert!(rotation_and_centre_error(&s.pose_true, &sol.pose).0 < 1e-8);
 }
 
 #[test]
 fn degenerate_input_gives_an_error_or_a_finite_pose() {
-    let line: Vec<_> = (0..6)
-        .map(|i| Vector3::new(i as f64, 2.0 * i as f64, 1.0))
-        .collect();
+    let line: Vec<_> = collinear_points();
     let b: Vec<_> = line
         .iter()
         .map(|p| p + Vector3::new(0.0, 0.0, 5.0))

@@ -16,12 +16,10 @@ use resect_core::pose::{matrix_from_rvec, rotation_angle, Pose};
 use resect_core::rng::Rng;
 use resect_core::ErrorKind;
 
-type V3 = Vector3<f64>;
+mod common;
+use common::upper_median;
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
+type V3 = Vector3<f64>;
 
 fn max(v: &[f64]) -> f64 {
     v.iter().copied().fold(0.0, f64::max)
@@ -133,10 +131,10 @@ fn interpolated_rays_converge_to_the_true_rays() {
         let mut e = interpolation_errors(&dev, &map);
         let r = [
             max(&e.angle_all),
-            median(&mut e.angle_all),
+            upper_median(&mut e.angle_all),
             max(&e.angle_inner),
             max(&e.origin_all),
-            median(&mut e.origin_all),
+            upper_median(&mut e.origin_all),
             max(&e.origin_inner),
         ];
         println!(
@@ -320,10 +318,10 @@ fn stereo_triangulation_and_matching_curves_on_a_catadioptric_pair() {
              ray residual max {:.3e}; matching-curve distance max {:.3e} px median {:.3e} px ({}-{} vertices); \
              ray angle error max {ang:.3e} rad",
             max(&point_errs),
-            median(&mut point_errs.clone()),
+            upper_median(&mut point_errs.clone()),
             max(&resid),
             max(&curve_dists),
-            median(&mut curve_dists.clone()),
+            upper_median(&mut curve_dists.clone()),
             vertices.iter().min().unwrap(),
             vertices.iter().max().unwrap(),
         );

@@ -19,6 +19,9 @@ use resect_core::robust::{
 use resect_core::sim::{chen_chang_scene, wang_zhao_scene, CentralScene};
 use resect_core::ErrorKind;
 
+mod common;
+use common::median;
+
 const THRESHOLD_PX: f64 = 3.5;
 
 /// A crane-paper scene with `round(fraction n)` matches replaced by pixels uniform in the image.
@@ -100,16 +103,6 @@ fn confusion(found: &[bool], truth: &[bool]) -> (usize, usize, usize) {
         }
     }
     c
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// The non-robust reference: solve_pnp(auto) with pixels on the true inliers alone.
