@@ -1,6 +1,7 @@
 //! `auto` on the crane paper's protocol (Wang & Zhao 2019, Section V.A, through `sim::wang_zhao_scene`): the
 //! bad-pose rates at n = 4, the accuracy at n >= 6 against LM started from the truth, the correct-pose rate over
 //! attitude angles, and the ambiguity flag. Every statistic is over the same seeded scenes for every estimator.
+//! The fast path `auto` takes first is tested in `auto_fast_path.rs`.
 
 use resect_core::camera::CameraModel;
 use resect_core::metrics::attitude_error_deg;
