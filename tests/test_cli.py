@@ -1,17 +1,13 @@
 import json
 import subprocess
 import sys
-from importlib import resources
 
 import numpy as np
 import pytest
 
 import resect as rs
+from common import crane_file
 from resect.cli import main
-
-
-def crane_file(name="noncoplanar"):
-    return str(resources.files("resect").joinpath("data", f"crane_{name}.json"))
 
 
 def test_version(capsys):

@@ -2,12 +2,7 @@ import numpy as np
 import pytest
 
 import resect as rs
-
-
-def errors(truth, pose):
-    er = np.radians(rs.metrics.rotation_angle_deg(truth.R, pose.R))
-    et = np.linalg.norm(pose.t - truth.t) / max(np.linalg.norm(truth.t), 1.0)
-    return er, et
+from common import translation_errors as errors
 
 
 @pytest.mark.parametrize("method", [m for m in rs.GPNP_METHODS if m not in ("np3p", "chen-chang-init")])

@@ -2,11 +2,7 @@ import numpy as np
 import pytest
 
 import resect as rs
-
-
-def random_rotation(rng):
-    q = rng.normal(size=4)
-    return rs.Pose.from_quaternion(q / np.linalg.norm(q), np.zeros(3)).R
+from common import random_rotation
 
 
 @pytest.mark.parametrize("seed", range(20))

@@ -4,10 +4,7 @@ import numpy as np
 import pytest
 
 import resect as rs
-
-
-def _crane():
-    return rs.crane.load("noncoplanar")
+from common import crane as _crane
 
 
 def test_solve_pnp_reports_its_covariance_and_where_sigma_comes_from():
@@ -53,7 +50,7 @@ def test_pose_prior_is_typed_and_validated():
 
 
 def test_a_centre_prior_pulls_the_pose_and_tightens_it():
-    p = rs.crane.load("coplanar")
+    p = _crane("coplanar")
     free = rs.solve_pnp(p.object_points, p.image_points, p.camera, sigma_px=0.5)
     prior = rs.PosePrior(center=p.pose_true.center, center_sigma=10.0)
     held = rs.solve_pnp(p.object_points, p.image_points, p.camera, sigma_px=0.5, prior=prior)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -18,7 +17,7 @@ import pytest
 
 import resect as rs
 
-ROOT = Path(__file__).resolve().parents[1]
+from common import ROOT
 
 
 # --- problems -------------------------------------------------------------------------------------------------

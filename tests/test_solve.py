@@ -5,11 +5,7 @@ import numpy as np
 import pytest
 
 import resect as rs
-
-
-def rel_errors(truth: rs.Pose, pose: rs.Pose):
-    return (np.radians(rs.metrics.rotation_angle_deg(truth.R, pose.R)),
-            np.linalg.norm(pose.center - truth.center) / np.linalg.norm(truth.center))
+from common import center_errors as rel_errors, crane
 
 
 CASES = [("dlt", False, 6), ("dlt", True, 4), ("epnp", False, 4), ("epnp", True, 4), ("auto", False, 4),
@@ -65,7 +61,7 @@ def test_distorted_camera_is_exact_through_the_full_model():
 
 
 def test_crane_example_solves_to_the_noise_level():
-    p = rs.crane.load("noncoplanar")
+    p = crane("noncoplanar")
     pose = rs.solve_pnp(p.object_points, p.image_points, p.camera)
     # 0.5 px of noise on 4 points at ~60 m: a few centimetres, a few hundredths of a degree
     assert rs.metrics.delta_o(p.pose_true, pose) < 100.0

@@ -9,18 +9,18 @@ from . import crane, io, metrics, sim
 from .batch import BatchResult, pack_problems, solve_pnp_batch
 from .camera import Camera
 from .intersect import IntersectedPoint, intersect
-from .gpnp import GPNP_METHODS, NP3P_CASES, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
+from .gpnp import GPNP_METHODS, NP3P_CASES, GpnpMethod, Np3pCase, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
 from .minimal import p3p
 from .pose import Pose
 from .rays import Rays, Rig
 from .robust import ransac_gpnp, ransac_pnp
 from .stereo import CatadioptricDevice, RayMap, distance_to_curve, matching_curve, triangulate
-from .solve import PNP_METHODS, WangZhaoOptions, refine_pose, solve_pnp, solve_pnp_all
+from .solve import PNP_METHODS, PnpMethod, WangZhaoOptions, refine_pose, solve_pnp, solve_pnp_all
 
 
 __all__ = [
     "Camera", "Pose", "PosePrior", "WangZhaoOptions", "Rays", "Rig", "solve_pnp", "solve_pnp_all", "refine_pose",
-    "PNP_METHODS", "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "NP3P_CASES", "RayMap",
+    "PNP_METHODS", "PnpMethod", "GpnpMethod", "Np3pCase", "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "NP3P_CASES", "RayMap",
     "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp", "p3p",
     "solve_pnp_batch", "pack_problems", "BatchResult",

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ._resect import InputError
 
 
-def as_array(value, name: str, *, columns: int | None = None, shape: tuple[int, ...] | None = None) -> np.ndarray:
+def as_array(value: Any, name: str, *, columns: int | None = None,
+             shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
     """``value`` as a C-contiguous float64 array; ``columns`` asks for shape (N, columns), ``shape`` for an exact shape.
 
     Integer and Fortran-ordered input is accepted and converted; anything that is not numeric, or has the wrong
@@ -35,7 +39,7 @@ def as_array(value, name: str, *, columns: int | None = None, shape: tuple[int, 
     return array
 
 
-def as_points(value, name: str, columns: int) -> np.ndarray:
+def as_points(value: Any, name: str, columns: int) -> NDArray[np.float64]:
     """An (N, columns) array for the core: a C-contiguous float64 array of that shape passes through untouched (the
     core checks its values and names the argument and index of a NaN or inf); anything else goes through
     :func:`as_array`."""
@@ -45,7 +49,7 @@ def as_points(value, name: str, columns: int) -> np.ndarray:
     return as_array(value, name, columns=columns)
 
 
-def as_finite_float(value, name: str) -> float:
+def as_finite_float(value: Any, name: str) -> float:
     """A finite scalar."""
     try:
         x = float(value)
@@ -56,7 +60,7 @@ def as_finite_float(value, name: str) -> float:
     return x
 
 
-def as_seed(value, name: str = "seed") -> int:
+def as_seed(value: Any, name: str = "seed") -> int:
     """A seed in [0, 2^64); ``None`` draws one from the operating system's entropy."""
     if value is None:
         return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0])

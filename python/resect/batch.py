@@ -10,9 +10,10 @@ Dask dataframes (:mod:`resect.dask`): RANSAC seeds derive from the problem id, n
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from . import _resect
 from ._validate import as_finite_float
@@ -37,14 +38,15 @@ class RansacOptions:
     max_iterations: int = 10000
     min_iterations: int = 20
 
-    def _as_tuple(self):
+    def _checked(self) -> RansacOptions:
+        """The options checked, as the types the core reads (by name)."""
         thr = as_finite_float(self.threshold_px, "threshold_px")
         conf = as_finite_float(self.confidence, "confidence")
         if thr <= 0 or not 0 < conf < 1:
             raise _resect.InputError(f"RANSAC needs threshold_px > 0 and confidence in (0, 1), got {thr}, {conf}")
         if int(self.max_iterations) < 1 or int(self.min_iterations) < 0:
             raise _resect.InputError("RANSAC needs max_iterations >= 1 and min_iterations >= 0")
-        return thr, conf, int(self.max_iterations), int(self.min_iterations)
+        return RansacOptions(thr, conf, int(self.max_iterations), int(self.min_iterations))
 
 
 @dataclass
@@ -54,22 +56,22 @@ class BatchResult:
     (list of P texts, ``""`` where the problem was solved; else ``"ErrorClass: message"`` with the exception one
     call would raise). Failed problems hold NaN, 0 inliers and False."""
 
-    quaternion: np.ndarray
-    translation: np.ndarray
-    center: np.ndarray
-    rms: np.ndarray
-    cost: np.ndarray
-    num_points: np.ndarray
-    num_inliers: np.ndarray
-    converged: np.ndarray
-    ambiguous: np.ndarray
+    quaternion: NDArray[np.float64]
+    translation: NDArray[np.float64]
+    center: NDArray[np.float64]
+    rms: NDArray[np.float64]
+    cost: NDArray[np.float64]
+    num_points: NDArray[np.int64]
+    num_inliers: NDArray[np.int64]
+    converged: NDArray[np.bool_]
+    ambiguous: NDArray[np.bool_]
     error: list[str]
 
     def __len__(self) -> int:
         return len(self.error)
 
     @property
-    def ok(self) -> np.ndarray:
+    def ok(self) -> NDArray[np.bool_]:
         """Which problems were solved."""
         return np.array([e == "" for e in self.error], dtype=bool)
 
@@ -80,9 +82,9 @@ class BatchResult:
             raise getattr(_resect, kind, _resect.ResectError)(message)
         return Pose.from_quaternion(self.quaternion[i], self.translation[i])
 
-    def columns(self, problem_ids) -> dict[str, np.ndarray]:
+    def columns(self, problem_ids: ArrayLike) -> dict[str, NDArray[Any]]:
         """The result table of docs/formats.md as a dict of columns (``RESULT_COLUMNS``)."""
-        cols: dict = {"problem_id": np.asarray(problem_ids)}
+        cols: dict[str, NDArray[Any]] = {"problem_id": np.asarray(problem_ids)}
         for name, array, k in (("q", self.quaternion, "wxyz"), ("t", self.translation, "xyz"),
                                ("c", self.center, "xyz")):
             for j, axis in enumerate(k):
@@ -92,7 +94,7 @@ class BatchResult:
         return cols
 
 
-def _float_rows(value, name: str, columns: int) -> np.ndarray:
+def _float_rows(value: ArrayLike, name: str, columns: int) -> NDArray[np.float64]:
     """(N, columns) float64, C-contiguous; non-finite values are left to each problem's own validation."""
     a = np.ascontiguousarray(value, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != columns:
@@ -100,7 +102,8 @@ def _float_rows(value, name: str, columns: int) -> np.ndarray:
     return a
 
 
-def _int_vector(value, name: str, length: int | None = None, dtype=np.int64) -> np.ndarray:
+def _int_vector(value: ArrayLike, name: str, length: int | None = None,
+                dtype: DTypeLike = np.int64) -> NDArray[Any]:
     a = np.asarray(value)
     if a.ndim != 1 or not (np.issubdtype(a.dtype, np.integer) or a.size == 0):
         raise _resect.InputError(f"{name} must be a 1-D integer array, got dtype {a.dtype} and shape {a.shape}")
@@ -109,15 +112,17 @@ def _int_vector(value, name: str, length: int | None = None, dtype=np.int64) -> 
     return np.ascontiguousarray(a.astype(dtype, copy=False))
 
 
-def seeds_from_ids(problem_ids, seed: int = 0) -> np.ndarray:
+def seeds_from_ids(problem_ids: ArrayLike, seed: int = 0) -> NDArray[np.uint64]:
     """The RANSAC seed of each problem: ``seed + problem_id`` modulo 2^64 (independent of batching)."""
     ids = np.asarray(problem_ids, dtype=np.int64).view(np.uint64)
     with np.errstate(over="ignore"):
         return (ids + np.uint64(int(seed) % 2**64)).astype(np.uint64)
 
 
-def solve_pnp_batch(object_points, image_points, offsets, cameras: Camera | Sequence[Camera], camera_index=None,
-                    method: str = "auto", *, threads: int | None = None, seeds=None, refine: bool = True,
+def solve_pnp_batch(object_points: ArrayLike, image_points: ArrayLike, offsets: ArrayLike,
+                    cameras: Camera | Sequence[Camera], camera_index: ArrayLike | None = None,
+                    method: str = "auto", *, threads: int | None = None, seeds: ArrayLike | None = None,
+                    refine: bool = True,
                     max_iterations: int = 100, sigma_px: float | None = None, ambiguity_significance: float = 0.05,
                     wang_zhao: WangZhaoOptions | None = None, ransac: RansacOptions | None = None) -> BatchResult:
     """Solve P problems at once.
@@ -153,15 +158,17 @@ def solve_pnp_batch(object_points, image_points, offsets, cameras: Camera | Sequ
     alpha = as_finite_float(ambiguity_significance, "ambiguity_significance")
     if not 0 < alpha < 1:
         raise _resect.InputError(f"ambiguity_significance must be in (0, 1), got {alpha}")
-    wz = None if wang_zhao is None else wang_zhao._as_tuple()
-    ro = (ransac or RansacOptions())._as_tuple()
-    d = _resect.solve_pnp_batch(obj, img, off, idx, [c._core for c in cams], sd, name,
+    wz = None if wang_zhao is None else wang_zhao._checked()
+    ro = (ransac or RansacOptions())._checked()
+    found = _resect.solve_pnp_batch(obj, img, off, idx, [c._core for c in cams], sd, name,
                                 None if threads is None else int(threads), bool(refine), int(max_iterations), sigma,
                                 alpha, wz, ro)
-    return BatchResult(**d)
+    return BatchResult(quaternion=found.quaternion, translation=found.translation, center=found.center,
+                       rms=found.rms, cost=found.cost, num_points=found.num_points, num_inliers=found.num_inliers,
+                       converged=found.converged, ambiguous=found.ambiguous, error=found.error)
 
 
-def pack_problems(problems) -> dict:
+def pack_problems(problems: Iterable[tuple[ArrayLike, ArrayLike, Camera]]) -> dict[str, Any]:
     """Problems given as ``(object_points, image_points, camera)`` triples as the keyword arguments of
     :func:`solve_pnp_batch` (``solve_pnp_batch(**pack_problems(problems))``)."""
     objs: list[np.ndarray] = []
@@ -170,9 +177,9 @@ def pack_problems(problems) -> dict:
     cams: list[Camera] = []
     index: list[int] = []
     seen: dict[int, int] = {}
-    for obj, img, cam in problems:
-        obj = _float_rows(np.reshape(obj, (-1, 3)), "object_points", 3)
-        img = _float_rows(np.reshape(img, (-1, 2)), "image_points", 2)
+    for object_points, image_points, cam in problems:
+        obj = _float_rows(np.reshape(object_points, (-1, 3)), "object_points", 3)
+        img = _float_rows(np.reshape(image_points, (-1, 2)), "image_points", 2)
         if len(obj) != len(img):
             raise _resect.InputError(f"a problem has {len(obj)} object points but {len(img)} image points")
         if id(cam) not in seen:

@@ -15,6 +15,7 @@ writes them again.
 from __future__ import annotations
 
 from importlib import resources
+from typing import Any
 
 import numpy as np
 
@@ -55,7 +56,7 @@ def aimed_pose() -> Pose:
     return Pose.from_center(np.vstack([x, y, z]), c)
 
 
-def synthesize(seed: int = 2019) -> dict[str, dict]:
+def synthesize(seed: int = 2019) -> dict[str, dict[str, Any]]:
     """The example's two problems as JSON-ready dicts."""
     camera = Camera.crane_paper()
     pose = aimed_pose()

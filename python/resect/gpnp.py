@@ -2,27 +2,35 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Literal, cast
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _resect
 from ._validate import as_array, as_points, as_seed
 from .pose import Pose
 from .rays import Rays
 
+if TYPE_CHECKING:
+    from typing import TypeAlias
+
+#: A method name of :func:`solve_gpnp` (the names of :data:`GPNP_METHODS`).
+GpnpMethod: TypeAlias = Literal["auto", "np3p", "chen-chang-init", "icp", "chen-chang", "gauss-newton", "levenberg-marquardt"]
+#: A case of :func:`np3p` (the names of :data:`NP3P_CASES`).
+Np3pCase: TypeAlias = Literal["auto", "general", "partially-parallel", "perspective", "parallel-planes", "linear-pushbroom"]
+
 #: The method names :func:`solve_gpnp` accepts ("auto" first).
-GPNP_METHODS: tuple[str, ...] = tuple(_resect.GPNP_METHODS)
+GPNP_METHODS: tuple[GpnpMethod, ...] = cast("tuple[GpnpMethod, ...]", tuple(_resect.GPNP_METHODS))
 #: The cases of Chen & Chang's Sections 3.1-3.2 :func:`np3p` can be forced to ("auto" first: detected).
-NP3P_CASES: tuple[str, ...] = tuple(_resect.NP3P_CASES)
+NP3P_CASES: tuple[Np3pCase, ...] = cast("tuple[Np3pCase, ...]", tuple(_resect.NP3P_CASES))
 
 
-def _pose(found: tuple) -> Pose:
-    # (R, t, angular rms, iterations, converged, method, stats, covariance) from the core
-    R, t, rms, iterations, converged, method, stats, covariance = found
-    return Pose._from_core(R, t, None, rms, None, iterations, converged, False, method, stats, covariance=covariance)
+_pose = Pose._from_result
 
 
-def _solve(object_points, rays, method, triples, max_starts, refine, seed, sigma_rad, np3p_case,
-           first_only: bool) -> list[Pose]:
+def _solve(object_points: ArrayLike, rays: Rays, method: str, triples: int, max_starts: int, refine: bool,
+           seed: int, sigma_rad: float | None, np3p_case: str, first_only: bool) -> list[Pose]:
     if not isinstance(rays, Rays):
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
     obj = as_points(object_points, "object_points", 3)
@@ -48,15 +56,15 @@ def _solve(object_points, rays, method, triples, max_starts, refine, seed, sigma
 _METHOD_SET = frozenset(GPNP_METHODS)
 
 
-def solve_gpnp_all(object_points, rays: Rays, method: str = "auto", *, triples: int = 100, max_starts: int = 20,
-                   refine: bool = False, seed: int = 0, sigma_rad: float | None = None,
-                   np3p_case: str = "auto") -> list[Pose]:
+def solve_gpnp_all(object_points: ArrayLike, rays: Rays, method: GpnpMethod = "auto", *, triples: int = 100,
+                   max_starts: int = 20, refine: bool = False, seed: int = 0, sigma_rad: float | None = None,
+                   np3p_case: Np3pCase = "auto") -> list[Pose]:
     """Every pose the method finds, best first (see :func:`solve_gpnp`; ``np3p_case``: see :func:`np3p`)."""
     return _solve(object_points, rays, method, triples, max_starts, refine, seed, sigma_rad, str(np3p_case), False)
 
 
-def solve_gpnp(object_points, rays: Rays, method: str = "auto", *, triples: int = 100, max_starts: int = 20,
-               refine: bool = False, seed: int = 0, sigma_rad: float | None = None) -> Pose:
+def solve_gpnp(object_points: ArrayLike, rays: Rays, method: GpnpMethod = "auto", *, triples: int = 100,
+               max_starts: int = 20, refine: bool = False, seed: int = 0, sigma_rad: float | None = None) -> Pose:
     """The pose world -> device from world points (N, 3) and the rays (device frame) that observe them.
 
     ``method``: one of :data:`GPNP_METHODS`: ``auto`` (a fast path of a few exact NP3P starts refined on the
@@ -74,7 +82,7 @@ def solve_gpnp(object_points, rays: Rays, method: str = "auto", *, triples: int 
     return _solve(object_points, rays, method, triples, max_starts, refine, seed, sigma_rad, "auto", True)[0]
 
 
-def np3p(object_points3, rays3: Rays, case: str = "auto") -> list[Pose]:
+def np3p(object_points3: ArrayLike, rays3: Rays, case: Np3pCase = "auto") -> list[Pose]:
     """Every exact solution (up to 8) of the non-perspective three-point problem (Chen & Chang, Section 3).
 
     ``case``: one of :data:`NP3P_CASES`. ``auto`` solves the detected case (``pose.stats["geometry"]`` names it):
@@ -86,11 +94,10 @@ def np3p(object_points3, rays3: Rays, case: str = "auto") -> list[Pose]:
     name = str(case).lower().replace("_", "-")
     if name not in NP3P_CASES:
         raise _resect.InputError(f"unknown NP3P case {case!r}; choose one of {', '.join(NP3P_CASES)}")
-    return solve_gpnp_all(object_points3, rays3, "np3p", np3p_case=name)
+    return _solve(object_points3, rays3, "np3p", 100, 20, False, 0, None, name, False)
 
 
-def refine_gpnp(pose: Pose, object_points, rays: Rays) -> Pose:
+def refine_gpnp(pose: Pose, object_points: ArrayLike, rays: Rays) -> Pose:
     """Levenberg-Marquardt on the angular error of the rays, started from ``pose``."""
     obj = as_array(object_points, "object_points", columns=3)
-    d = _resect.refine_gpnp_angular(pose.R, pose.t, obj, rays.origins, rays.directions)
-    return Pose(d["R"], d["t"], iterations=d["iterations"], converged=d["converged"], method="angular-lm")
+    return _pose(_resect.refine_gpnp_angular(pose.R, pose.t, obj, rays.origins, rays.directions))

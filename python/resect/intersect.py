@@ -10,9 +10,10 @@ the worst one removed and the point refitted while three or more images remain (
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Hashable, Mapping, Sequence
+from typing import Any, Hashable, Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
 from ._validate import as_finite_float
@@ -30,21 +31,22 @@ class IntersectedPoint:
     - 3) and ``chi_square`` (the weighted squared residuals of the used images, chi-square with ``redundancy``
     degrees of freedom when the model holds)."""
 
-    point: np.ndarray
-    covariance: np.ndarray
+    point: NDArray[np.float64]
+    covariance: NDArray[np.float64]
     images: tuple[int, ...]
-    residuals: np.ndarray
-    statistics: np.ndarray
-    outlier: np.ndarray
+    residuals: NDArray[np.float64]
+    statistics: NDArray[np.float64]
+    outlier: NDArray[np.bool_]
     redundancy: int
     chi_square: float
 
     @property
-    def std(self) -> np.ndarray:
+    def std(self) -> NDArray[np.float64]:
         """Standard deviations of the coordinates."""
-        return np.sqrt(np.clip(np.diag(self.covariance), 0.0, None))
+        std: NDArray[np.float64] = np.sqrt(np.clip(np.diag(self.covariance), 0.0, None))
+        return std
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain values (JSON-ready)."""
         return {"point": self.point.tolist(), "std": self.std.tolist(), "covariance": self.covariance.tolist(),
                 "images": list(self.images), "residuals": self.residuals.tolist(),
@@ -52,7 +54,8 @@ class IntersectedPoint:
                 "redundancy": self.redundancy, "chi_square": self.chi_square}
 
 
-def intersect(poses: Sequence[Pose], cameras, observations: Sequence[Mapping[Hashable, Sequence[float]]], *,
+def intersect(poses: Sequence[Pose], cameras: Camera | Sequence[Camera | None] | None,
+              observations: Sequence[Mapping[Hashable, ArrayLike]], *,
               sigma_px: float = 1.0, sigma_rad: float = 1e-3, significance: float = 0.001,
               use_pose_covariance: bool = True) -> dict[Hashable, IntersectedPoint]:
     """Intersect every point seen in two or more images.
@@ -66,11 +69,10 @@ def intersect(poses: Sequence[Pose], cameras, observations: Sequence[Mapping[Has
     k = len(poses)
     if len(observations) != k:
         raise _resect.InputError(f"{k} poses but {len(observations)} observation sets; give one per image")
-    if isinstance(cameras, Camera) or cameras is None:
-        cameras = [cameras] * k
-    if len(cameras) != k:
-        raise _resect.InputError(f"{k} poses but {len(cameras)} cameras; give one camera per image (or one)")
-    for i, (pose, cam) in enumerate(zip(poses, cameras)):
+    per_image: Sequence[Camera | None] = [cameras] * k if isinstance(cameras, Camera) or cameras is None else cameras
+    if len(per_image) != k:
+        raise _resect.InputError(f"{k} poses but {len(per_image)} cameras; give one camera per image (or one)")
+    for i, (pose, cam) in enumerate(zip(poses, per_image)):
         if not isinstance(pose, Pose):
             raise _resect.InputError(f"poses[{i}] must be a resect.Pose, got {type(pose).__name__}")
         if cam is not None and not isinstance(cam, Camera):
@@ -81,7 +83,7 @@ def intersect(poses: Sequence[Pose], cameras, observations: Sequence[Mapping[Has
     for i, obs in enumerate(observations):
         for pid in obs:
             seen.setdefault(pid, []).append(i)
-    result = {}
+    result: dict[Hashable, IntersectedPoint] = {}
     for pid, images in seen.items():
         if len(images) < 2:
             continue
@@ -91,14 +93,12 @@ def intersect(poses: Sequence[Pose], cameras, observations: Sequence[Mapping[Has
             cov = None
             if use_pose_covariance and pose.covariance is not None:
                 cov = np.ascontiguousarray(pose.covariance, dtype=np.float64)
-            cam = cameras[i]
+            cam = per_image[i]
             values = [float(v) for v in np.ravel(observations[i][pid])]
             sightings.append((np.ascontiguousarray(pose.R), np.ascontiguousarray(pose.t), cov,
                               None if cam is None else cam._core, values))
-        d = _resect.intersect(sightings, sp, sr, alpha)
-        result[pid] = IntersectedPoint(point=np.asarray(d["point"]), covariance=np.asarray(d["covariance"]),
-                                       images=tuple(images), residuals=np.asarray(d["residuals"]),
-                                       statistics=np.asarray(d["statistics"]),
-                                       outlier=np.asarray(d["outlier"], dtype=bool),
-                                       redundancy=int(d["redundancy"]), chi_square=float(d["chi_square"]))
+        x = _resect.intersect(sightings, sp, sr, alpha)
+        result[pid] = IntersectedPoint(point=x.point, covariance=x.covariance, images=tuple(images),
+                                       residuals=x.residuals, statistics=x.statistics, outlier=x.outlier,
+                                       redundancy=x.redundancy, chi_square=x.chi_square)
     return result

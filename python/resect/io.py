@@ -5,8 +5,10 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from . import _resect
 from ._validate import as_array
@@ -19,14 +21,14 @@ class Problem:
     """One resection problem: a camera, control points and their image points, optional names and truth."""
 
     camera: Camera
-    object_points: np.ndarray
-    image_points: np.ndarray
+    object_points: NDArray[np.float64]
+    image_points: NDArray[np.float64]
     point_ids: list[str]
     pose_true: Pose | None = None
     name: str = ""
 
 
-def _pose_from_json(d: dict) -> Pose:
+def _pose_from_json(d: dict[str, Any]) -> Pose:
     if "R" in d and "t" in d:
         return Pose(d["R"], d["t"])
     if "center" in d and "euler_yxz_deg" in d:
@@ -37,7 +39,7 @@ def _pose_from_json(d: dict) -> Pose:
     raise _resect.InputError("pose_true needs R and t, or center with euler_yxz_deg or R")
 
 
-def problem_from_dict(d: dict, name: str = "") -> Problem:
+def problem_from_dict(d: dict[str, Any], name: str = "") -> Problem:
     """A problem from its parsed JSON."""
     for key in ("camera", "object_points", "image_points"):
         if key not in d:
@@ -68,9 +70,9 @@ def read_problem(path: str | Path) -> Problem:
     return problem_from_dict(d, path.stem)
 
 
-def problem_to_dict(p: Problem) -> dict:
+def problem_to_dict(p: Problem) -> dict[str, Any]:
     """The JSON form of a problem."""
-    d = {
+    d: dict[str, Any] = {
         "name": p.name,
         "camera": p.camera.to_dict(),
         "point_ids": p.point_ids,

@@ -8,22 +8,20 @@ camera looking along -Z with y up is ``R_photo = diag(1, -1, -1) R``.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
 from ._validate import as_array
 
 
 _new = object.__new__
-
-#: What a pose reports where its producer leaves a slot unassigned (see ``Pose.__getattr__``).
-_DEFAULTS: dict[str, Any] = {"cost": None, "rms": None, "residuals": None, "iterations": 0, "converged": True,
-                             "ambiguous": False, "method": None, "inliers": None, "stats": None, "covariance": None}
+_F64 = NDArray[np.float64]
 
 
-def _rotation(value, name: str = "R") -> np.ndarray:
+def _rotation(value: ArrayLike, name: str = "R") -> _F64:
     r = as_array(value, name, shape=(3, 3))
     err = np.abs(r.T @ r - np.eye(3)).max()
     if err > 1e-6 or np.linalg.det(r) < 0:
@@ -48,19 +46,23 @@ class Pose:
     __slots__ = ("R", "t", "cost", "rms", "residuals", "iterations", "converged", "ambiguous", "method",
                  "inliers", "stats", "covariance")
 
-    if not TYPE_CHECKING:  # (a class with __getattr__ would let the type checker accept any attribute name)
-        def __getattr__(self, name: str) -> Any:
-            # Only reached for a slot that was never assigned: the raw minimal-solver poses (``rs.p3p``, made in the
-            # core) set R, t and method only, which saves most of their construction time, and the other
-            # attributes read as their defaults.
-            try:
-                return _DEFAULTS[name]
-            except KeyError:
-                raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}") from None
+    R: _F64
+    t: _F64
+    cost: float | None
+    rms: float | None
+    residuals: _F64 | None
+    iterations: int
+    converged: bool
+    ambiguous: bool
+    method: str | None
+    inliers: NDArray[np.bool_] | None
+    stats: dict[str, Any] | None
+    covariance: _F64 | None
 
-    def __init__(self, R, t, *, cost: float | None = None, rms: float | None = None, residuals=None,
-                 iterations: int = 0, converged: bool = True, ambiguous: bool = False, method: str | None = None,
-                 inliers=None, stats: dict | None = None, covariance=None):
+    def __init__(self, R: ArrayLike, t: ArrayLike, *, cost: float | None = None, rms: float | None = None,
+                 residuals: ArrayLike | None = None, iterations: int = 0, converged: bool = True,
+                 ambiguous: bool = False, method: str | None = None, inliers: ArrayLike | None = None,
+                 stats: dict[str, Any] | None = None, covariance: ArrayLike | None = None) -> None:
         self.R = _rotation(R)
         self.t = as_array(t, "t", shape=(3,)) if np.shape(t) == (3,) else as_array(np.ravel(t), "t", shape=(3,))
         self.cost = cost
@@ -72,93 +74,100 @@ class Pose:
         self.method = method
         self.inliers = None if inliers is None else np.asarray(inliers, dtype=bool)
         self.stats = stats
-        self.covariance = covariance
+        self.covariance = None if covariance is None else np.asarray(covariance, dtype=np.float64)
 
     @classmethod
-    def _from_core(cls, R: np.ndarray, t: np.ndarray, cost=None, rms=None, residuals=None, iterations: int = 0,
-                   converged: bool = True, ambiguous: bool = False, method=None, stats=None, inliers=None,
-                   covariance=None) -> "Pose":
-        """A pose from arrays the core made (a float64 rotation and translation, already checked there): no copy
-        and no validation, the fast path of the solvers."""
+    def _from_result(cls, result: _resect.PoseResult) -> Pose:
+        """The pose of a solver's result, every field taken as the core made it (a float64 rotation and
+        translation, already checked there): no copy and no validation. The one way the solvers make poses."""
         pose = _new(cls)
-        pose.R, pose.t, pose.cost, pose.rms, pose.residuals = R, t, cost, rms, residuals
-        pose.iterations, pose.converged, pose.ambiguous, pose.method = iterations, converged, ambiguous, method
-        pose.stats, pose.inliers, pose.covariance = stats, inliers, covariance
+        pose.R = result.R
+        pose.t = result.t
+        pose.cost = result.cost
+        pose.rms = result.rms
+        pose.residuals = result.residuals
+        pose.iterations = result.iterations
+        pose.converged = result.converged
+        pose.ambiguous = result.ambiguous
+        pose.method = result.method
+        pose.inliers = result.inliers
+        pose.stats = result.stats
+        pose.covariance = result.covariance
         return pose
 
     # --- constructors -------------------------------------------------------------------------------------------
     @classmethod
-    def from_center(cls, R, center) -> "Pose":
+    def from_center(cls, R: ArrayLike, center: ArrayLike) -> Pose:
         """A pose from its rotation and camera centre (``t = -R C``)."""
         R = _rotation(R)
         return cls(R, -R @ as_array(center, "center", shape=(3,)))
 
     @classmethod
-    def from_quaternion(cls, q, t) -> "Pose":
+    def from_quaternion(cls, q: ArrayLike, t: ArrayLike) -> Pose:
         """A pose from a quaternion (w, x, y, z) and a translation."""
         return cls(_resect.matrix_from_quaternion(as_array(q, "q", shape=(4,))), t)
 
     @classmethod
-    def from_rvec(cls, rvec, tvec) -> "Pose":
+    def from_rvec(cls, rvec: ArrayLike, tvec: ArrayLike) -> Pose:
         """A pose from OpenCV's rvec and tvec."""
         return cls(_resect.matrix_from_rvec(as_array(np.ravel(rvec), "rvec", shape=(3,))), np.ravel(tvec))
 
     @classmethod
-    def from_photogrammetric(cls, R_photo, center) -> "Pose":
+    def from_photogrammetric(cls, R_photo: ArrayLike, center: ArrayLike) -> Pose:
         """A pose from the photogrammetric rotation (camera looking along -Z, y up) and the camera centre."""
         return cls.from_center(_resect.photo_from_cv(_rotation(R_photo, "R_photo")), center)
 
     @classmethod
-    def from_euler_yxz_deg(cls, alpha: float, beta: float, gamma: float, center) -> "Pose":
+    def from_euler_yxz_deg(cls, alpha: float, beta: float, gamma: float, center: ArrayLike) -> Pose:
         """A pose from the crane paper's alpha, beta, gamma (degrees, eq. 7) and the camera centre."""
         angles = np.radians(as_array([alpha, beta, gamma], "angles", shape=(3,)))
         return cls.from_photogrammetric(_resect.matrix_from_euler_yxz(angles), center)
 
     @classmethod
-    def from_omega_phi_kappa_deg(cls, omega: float, phi: float, kappa: float, center) -> "Pose":
+    def from_omega_phi_kappa_deg(cls, omega: float, phi: float, kappa: float, center: ArrayLike) -> Pose:
         """A pose from omega, phi, kappa (degrees) and the camera centre."""
         angles = np.radians(as_array([omega, phi, kappa], "angles", shape=(3,)))
         return cls.from_photogrammetric(_resect.matrix_from_omega_phi_kappa(angles), center)
 
     # --- views --------------------------------------------------------------------------------------------------
     @property
-    def center(self) -> np.ndarray:
+    def center(self) -> _F64:
         """Camera centre in world coordinates, ``C = -R^T t``."""
         return -self.R.T @ self.t
 
     @property
-    def quaternion(self) -> np.ndarray:
+    def quaternion(self) -> _F64:
         """Unit quaternion (w, x, y, z), w >= 0."""
         return _resect.quaternion_from_matrix(self.R)
 
     @property
-    def rvec(self) -> np.ndarray:
+    def rvec(self) -> _F64:
         """Rotation vector (OpenCV rvec)."""
         return _resect.rvec_from_matrix(self.R)
 
     @property
-    def R_photo(self) -> np.ndarray:
+    def R_photo(self) -> _F64:
         """The photogrammetric rotation ``diag(1, -1, -1) R`` (crane paper eq. 2-3)."""
         return _resect.photo_from_cv(self.R)
 
     @property
-    def euler_yxz_deg(self) -> np.ndarray:
+    def euler_yxz_deg(self) -> _F64:
         """The crane paper's alpha, beta, gamma in degrees (eq. 9 on the photogrammetric rotation)."""
         return np.degrees(_resect.euler_yxz_from_matrix(self.R_photo))
 
     @property
-    def omega_phi_kappa_deg(self) -> np.ndarray:
+    def omega_phi_kappa_deg(self) -> _F64:
         """Omega, phi, kappa in degrees (on the photogrammetric rotation)."""
         return np.degrees(_resect.omega_phi_kappa_from_matrix(self.R_photo))
 
     @property
-    def std_center(self) -> np.ndarray | None:
+    def std_center(self) -> _F64 | None:
         """Standard deviations of the centre, from ``covariance``."""
         if self.covariance is None:
             return None
         return np.sqrt(np.diag(np.asarray(self.covariance))[3:])
 
-    def _angle_std(self) -> tuple[np.ndarray, np.ndarray] | None:
+    def _angle_std(self) -> tuple[_F64, _F64] | None:
         if self.covariance is None:
             return None
         cov_w = np.ascontiguousarray(np.asarray(self.covariance, dtype=np.float64)[:3, :3])
@@ -166,28 +175,28 @@ class Pose:
         return np.asarray(abg), np.asarray(opk)
 
     @property
-    def std_angles_deg(self) -> np.ndarray | None:
+    def std_angles_deg(self) -> _F64 | None:
         """Standard deviations (deg) of the crane paper's alpha, beta, gamma, through the Jacobian of the Euler
         conversion, from ``covariance``."""
         s = self._angle_std()
         return None if s is None else s[0]
 
     @property
-    def std_opk_deg(self) -> np.ndarray | None:
+    def std_opk_deg(self) -> _F64 | None:
         """Standard deviations (deg) of omega, phi, kappa, from ``covariance``."""
         s = self._angle_std()
         return None if s is None else s[1]
 
     # --- algebra ------------------------------------------------------------------------------------------------
-    def inverse(self) -> "Pose":
+    def inverse(self) -> Pose:
         """The inverse transform camera -> world."""
         return Pose(self.R.T, -self.R.T @ self.t)
 
-    def compose(self, other: "Pose") -> "Pose":
+    def compose(self, other: Pose) -> Pose:
         """``self ∘ other``: first ``other``, then ``self``."""
         return Pose(self.R @ other.R, self.R @ other.t + self.t)
 
-    def transform(self, points) -> np.ndarray:
+    def transform(self, points: ArrayLike) -> _F64:
         """World points (N, 3) into the camera frame."""
         return as_array(points, "points", columns=3) @ self.R.T + self.t
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
 from ._validate import as_array
@@ -18,7 +19,10 @@ class Rays:
 
     __slots__ = ("origins", "directions")
 
-    def __init__(self, origins, directions) -> None:
+    origins: NDArray[np.float64]
+    directions: NDArray[np.float64]
+
+    def __init__(self, origins: ArrayLike, directions: ArrayLike) -> None:
         o = as_array(origins, "origins", columns=3)
         d = as_array(directions, "directions", columns=3)
         self.origins, self.directions = _resect.validate_rays(o, d)
@@ -46,7 +50,7 @@ class Rig:
         self.camera_from_rig = poses
         self._core = _resect.Rig([c._core for c in cameras], [p.R for p in poses], [p.t for p in poses])
 
-    def rays(self, camera_index: int, pixels) -> Rays:
+    def rays(self, camera_index: int, pixels: ArrayLike) -> Rays:
         """Rays in the rig frame of pixels (N, 2) of camera ``camera_index``."""
         origins, directions = self._core.rays(int(camera_index), as_array(pixels, "pixels", columns=2))
         return Rays(origins, directions)

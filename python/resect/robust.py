@@ -4,6 +4,7 @@ NP3P samples, local optimization by Levenberg-Marquardt, and a final refit on th
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _resect
 from ._validate import as_array, as_finite_float, as_seed
@@ -12,8 +13,8 @@ from .pose import Pose
 from .rays import Rays
 
 
-def _options(threshold, confidence, max_iterations, min_iterations, seed, scores,
-             n) -> tuple[float, float, int, int, int, list[float] | None]:
+def _options(threshold: float, confidence: float, max_iterations: int, min_iterations: int, seed: int | None,
+             scores: ArrayLike | None, n: int) -> tuple[float, float, int, int, int, list[float] | None]:
     thr = as_finite_float(threshold, "threshold")
     if thr <= 0:
         raise _resect.InputError(f"the threshold must be > 0, got {thr}")
@@ -32,13 +33,10 @@ def _options(threshold, confidence, max_iterations, min_iterations, seed, scores
     return thr, conf, int(max_iterations), int(min_iterations), s, sc
 
 
-def _pose(d: dict, method: str) -> Pose:
-    return Pose(d["R"], d["t"], rms=d["rms"], converged=d["converged"], method=method,
-                inliers=np.asarray(d["inliers"], dtype=bool), stats=d["stats"], iterations=d["stats"]["iterations"],
-                covariance=d.get("covariance"))
+_pose = Pose._from_result
 
 
-def _sigma(value, name: str):
+def _sigma(value: float | None, name: str) -> float | None:
     if value is None:
         return None
     s = as_finite_float(value, name)
@@ -47,9 +45,9 @@ def _sigma(value, name: str):
     return s
 
 
-def ransac_pnp(object_points, image_points, camera: Camera, threshold_px: float = 3.5, confidence: float = 0.9999,
-               max_iterations: int = 10000, min_iterations: int = 20, scores=None, seed: int | None = None,
-               sigma_px: float | None = None) -> Pose:
+def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, threshold_px: float = 3.5,
+               confidence: float = 0.9999, max_iterations: int = 10000, min_iterations: int = 20,
+               scores: ArrayLike | None = None, seed: int | None = None, sigma_px: float | None = None) -> Pose:
     """The pose of a central camera from matches with outliers. ``threshold_px``: inlier bound on the
     reprojection error (px; 3.5 keeps 99.8 % of inliers under 1 px Gaussian noise). ``scores``: match qualities
     (higher is better) for PROSAC ordering. ``seed=None`` draws a fresh seed; the same seed gives the same answer.
@@ -63,12 +61,12 @@ def ransac_pnp(object_points, image_points, camera: Camera, threshold_px: float 
     if len(obj) != len(img):
         raise _resect.InputError(f"object_points has {len(obj)} rows but image_points has {len(img)}")
     opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores, len(obj))
-    return _pose(_resect.ransac_pnp(obj, img, camera._core, *opts, _sigma(sigma_px, "sigma_px")), "ransac")
+    return _pose(_resect.ransac_pnp(obj, img, camera._core, *opts, _sigma(sigma_px, "sigma_px")))
 
 
-def ransac_gpnp(object_points, rays: Rays, threshold: float = 0.01, confidence: float = 0.9999,
-                max_iterations: int = 10000, min_iterations: int = 20, scores=None, seed: int | None = None,
-                sigma_rad: float | None = None) -> Pose:
+def ransac_gpnp(object_points: ArrayLike, rays: Rays, threshold: float = 0.01, confidence: float = 0.9999,
+                max_iterations: int = 10000, min_iterations: int = 20, scores: ArrayLike | None = None,
+                seed: int | None = None, sigma_rad: float | None = None) -> Pose:
     """The pose of a generalized device from point-ray matches with outliers (NP3P samples, angular LM).
     ``threshold``: inlier bound on the angle between a ray and its point (radians). ``pose.covariance`` on the
     inliers' angular residuals, with ``sigma_rad`` when given, else the a-posteriori variance factor."""
@@ -78,5 +76,4 @@ def ransac_gpnp(object_points, rays: Rays, threshold: float = 0.01, confidence: 
     if len(obj) != len(rays):
         raise _resect.InputError(f"object_points has {len(obj)} rows but there are {len(rays)} rays")
     opts = _options(threshold, confidence, max_iterations, min_iterations, seed, scores, len(obj))
-    return _pose(_resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, _sigma(sigma_rad, "sigma_rad")),
-                 "ransac")
+    return _pose(_resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, _sigma(sigma_rad, "sigma_rad")))

@@ -42,20 +42,19 @@ def wang_zhao_scene(n: int = 6, noise_px: float = 0.0, coplanar: bool = False, a
                     seed: int | None = 0) -> Scene:
     """The crane paper's simulated scene: ``n`` control points, pixel noise ``noise_px`` (sigma, px), coplanar
     (z = 0) or not, a random attitude or the given tilt (deg) of the viewing direction (Fig. 10 experiment)."""
-    d = _resect.wang_zhao_scene(int(n), float(noise_px), bool(coplanar),
+    s = _resect.wang_zhao_scene(int(n), float(noise_px), bool(coplanar),
                                 None if attitude_deg is None else float(attitude_deg), as_seed(seed))
-    fx, fy, cx, cy = d["pinhole"]
-    w, h = d["image_size"]
-    return Scene(object_points=d["object_points"], observations=d["image_points"], pose_true=Pose(d["R"], d["t"]),
-                 camera=Camera.pinhole(fx, fy, cx, cy, w, h), observations_true=d["image_points_true"])
+    return Scene(object_points=s.object_points, observations=s.image_points, pose_true=Pose(s.R, s.t),
+                 camera=Camera.pinhole(s.fx, s.fy, s.cx, s.cy, s.width, s.height),
+                 observations_true=s.image_points_true)
 
 
 def chen_chang_scene(n_rays: int = 50, w_deg: float = 50.0, s_deg: float = 0.0,
                      depth: tuple[float, float] = (10.0, 500.0), seed: int | None = 0) -> Scene:
     """Chen & Chang's simulated generalized device: ``n_rays`` rays, rotation Euler angles in [0, w_deg], direction
     noise uniform in [0, s_deg] degrees, points at distance ``depth`` along their rays."""
-    d = _resect.chen_chang_scene(int(n_rays), float(w_deg), float(s_deg), (float(depth[0]), float(depth[1])),
+    s = _resect.chen_chang_scene(int(n_rays), float(w_deg), float(s_deg), (float(depth[0]), float(depth[1])),
                                  as_seed(seed))
-    rays = Rays(d["origins"], d["directions"])
-    return Scene(object_points=d["object_points"], observations=rays, pose_true=Pose(d["R"], d["t"]), rays=rays,
-                 observations_true=Rays(d["origins"], d["directions_true"]))
+    rays = Rays(s.origins, s.directions)
+    return Scene(object_points=s.object_points, observations=rays, pose_true=Pose(s.R, s.t), rays=rays,
+                 observations_true=Rays(s.origins, s.directions_true))

@@ -2,17 +2,25 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Literal, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_array, as_finite_float, as_points
+from ._validate import as_finite_float, as_points
 from .camera import Camera
 from .pose import Pose
 
+if TYPE_CHECKING:
+    from typing import TypeAlias
+
+#: A method name of :func:`solve_pnp` (the names of :data:`PNP_METHODS`; any case, ``_`` for ``-`` is accepted).
+PnpMethod: TypeAlias = Literal["auto", "dlt", "epnp", "oi", "rpp", "posit", "ansar", "sqpnp", "wang-zhao", "p3p", "ippe"]
+
 #: The method names :func:`solve_pnp` accepts ("auto" first).
-PNP_METHODS: tuple[str, ...] = tuple(_resect.PNP_METHODS)
+PNP_METHODS: tuple[PnpMethod, ...] = cast("tuple[PnpMethod, ...]", tuple(_resect.PNP_METHODS))
 
 
 @dataclass(frozen=True)
@@ -50,13 +58,14 @@ class WangZhaoOptions:
     require_stationary: bool = True
 
     @classmethod
-    def paper(cls) -> "WangZhaoOptions":
+    def paper(cls) -> WangZhaoOptions:
         """The method exactly as the paper writes it (its threshold on E, first acceptable G column, no flips, the
         plain alternation)."""
         return cls(paper_threshold=1e-2, try_all_candidates=False, flip_behind=False, try_gamma_flip=False,
                    rerun_coplanar=False, gauss_newton=False, require_stationary=False)
 
-    def _as_tuple(self):
+    def _checked(self) -> WangZhaoOptions:
+        """The options checked, as the types the core reads (by name)."""
         for name in ("sigma_rad", "tolerance"):
             if not as_finite_float(getattr(self, name), name) > 0:
                 raise _resect.InputError(f"WangZhaoOptions.{name} must be > 0")
@@ -65,33 +74,19 @@ class WangZhaoOptions:
         if int(self.max_iterations) < 1:
             raise _resect.InputError("WangZhaoOptions.max_iterations must be >= 1")
         paper = None if self.paper_threshold is None else as_finite_float(self.paper_threshold, "paper_threshold")
-        return (paper, float(self.sigma_rad), float(self.significance), float(self.tolerance),
-                int(self.max_iterations), bool(self.try_all_candidates), bool(self.flip_behind),
-                bool(self.try_gamma_flip), bool(self.rerun_coplanar), bool(self.gauss_newton),
-                bool(self.require_stationary))
+        return replace(self, paper_threshold=paper, sigma_rad=float(self.sigma_rad),
+                       significance=float(self.significance), tolerance=float(self.tolerance),
+                       max_iterations=int(self.max_iterations), try_all_candidates=bool(self.try_all_candidates),
+                       flip_behind=bool(self.flip_behind), try_gamma_flip=bool(self.try_gamma_flip),
+                       rerun_coplanar=bool(self.rerun_coplanar), gauss_newton=bool(self.gauss_newton),
+                       require_stationary=bool(self.require_stationary))
 
 
-def _pose_from_dict(d: dict) -> Pose:
-    return Pose(d["R"], d["t"], cost=d["cost"], rms=d["rms"], residuals=d["residuals"], iterations=d["iterations"],
-                converged=d["converged"], ambiguous=d["ambiguous"], method=d["method"], stats=d.get("stats") or None,
-                covariance=d.get("covariance"))
+_pose = Pose._from_result
 
 
-def _pose_from_core(found: tuple) -> Pose:
-    # (R, t, cost, rms, residuals, iterations, converged, ambiguous, method, stats, covariance): stored straight
-    # into the slots (arrays the core made, already checked there), as Pose._from_core does with one call less
-    pose = _new_pose(Pose)
-    (pose.R, pose.t, pose.cost, pose.rms, pose.residuals, pose.iterations, pose.converged, pose.ambiguous,
-     pose.method, stats, pose.covariance) = found
-    pose.stats = stats or None
-    pose.inliers = None
-    return pose
-
-
-_new_pose = object.__new__
-
-
-def _inputs(object_points, image_points, camera):
+def _inputs(object_points: ArrayLike, image_points: ArrayLike,
+            camera: Camera) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
     obj = as_points(object_points, "object_points", 3)
@@ -109,9 +104,11 @@ def _method(method: str) -> str:
     return name
 
 
-def _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px, ambiguity_significance,
-           wang_zhao, first_only: bool, prior=None) -> list[tuple]:
-    """The core's solutions as tuples (see :func:`_pose_from_core`), the arguments checked."""
+def _solve(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: str, refine: bool,
+           max_iterations: int, sigma_px: float | None, ambiguity_significance: float,
+           wang_zhao: WangZhaoOptions | None, first_only: bool,
+           prior: _resect.PosePrior | None = None) -> list[_resect.PoseResult]:
+    """The core's solutions, the arguments checked."""
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
     if max_iterations.__class__ is not int or max_iterations < 1:
@@ -126,7 +123,7 @@ def _solve(object_points, image_points, camera, method, refine, max_iterations, 
         alpha = as_finite_float(ambiguity_significance, "ambiguity_significance")
         if not 0 < alpha < 1:
             raise _resect.InputError(f"ambiguity_significance must be in (0, 1), got {alpha}")
-    wz = None if wang_zhao is None else wang_zhao._as_tuple()
+    wz = None if wang_zhao is None else wang_zhao._checked()
     if prior is not None and not isinstance(prior, _resect.PosePrior):
         raise _resect.InputError(f"prior must be a resect.PosePrior, got {type(prior).__name__}")
     name = method if method in _METHOD_SET else _method(method)
@@ -147,19 +144,20 @@ def _solve(object_points, image_points, camera, method, refine, max_iterations, 
 _METHOD_SET = frozenset(PNP_METHODS)
 
 
-def solve_pnp_all(object_points, image_points, camera: Camera, method: str = "auto", *, refine: bool = True,
-                  max_iterations: int = 100, sigma_px: float | None = None,
+def solve_pnp_all(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: PnpMethod = "auto", *,
+                  refine: bool = True, max_iterations: int = 100, sigma_px: float | None = None,
                   ambiguity_significance: float = 0.05, wang_zhao: WangZhaoOptions | None = None,
-                  prior: "_resect.PosePrior | None" = None) -> list[Pose]:
+                  prior: _resect.PosePrior | None = None) -> list[Pose]:
     """Every distinct pose the method finds (each refined by Levenberg-Marquardt on the reprojection error when
     ``refine``), poses with every point in front of the camera first, then by cost."""
-    return [_pose_from_core(f) for f in _solve(object_points, image_points, camera, method, refine, max_iterations,
-                                                sigma_px, ambiguity_significance, wang_zhao, False, prior)]
+    return [_pose(f) for f in _solve(object_points, image_points, camera, method, refine, max_iterations,
+                                      sigma_px, ambiguity_significance, wang_zhao, False, prior)]
 
 
-def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto", *, refine: bool = True,
-              max_iterations: int = 100, sigma_px: float | None = None, ambiguity_significance: float = 0.05,
-              wang_zhao: WangZhaoOptions | None = None, prior: "_resect.PosePrior | None" = None) -> Pose:
+def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: PnpMethod = "auto", *,
+              refine: bool = True, max_iterations: int = 100, sigma_px: float | None = None,
+              ambiguity_significance: float = 0.05, wang_zhao: WangZhaoOptions | None = None,
+              prior: _resect.PosePrior | None = None) -> Pose:
     """The pose world -> camera from object points (N, 3) and their pixels (N, 2).
 
     ``method``: one of :data:`PNP_METHODS`. ``auto`` first tries a fast path (P3P starts on a few triples, the
@@ -183,12 +181,12 @@ def solve_pnp(object_points, image_points, camera: Camera, method: str = "auto",
     Raises InputError (shapes, NaN, counts), DegenerateError (collinear points, a method given the wrong kind of
     scene) or NoSolutionError.
     """
-    return _pose_from_core(_solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
-                                  ambiguity_significance, wang_zhao, True, prior)[0])
+    return _pose(_solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
+                        ambiguity_significance, wang_zhao, True, prior)[0])
 
 
-def refine_pose(pose: Pose, object_points, image_points, camera: Camera, *, max_iterations: int = 100) -> Pose:
+def refine_pose(pose: Pose, object_points: ArrayLike, image_points: ArrayLike, camera: Camera, *,
+                max_iterations: int = 100) -> Pose:
     """Levenberg-Marquardt on the reprojection error, started from ``pose``."""
     obj, img = _inputs(object_points, image_points, camera)
-    d = _resect.refine_pnp(pose.R, pose.t, obj, img, camera._core, int(max_iterations))
-    return _pose_from_dict(d)
+    return _pose(_resect.refine_pnp(pose.R, pose.t, obj, img, camera._core, int(max_iterations)))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
 from ._validate import as_array, as_finite_float
@@ -22,18 +23,18 @@ class RayMap:
 
     __slots__ = ("_core",)
 
-    def __init__(self, grid_u, grid_v, inner, outer) -> None:
+    def __init__(self, grid_u: ArrayLike, grid_v: ArrayLike, inner: ArrayLike, outer: ArrayLike) -> None:
         u = as_array(np.ravel(grid_u), "grid_u")
         v = as_array(np.ravel(grid_v), "grid_v")
         self._core = _resect.RayMap(u.tolist(), v.tolist(), as_array(inner, "inner", columns=3),
                                     as_array(outer, "outer", columns=3))
 
-    def rays(self, pixels) -> Rays:
+    def rays(self, pixels: ArrayLike) -> Rays:
         """The rays of pixels (N, 2) inside the calibrated grid."""
         o, d = self._core.rays(as_array(pixels, "pixels", columns=2))
         return Rays(o, d)
 
-    def project(self, points_device) -> tuple[np.ndarray, np.ndarray]:
+    def project(self, points_device: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """For device-frame points (N, 3): the pixel whose ray passes closest, and that distance (NaN if none)."""
         return self._core.project(as_array(points_device, "points_device", columns=3))
 
@@ -54,12 +55,12 @@ class CatadioptricDevice:
     def __init__(self, focal_px: float = 500.0) -> None:
         self._core = _resect.CatadioptricDevice(as_finite_float(focal_px, "focal_px"))
 
-    def true_rays(self, pixels) -> Rays:
+    def true_rays(self, pixels: ArrayLike) -> Rays:
         """The exact rays of pixels."""
         o, d = self._core.true_rays(as_array(pixels, "pixels", columns=2))
         return Rays(o, d)
 
-    def project(self, points_device) -> tuple[np.ndarray, np.ndarray]:
+    def project(self, points_device: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """For device-frame points (N, 3): the pixel whose true ray passes closest (the exact image through the
         mirror), and that distance (NaN if none)."""
         return self._core.project(as_array(points_device, "points_device", columns=3))
@@ -82,21 +83,22 @@ class Triangulation:
     """Points seen by two posed devices: ``points`` (N, 3, world), ``residuals`` (N, 2: distance to each ray),
     ``near_parallel`` and ``in_front`` (N,) flags."""
 
-    points: np.ndarray
-    residuals: np.ndarray
-    near_parallel: np.ndarray
-    in_front: np.ndarray
+    points: NDArray[np.float64]
+    residuals: NDArray[np.float64]
+    near_parallel: NDArray[np.bool_]
+    in_front: NDArray[np.bool_]
 
 
 def triangulate(rays_a: Rays, pose_a: Pose, rays_b: Rays, pose_b: Pose) -> Triangulation:
     """The least-squares point of each pair of corresponding rays of two devices posed world -> device."""
-    d = _resect.triangulate(rays_a.origins, rays_a.directions, pose_a.R, pose_a.t, rays_b.origins, rays_b.directions,
+    x = _resect.triangulate(rays_a.origins, rays_a.directions, pose_a.R, pose_a.t, rays_b.origins, rays_b.directions,
                             pose_b.R, pose_b.t)
-    return Triangulation(d["points"], d["residuals"], np.asarray(d["near_parallel"]), np.asarray(d["in_front"]))
+    return Triangulation(x.points, x.residuals, x.near_parallel, x.in_front)
 
 
-def matching_curve(origin_world, direction_world, device_b: RayMap, pose_b: Pose, *, depth_min: float = 1.0,
-                   depth_max: float = 1000.0, samples: int = 200, tolerance: float = 1e-6) -> np.ndarray:
+def matching_curve(origin_world: ArrayLike, direction_world: ArrayLike, device_b: RayMap, pose_b: Pose, *,
+                   depth_min: float = 1.0, depth_max: float = 1000.0, samples: int = 200,
+                   tolerance: float = 1e-6) -> NDArray[np.float64]:
     """The pixels (M, 2) of device B (a ray map, posed world -> device) whose rays meet the world ray: a polyline,
     nearest depth first."""
     lo, hi = as_finite_float(depth_min, "depth_min"), as_finite_float(depth_max, "depth_max")
@@ -107,7 +109,7 @@ def matching_curve(origin_world, direction_world, device_b: RayMap, pose_b: Pose
                                   pose_b.R, pose_b.t, lo, hi, int(samples), float(tolerance))
 
 
-def distance_to_curve(pixel, curve) -> float:
+def distance_to_curve(pixel: ArrayLike, curve: ArrayLike) -> float:
     """Distance (px) from a pixel to a matching-curve polyline."""
     p = as_array(pixel, "pixel", shape=(2,))
     c = as_array(curve, "curve", columns=2)

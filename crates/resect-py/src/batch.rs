@@ -5,12 +5,13 @@
 use crate::camera::{try_directions_all, try_unproject_all, PyCamera};
 use crate::convert::{points2_unchecked, points3_unchecked};
 use crate::errors::InputError;
-use crate::solve::{wang_zhao_options, WangZhaoTuple};
+use crate::results::PyBatchColumns;
+use crate::solve::{wang_zhao_options, WangZhaoArgs};
 use nalgebra::{Vector2, Vector3};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::PyList;
 use rayon::prelude::*;
 use resect_core::camera::Camera;
 use resect_core::estimate;
@@ -175,12 +176,12 @@ fn solve_all(
     }
 }
 
-/// The results as a dict of columns (see the Python `solve_pnp_batch`).
-fn columns<'py>(
-    py: Python<'py>,
+/// The results as columns (see the Python `solve_pnp_batch`).
+fn columns(
+    py: Python<'_>,
     rows: &[Result<Row, String>],
     problems: &Problems,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyBatchColumns> {
     let p = rows.len();
     let nan = f64::NAN;
     let mut q = Array2::<f64>::from_elem((p, 4), nan);
@@ -218,23 +219,29 @@ fn columns<'py>(
         .windows(2)
         .map(|w| (w[1] - w[0]) as i64)
         .collect();
-    let d = PyDict::new(py);
-    d.set_item("quaternion", q.into_pyarray(py))?;
-    d.set_item("translation", t.into_pyarray(py))?;
-    d.set_item("center", c.into_pyarray(py))?;
-    d.set_item("rms", rms.into_pyarray(py))?;
-    d.set_item("cost", cost.into_pyarray(py))?;
-    d.set_item("num_points", num_points.into_pyarray(py))?;
-    d.set_item("num_inliers", num_inliers.into_pyarray(py))?;
-    d.set_item("converged", converged.into_pyarray(py))?;
-    d.set_item("ambiguous", ambiguous.into_pyarray(py))?;
-    d.set_item("error", errors)?;
-    Ok(d)
+    Ok(PyBatchColumns {
+        quaternion: q.into_pyarray(py).unbind(),
+        translation: t.into_pyarray(py).unbind(),
+        center: c.into_pyarray(py).unbind(),
+        rms: rms.into_pyarray(py).unbind(),
+        cost: cost.into_pyarray(py).unbind(),
+        num_points: num_points.into_pyarray(py).unbind(),
+        num_inliers: num_inliers.into_pyarray(py).unbind(),
+        converged: converged.into_pyarray(py).unbind(),
+        ambiguous: ambiguous.into_pyarray(py).unbind(),
+        error: PyList::new(py, errors)?.unbind(),
+    })
 }
 
-/// The RANSAC options as the Python layer passes them: (threshold_px, confidence, max_iterations,
-/// min_iterations).
-type RansacTuple = (f64, f64, usize, usize);
+/// The RANSAC options as the Python layer passes them: a `resect.batch.RansacOptions` (checked there), read by
+/// attribute name.
+#[derive(FromPyObject)]
+pub struct RansacArgs {
+    threshold_px: f64,
+    confidence: f64,
+    max_iterations: usize,
+    min_iterations: usize,
+}
 
 /// Solve many problems in parallel; see the Python `resect.solve_pnp_batch`.
 #[pyfunction]
@@ -253,9 +260,9 @@ pub fn solve_pnp_batch<'py>(
     max_iterations: usize,
     noise_sigma_px: Option<f64>,
     ambiguity_significance: f64,
-    wang_zhao: Option<WangZhaoTuple>,
-    ransac: Option<RansacTuple>,
-) -> PyResult<Bound<'py, PyDict>> {
+    wang_zhao: Option<WangZhaoArgs>,
+    ransac: Option<RansacArgs>,
+) -> PyResult<PyBatchColumns> {
     crate::errors::guard(|| {
         let obj = points3_unchecked(&object_points, "object_points")?;
         let px = points2_unchecked(&image_points, "image_points")?;
@@ -283,9 +290,14 @@ pub fn solve_pnp_batch<'py>(
             ));
         }
         let task = match (method, ransac) {
-            ("ransac", Some((threshold, confidence, max_iter, min_iter))) => Task::Ransac(
-                crate::robust::options(threshold, confidence, max_iter, min_iter, 0, None),
-            ),
+            ("ransac", Some(r)) => Task::Ransac(crate::robust::options(
+                r.threshold_px,
+                r.confidence,
+                r.max_iterations,
+                r.min_iterations,
+                0,
+                None,
+            )),
             ("ransac", None) => return Err(InputError::new_err("method ransac needs its options")),
             (name, _) => Task::Direct(
                 Method::from_name(name).map_err(crate::convert::to_py_err)?,

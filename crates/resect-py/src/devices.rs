@@ -3,10 +3,10 @@
 use crate::convert::{
     array1, array_from_points2, array_from_points3, matrix3, points2, points3, to_py_err, vector,
 };
+use crate::results::PyTriangulationResult;
 use nalgebra::Vector3;
-use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyReadonlyArray1, PyReadonlyArray2, ToPyArray};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use resect_core::camera::catadioptric::{catadioptric_device_with_focal, CatadioptricDevice};
 use resect_core::camera::{RayMap, Rays};
 use resect_core::triangulation::stereo::{self, MatchingCurveOptions};
@@ -198,8 +198,7 @@ impl PyCatadioptric {
     }
 }
 
-/// Points of corresponding rays of two posed devices: dict of points (N, 3), residuals (N, 2), near_parallel,
-/// in_front.
+/// Points of corresponding rays of two posed devices.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 pub fn triangulate<'py>(
@@ -212,7 +211,7 @@ pub fn triangulate<'py>(
     directions_b: PyReadonlyArray2<'py, f64>,
     r_b: PyReadonlyArray2<'py, f64>,
     t_b: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyTriangulationResult> {
     crate::errors::guard(|| {
         let (a, b) = (
             rays_of(&origins_a, &directions_a)?,
@@ -220,23 +219,19 @@ pub fn triangulate<'py>(
         );
         let found = stereo::triangulate(&a, &pose_of(&r_a, &t_a)?, &b, &pose_of(&r_b, &t_b)?)
             .map_err(to_py_err)?;
-        let d = PyDict::new(py);
         let pts: Vec<_> = found.iter().map(|t| t.point).collect();
         let res: Vec<_> = found
             .iter()
             .map(|t| nalgebra::Vector2::new(t.residuals[0], t.residuals[1]))
             .collect();
-        d.set_item("points", array_from_points3(py, &pts))?;
-        d.set_item("residuals", array_from_points2(py, &res))?;
-        d.set_item(
-            "near_parallel",
-            found.iter().map(|t| t.near_parallel).collect::<Vec<_>>(),
-        )?;
-        d.set_item(
-            "in_front",
-            found.iter().map(|t| t.in_front).collect::<Vec<_>>(),
-        )?;
-        Ok(d)
+        let near_parallel: Vec<bool> = found.iter().map(|t| t.near_parallel).collect();
+        let in_front: Vec<bool> = found.iter().map(|t| t.in_front).collect();
+        Ok(PyTriangulationResult {
+            points: array_from_points3(py, &pts).unbind(),
+            residuals: array_from_points2(py, &res).unbind(),
+            near_parallel: near_parallel.to_pyarray(py).unbind(),
+            in_front: in_front.to_pyarray(py).unbind(),
+        })
     })
 }
 

@@ -1,47 +1,40 @@
 //! Generalized PnP of resect_core::gpnp, with the GIL released around the solver.
 
-use crate::convert::{array1, array_from_matrix3, points3, to_py_err};
-use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use crate::convert::{points3, to_py_err};
+use crate::results::{PyPoseResult, Reported};
+use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyString, PyTuple};
 use resect_core::camera::Rays;
 use resect_core::estimate;
 use resect_core::estimate::{GpnpMethod, GpnpOptions, GpnpSolution};
 use resect_core::gpnp::np3p::Np3pCase;
 
-/// A solution as the tuple `resect.Pose._from_core` reads through `gpnp._pose`: (R, t, angular rms (rad),
-/// iterations, converged, method, stats, covariance); the stats hold both objectives and the precision's source.
-type SolutionTuple<'py> = (
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    f64,
-    usize,
-    bool,
-    &'static str,
-    Bound<'py, PyDict>,
-    Option<Bound<'py, PyArray2<f64>>>,
-);
-
-fn solution_tuple<'py>(py: Python<'py>, s: &GpnpSolution) -> PyResult<SolutionTuple<'py>> {
+/// A solution as a [`PyPoseResult`]: `rms` is the angular RMS (rad); the stats hold both objectives and the
+/// precision's source.
+fn solution_result(py: Python<'_>, s: &GpnpSolution) -> PyResult<PyPoseResult> {
     let stats = crate::convert::stats_dict(py, &s.stats)?;
     stats.set_item("point_to_ray_rms", s.point_to_ray_rms)?;
     stats.set_item("angular_rms_rad", s.angular_rms_rad)?;
-    Ok((
-        array_from_matrix3(py, &s.pose.rotation),
-        array1(py, s.pose.translation.as_slice()),
-        s.angular_rms_rad,
-        s.iterations,
-        s.converged,
-        s.method.name(),
-        stats,
-        s.precision
-            .as_ref()
-            .map(|p| crate::precision::array_from_matrix6(py, &p.covariance(&s.pose))),
-    ))
+    PyPoseResult::new(
+        py,
+        &s.pose,
+        &PyString::new(py, s.method.name()),
+        Reported {
+            rms: Some(s.angular_rms_rad),
+            iterations: s.iterations,
+            converged: s.converged,
+            stats: Some(stats),
+            covariance: s
+                .precision
+                .as_ref()
+                .map(|p| crate::precision::array_from_matrix6(py, &p.covariance(&s.pose))),
+            ..Reported::default()
+        },
+    )
 }
 
-/// Every pose the generalized method finds (only the best with `first_only`), best first, as tuples (see
-/// [`SolutionTuple`]). `sigma_rad`: the noise of the ray directions, for the fast path's test and the precision.
+/// Every pose the generalized method finds (only the best with `first_only`), best first. `sigma_rad`: the noise of the ray directions, for the fast path's test and the precision.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (object_points, origins, directions, method, triples, max_starts, refine, seed, sigma_rad=None, np3p_case="auto", first_only=false))]
@@ -58,7 +51,7 @@ pub fn solve_gpnp<'py>(
     sigma_rad: Option<f64>,
     np3p_case: &str,
     first_only: bool,
-) -> PyResult<Vec<SolutionTuple<'py>>> {
+) -> PyResult<Vec<PyPoseResult>> {
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let rays = Rays::new(
@@ -82,14 +75,13 @@ pub fn solve_gpnp<'py>(
         let keep = if first_only { 1 } else { found.len() };
         found[..keep]
             .iter()
-            .map(|s| solution_tuple(py, s))
+            .map(|s| solution_result(py, s))
             .collect()
     })
 }
 
-/// The angular-error refinement from a given pose: (R, t, angular rms (rad), iterations, converged).
+/// The angular-error refinement from a given pose (method `angular-lm`: iterations and convergence reported).
 #[pyfunction]
-#[allow(clippy::type_complexity)]
 pub fn refine_gpnp_angular<'py>(
     py: Python<'py>,
     r: PyReadonlyArray2<'py, f64>,
@@ -97,7 +89,7 @@ pub fn refine_gpnp_angular<'py>(
     object_points: PyReadonlyArray2<'py, f64>,
     origins: PyReadonlyArray2<'py, f64>,
     directions: PyReadonlyArray2<'py, f64>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyPoseResult> {
     crate::errors::guard(|| {
         let start = resect_core::Pose::new(
             crate::convert::matrix3(&r, "R")?,
@@ -125,12 +117,16 @@ pub fn refine_gpnp_angular<'py>(
                 &resect_core::refine::LmOptions::default(),
             )
         });
-        let d = PyDict::new(py);
-        d.set_item("R", array_from_matrix3(py, &res.pose.rotation))?;
-        d.set_item("t", array1(py, res.pose.translation.as_slice()))?;
-        d.set_item("iterations", res.iterations)?;
-        d.set_item("converged", res.converged)?;
-        Ok(d)
+        PyPoseResult::new(
+            py,
+            &res.pose,
+            pyo3::intern!(py, "angular-lm"),
+            Reported {
+                iterations: res.iterations,
+                converged: res.converged,
+                ..Reported::default()
+            },
+        )
     })
 }
 

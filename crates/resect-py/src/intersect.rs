@@ -1,13 +1,14 @@
 //! Forward intersection of resect_core::intersect for Python.
 
 use crate::camera::PyCamera;
-use crate::convert::{matrix3, to_py_err, vector};
+use crate::convert::{array1, matrix3, to_py_err, vector};
 use crate::errors::InputError;
+use crate::results::{float, int, PyIntersectionResult};
 use nalgebra::{Matrix6, Vector2, Vector3};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::PyList;
 use resect_core::triangulation::intersect::{intersect, IntersectOptions, Observed, Sighting};
 use resect_core::Pose;
 
@@ -32,8 +33,7 @@ fn matrix6(a: &PyReadonlyArray2<'_, f64>) -> PyResult<Matrix6<f64>> {
     Ok(Matrix6::from_fn(|i, j| v[[i, j]]))
 }
 
-/// The point seen in two or more images: dict with point, covariance, residuals, statistics, test_dof, outlier,
-/// redundancy, chi_square.
+/// The point seen in two or more images.
 #[pyfunction]
 #[pyo3(name = "intersect", signature = (sightings, sigma_px, sigma_rad, significance))]
 pub fn intersect_py<'py>(
@@ -42,7 +42,7 @@ pub fn intersect_py<'py>(
     sigma_px: f64,
     sigma_rad: f64,
     significance: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyIntersectionResult> {
     crate::errors::guard(|| {
         let mut poses = Vec::with_capacity(sightings.len());
         for (r, t, cov, _, values) in &sightings {
@@ -92,25 +92,22 @@ pub fn intersect_py<'py>(
         };
         // A single point is microseconds of work: the GIL is kept.
         let x = intersect(&list, &options).map_err(to_py_err)?;
-        let d = PyDict::new(py);
-        d.set_item("point", [x.point.x, x.point.y, x.point.z])?;
-        d.set_item(
-            "covariance",
-            Array2::from_shape_fn((3, 3), |(i, j)| x.covariance[(i, j)]).into_pyarray(py),
-        )?;
         let flat: Vec<f64> = x.residuals.iter().flat_map(|r| [r.x, r.y]).collect();
-        d.set_item(
-            "residuals",
-            Array2::from_shape_vec((x.residuals.len(), 2), flat)
+        Ok(PyIntersectionResult {
+            point: array1(py, x.point.as_slice()).unbind(),
+            covariance: Array2::from_shape_fn((3, 3), |(i, j)| x.covariance[(i, j)])
+                .into_pyarray(py)
+                .unbind(),
+            residuals: Array2::from_shape_vec((x.residuals.len(), 2), flat)
                 .expect("shape matches")
-                .into_pyarray(py),
-        )?;
-        d.set_item("statistics", x.statistics)?;
-        d.set_item("test_dof", x.test_dof)?;
-        d.set_item("outlier", x.outlier)?;
-        d.set_item("redundancy", x.redundancy)?;
-        d.set_item("chi_square", x.chi_square)?;
-        Ok(d)
+                .into_pyarray(py)
+                .unbind(),
+            statistics: array1(py, &x.statistics).unbind(),
+            test_dof: PyList::new(py, &x.test_dof)?.unbind(),
+            outlier: x.outlier.to_pyarray(py).unbind(),
+            redundancy: int(py, x.redundancy)?,
+            chi_square: float(py, x.chi_square),
+        })
     })
 }
 

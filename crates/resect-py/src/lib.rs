@@ -13,6 +13,7 @@ mod gpnp;
 mod intersect;
 mod minimal;
 mod precision;
+mod results;
 mod robust;
 mod rotation;
 mod sim;
@@ -33,6 +34,7 @@ fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
     precision::register(m)?;
     minimal::register(m)?;
     devices::register(m)?;
+    results::register(m)?;
     robust::register(m)?;
     rotation::register(m)?;
     sim::register(m)?;

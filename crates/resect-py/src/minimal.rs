@@ -1,22 +1,18 @@
 //! The minimal solvers exposed on their own: Lambda Twist P3P (resect_core::pnp::p3p).
 //!
 //! P3P itself takes a fraction of a microsecond, so this binding is built for its overhead: the 3x3 inputs are
-//! read element by element (no copy into a vector, no borrow tracking), and the solutions come back as
-//! `resect.Pose` objects made here (one rotation and one translation array each, and only the slots that differ
-//! from the defaults set), with no Python loop over the solutions.
+//! read element by element (no copy into a vector, no borrow tracking), and the solutions come back as raw
+//! `PoseResult`s (a rotation and a translation array each, every other field its default).
 
 use crate::camera::{unproject_all, PyCamera};
 use crate::errors::InputError;
+use crate::results::{PyPoseResult, Reported};
 use nalgebra::{Vector2, Vector3};
-use numpy::ndarray::ArrayView2;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods, ToPyArray};
+use numpy::{PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyList, PyType};
 use resect_core::pnp::p3p;
-use resect_core::pose::Pose;
 
 /// The rows of an (N, C) float64 array; InputError for another shape or a NaN or inf, naming the argument and
 /// the index.
@@ -58,36 +54,7 @@ fn float_array<'a, 'py>(
         .map_err(|_| PyTypeError::new_err(format!("{name} is not a float64 2-D array")))
 }
 
-/// `object.__new__` and `resect.Pose`, looked up once.
-static OBJECT_NEW: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
-static POSE_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
-
-/// A `resect.Pose` of a raw minimal solution: the rotation (3, 3) and translation (3,) as new arrays and the
-/// method's name. The other slots stay unassigned and read as their defaults (no cost, rms or residuals, zero
-/// iterations, converged; see `Pose.__getattr__`): twelve attribute stores cost more than P3P itself.
-fn py_pose<'py>(
-    py: Python<'py>,
-    pose: &Pose,
-    method: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let ty = POSE_TYPE.import(py, "resect.pose", "Pose")?;
-    let new = OBJECT_NEW.get_or_try_init(py, || {
-        py.get_type::<PyAny>().getattr("__new__").map(Bound::unbind)
-    })?;
-    let obj = new.bind(py).call1((ty,))?;
-    // nalgebra stores by columns: the transpose's storage is the rotation by rows.
-    let rows = pose.rotation.transpose();
-    let r = ArrayView2::from_shape((3, 3), rows.as_slice())
-        .expect("nine entries")
-        .to_pyarray(py);
-    let t = PyArray1::from_slice(py, pose.translation.as_slice());
-    obj.setattr(intern!(py, "R"), r)?;
-    obj.setattr(intern!(py, "t"), t)?;
-    obj.setattr(intern!(py, "method"), method)?;
-    Ok(obj)
-}
-
-/// Every real P3P pose (0 to 4) of 3 world points and their observations, as `resect.Pose` objects:
+/// Every real P3P pose (0 to 4) of 3 world points and their observations, as raw results (method `p3p`):
 /// `observations` are bearings (3, 3) without a camera, pixels (3, 2) through `camera` with one. Float64 2-D arrays
 /// only (TypeError otherwise, for the Python layer to convert); InputError for a wrong shape or count, a NaN or inf.
 #[pyfunction]
@@ -97,7 +64,7 @@ pub fn p3p_py<'py>(
     object_points: &Bound<'py, PyAny>,
     observations: &Bound<'py, PyAny>,
     camera: Option<PyRef<'py, PyCamera>>,
-) -> PyResult<Bound<'py, PyList>> {
+) -> PyResult<Vec<PyPoseResult>> {
     crate::errors::guard(|| {
         let obj = rows::<3>(
             float_array(object_points, "object_points")?,
@@ -128,12 +95,11 @@ pub fn p3p_py<'py>(
             &[obj[0].into(), obj[1].into(), obj[2].into()],
             &[bearings[0], bearings[1], bearings[2]],
         );
-        let method = intern!(py, "p3p").as_any();
-        let list = PyList::empty(py);
-        for pose in &poses {
-            list.append(py_pose(py, pose, method)?)?;
-        }
-        Ok(list)
+        let method = intern!(py, "p3p");
+        poses
+            .iter()
+            .map(|pose| PyPoseResult::new(py, pose, method, Reported::default()))
+            .collect()
     })
 }
 

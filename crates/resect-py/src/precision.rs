@@ -190,25 +190,21 @@ pub fn array_from_matrix6<'py>(py: Python<'py>, m: &Matrix6<f64>) -> Bound<'py, 
     crate::convert::array_from_rows(py, m.transpose().as_slice(), 6)
 }
 
-/// Put a pose's precision into its dict: `covariance` (6 x 6, rotation increment then centre) and the stats
-/// `sigma_source`, `sigma`, `sigma_a_posteriori`, `redundancy`; with `sigma = Some(s)` the covariance uses `s`.
-pub fn set_precision(
-    d: &Bound<'_, PyDict>,
+/// A pose's precision: the stats `sigma_source`, `sigma`, `sigma_a_posteriori`, `redundancy` (added to
+/// `stats`) and the covariance (6 x 6, rotation increment then centre) when there is one; with `sigma = Some(s)`
+/// the covariance uses `s`.
+#[allow(clippy::type_complexity)]
+pub fn precision_of<'py>(
+    py: Python<'py>,
     pose: &Pose,
     precision: Option<&PosePrecision>,
     sigma: Option<f64>,
     stats: Stats,
-) -> PyResult<()> {
+) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyArray2<f64>>>)> {
     let precision = precision.map(|p| sigma.map_or(*p, |s| p.with_sigma(s)));
     let stats = with_precision_stats(stats, precision.as_ref());
-    d.set_item("stats", crate::convert::stats_dict(d.py(), &stats)?)?;
-    if let Some(p) = precision {
-        d.set_item(
-            "covariance",
-            array_from_matrix6(d.py(), &p.covariance(pose)),
-        )?;
-    }
-    Ok(())
+    let covariance = precision.map(|p| array_from_matrix6(py, &p.covariance(pose)));
+    Ok((crate::convert::stats_dict(py, &stats)?, covariance))
 }
 
 /// The standard deviations (degrees) of alpha beta gamma and of omega phi kappa of a rotation whose left

@@ -1,7 +1,8 @@
 //! LO-RANSAC of resect_core::robust, with the GIL released around the loop.
 
 use crate::camera::{unproject_all, PyCamera};
-use crate::convert::{array1, array_from_matrix3, points2, points3, to_py_err};
+use crate::convert::{points2, points3, to_py_err};
+use crate::results::{PyPoseResult, Reported};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -10,33 +11,36 @@ use resect_core::estimate;
 use resect_core::estimate::RobustSolution;
 use resect_core::robust::RansacOptions;
 
-fn solution_dict<'py>(
-    py: Python<'py>,
+/// A robust solution as a [`PyPoseResult`] of method `ransac`: the inliers, their RMS, the loop's stats (the
+/// RANSAC iterations also as the pose's) and the precision on the inliers (with `sigma` when given).
+fn solution_result(
+    py: Python<'_>,
     s: &RobustSolution,
     sigma: Option<f64>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("R", array_from_matrix3(py, &s.pose.rotation))?;
-    d.set_item("t", array1(py, s.pose.translation.as_slice()))?;
-    d.set_item("inliers", s.inliers.clone())?;
-    d.set_item("rms", s.rms)?;
-    d.set_item("converged", s.converged)?;
+) -> PyResult<PyPoseResult> {
     let stats = PyDict::new(py);
     stats.set_item("iterations", s.stats.iterations)?;
     stats.set_item("inliers", s.stats.inliers)?;
     stats.set_item("refinements", s.stats.refinements)?;
     stats.set_item("best_score", s.stats.best_score)?;
     stats.set_item("time_seconds", s.stats.time_seconds)?;
-    let precision = PyDict::new(py);
-    crate::precision::set_precision(&precision, &s.pose, s.precision.as_ref(), sigma, Vec::new())?;
-    if let Some(c) = precision.get_item("covariance")? {
-        d.set_item("covariance", c)?;
-    }
-    if let Some(p) = precision.get_item("stats")? {
-        stats.update(p.cast::<PyDict>()?.as_mapping())?;
-    }
-    d.set_item("stats", stats)?;
-    Ok(d)
+    let (precision_stats, covariance) =
+        crate::precision::precision_of(py, &s.pose, s.precision.as_ref(), sigma, Vec::new())?;
+    stats.update(precision_stats.as_mapping())?;
+    PyPoseResult::new(
+        py,
+        &s.pose,
+        pyo3::intern!(py, "ransac"),
+        Reported {
+            rms: Some(s.rms),
+            iterations: s.stats.iterations,
+            converged: s.converged,
+            stats: Some(stats),
+            covariance,
+            inliers: Some(&s.inliers),
+            ..Reported::default()
+        },
+    )
 }
 
 pub(crate) fn options(
@@ -74,7 +78,7 @@ pub fn ransac_pnp<'py>(
     seed: u64,
     scores: Option<Vec<f64>>,
     sigma_px: Option<f64>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyPoseResult> {
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let px = points2(&image_points, "image_points")?;
@@ -91,7 +95,7 @@ pub fn ransac_pnp<'py>(
         let s = py
             .detach(|| estimate::ransac_pnp(&obj, &bearings, Some((&cam, &px)), &opts))
             .map_err(to_py_err)?;
-        solution_dict(py, &s, sigma_px)
+        solution_result(py, &s, sigma_px)
     })
 }
 
@@ -111,7 +115,7 @@ pub fn ransac_gpnp<'py>(
     seed: u64,
     scores: Option<Vec<f64>>,
     sigma_rad: Option<f64>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyPoseResult> {
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let rays = Rays::new(
@@ -130,7 +134,7 @@ pub fn ransac_gpnp<'py>(
         let s = py
             .detach(|| estimate::ransac_gpnp(&obj, &rays, &opts))
             .map_err(to_py_err)?;
-        solution_dict(py, &s, sigma_rad)
+        solution_result(py, &s, sigma_rad)
     })
 }
 

@@ -1,73 +1,65 @@
 //! The scene simulators and accuracy metrics of resect_core.
 
 use crate::convert::{
-    array_from_matrix3, array_from_points2, array_from_points3, matrix3, points3, to_py_err,
+    array1, array_from_matrix3, array_from_points2, array_from_points3, matrix3, points3, to_py_err,
 };
+use crate::results::{float, int, PyCentralScene, PyRayScene};
 use nalgebra::Vector3;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use resect_core::{metrics, sim, Pose};
 
-/// The crane paper's protocol (Section V.A) as a dict of arrays.
+/// The crane paper's protocol (Section V.A).
 #[pyfunction]
 #[pyo3(signature = (n, noise_px, coplanar, attitude_deg, seed))]
-pub fn wang_zhao_scene<'py>(
-    py: Python<'py>,
+pub fn wang_zhao_scene(
+    py: Python<'_>,
     n: usize,
     noise_px: f64,
     coplanar: bool,
     attitude_deg: Option<f64>,
     seed: u64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyCentralScene> {
     crate::errors::guard(|| {
         let s =
             sim::wang_zhao_scene(n, noise_px, coplanar, attitude_deg, seed).map_err(to_py_err)?;
-        let d = PyDict::new(py);
-        d.set_item("object_points", array_from_points3(py, &s.object_points))?;
-        d.set_item("image_points", array_from_points2(py, &s.pixels))?;
-        d.set_item("image_points_true", array_from_points2(py, &s.pixels_true))?;
-        d.set_item(
-            "pinhole",
-            (s.camera.fx, s.camera.fy, s.camera.cx, s.camera.cy),
-        )?;
-        d.set_item("image_size", s.image_size)?;
-        d.set_item("R", array_from_matrix3(py, &s.pose_true.rotation))?;
-        d.set_item(
-            "t",
-            crate::convert::array1(py, s.pose_true.translation.as_slice()),
-        )?;
-        Ok(d)
+        Ok(PyCentralScene {
+            object_points: array_from_points3(py, &s.object_points).unbind(),
+            image_points: array_from_points2(py, &s.pixels).unbind(),
+            image_points_true: array_from_points2(py, &s.pixels_true).unbind(),
+            fx: float(py, s.camera.fx),
+            fy: float(py, s.camera.fy),
+            cx: float(py, s.camera.cx),
+            cy: float(py, s.camera.cy),
+            width: int(py, s.image_size.0)?,
+            height: int(py, s.image_size.1)?,
+            r: array_from_matrix3(py, &s.pose_true.rotation).unbind(),
+            t: array1(py, s.pose_true.translation.as_slice()).unbind(),
+        })
     })
 }
 
-/// Chen & Chang's protocol (Section 5) as a dict of arrays.
+/// Chen & Chang's protocol (Section 5).
 #[pyfunction]
 #[pyo3(signature = (n_rays, w_deg, s_deg, depth, seed))]
-pub fn chen_chang_scene<'py>(
-    py: Python<'py>,
+pub fn chen_chang_scene(
+    py: Python<'_>,
     n_rays: usize,
     w_deg: f64,
     s_deg: f64,
     depth: (f64, f64),
     seed: u64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyRayScene> {
     crate::errors::guard(|| {
         let s = sim::chen_chang_scene(n_rays, w_deg, s_deg, depth, seed).map_err(to_py_err)?;
-        let d = PyDict::new(py);
-        d.set_item("object_points", array_from_points3(py, &s.object_points))?;
-        d.set_item("origins", array_from_points3(py, &s.rays.origins))?;
-        d.set_item("directions", array_from_points3(py, &s.rays.directions))?;
-        d.set_item(
-            "directions_true",
-            array_from_points3(py, &s.rays_true.directions),
-        )?;
-        d.set_item("R", array_from_matrix3(py, &s.pose_true.rotation))?;
-        d.set_item(
-            "t",
-            crate::convert::array1(py, s.pose_true.translation.as_slice()),
-        )?;
-        Ok(d)
+        Ok(PyRayScene {
+            object_points: array_from_points3(py, &s.object_points).unbind(),
+            origins: array_from_points3(py, &s.rays.origins).unbind(),
+            directions: array_from_points3(py, &s.rays.directions).unbind(),
+            directions_true: array_from_points3(py, &s.rays_true.directions).unbind(),
+            r: array_from_matrix3(py, &s.pose_true.rotation).unbind(),
+            t: array1(py, s.pose_true.translation.as_slice()).unbind(),
+        })
     })
 }
 

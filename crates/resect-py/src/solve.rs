@@ -2,125 +2,82 @@
 
 use crate::camera::{directions_all, PyCamera};
 use crate::convert::{
-    array1, array_from_matrix3, check_finite, matrix3, points2, points2_unchecked, points3,
-    points3_unchecked, to_py_err, vector,
+    check_finite, matrix3, points2, points2_unchecked, points3, points3_unchecked, to_py_err,
+    vector,
 };
+use crate::results::{PyPoseResult, Reported};
 use nalgebra::Vector3;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::PyString;
 use resect_core::estimate;
 use resect_core::estimate::{Method, Solution, SolveOptions};
 use resect_core::pnp::wang_zhao::{Threshold, WangZhaoOptions};
 use resect_core::refine::{refine_reprojection, LmOptions, LmResult};
 use resect_core::Pose;
 
-fn pose_dict<'py>(
-    py: Python<'py>,
-    pose: &Pose,
-    r: (f64, f64, &[f64], usize, bool, bool),
-    method: &str,
-) -> PyResult<Bound<'py, PyDict>> {
-    let (cost, rms, residuals, iterations, converged, ambiguous) = r;
-    let d = PyDict::new(py);
-    d.set_item("R", array_from_matrix3(py, &pose.rotation))?;
-    d.set_item("t", array1(py, pose.translation.as_slice()))?;
-    d.set_item("cost", cost)?;
-    d.set_item("rms", rms)?;
-    d.set_item("residuals", array1(py, residuals))?;
-    d.set_item("iterations", iterations)?;
-    d.set_item("converged", converged)?;
-    d.set_item("ambiguous", ambiguous)?;
-    d.set_item("method", method)?;
-    Ok(d)
+/// The Wang-Zhao options as the Python layer passes them: a `resect.WangZhaoOptions` (checked there), read
+/// by attribute name; `paper_threshold` None for the chi-square test.
+#[derive(FromPyObject)]
+pub struct WangZhaoArgs {
+    paper_threshold: Option<f64>,
+    sigma_rad: f64,
+    significance: f64,
+    tolerance: f64,
+    max_iterations: usize,
+    try_all_candidates: bool,
+    flip_behind: bool,
+    try_gamma_flip: bool,
+    rerun_coplanar: bool,
+    gauss_newton: bool,
+    require_stationary: bool,
 }
 
-/// The Wang-Zhao options as the Python layer passes them: (paper threshold or None for the chi-square test,
-/// sigma_rad, significance, tolerance, max_iterations, try_all_candidates, flip_behind, try_gamma_flip,
-/// rerun_coplanar, gauss_newton, require_stationary).
-pub(crate) type WangZhaoTuple = (
-    Option<f64>,
-    f64,
-    f64,
-    f64,
-    usize,
-    bool,
-    bool,
-    bool,
-    bool,
-    bool,
-    bool,
-);
-
-pub(crate) fn wang_zhao_options(o: WangZhaoTuple) -> WangZhaoOptions {
-    let (
-        paper,
-        sigma_rad,
-        significance,
-        tolerance,
-        max_iterations,
-        try_all_candidates,
-        flip_behind,
-        try_gamma_flip,
-        rerun_coplanar,
-        gauss_newton,
-        require_stationary,
-    ) = o;
+pub(crate) fn wang_zhao_options(o: WangZhaoArgs) -> WangZhaoOptions {
     WangZhaoOptions {
-        objective_threshold: match paper {
+        objective_threshold: match o.paper_threshold {
             Some(v) => Threshold::Paper(v),
             None => Threshold::ChiSquare {
-                sigma_rad,
-                significance,
+                sigma_rad: o.sigma_rad,
+                significance: o.significance,
             },
         },
-        tolerance,
-        max_iterations,
-        try_all_candidates,
-        flip_behind,
-        try_gamma_flip,
-        rerun_coplanar,
-        gauss_newton,
-        require_stationary,
+        tolerance: o.tolerance,
+        max_iterations: o.max_iterations,
+        try_all_candidates: o.try_all_candidates,
+        flip_behind: o.flip_behind,
+        try_gamma_flip: o.try_gamma_flip,
+        rerun_coplanar: o.rerun_coplanar,
+        gauss_newton: o.gauss_newton,
+        require_stationary: o.require_stationary,
     }
 }
 
-/// A solution as the tuple `resect.Pose._from_core` reads: (R, t, cost, rms, residuals, iterations, converged,
-/// ambiguous, method, stats, covariance).
-type SolutionTuple<'py> = (
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    f64,
-    f64,
-    Bound<'py, PyArray1<f64>>,
-    usize,
-    bool,
-    bool,
-    &'static str,
-    Bound<'py, PyDict>,
-    Option<Bound<'py, PyArray2<f64>>>,
-);
-
-fn solution_tuple<'py>(py: Python<'py>, s: &Solution) -> PyResult<SolutionTuple<'py>> {
-    Ok((
-        array_from_matrix3(py, &s.pose.rotation),
-        array1(py, s.pose.translation.as_slice()),
-        s.cost,
-        s.rms,
-        array1(py, &s.residuals),
-        s.iterations,
-        s.converged,
-        s.ambiguous,
-        s.method.name(),
-        crate::convert::stats_dict(py, &s.stats)?,
-        s.precision
-            .as_ref()
-            .map(|p| crate::precision::array_from_matrix6(py, &p.covariance(&s.pose))),
-    ))
+/// A solution as a [`PyPoseResult`]: an empty stats dict reads as None.
+fn solution_result(py: Python<'_>, s: &Solution) -> PyResult<PyPoseResult> {
+    let stats = crate::convert::stats_dict(py, &s.stats)?;
+    PyPoseResult::new(
+        py,
+        &s.pose,
+        &PyString::new(py, s.method.name()),
+        Reported {
+            cost: Some(s.cost),
+            rms: Some(s.rms),
+            residuals: Some(&s.residuals),
+            iterations: s.iterations,
+            converged: s.converged,
+            ambiguous: s.ambiguous,
+            stats: (!stats.is_empty()).then_some(stats),
+            covariance: s
+                .precision
+                .as_ref()
+                .map(|p| crate::precision::array_from_matrix6(py, &p.covariance(&s.pose))),
+            inliers: None,
+        },
+    )
 }
 
-/// Every pose the method finds (only the best with `first_only`), refined, best first, as tuples (see
-/// [`SolutionTuple`]).
+/// Every pose the method finds (only the best with `first_only`), refined, best first.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None, prior=None, first_only=false))]
@@ -134,10 +91,10 @@ pub fn solve_pnp<'py>(
     max_iterations: usize,
     noise_sigma_px: Option<f64>,
     ambiguity_significance: f64,
-    wang_zhao: Option<WangZhaoTuple>,
+    wang_zhao: Option<WangZhaoArgs>,
     prior: Option<PyRef<'py, crate::precision::PyPosePrior>>,
     first_only: bool,
-) -> PyResult<Vec<SolutionTuple<'py>>> {
+) -> PyResult<Vec<PyPoseResult>> {
     crate::errors::guard(|| {
         // read unchecked: the core checks every value; an error is then blamed on the first non-finite value, if
         // any, with the message of points3 and points2
@@ -180,7 +137,7 @@ pub fn solve_pnp<'py>(
         let keep = if first_only { 1 } else { solutions.len() };
         solutions[..keep]
             .iter()
-            .map(|s| solution_tuple(py, s))
+            .map(|s| solution_result(py, s))
             .collect()
     })
 }
@@ -196,7 +153,7 @@ pub fn refine_pnp_py<'py>(
     image_points: PyReadonlyArray2<'py, f64>,
     camera: PyRef<'py, PyCamera>,
     max_iterations: usize,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<PyPoseResult> {
     crate::errors::guard(|| {
         let start = Pose::new(matrix3(&r, "R")?, Vector3::from(vector::<3>(&t, "t")?));
         let obj = points3(&object_points, "object_points")?;
@@ -215,18 +172,18 @@ pub fn refine_pnp_py<'py>(
         };
         let cam = camera.inner;
         let res: LmResult = py.detach(|| refine_reprojection(&start, &obj, &px, &cam, &options));
-        pose_dict(
+        PyPoseResult::new(
             py,
             &res.pose,
-            (
-                res.cost,
-                res.rms,
-                &res.residuals,
-                res.iterations,
-                res.converged,
-                false,
-            ),
-            "lm",
+            pyo3::intern!(py, "lm"),
+            Reported {
+                cost: Some(res.cost),
+                rms: Some(res.rms),
+                residuals: Some(&res.residuals),
+                iterations: res.iterations,
+                converged: res.converged,
+                ..Reported::default()
+            },
         )
     })
 }

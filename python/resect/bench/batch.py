@@ -16,14 +16,18 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
+from numpy.typing import NDArray
+
+from ..camera import Camera
 
 #: The camera of the generated problems (COLMAP PINHOLE parameters, COLMAP's pixel origin).
-CAMERA = {"camera_id": 1, "model": "PINHOLE", "width": 640, "height": 480, "params": [800.0, 800.0, 320.0, 240.0]}
+CAMERA: dict[str, Any] = {"camera_id": 1, "model": "PINHOLE", "width": 640, "height": 480, "params": [800.0, 800.0, 320.0, 240.0]}
 
 
-def _random_rotations(rng, count: int) -> np.ndarray:
+def _random_rotations(rng: np.random.Generator, count: int) -> NDArray[np.float64]:
     """(count, 3, 3) rotations from uniform unit quaternions."""
     q = rng.normal(size=(count, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
@@ -36,7 +40,7 @@ def _random_rotations(rng, count: int) -> np.ndarray:
 
 
 def synthetic_problems(problems: int, n: int, seed: int = 0, sigma_px: float = 1.0, outliers: float = 0.0,
-                       first_id: int = 0) -> dict[str, np.ndarray]:
+                       first_id: int = 0) -> dict[str, NDArray[Any]]:
     """The observation columns (docs/formats.md) of ``problems`` problems of ``n`` points each, camera_id 1."""
     rng = np.random.default_rng(seed)
     f, w, h = 800.0, 640, 480
@@ -57,7 +61,7 @@ def synthetic_problems(problems: int, n: int, seed: int = 0, sigma_px: float = 1
             "Z": world[:, 2], "u": pixels[:, 0], "v": pixels[:, 1]}
 
 
-def write_cameras(path) -> None:
+def write_cameras(path: str | Path) -> None:
     """The camera table of the generated problems (Parquet or CSV by extension)."""
     import pyarrow as pa
     import pyarrow.csv
@@ -70,8 +74,8 @@ def write_cameras(path) -> None:
     pa.parquet.write_table(pa.table({k: [v] for k, v in CAMERA.items()}), path)
 
 
-def write_observations(path, problems: int, n: int, seed: int = 0, block: int = 20_000, interleaved: bool = False,
-                       **kw) -> int:
+def write_observations(path: str | Path, problems: int, n: int, seed: int = 0, block: int = 20_000,
+                       interleaved: bool = False, **kw: Any) -> int:
     """A Parquet observation table written ``block`` problems at a time (bounded memory); returns the rows.
     ``interleaved``: within each block, row k of every problem, then row k + 1, ... (problems not contiguous)."""
     import pyarrow as pa
@@ -93,9 +97,8 @@ def write_observations(path, problems: int, n: int, seed: int = 0, block: int = 
     return rows
 
 
-def _packed(problems: int, n: int, seed: int, outliers: float = 0.0):
-    from ..camera import Camera
-
+def _packed(problems: int, n: int, seed: int, outliers: float = 0.0) -> tuple[
+        NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], Camera, dict[str, NDArray[Any]]]:
     cols = synthetic_problems(problems, n, seed=seed, outliers=outliers)
     obj = np.column_stack([cols["X"], cols["Y"], cols["Z"]])
     img = np.column_stack([cols["u"], cols["v"]])
@@ -109,12 +112,13 @@ def _cpu_seconds() -> float:
     return u.ru_utime + u.ru_stime
 
 
-def _rate(fn, problems: int, repeats: int, warmup: bool = False) -> tuple[float, float]:
+def _rate(fn: Callable[[], object], problems: int, repeats: int, warmup: bool = False) -> tuple[float, float]:
     """The median problems per second of ``repeats`` runs, and the median CPU seconds of this process per
     problem (which shows whether a slower wall time comes from extra work or from a busy machine)."""
     if warmup:
         fn()
-    times, cpu = [], []
+    times: list[float] = []
+    cpu: list[float] = []
     for _ in range(repeats):
         c, t = _cpu_seconds(), time.perf_counter()
         fn()
@@ -123,7 +127,7 @@ def _rate(fn, problems: int, repeats: int, warmup: bool = False) -> tuple[float,
     return problems / float(np.median(times)), float(np.median(cpu)) / problems
 
 
-def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto") -> dict:
+def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto") -> dict[str, Any]:
     """Problems per second of solve_pnp_batch on 1 and 2 threads (median of ``repeats``), the two taking turns
     run by run so that a change of the machine's speed during the case touches both alike; the speedup is also
     the median of the ratios of neighbouring runs."""
@@ -138,7 +142,7 @@ def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto"
             solve_pnp_batch(obj, img, off, cam, method=method, threads=threads)
             times[threads].append(time.perf_counter() - t)
             cpu[threads].append(_cpu_seconds() - c)
-    out = {}
+    out: dict[str, Any] = {}
     for threads in (1, 2):
         rate = problems / float(np.median(times[threads]))
         per_problem = float(np.median(cpu[threads])) / problems
@@ -152,11 +156,16 @@ def threads_throughput(n: int, problems: int, repeats: int, method: str = "auto"
 
 def cluster_throughput(n: int, problems: int, repeats: int, partitions: int = 8) -> float:
     """Problems per second of resect.dask.solve_pnp on a LocalCluster of 2 single-thread worker processes."""
-    import dask.dataframe as dd
+    import importlib
+
     import pandas as pd
-    from dask.distributed import Client, LocalCluster
 
     from .. import dask as rdask
+
+    # (dask's functions carry no annotations: called through Any)
+    dd: Any = importlib.import_module("dask.dataframe")
+    distributed: Any = importlib.import_module("dask.distributed")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     _, _, _, _, cols = _packed(problems, n, seed=n)
     ddf = dd.from_pandas(pd.DataFrame(cols).set_index("problem_id"), npartitions=partitions)
@@ -164,16 +173,17 @@ def cluster_throughput(n: int, problems: int, repeats: int, partitions: int = 8)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         ddf = client.persist(ddf)
-        return _rate(lambda: rdask.solve_pnp(ddf, [CAMERA], threads=1).compute(), problems, repeats,
-                     warmup=True)[0]
+        rate: float = _rate(lambda: rdask.solve_pnp(ddf, [CAMERA], threads=1).compute(), problems, repeats,
+                            warmup=True)[0]
+        return rate
 
 
-def large_run(workdir, rows: int, n: int, threads: int | None = None, method: str = "auto",
-              interleaved: bool = False) -> dict:
+def large_run(workdir: str | Path, rows: int, n: int, threads: int | None = None, method: str = "auto",
+              interleaved: bool = False) -> dict[str, Any]:
     """``resect batch`` on a generated table of ``rows`` rows in a subprocess: time and memory peak."""
-    workdir = Path(workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
-    obs, cams, out = workdir / "observations.parquet", workdir / "cameras.parquet", workdir / "results.parquet"
+    folder = Path(workdir)
+    folder.mkdir(parents=True, exist_ok=True)
+    obs, cams, out = folder / "observations.parquet", folder / "cameras.parquet", folder / "results.parquet"
     problems = rows // n
     t = time.perf_counter()
     rows = write_observations(obs, problems, n, seed=7, interleaved=interleaved,
@@ -209,10 +219,10 @@ sys.exit(rc)
 """
 
 
-def run(out_dir="bench/results/batch", problems: int | None = None, repeats: int = 3, large_rows: int = 10_000_000,
-        large_n: int = 50, with_cluster: bool = True) -> dict:
+def run(out_dir: str | Path = "bench/results/batch", problems: int | None = None, repeats: int = 3, large_rows: int = 10_000_000,
+        large_n: int = 50, with_cluster: bool = True) -> dict[str, Any]:
     """The whole benchmark; writes ``out_dir/results.json``."""
-    report: dict = {"machine": {"cpus": os.cpu_count()}, "throughput": {}, "cluster": {}}
+    report: dict[str, Any] = {"machine": {"cpus": os.cpu_count()}, "throughput": {}, "cluster": {}}
     for n in (10, 100):
         count = problems or (4000 if n == 10 else 1000)
         report["throughput"][f"n={n}"] = {"problems": count, **threads_throughput(n, count, repeats)}
@@ -233,7 +243,7 @@ def run(out_dir="bench/results/batch", problems: int | None = None, repeats: int
     return report
 
 
-def table(report: dict) -> str:
+def table(report: dict[str, Any]) -> str:
     """The figures as a text table."""
     lines = ["case                         problems   1 thread/s  2 threads/s  speedup  cpu us/problem (1, 2)  "
              "cores used (1, 2)  cluster/s  load"]

@@ -19,14 +19,16 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any, Sequence, cast
 
 import numpy as np
 
 from .. import _resect
-from ..gpnp import refine_gpnp, solve_gpnp
+from ..gpnp import GpnpMethod, refine_gpnp, solve_gpnp
 from ..metrics import point_to_ray_rms, rotation_angle_deg
 from ..pose import Pose
-from ..sim import chen_chang_scene
+from ..rays import Rays
+from ..sim import Scene, chen_chang_scene
 from . import peers as peer_lib
 from .progress import Progress
 
@@ -39,8 +41,8 @@ PAPER_METHODS = ("chen-chang-init", "chen-chang", "gauss-newton", "levenberg-mar
 REFERENCE = "angular-from-truth"
 
 
-def _stats(rows: list[dict]) -> dict:
-    out = {}
+def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
     for m in rows[0]:
         rot = np.array([r[m]["rot"] for r in rows])
         ok = np.isfinite(rot)
@@ -61,37 +63,41 @@ def _stats(rows: list[dict]) -> dict:
     return out
 
 
-def _measure(scene, pose: Pose | None, iterations: int, seconds: float) -> dict:
+def _measure(scene: Scene, pose: Pose | None, iterations: int, seconds: float) -> dict[str, Any]:
     if pose is None:
         return {"rot": np.nan, "trans": np.nan, "dist": np.nan, "iterations": 0, "seconds": seconds}
     truth = scene.pose_true
     return {"rot": rotation_angle_deg(truth.R, pose.R), "trans": float(np.linalg.norm(truth.t - pose.t)),
-            "dist": point_to_ray_rms(pose, scene.object_points, scene.observations_true),
+            "dist": point_to_ray_rms(pose, scene.object_points, cast(Rays, scene.observations_true)),
             "iterations": iterations, "seconds": seconds}
 
 
-def run_scene(scene, methods: list[str], k: int, poselib_run) -> dict:
+def run_scene(scene: Scene, methods: list[str], k: int,
+              poselib_run: peer_lib.GeneralizedPeer | None) -> dict[str, Any]:
     """Every method on one device."""
-    row = {}
+    rays = scene.rays
+    assert rays is not None  # a generalized scene
+    row: dict[str, Any] = {}
     for m in methods:
         t0 = time.perf_counter()
         try:
-            pose = solve_gpnp(scene.object_points, scene.rays, m, triples=k, max_starts=0 if m == "chen-chang" else 20)
-            it = pose.iterations
+            pose: Pose | None = solve_gpnp(scene.object_points, rays, cast("GpnpMethod", m), triples=k,
+                                           max_starts=0 if m == "chen-chang" else 20)
+            it = pose.iterations if pose is not None else 0
         except _resect.ResectError:
             pose, it = None, 0
         row[m] = _measure(scene, pose, it, time.perf_counter() - t0)
     if poselib_run is not None:
         t0 = time.perf_counter()
-        r = poselib_run(scene.object_points, scene.rays.origins, scene.rays.directions)
+        r = poselib_run(scene.object_points, rays.origins, rays.directions)
         row["poselib-generalized"] = _measure(scene, None if r is None else Pose(*r), 0, time.perf_counter() - t0)
     t0 = time.perf_counter()
-    ref = refine_gpnp(scene.pose_true, scene.object_points, scene.rays)
+    ref = refine_gpnp(scene.pose_true, scene.object_points, rays)
     row[REFERENCE] = _measure(scene, ref, ref.iterations, time.perf_counter() - t0)
     return row
 
 
-def cells(trials: int, stages=STAGES) -> list[tuple[str, float, int, float, float, int]]:
+def cells(trials: int, stages: Sequence[str] = STAGES) -> list[tuple[str, float, int, float, float, int]]:
     """(experiment, x, n, w_deg, s_deg, K) of every cell of the simulation stages among ``stages``."""
     out: list[tuple[str, float, int, float, float, int]] = [
         ("rotation", float(w), 50, float(w), 0.0, 100) for w in range(20, 141, 20)]
@@ -121,14 +127,14 @@ def _sign_test_p(a: int, b: int) -> float:
     return float(min(1.0, 2 * tail))
 
 
-def _paired(rows: list[dict], a: str, b: str) -> dict:
+def _paired(rows: list[dict[str, Any]], a: str, b: str) -> dict[str, Any]:
     ok = {m: np.array([r[m]["rot"] < SUCCESS_DEG for r in rows]) for m in (a, b)}
     only_a, only_b = int((ok[a] & ~ok[b]).sum()), int((ok[b] & ~ok[a]).sum())
     return {"methods": [a, b], f"{a}_only": only_a, f"{b}_only": only_b, "sign_test_p": _sign_test_p(only_a, only_b)}
 
 
 def run(trials: int = 500, out_dir: str | Path = "bench/results/chen-chang", with_peers: bool = True,
-        seed: int = 20040701, progress: bool = True, stages=STAGES, stereo_trials: int = 100) -> dict:
+        seed: int = 20040701, progress: bool = True, stages: Sequence[str] = STAGES, stereo_trials: int = 100) -> dict[str, Any]:
     """Run the stages, write ``results.json`` (simulations), ``stereo.json`` (Section 6), ``tables.md`` and the
     figures to ``out_dir``, return the results."""
     unknown = set(stages) - set(STAGES)
@@ -137,13 +143,13 @@ def run(trials: int = 500, out_dir: str | Path = "bench/results/chen-chang", wit
     todo = cells(trials, stages)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    report = {}
+    report: dict[str, Any] = {}
     if todo:
         bar = Progress("chen-chang", len(todo), progress)
         results = []
         for i, (exp, x, n, w, s, k) in enumerate(todo):
             methods = list(PAPER_METHODS) + ["auto"] if exp != "k" else ["chen-chang-init", "chen-chang"]
-            poselib_run = (peer_lib.poselib_generalized(np.radians(max(3 * s, 0.5)))
+            poselib_run = (peer_lib.poselib_generalized(float(np.radians(max(3 * s, 0.5))))
                            if with_peers and exp == "noise" else None)
             index = cells(trials).index((exp, x, n, w, s, k))  # the seed does not depend on the stages run
             rows = [run_scene(chen_chang_scene(n_rays=n, w_deg=w, s_deg=s, seed=seed + 100_003 * index + t), methods,
@@ -170,7 +176,7 @@ def run(trials: int = 500, out_dir: str | Path = "bench/results/chen-chang", wit
         bar = Progress("chen-chang stereo", draws, progress)
         done = [0]
 
-        def step(_):
+        def step(_: int) -> None:
             done[0] += 1
             bar.update(done[0], "Section 6")
 
@@ -197,7 +203,7 @@ def _pct(v: float) -> str:
     return f"{100 * v:.1f}"
 
 
-def success_ci_table(report: dict) -> str:
+def success_ci_table(report: dict[str, Any]) -> str:
     """auto against PoseLib in every noise cell: success rates with 95% Wilson intervals and the paired counts
     (markdown)."""
     cells_ = [c for c in report.get("cells", []) if c["experiment"] == "noise" and "paired" in c]
@@ -216,7 +222,7 @@ def success_ci_table(report: dict) -> str:
     return "\n".join(lines)
 
 
-def _metric_table(cells_: list[dict], metric: str, group: str, x: str, fmt: str = ".4g") -> str:
+def _metric_table(cells_: list[dict[str, Any]], metric: str, group: str, x: str, fmt: str = ".4g") -> str:
     out = []
     for g in sorted({c[group] for c in cells_}):
         sub = sorted((c for c in cells_ if c[group] == g), key=lambda c: c[x])
@@ -229,7 +235,7 @@ def _metric_table(cells_: list[dict], metric: str, group: str, x: str, fmt: str 
     return "\n".join(out)
 
 
-def tables_md(report: dict) -> str:
+def tables_md(report: dict[str, Any]) -> str:
     """Every table of the run as markdown (the simulations, then Section 6)."""
     lines = []
     if report.get("cells"):
@@ -264,7 +270,7 @@ def tables_md(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def success_table(report: dict) -> str:
+def success_table(report: dict[str, Any]) -> str:
     """Success rates (rotation error < 1 deg) of the noise experiment: a row per (method, n), a column per S."""
     cells_ = [c for c in report["cells"] if c["experiment"] == "noise"]
     ss = sorted({c["s_deg"] for c in cells_})

@@ -11,18 +11,21 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import _resect
 from ..gpnp import refine_gpnp, solve_gpnp
 from ..metrics import rotation_angle_deg
 from ..pose import Pose
-from ..sim import chen_chang_scene
+from ..rays import Rays
+from ..sim import Scene, chen_chang_scene
 from . import chen_chang, peers
 
 
-def objectives(pose: Pose, points: np.ndarray, rays) -> dict:
+def objectives(pose: Pose, points: NDArray[np.float64], rays: Rays) -> dict[str, Any]:
     """Sum of squared angles and of squared tangents between each ray and the direction to its point."""
     w = points @ pose.R.T + pose.t - rays.origins
     w /= np.linalg.norm(w, axis=1)[:, None]
@@ -30,40 +33,42 @@ def objectives(pose: Pose, points: np.ndarray, rays) -> dict:
     return {"angles2": float(np.sum(angle**2)), "tangents2": float(np.sum(np.tan(np.minimum(angle, 1.5)) ** 2))}
 
 
-def compare_device(scene, poselib_run) -> dict | None:
+def compare_device(scene: Scene, poselib_run: peers.GeneralizedPeer) -> dict[str, Any] | None:
     """The record of one device, or None when both or neither succeed."""
+    rays = scene.rays
+    assert rays is not None  # a generalized scene
     try:
-        auto = solve_gpnp(scene.object_points, scene.rays, "auto")
+        auto: Pose | None = solve_gpnp(scene.object_points, rays, "auto")
     except _resect.ResectError:
         auto = None
-    r = poselib_run(scene.object_points, scene.rays.origins, scene.rays.directions)
+    r = poselib_run(scene.object_points, rays.origins, rays.directions)
     theirs = Pose(*r) if r is not None else None
     err = {k: rotation_angle_deg(scene.pose_true.R, p.R) if p is not None else float("nan")
            for k, p in (("auto", auto), ("poselib", theirs))}
     if (err["auto"] < chen_chang.SUCCESS_DEG) == (err["poselib"] < chen_chang.SUCCESS_DEG):
         return None
-    ref = refine_gpnp(scene.pose_true, scene.object_points, scene.rays)
-    out = {"rot_deg": err, "reference_rot_deg": rotation_angle_deg(scene.pose_true.R, ref.R),
-           "reference": objectives(ref, scene.object_points, scene.rays)}
+    ref = refine_gpnp(scene.pose_true, scene.object_points, rays)
+    out: dict[str, Any] = {"rot_deg": err, "reference_rot_deg": rotation_angle_deg(scene.pose_true.R, ref.R),
+                           "reference": objectives(ref, scene.object_points, rays)}
     if auto is not None:
-        out["auto"] = objectives(auto, scene.object_points, scene.rays)
+        out["auto"] = objectives(auto, scene.object_points, rays)
         out["auto_to_reference_deg"] = rotation_angle_deg(auto.R, ref.R)
     if theirs is not None:
-        out["poselib"] = objectives(theirs, scene.object_points, scene.rays)
-        refined = refine_gpnp(theirs, scene.object_points, scene.rays)
+        out["poselib"] = objectives(theirs, scene.object_points, rays)
+        refined = refine_gpnp(theirs, scene.object_points, rays)
         if auto is not None:
             out["poselib_refined_to_auto_deg"] = rotation_angle_deg(refined.R, auto.R)
     return out
 
 
-def run(trials: int = 500, seed: int = 20040701) -> dict:
+def run(trials: int = 500, seed: int = 20040701) -> dict[str, Any]:
     """Every noise cell: the devices where exactly one of auto and PoseLib succeeds, and a summary."""
     all_cells = chen_chang.cells(trials)
-    cells = []
+    cells: list[dict[str, Any]] = []
     for index, (exp, x, n, w, s, k) in enumerate(all_cells):
         if exp != "noise":
             continue
-        run_poselib = peers.poselib_generalized(np.radians(max(3 * s, 0.5)))
+        run_poselib = peers.poselib_generalized(float(np.radians(max(3 * s, 0.5))))
         if run_poselib is None:
             raise _resect.InputError("PoseLib is not installed (pip install resect[compare])")
         devices = []

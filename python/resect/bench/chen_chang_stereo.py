@@ -19,13 +19,19 @@ The simulated setup (units: cm, world X right, Y forward, Z up):
 
 from __future__ import annotations
 
+import functools
+from typing import Any, Callable, Iterable, Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _resect
 from ..gpnp import solve_gpnp
 from ..metrics import rotation_angle_deg
 from ..pose import Pose
 from ..stereo import CatadioptricDevice, distance_to_curve, matching_curve, triangulate
+
+_F64 = NDArray[np.float64]
 
 FOCAL_PX = 1500.0
 MARKS = 48
@@ -48,7 +54,7 @@ PAPER_TABLE2_BOUND_PX = 1.0
 PAPER_TABLE3_PX = [0.403, 0.177, 0.410, 0.201, 0.347]
 
 
-def _rot_x(deg: float) -> np.ndarray:
+def _rot_x(deg: float) -> _F64:
     a = np.radians(deg)
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
@@ -62,7 +68,7 @@ def rig_poses(slant_deg: float) -> tuple[Pose, Pose]:
     return Pose(r_a, np.zeros(3)), Pose(r_b, -r_b @ c_b)
 
 
-def _pixels(device: CatadioptricDevice, pose: Pose, points_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _pixels(device: CatadioptricDevice, pose: Pose, points_world: _F64) -> tuple[_F64, _F64]:
     """True pixels and whether each point is seen well inside the domain."""
     px, dist = device.project(pose.transform(points_world))
     half = DOMAIN_MARGIN * device.domain[1]
@@ -70,7 +76,7 @@ def _pixels(device: CatadioptricDevice, pose: Pose, points_world: np.ndarray) ->
     return px, seen
 
 
-def _orthonormal_pair(rng) -> tuple[np.ndarray, np.ndarray]:
+def _orthonormal_pair(rng: np.random.Generator) -> tuple[_F64, _F64]:
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     return q[:, 0], q[:, 1]
 
@@ -78,21 +84,23 @@ def _orthonormal_pair(rng) -> tuple[np.ndarray, np.ndarray]:
 class _Sampler:
     """Draws objects (groups of points) seen by both devices well inside their domains."""
 
-    def __init__(self, devices, poses, rng):
+    def __init__(self, devices: Sequence[CatadioptricDevice], poses: Sequence[Pose],
+                 rng: np.random.Generator) -> None:
         self.devices, self.poses, self.rng = devices, poses, rng
 
-    def seen(self, pts: np.ndarray) -> bool:
+    def seen(self, pts: _F64) -> bool:
         return all(_pixels(d, p, pts)[1].all() for d, p in zip(self.devices, self.poses))
 
-    def anchor(self, depth: tuple[float, float]) -> np.ndarray:
+    def anchor(self, depth: tuple[float, float]) -> _F64:
         """A point at a depth range from the baseline's middle, within 45 deg of the forward axis."""
         while True:
             v = self.rng.normal(size=3)
             v /= np.linalg.norm(v)
             if v[1] > np.cos(np.radians(45)):
-                return np.array([BASELINE / 2, 0, 0]) + v * self.rng.uniform(*depth)
+                anchor: _F64 = np.array([BASELINE / 2, 0, 0]) + v * self.rng.uniform(*depth)
+                return anchor
 
-    def draw(self, make) -> np.ndarray:
+    def draw(self, make: Callable[[], _F64]) -> _F64:
         for _ in range(10_000):
             pts = make()
             if self.seen(pts):
@@ -100,7 +108,7 @@ class _Sampler:
         raise _resect.NoSolutionError("could not place an object seen by both devices")
 
 
-def build_scene(seed: int, slant_deg: float) -> dict:
+def build_scene(seed: int, slant_deg: float) -> dict[str, Any]:
     """The devices, their ray maps and true poses, the 38 pose points and the test objects (world frame)."""
     rng = np.random.default_rng(seed)
     devices = [CatadioptricDevice(FOCAL_PX), CatadioptricDevice(FOCAL_PX)]
@@ -109,36 +117,37 @@ def build_scene(seed: int, slant_deg: float) -> dict:
     s = _Sampler(devices, poses, rng)
     pose_points = np.array([s.draw(lambda: s.anchor((100, 300))[None])[0] for _ in range(N_POSE_POINTS)])
 
-    def corner():
+    def corner() -> _F64:
         u, w = _orthonormal_pair(rng)
         v = s.anchor((100, 200))
         return np.array([v, v + rng.uniform(50, 100) * u, v + rng.uniform(50, 100) * w])
 
-    def segment(length):
+    def segment(length: float) -> _F64:
         u, _ = _orthonormal_pair(rng)
         v = s.anchor((100, 200))
         return np.array([v, v + length * u])
 
     corners = [s.draw(corner) for _ in range(5)]
     line0 = s.draw(lambda: segment(100.0))
-    lines = [s.draw(lambda r=r: segment(100.0 * r)) for r in PAPER_TABLE1["ratios_real"]]
+    lines = [s.draw(functools.partial(segment, 100.0 * r)) for r in PAPER_TABLE1["ratios_real"]]
     curve_points = np.array([s.draw(lambda: s.anchor((100, 300))[None])[0] for _ in range(5)])
     return {"devices": devices, "maps": maps, "poses": poses, "pose_points": pose_points, "corners": corners,
             "line0": line0, "lines": lines, "curve_points": curve_points}
 
 
-def _angle_deg(v: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+def _angle_deg(v: _F64, a: _F64, b: _F64) -> float:
     x, y = a - v, b - v
     return float(np.degrees(np.arccos(np.clip(x @ y / (np.linalg.norm(x) * np.linalg.norm(y)), -1, 1))))
 
 
-def run_trial(scene: dict, sigma_px: float, rng) -> dict:
+def run_trial(scene: dict[str, Any], sigma_px: float, rng: np.random.Generator) -> dict[str, Any]:
     """Pose both devices from noisy pixels of the 38 points, then measure the test objects."""
     devices, maps, poses = scene["devices"], scene["maps"], scene["poses"]
 
-    def measured(points, k):
+    def measured(points: _F64, k: int) -> _F64:
         px, _ = _pixels(devices[k], poses[k], points)
-        return px + rng.normal(scale=sigma_px, size=px.shape)
+        noisy: _F64 = px + rng.normal(scale=sigma_px, size=px.shape)
+        return noisy
 
     est, pose_err = [], []
     for k in range(2):
@@ -148,7 +157,7 @@ def run_trial(scene: dict, sigma_px: float, rng) -> dict:
         pose_err.append({"rotation_deg": rotation_angle_deg(poses[k].R, pose.R),
                          "centre": float(np.linalg.norm(poses[k].center - pose.center))})
 
-    def triangulated(points):
+    def triangulated(points: _F64) -> _F64:
         rays = [maps[k].rays(measured(points, k)) for k in range(2)]
         return triangulate(rays[0], est[0], rays[1], est[1]).points
 
@@ -169,16 +178,17 @@ def run_trial(scene: dict, sigma_px: float, rng) -> dict:
             "curves": curves}
 
 
-def _summary(values: np.ndarray, real) -> dict:
+def _summary(values: _F64, real: ArrayLike) -> dict[str, Any]:
     """Median estimate and the median and 90th percentile of the relative error, per case (rows: trials)."""
-    real = np.broadcast_to(np.asarray(real, float), values.shape[1:])
-    rel = np.abs(values - real) / np.abs(real)
-    return {"real": real.tolist(), "median_estimate": np.median(values, axis=0).tolist(),
+    truth = np.broadcast_to(np.asarray(real, float), values.shape[1:])
+    rel = np.abs(values - truth) / np.abs(truth)
+    return {"real": truth.tolist(), "median_estimate": np.median(values, axis=0).tolist(),
             "first_trial": values[0].tolist(), "median_relative_error": np.median(rel, axis=0).tolist(),
             "p90_relative_error": np.quantile(rel, 0.9, axis=0).tolist()}
 
 
-def run_experiment(slant_deg: float, sigma_px: float, trials: int, seed: int, progress=None) -> dict:
+def run_experiment(slant_deg: float, sigma_px: float, trials: int, seed: int,
+                   progress: Callable[[int], object] | None = None) -> dict[str, Any]:
     """One stereo experiment: the scene, ``trials`` noise draws, the summaries of every measured quantity."""
     scene = build_scene(seed, slant_deg)
     rng = np.random.default_rng(seed + 1)
@@ -206,23 +216,24 @@ def run_experiment(slant_deg: float, sigma_px: float, trials: int, seed: int, pr
     }
 
 
-def run(trials: int = 100, sigmas=(0.0, 0.5), seed: int = 20040706, progress=None) -> dict:
+def run(trials: int = 100, sigmas: Sequence[float] = (0.0, 0.5), seed: int = 20040706,
+        progress: Callable[[int], object] | None = None) -> dict[str, Any]:
     """Experiment 1 (parallel pair) and experiment 2 (B slanted by 10 deg) at each noise level."""
     out = []
     for slant in (0.0, SLANT_DEG):
         for sigma in sigmas:
             out.append(run_experiment(slant, float(sigma), trials if sigma > 0 else 1, seed, progress))
-    return {"protocol": __doc__.split("\n\n")[1].strip(), "focal_px": FOCAL_PX, "marks": MARKS,
+    return {"protocol": str(__doc__).split("\n\n")[1].strip(), "focal_px": FOCAL_PX, "marks": MARKS,
             "baseline_cm": BASELINE, "pose_points": N_POSE_POINTS,
             "paper": {"table1": PAPER_TABLE1, "table2_bound_px": PAPER_TABLE2_BOUND_PX, "table3_px": PAPER_TABLE3_PX},
             "experiments": out}
 
 
-def _fmt_row(label: str, values, fmt: str) -> str:
+def _fmt_row(label: str, values: Iterable[Any], fmt: str) -> str:
     return f"{label:<34}" + "".join(format(v, fmt).rjust(11) for v in values)
 
 
-def tables(report: dict) -> str:
+def tables(report: dict[str, Any]) -> str:
     """Markdown tables: Table 1 (right angles, length ratios) and Tables 2-3 (matching-curve distances), ours
     beside the paper's."""
     p = report["paper"]

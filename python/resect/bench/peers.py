@@ -6,15 +6,19 @@ or fails). Peers are available only when their package is installed (``pip insta
 
 from __future__ import annotations
 
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
+from numpy.typing import NDArray
 
 #: Peers that apply to coplanar points only.
 PLANAR_ONLY = frozenset({"opencv-ippe"})
 
-PeerResult = Optional[tuple[np.ndarray, np.ndarray]]
-Peer = Callable[[np.ndarray, np.ndarray, np.ndarray], PeerResult]
+_F64 = NDArray[np.float64]
+PeerResult = Optional[tuple[_F64, _F64]]
+Peer = Callable[[_F64, _F64, _F64], PeerResult]
+#: A generalized peer: ``(object_points, origins, directions) -> (R, t) or None``.
+GeneralizedPeer = Callable[[_F64, _F64, _F64], PeerResult]
 
 
 def _opencv_peers() -> dict[str, Peer]:
@@ -24,7 +28,7 @@ def _opencv_peers() -> dict[str, Peer]:
         return {}
 
     def solve(flag: int, refine_lm: bool = False) -> Peer:
-        def run(obj, img, K):
+        def run(obj: _F64, img: _F64, K: _F64) -> PeerResult:
             try:
                 ok, rvec, tvec = cv2.solvePnP(obj, img, K, None, flags=flag)
                 if not ok:
@@ -33,8 +37,8 @@ def _opencv_peers() -> dict[str, Peer]:
                     rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, None, rvec, tvec)
             except cv2.error:
                 return None
-            R, _ = cv2.Rodrigues(rvec)
-            t = np.ravel(tvec)
+            R = np.asarray(cv2.Rodrigues(rvec)[0], dtype=np.float64)
+            t = np.ravel(np.asarray(tvec, dtype=np.float64))
             if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
                 return None
             return R, t
@@ -56,14 +60,14 @@ def _poselib_peers(threshold_px: float) -> dict[str, Peer]:
     except ImportError:
         return {}
 
-    def run(obj, img, K):
+    def run(obj: _F64, img: _F64, K: _F64) -> PeerResult:
         camera = {"model": "PINHOLE", "width": 0, "height": 0, "params": [K[0, 0], K[1, 1], K[0, 2], K[1, 2]]}
         try:
             pose, _ = poselib.estimate_absolute_pose(img, obj, camera,
                                                      {"max_reproj_error": threshold_px, "min_iterations": 10}, {})
         except Exception:
             return None
-        R, t = np.asarray(pose.R), np.asarray(pose.t)
+        R, t = np.asarray(pose.R, dtype=np.float64), np.asarray(pose.t, dtype=np.float64)
         if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
             return None
         return R, t
@@ -78,11 +82,11 @@ def available_peers(threshold_px: float = 12.0) -> dict[str, Peer]:
 
 def versions() -> dict[str, str]:
     """Versions of the installed peers."""
-    out = {}
+    out: dict[str, str] = {}
     try:
         import cv2
 
-        out["opencv"] = cv2.__version__
+        out["opencv"] = str(cv2.__version__)
     except ImportError:
         pass
     try:
@@ -94,7 +98,7 @@ def versions() -> dict[str, str]:
     return out
 
 
-def rotations_to_z(directions: np.ndarray) -> np.ndarray:
+def rotations_to_z(directions: _F64) -> _F64:
     """The rotations (N, 3, 3) taking each unit row of ``directions`` to +z, all at once: the rotation about
     ``v x z`` by the angle between them, ``R = I + [k]x + [k]x^2 / (1 + v_z)`` with ``k = v x z``, whose rows are
     ``(1 - a^2/(1+c), -ab/(1+c), -a)``, ``(-ab/(1+c), 1 - b^2/(1+c), -b)``, ``(a, b, c)`` for ``v = (a, b, c)``,
@@ -116,7 +120,7 @@ def rotations_to_z(directions: np.ndarray) -> np.ndarray:
     return R
 
 
-def poselib_ray_cameras(origins: np.ndarray, directions: np.ndarray) -> list:
+def poselib_ray_cameras(origins: _F64, directions: _F64) -> list[Any]:
     """One ``poselib.CameraPose`` per ray (device -> camera, ``[R | -R c]``, ``R`` taking the ray to +z): the
     extrinsics of PoseLib's generalized estimator, computed for all rays at once with numpy, then only the
     objects made in a loop."""
@@ -132,7 +136,8 @@ def poselib_ray_cameras(origins: np.ndarray, directions: np.ndarray) -> list:
     return exts
 
 
-def poselib_generalized(threshold_rad: float, min_iterations: int | None = None, prebuilt: bool = False):
+def poselib_generalized(threshold_rad: float, min_iterations: int | None = None,
+                        prebuilt: bool = False) -> GeneralizedPeer | None:
     """PoseLib's ``estimate_generalized_absolute_pose`` on rays (each ray a unit-focal camera looking along it), as
     ``(object_points, origins, directions) -> (R, t) or None``; None when PoseLib is not installed.
     ``min_iterations``: PoseLib's RANSAC option of that name (its default when None). The inputs (the per-ray
@@ -145,17 +150,17 @@ def poselib_generalized(threshold_rad: float, min_iterations: int | None = None,
         return None
 
     camera = poselib.Camera("PINHOLE", [1.0, 1.0, 0.0, 0.0], 0, 0)
-    ransac_options = {"max_reproj_error": float(np.tan(threshold_rad))}
+    ransac_options: dict[str, float | int] = {"max_reproj_error": float(np.tan(threshold_rad))}
     if min_iterations is not None:
         ransac_options["min_iterations"] = int(min_iterations)
-    cache: dict = {}
+    cache: dict[tuple[int, int, int], tuple[Any, ...]] = {}
 
-    def inputs(obj, origins, directions):
+    def inputs(obj: _F64, origins: _F64, directions: _F64) -> tuple[Any, Any, list[Any], list[Any]]:
         n = len(obj)
         return (np.zeros((n, 1, 2)), np.asarray(obj, dtype=np.float64)[:, None, :],
                 poselib_ray_cameras(origins, directions), [camera] * n)
 
-    def run(obj, origins, directions):
+    def run(obj: _F64, origins: _F64, directions: _F64) -> PeerResult:
         if prebuilt:
             key = (id(obj), id(origins), id(directions))
             if key not in cache:
@@ -167,7 +172,7 @@ def poselib_generalized(threshold_rad: float, min_iterations: int | None = None,
             pose, _ = poselib.estimate_generalized_absolute_pose(p2, p3, exts, cams, ransac_options, {})
         except Exception:
             return None
-        R, t = np.asarray(pose.R), np.asarray(pose.t)
+        R, t = np.asarray(pose.R, dtype=np.float64), np.asarray(pose.t, dtype=np.float64)
         return (R, t) if np.all(np.isfinite(R)) and np.all(np.isfinite(t)) else None
 
     return run

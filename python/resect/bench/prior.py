@@ -14,12 +14,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _resect
 from ..metrics import attitude_error_deg
-from ..sim import wang_zhao_scene
+from ..sim import Scene, wang_zhao_scene
 from ..solve import refine_pose, solve_pnp
 
 BAD_DEG = 10.0
@@ -27,11 +29,11 @@ SIGMA_PX = 3.0
 ESTIMATORS = ("no prior", "lm-from-truth", "center 5%", "gravity 2 deg", "attitude 5 deg")
 
 
-def _rotation(rvec) -> np.ndarray:
+def _rotation(rvec: ArrayLike) -> NDArray[np.float64]:
     return _resect.matrix_from_rvec(np.asarray(rvec, dtype=np.float64))
 
 
-def _priors(scene, rng: np.random.Generator) -> dict[str, _resect.PosePrior]:
+def _priors(scene: Scene, rng: np.random.Generator) -> dict[str, _resect.PosePrior]:
     truth = scene.pose_true
     d = float(np.linalg.norm(truth.center - scene.object_points.mean(axis=0)))
     g_world = np.array([0.0, 0.0, -1.0])
@@ -45,16 +47,18 @@ def _priors(scene, rng: np.random.Generator) -> dict[str, _resect.PosePrior]:
     }
 
 
-def run(trials: int = 1000, out_dir: str | Path | None = None, seed: int = 0) -> dict:
+def run(trials: int = 1000, out_dir: str | Path | None = None, seed: int = 0) -> dict[str, Any]:
     """Run the comparison over ``trials`` scenes; write ``results.json`` to ``out_dir`` when given."""
     rng = np.random.default_rng(seed)
     errors: dict[str, list[float]] = {name: [] for name in ESTIMATORS}
     for k in range(trials):
         s = wang_zhao_scene(4, SIGMA_PX, coplanar=True, seed=10_000 + seed * trials + k)
-        poses = {"no prior": solve_pnp(s.object_points, s.image_points, s.camera, sigma_px=SIGMA_PX),
-                 "lm-from-truth": refine_pose(s.pose_true, s.object_points, s.image_points, s.camera)}
+        camera = s.camera
+        assert camera is not None  # a central scene
+        poses = {"no prior": solve_pnp(s.object_points, s.image_points, camera, sigma_px=SIGMA_PX),
+                 "lm-from-truth": refine_pose(s.pose_true, s.object_points, s.image_points, camera)}
         for name, prior in _priors(s, rng).items():
-            poses[name] = solve_pnp(s.object_points, s.image_points, s.camera, sigma_px=SIGMA_PX, prior=prior)
+            poses[name] = solve_pnp(s.object_points, s.image_points, camera, sigma_px=SIGMA_PX, prior=prior)
         for name, pose in poses.items():
             errors[name].append(attitude_error_deg(s.pose_true.R, pose.R))
     report = {
@@ -70,7 +74,7 @@ def run(trials: int = 1000, out_dir: str | Path | None = None, seed: int = 0) ->
     return report
 
 
-def table(report: dict) -> str:
+def table(report: dict[str, Any]) -> str:
     """The report as a text table."""
     lines = [f"{'estimator':<18}{'bad poses':>10}{'median e_att (deg)':>20}"]
     for name, row in report["estimators"].items():

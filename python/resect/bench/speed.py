@@ -25,15 +25,18 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import _resect
 from ..metrics import attitude_error_deg
 from ..minimal import p3p
 from ..robust import ransac_pnp
-from ..sim import chen_chang_scene, wang_zhao_scene
+from ..camera import Camera
+from ..rays import Rays
+from ..sim import Scene, chen_chang_scene, wang_zhao_scene
 from ..solve import solve_pnp
 from ..gpnp import solve_gpnp
 from . import peers as peer_lib
@@ -43,7 +46,7 @@ PNP_NS = (4, 10, 50, 200)
 TARGETS = {"pnp": 0.5, "p3p": 1.0, "ransac": 0.5, "gpnp": 0.1, "scaling": 2.0}
 
 
-def _median_us(call: Callable[[object], object], scenes: list, reps: int) -> float:
+def _median_us(call: Callable[[Any], object], scenes: list[Any], reps: int) -> float:
     """Median time (us) of ``call(scene)`` over ``reps`` calls on each scene (one untimed call first)."""
     samples = []
     clock = time.perf_counter
@@ -56,7 +59,7 @@ def _median_us(call: Callable[[object], object], scenes: list, reps: int) -> flo
     return float(np.median(samples) * 1e6)
 
 
-def _medians_us(calls: dict[str, Callable[[object], object]], scenes: list, reps: int,
+def _medians_us(calls: dict[str, Callable[[Any], object]], scenes: list[Any], reps: int,
                 rounds: int = 5) -> dict[str, float]:
     """Median time (us) of each ``call(scene)`` over ``reps`` calls per scene, the libraries taking turns in
     ``rounds`` blocks of back-to-back calls (warm, as a loop over many problems runs them), so that a change of the
@@ -75,29 +78,29 @@ def _medians_us(calls: dict[str, Callable[[object], object]], scenes: list, reps
     return {name: float(np.median(v) * 1e6) for name, v in samples.items()}
 
 
-def _pinhole_K() -> np.ndarray:
+def _pinhole_K() -> NDArray[np.float64]:
     return np.array([[800.0, 0.0, 319.5], [0.0, 800.0, 239.5], [0.0, 0.0, 1.0]])
 
 
-def _pnp_peers() -> dict[str, Callable]:
+def _pnp_peers() -> dict[str, Callable[..., Any]]:
     """The full PnP solvers of the peers as ``(object_points, image_points, K) -> (R, t) or None``."""
     found = peer_lib.available_peers(threshold_px=12.0)
     return {k: found[k] for k in ("opencv-sqpnp", "opencv-epnp", "poselib-ransac") if k in found}
 
 
-def bench_pnp(scenes_per_n: int, reps: int) -> list[dict]:
+def bench_pnp(scenes_per_n: int, reps: int) -> list[dict[str, Any]]:
     """``auto`` against the peers at every n of :data:`PNP_NS`."""
     K = _pinhole_K()
     peers = _pnp_peers()
     rows = []
     for n in PNP_NS:
         scenes = [wang_zhao_scene(n=n, noise_px=1.0, seed=1000 * n + k) for k in range(scenes_per_n)]
-        calls: dict[str, Callable] = {"resect-auto": lambda s: solve_pnp(s.object_points, s.image_points, s.camera)}
+        calls: dict[str, Callable[..., Any]] = {"resect-auto": lambda s: solve_pnp(s.object_points, s.image_points, s.camera)}
         for name, peer in peers.items():
             calls[name] = lambda s, p=peer: p(s.object_points, s.image_points, K)
         times = _medians_us(calls, scenes, reps)
         errors = {"resect-auto": [attitude_error_deg(s.pose_true.R, solve_pnp(s.object_points, s.image_points,
-                                                                               s.camera).R) for s in scenes]}
+                                                                               _camera(s)).R) for s in scenes]}
         for name, peer in peers.items():
             errs = []
             for s in scenes:
@@ -115,27 +118,38 @@ def bench_pnp(scenes_per_n: int, reps: int) -> list[dict]:
     return rows
 
 
-def bench_p3p(problems: int, reps: int) -> dict:
+def bench_p3p(problems: int, reps: int) -> dict[str, Any]:
     """``rs.p3p`` against ``poselib.p3p`` on noise-free triples (bearings given)."""
     scenes = []
     for k in range(problems):
         s = wang_zhao_scene(n=3, noise_px=0.0, seed=77 + k)
         b = s.pose_true.transform(s.object_points)
         scenes.append((s.object_points, b / np.linalg.norm(b, axis=1)[:, None]))
-    calls: dict[str, Callable] = {"resect-p3p": lambda s: p3p(s[0], s[1])}
+    calls: dict[str, Callable[..., Any]] = {"resect-p3p": lambda s: p3p(s[0], s[1])}
     try:
         import poselib
 
         calls["poselib-p3p"] = lambda s: poselib.p3p(s[1], s[0])
     except ImportError:
         pass
-    out: dict = {"times_us": _medians_us(calls, scenes, reps)}
+    out: dict[str, Any] = {"times_us": _medians_us(calls, scenes, reps)}
     t = out["times_us"]
     out["ratio"] = t["resect-p3p"] / t["poselib-p3p"] if "poselib-p3p" in t else None
     return out
 
 
-def _outlier_scene(seed: int, n: int = 1000, outlier_ratio: float = 0.5):
+def _camera(s: Scene) -> Camera:
+    assert s.camera is not None  # a central scene
+    return s.camera
+
+
+def _rays(s: Scene) -> Rays:
+    assert s.rays is not None  # a generalized scene
+    return s.rays
+
+
+def _outlier_scene(seed: int, n: int = 1000,
+                   outlier_ratio: float = 0.5) -> tuple[Scene, NDArray[np.float64], NDArray[np.bool_]]:
     s = wang_zhao_scene(n=n, noise_px=1.0, seed=seed)
     rng = np.random.default_rng(seed)
     image = s.image_points.copy()
@@ -144,13 +158,14 @@ def _outlier_scene(seed: int, n: int = 1000, outlier_ratio: float = 0.5):
     return s, image, ~bad
 
 
-def _ransac_peers() -> dict[str, Callable]:
+def _ransac_peers() -> dict[str, Callable[..., Any]]:
     """Robust peers at their default options as ``(object_points, image_points, K) -> (R, inlier mask) or None``."""
-    out: dict[str, Callable] = {}
+    out: dict[str, Callable[..., Any]] = {}
     try:
         import poselib
 
-        def run_poselib(obj, img, K):
+        def run_poselib(obj: NDArray[np.float64], img: NDArray[np.float64],
+                        K: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
             camera = {"model": "PINHOLE", "width": 640, "height": 480,
                       "params": [K[0, 0], K[1, 1], K[0, 2], K[1, 2]]}
             pose, info = poselib.estimate_absolute_pose(img, obj, camera, {}, {})
@@ -162,13 +177,14 @@ def _ransac_peers() -> dict[str, Callable]:
     try:
         import cv2
 
-        def run_opencv(obj, img, K):
+        def run_opencv(obj: NDArray[np.float64], img: NDArray[np.float64],
+                       K: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]] | None:
             ok, rvec, _, inl = cv2.solvePnPRansac(obj, img, K, None, flags=cv2.USAC_DEFAULT)
             if not ok or inl is None:
                 return None
             mask = np.zeros(len(obj), dtype=bool)
             mask[np.ravel(inl)] = True
-            return cv2.Rodrigues(rvec)[0], mask
+            return np.asarray(cv2.Rodrigues(rvec)[0], dtype=np.float64), mask
 
         out["opencv-usac"] = run_opencv
     except ImportError:
@@ -176,18 +192,28 @@ def _ransac_peers() -> dict[str, Callable]:
     return out
 
 
-def bench_ransac(scenes: int, reps: int) -> dict:
+def _without_camera(peer: Callable[..., Any]) -> Callable[..., Any]:
+    return lambda obj, img, K, cam: peer(obj, img, K)
+
+
+def _on_problem(estimator: Callable[..., Any], K: NDArray[np.float64]) -> Callable[[Any], object]:
+    return lambda q: estimator(q[0].object_points, q[1], K, q[0].camera)
+
+
+def bench_ransac(scenes: int, reps: int) -> dict[str, Any]:
     """1000 matches, 50 % outliers: time, inlier recall and attitude error of every robust estimator."""
     K = _pinhole_K()
     problems = [_outlier_scene(5000 + k) for k in range(scenes)]
-    estimators: dict[str, Callable] = {
-        "resect-ransac": lambda obj, img, K, cam: (lambda p: (p.R, p.inliers))(ransac_pnp(obj, img, cam, seed=1)),
-    }
+    def ours(obj: NDArray[np.float64], img: NDArray[np.float64], K: NDArray[np.float64],
+             cam: Camera) -> tuple[NDArray[np.float64], NDArray[np.bool_] | None]:
+        p = ransac_pnp(obj, img, cam, seed=1)
+        return p.R, p.inliers
+
+    estimators: dict[str, Callable[..., Any]] = {"resect-ransac": ours}
     for name, peer in _ransac_peers().items():
-        estimators[name] = lambda obj, img, K, cam, p=peer: p(obj, img, K)
-    out: dict = {"recall": {}, "mean_att_deg": {}}
-    out["times_us"] = _medians_us({name: (lambda q, e=est: e(q[0].object_points, q[1], K, q[0].camera))
-                                   for name, est in estimators.items()}, problems, reps)
+        estimators[name] = _without_camera(peer)
+    out: dict[str, Any] = {"recall": {}, "mean_att_deg": {}}
+    out["times_us"] = _medians_us({name: _on_problem(est, K) for name, est in estimators.items()}, problems, reps)
     for name, est in estimators.items():
         recall, att = [], []
         for s, img, truth in problems:
@@ -205,27 +231,28 @@ def bench_ransac(scenes: int, reps: int) -> dict:
     return out
 
 
-def bench_gpnp(scenes: int, reps: int) -> dict:
+def bench_gpnp(scenes: int, reps: int) -> dict[str, Any]:
     """``solve_gpnp`` (auto) against PoseLib's generalized estimator (min_iterations 10) at n = 50."""
     problems = [chen_chang_scene(n_rays=50, w_deg=50.0, s_deg=0.5, seed=900 + k) for k in range(scenes)]
-    out: dict = {"mean_att_deg": {}}
-    calls: dict[str, Callable] = {"resect-gpnp-auto": lambda s: solve_gpnp(s.object_points, s.rays)}
+    out: dict[str, Any] = {"mean_att_deg": {}}
+    calls: dict[str, Callable[[Any], object]] = {"resect-gpnp-auto": lambda s: solve_gpnp(s.object_points, s.rays)}
     peer = peer_lib.poselib_generalized(float(np.radians(2.0)), min_iterations=10)
     if peer is not None:
         calls["poselib-generalized"] = lambda s: peer(s.object_points, s.rays.origins, s.rays.directions)
     out["times_us"] = _medians_us(calls, problems, reps)
     out["mean_att_deg"]["resect-gpnp-auto"] = float(np.mean(
-        [attitude_error_deg(s.pose_true.R, solve_gpnp(s.object_points, s.rays).R) for s in problems]))
+        [attitude_error_deg(s.pose_true.R, solve_gpnp(s.object_points, _rays(s)).R) for s in problems]))
     if peer is not None:
         att = []
         for s in problems:
-            r = peer(s.object_points, s.rays.origins, s.rays.directions)
+            r = peer(s.object_points, _rays(s).origins, _rays(s).directions)
             att.append(attitude_error_deg(s.pose_true.R, r[0]) if r is not None else float("inf"))
         out["mean_att_deg"]["poselib-generalized"] = float(np.mean(att))
         out["ratio"] = out["times_us"]["resect-gpnp-auto"] / out["times_us"]["poselib-generalized"]
         # PoseLib's solver alone: its per-ray extrinsics built once, outside the timed call (not the target's
         # reference, which is what a user pays).
         prebuilt = peer_lib.poselib_generalized(float(np.radians(2.0)), min_iterations=10, prebuilt=True)
+        assert prebuilt is not None  # PoseLib is installed
         out["times_us"]["poselib-generalized-prebuilt"] = _median_us(
             lambda s: prebuilt(s.object_points, s.rays.origins, s.rays.directions), problems, reps)
     else:
@@ -233,7 +260,7 @@ def bench_gpnp(scenes: int, reps: int) -> dict:
     return out
 
 
-def _spreads(times: dict[int, float]) -> dict:
+def _spreads(times: dict[int, float]) -> dict[str, Any]:
     """Time per point and per added point (between consecutive n) from median times per call, with the spread
     (largest over smallest) of each."""
     per_point = {n: t / n for n, t in times.items()}
@@ -246,12 +273,12 @@ def _spreads(times: dict[int, float]) -> dict:
             "spread_added_point": max(marginal.values()) / min(marginal.values()) if marginal else None}
 
 
-def bench_scaling(ns: tuple[int, ...], budget_s: float, rounds: int = 5) -> dict:
+def bench_scaling(ns: tuple[int, ...], budget_s: float, rounds: int = 5) -> dict[str, Any]:
     """``auto`` time per point against n, and OpenCV's SQPNP and EPNP beside (whose time per point carries their
     own fixed cost per call). Each n gets about ``budget_s`` seconds of calls, in ``rounds`` blocks of back-to-back
     calls (each after an untimed one) taking turns with the other n."""
     K = _pinhole_K()
-    calls: dict[str, Callable] = {"resect-auto": lambda s: solve_pnp(s.object_points, s.image_points, s.camera)}
+    calls: dict[str, Callable[..., Any]] = {"resect-auto": lambda s: solve_pnp(s.object_points, s.image_points, s.camera)}
     for name, peer in _pnp_peers().items():
         if name.startswith("opencv"):
             calls[name] = lambda s, p=peer: p(s.object_points, s.image_points, K)
@@ -278,12 +305,12 @@ def bench_scaling(ns: tuple[int, ...], budget_s: float, rounds: int = 5) -> dict
 
 
 def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progress: bool = True,
-        smoke: bool = False) -> dict:
+        smoke: bool = False) -> dict[str, Any]:
     """Every part; writes ``results.json`` and ``speed.png`` to ``out_dir``. ``smoke``: one scene and one or two
     calls per measurement (for the tests; the numbers mean nothing)."""
     scale = 1 if quick else 5
     say = print if progress else (lambda *a, **k: None)
-    report: dict = {"quick": quick, "smoke": smoke, "peers": peer_lib.versions(), "targets": TARGETS}
+    report: dict[str, Any] = {"quick": quick, "smoke": smoke, "peers": peer_lib.versions(), "targets": TARGETS}
     say("pnp ...", flush=True)
     report["pnp"] = bench_pnp(scenes_per_n=1, reps=1) if smoke else bench_pnp(4 * scale, 10 * scale)
     say("p3p ...", flush=True)
@@ -307,11 +334,11 @@ def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progre
     return report
 
 
-def _fmt(v) -> str:
+def _fmt(v: float | None) -> str:
     return "-" if v is None else f"{v:.3g}"
 
 
-def table(report: dict) -> str:
+def table(report: dict[str, Any]) -> str:
     """The medians (us) and the ratios of our time to the peer's, with the targets."""
     lines = []
     names = sorted({k for row in report["pnp"] for k in row["times_us"]}, key=lambda k: (k != "resect-auto", k))

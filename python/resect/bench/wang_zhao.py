@@ -22,13 +22,15 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _resect
 from ..metrics import attitude_error_deg, position_error_pct
 from ..pose import Pose
-from ..solve import PNP_METHODS, refine_pose, solve_pnp
+from ..solve import PNP_METHODS, PnpMethod, refine_pose, solve_pnp
 from . import peers as peer_lib
 from .progress import Progress
 
@@ -53,7 +55,7 @@ class Cell:
         self.pos.setdefault(method, []).append(pos)
         self.seconds.setdefault(method, []).append(seconds)
 
-    def summary(self) -> dict:
+    def summary(self) -> dict[str, Any]:
         out = {}
         for m, att in self.att.items():
             a = np.array(att)
@@ -73,13 +75,13 @@ class Cell:
         return {"experiment": self.experiment, "coplanar": self.coplanar, "x": self.x, "methods": out}
 
 
-def _errors(truth: Pose, R, t) -> tuple[float, float]:
+def _errors(truth: Pose, R: ArrayLike, t: ArrayLike) -> tuple[float, float]:
     pose = Pose(R, t)
     return attitude_error_deg(truth.R, pose.R), position_error_pct(truth.center, pose.center)
 
 
 def run_cell(experiment: str, coplanar: bool, x: float, n: int, sigma: float, tilt: float | None, trials: int,
-             seed: int, ours: list[str], peers: dict) -> Cell:
+             seed: int, ours: list[str], peers: dict[str, Any]) -> Cell:
     """Every method on ``trials`` scenes of one cell (scene seeds ``seed .. seed + trials - 1``)."""
     from ..sim import wang_zhao_scene
 
@@ -92,7 +94,7 @@ def run_cell(experiment: str, coplanar: bool, x: float, n: int, sigma: float, ti
         for m in ours:
             t0 = time.perf_counter()
             try:
-                pose = solve_pnp(s.object_points, s.image_points, camera, method=m)
+                pose = solve_pnp(s.object_points, s.image_points, camera, method=cast("PnpMethod", m))
                 e = _errors(s.pose_true, pose.R, pose.t)
             except (_resect.InputError, _resect.DegenerateError):
                 continue  # the method does not apply here (too few points, or the wrong kind of scene)
@@ -123,7 +125,7 @@ def cells(trials: int) -> list[tuple[str, bool, float, int, float, float | None]
 
 
 def run(trials: int = 1000, out_dir: str | Path = "bench/results/wang-zhao", methods: list[str] | None = None,
-        with_peers: bool = True, seed: int = 20190325, progress: bool = True) -> dict:
+        with_peers: bool = True, seed: int = 20190325, progress: bool = True) -> dict[str, Any]:
     """Run every experiment, write ``results.json`` and the figures to ``out_dir``, return the results."""
     ours = [m for m in (methods or PNP_METHODS)]
     peers = peer_lib.available_peers() if with_peers else {}
@@ -158,7 +160,7 @@ def run(trials: int = 1000, out_dir: str | Path = "bench/results/wang-zhao", met
     return report
 
 
-def table(report: dict, experiment: str, coplanar: bool, key: str) -> str:
+def table(report: dict[str, Any], experiment: str, coplanar: bool, key: str) -> str:
     """A plain-text table of one statistic of one experiment: a row per method, a column per x (a method that
     applied to fewer than half of a cell's scenes shows '-')."""
     rows = [c for c in report["cells"] if c["experiment"] == experiment and c["coplanar"] == coplanar]

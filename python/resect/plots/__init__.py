@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, Iterator
+
+#: A benchmark's results as its JSON holds them.
+Report = dict[str, Any]
 
 
-def _series(report: dict, experiment: str, coplanar: bool, key: str):
+def _series(report: Report, experiment: str, coplanar: bool,
+            key: str) -> Iterator[tuple[str, list[Any], list[float]]]:
     rows = [c for c in report["cells"] if c["experiment"] == experiment and c["coplanar"] == coplanar]
     xs = [c["x"] for c in rows]
     enough = 0.5 * report["trials"]  # a method that applied to fewer scenes of a cell is left out of it
@@ -15,7 +20,7 @@ def _series(report: dict, experiment: str, coplanar: bool, key: str):
             yield m, xs, [float("nan") if y is None else y for y in ys]
 
 
-def _style(method: str) -> dict:
+def _style(method: str) -> dict[str, Any]:
     if method in ("lm-from-truth", "angular-from-truth"):
         return {"color": "black", "linestyle": "--", "linewidth": 1.5}
     if method.startswith(("opencv", "poselib")):
@@ -23,7 +28,7 @@ def _style(method: str) -> dict:
     return {"linestyle": "-", "marker": "o", "markersize": 3}
 
 
-def wang_zhao_figures(report: dict, out: Path) -> list[Path]:
+def wang_zhao_figures(report: Report, out: Path) -> list[Path]:
     """Figs. 6-10 of the crane paper: mean errors against n and sigma, correct-pose rate against tilt."""
     import matplotlib
 
@@ -71,14 +76,15 @@ def wang_zhao_figures(report: dict, out: Path) -> list[Path]:
     return written
 
 
-def chen_chang_figures(report: dict, out: Path) -> list[Path]:
+def chen_chang_figures(report: Report, out: Path) -> list[Path]:
     """Figs. 5a-b, 6a/7c and 7a of Chen & Chang 2004 on our runs."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    def series(experiment, key, n=None, s_deg=None):
+    def series(experiment: str, key: str, n: int | None = None,
+               s_deg: float | None = None) -> Iterator[tuple[str, list[Any], list[float]]]:
         rows = [c for c in report["cells"] if c["experiment"] == experiment and (n is None or c["n"] == n)
                 and (s_deg is None or c["s_deg"] == s_deg)]
         methods = list(rows[0]["methods"]) if rows else []
@@ -136,7 +142,7 @@ def chen_chang_figures(report: dict, out: Path) -> list[Path]:
     return written
 
 
-def chen_chang_stereo_figure(stereo: dict, out: Path) -> Path:
+def chen_chang_stereo_figure(stereo: Report, out: Path) -> Path:
     """Figs. 13b / 14c of Chen & Chang 2004 in simulation: the matching curves of five pixels of device A in device
     B's image, with B's measured pixel of the same point (first noisy draw of each experiment)."""
     import matplotlib
@@ -170,7 +176,7 @@ def chen_chang_stereo_figure(stereo: dict, out: Path) -> Path:
     return path
 
 
-def speed_figure(report: dict, out: Path) -> Path:
+def speed_figure(report: Report, out: Path) -> Path:
     """Median time per call against n (log-log): ``auto`` and the PnP peers, and ``auto``'s scaling run."""
     import matplotlib
 

@@ -19,14 +19,16 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Hashable, Mapping, NoReturn, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from . import _resect
-from .camera import Camera
-from .intersect import IntersectedPoint, intersect
-from .pose import Pose
-from .solve import solve_pnp
+from .. import _resect
+from ..camera import Camera
+from ..intersect import IntersectedPoint, intersect
+from ..pose import Pose
+from ..solve import solve_pnp
 
 FORMAT = "resect-measure-1"
 
@@ -37,7 +39,7 @@ class Image:
 
     name: str
     camera: str
-    observations: dict[str, np.ndarray]
+    observations: dict[str, NDArray[np.float64]]
 
 
 @dataclass
@@ -59,20 +61,20 @@ class Project:
     significance: float
     reference_epoch: str
     cameras: dict[str, Camera]
-    control_points: dict[str, np.ndarray]
-    target_points: dict[str, np.ndarray]
+    control_points: dict[str, NDArray[np.float64]]
+    target_points: dict[str, NDArray[np.float64]]
     epochs: list[Epoch]
     description: str = ""
-    truth: dict = field(default_factory=dict)
+    truth: dict[str, Any] = field(default_factory=dict)
 
 
-def _fail(msg: str):
+def _fail(msg: str) -> NoReturn:
     raise _resect.InputError(msg)
 
 
-def _read_points_csv(path: Path) -> dict[str, np.ndarray]:
+def _read_points_csv(path: Path) -> dict[str, NDArray[np.float64]]:
     """``id,x,y,z`` rows (a header line naming them); extra columns are ignored."""
-    points: dict[str, np.ndarray] = {}
+    points: dict[str, NDArray[np.float64]] = {}
     try:
         with path.open(newline="", encoding="utf-8") as f:
             rows = list(csv.DictReader(f))
@@ -92,9 +94,9 @@ def _read_points_csv(path: Path) -> dict[str, np.ndarray]:
     return points
 
 
-def _read_observations_csv(path: Path) -> dict[str, np.ndarray]:
+def _read_observations_csv(path: Path) -> dict[str, NDArray[np.float64]]:
     """``id,u,v`` rows: the pixel of each point in one image."""
-    obs: dict[str, np.ndarray] = {}
+    obs: dict[str, NDArray[np.float64]] = {}
     try:
         with path.open(newline="", encoding="utf-8") as f:
             rows = list(csv.DictReader(f))
@@ -189,7 +191,7 @@ class ImageResult:
     camera: str
     pose: Pose
     control_ids: list[str]
-    residuals_px: np.ndarray
+    residuals_px: NDArray[np.float64]
 
 
 @dataclass
@@ -198,15 +200,16 @@ class Displacement:
 
     epoch: str
     target: str
-    vector: np.ndarray
-    covariance: np.ndarray
+    vector: NDArray[np.float64]
+    covariance: NDArray[np.float64]
     statistic: float
     p_value: float
     significant: bool
 
     @property
-    def std(self) -> np.ndarray:
-        return np.sqrt(np.clip(np.diag(self.covariance), 0.0, None))
+    def std(self) -> NDArray[np.float64]:
+        std: NDArray[np.float64] = np.sqrt(np.clip(np.diag(self.covariance), 0.0, None))
+        return std
 
 
 @dataclass
@@ -251,11 +254,11 @@ def measure(project: Project) -> MeasureResult:
     for epoch in project.epochs:
         solved = [solve_image(project, epoch.name, im) for im in epoch.images]
         images.extend(solved)
-        target_obs = [{pid: uv for pid, uv in im.observations.items() if pid in project.target_points}
-                      for im in epoch.images]
+        target_obs: list[Mapping[Hashable, ArrayLike]] = [
+            {pid: uv for pid, uv in im.observations.items() if pid in project.target_points} for im in epoch.images]
         cams = [project.cameras[im.camera] for im in epoch.images]
         found = intersect([r.pose for r in solved], cams, target_obs, sigma_px=project.sigma_px)
-        points[epoch.name] = found
+        points[epoch.name] = cast("dict[str, IntersectedPoint]", found)
         missing[epoch.name] = sorted(set(project.target_points) - set(found))
     threshold = chi2_3_quantile(1.0 - project.significance)
     ref = points[project.reference_epoch]
@@ -269,14 +272,14 @@ def measure(project: Project) -> MeasureResult:
     return MeasureResult(project, images, points, displacements, threshold, missing)
 
 
-def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
+def _write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> None:
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(header)
         w.writerows(rows)
 
 
-def result_to_dict(r: MeasureResult) -> dict:
+def result_to_dict(r: MeasureResult) -> dict[str, Any]:
     """The JSON form of a result."""
     p = r.project
     return {
@@ -303,12 +306,13 @@ def write_results(r: MeasureResult, out_dir: str | Path | None = None) -> Path:
     out = Path(out_dir) if out_dir is not None else r.project.root / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(result_to_dict(r), indent=1) + "\n", encoding="utf-8")
-    rows = []
+    rows: list[list[Any]] = []
     for i in r.images:
-        c, sc = i.pose.center, i.pose.std_center
-        a, sa = i.pose.euler_yxz_deg, i.pose.std_angles_deg
+        # every image's pose is solved with sigma_px, so it carries its precision
+        c, sc = i.pose.center, cast("NDArray[np.float64]", i.pose.std_center)
+        a, sa = i.pose.euler_yxz_deg, cast("NDArray[np.float64]", i.pose.std_angles_deg)
         rows.append([i.epoch, i.image, i.camera, *np.round(c, 4), *np.round(sc, 4), *np.round(a, 6),
-                     *np.round(sa, 6), round(float(i.pose.rms), 4)])
+                     *np.round(sa, 6), round(float(cast(float, i.pose.rms)), 4)])
     _write_csv(out / "poses.csv", ["epoch", "image", "camera", "X", "Y", "Z", "sX", "sY", "sZ", "alpha_deg",
                                    "beta_deg", "gamma_deg", "s_alpha_deg", "s_beta_deg", "s_gamma_deg", "rms_px"],
                rows)

@@ -15,16 +15,18 @@ import base64
 import html
 import io
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .measure import MeasureResult
+from ..measure import MeasureResult
 
 #: The 95% quantile of chi-square with 2 degrees of freedom: the scale of a 2D 95% error ellipse is its root.
 CHI2_2_95 = 5.991464547107979
 
 
-def _png(fig) -> str:
+def _png(fig: Any) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
     import matplotlib.pyplot as plt
@@ -115,7 +117,7 @@ def _precision_figure(r: MeasureResult) -> str:
     return _png(fig)
 
 
-def _ellipse(ax, centre, cov2, scale, color):
+def _ellipse(ax: Any, centre: NDArray[np.float64], cov2: NDArray[np.float64], scale: float, color: str) -> None:
     vals, vecs = np.linalg.eigh(cov2)
     t = np.linspace(0, 2 * np.pi, 60)
     circle = np.stack([np.cos(t), np.sin(t)])
@@ -150,7 +152,7 @@ def _deformation_figure(r: MeasureResult, epoch: str) -> str:
     return _png(fig)
 
 
-def _table(header: list[str], rows: list[list]) -> str:
+def _table(header: list[str], rows: list[list[Any]]) -> str:
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
@@ -191,8 +193,11 @@ def build_html(r: MeasureResult) -> str:
                         len(r.points[e.name]), f"{len(sig)} / {len(disp)}" if disp else "-",
                         f"{np.linalg.norm(big.vector):.2f} ({big.target})" if big else "-",
                         ", ".join(r.missing[e.name]) or "-"])
-    poses = [[i.image, *(f"{v:.1f}" for v in i.pose.center), *(f"{v:.2f}" for v in i.pose.std_center),
-              *(f"{v:.4f}" for v in i.pose.euler_yxz_deg), *(f"{3600 * v:.1f}" for v in i.pose.std_angles_deg),
+    # every image's pose is solved with sigma_px, so it carries its precision
+    poses = [[i.image, *(f"{v:.1f}" for v in i.pose.center),
+              *(f"{v:.2f}" for v in cast("NDArray[np.float64]", i.pose.std_center)),
+              *(f"{v:.4f}" for v in i.pose.euler_yxz_deg),
+              *(f"{3600 * v:.1f}" for v in cast("NDArray[np.float64]", i.pose.std_angles_deg)),
               f"{i.pose.rms:.3f}"] for i in r.images]
     disp_rows = []
     truth = p.truth.get("displacements_mm", {}) if isinstance(p.truth, dict) else {}

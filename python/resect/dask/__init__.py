@@ -7,14 +7,16 @@ Needs the ``resect[dask]`` extra (dask[dataframe], distributed, pyarrow).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from . import _resect
-from .batch import RESULT_COLUMNS
-from .dataset import CAMERA_COLUMNS, OBSERVATION_COLUMNS, CameraTable, read_cameras, solve_table
+from .. import _resect
+from ..batch import RESULT_COLUMNS
+from ..dataset import CAMERA_COLUMNS, OBSERVATION_COLUMNS, CameraTable, read_cameras, solve_table
 
 
-def _camera_records(cameras) -> list[dict]:
+def _camera_records(cameras: Any) -> list[dict[str, Any]]:
     """Plain rows of the camera table (picklable, sent to the workers)."""
     if isinstance(cameras, CameraTable):
         return cameras.records
@@ -29,7 +31,7 @@ def _camera_records(cameras) -> list[dict]:
     return records
 
 
-def _frame(cols: dict):
+def _frame(cols: dict[str, Any]) -> Any:
     import pandas as pd
 
     frame = pd.DataFrame({k: cols[k] for k in RESULT_COLUMNS})
@@ -43,28 +45,29 @@ def _frame(cols: dict):
     return frame
 
 
-def _empty_result():
-    cols = {k: np.zeros(0) for k in RESULT_COLUMNS}
+def _empty_result() -> Any:
+    cols: dict[str, Any] = {k: np.zeros(0) for k in RESULT_COLUMNS}
     cols["error"] = np.zeros(0, dtype=object)
     return _frame(cols)
 
 
-def solve_partition(frame, records: list[dict], method: str = "auto", threads: int | None = 1, seed: int = 0,
-                    **options):
+def solve_partition(frame: Any, records: list[dict[str, Any]], method: str = "auto", threads: int | None = 1,
+                    seed: int = 0, **options: Any) -> Any:
     """The result rows of one pandas partition (every problem's rows in it)."""
     if frame.index.name == "problem_id":
         frame = frame.reset_index()
     if not len(frame):
         return _empty_result()
     frame = frame.sort_values("problem_id", kind="stable")
-    cols = {"problem_id": frame["problem_id"].to_numpy(dtype=np.int64),
+    cols: dict[str, Any] = {"problem_id": frame["problem_id"].to_numpy(dtype=np.int64),
             "camera_id": frame["camera_id"].to_numpy()}
     for c in ("X", "Y", "Z", "u", "v"):
         cols[c] = frame[c].to_numpy(dtype=np.float64)
     return _frame(solve_table(cols, CameraTable.from_records(records), method, threads, seed, **options))
 
 
-def solve_pnp(dataframe, cameras, method: str = "auto", *, threads: int | None = 1, seed: int = 0, **options):
+def solve_pnp(dataframe: Any, cameras: Any, method: str = "auto", *, threads: int | None = 1, seed: int = 0,
+              **options: Any) -> Any:
     """The result table (docs/formats.md) of every problem of a Dask dataframe of observations, lazily.
 
     ``dataframe`` has the columns ``problem_id, camera_id, X, Y, Z, u, v`` (``problem_id`` may be the index).

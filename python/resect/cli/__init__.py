@@ -1,0 +1,99 @@
+"""The ``resect`` command line: ``resect solve INPUT.json``, ``resect batch INPUT``, ``resect measure PROJECT``,
+``resect report PROJECT``, ``resect demo``, ``resect bench ...``, ``resect --version``.
+
+Exit codes: 0 success, 2 bad input (message on stderr, no traceback), 1 no pose found.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__, _resect
+from ..solve import PNP_METHODS
+from . import commands
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).")
+    parser.add_argument("--version", action="version", version=f"resect {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    solve = sub.add_parser("solve", help="solve the pose of one image from a JSON problem (docs/formats.md)")
+    solve.add_argument("input", help="problem file (JSON)")
+    solve.add_argument("--method", default="auto", choices=PNP_METHODS, help="solver (default: auto)")
+    solve.add_argument("--json", action="store_true", help="print the result as JSON")
+    solve.set_defaults(func=commands._cmd_solve)
+    batch = sub.add_parser("batch", help="solve every problem of an observation table (Parquet or CSV, "
+                                         "docs/formats.md) on all cores; reruns resume")
+    batch.add_argument("input", help="observations: problem_id, camera_id, X, Y, Z, u, v (.parquet or .csv)")
+    batch.add_argument("--cameras", required=True, help="camera table: camera_id, model, width, height, params")
+    batch.add_argument("--out", required=True, help="results, one row per problem (.parquet or .csv)")
+    batch.add_argument("--method", default="auto", choices=("auto", "ransac"), help="solver (default: auto)")
+    batch.add_argument("--threads", type=int, default=None, help="threads (default: all cores)")
+    batch.add_argument("--chunk-rows", type=int, default=262_144, help="rows read at a time (default 262144)")
+    batch.add_argument("--max-problems", type=int, default=None,
+                       help="stop after this many problems (a rerun resumes)")
+    batch.add_argument("--seed", type=int, default=0, help="RANSAC seed; problem p uses seed + p (default 0)")
+    batch.add_argument("--quiet", action="store_true", help="no progress bar")
+    batch.set_defaults(func=commands._cmd_batch)
+    demo = sub.add_parser("demo", help="the crane example of Wang & Zhao 2019: every method against the truth")
+    demo.set_defaults(func=commands._cmd_demo)
+    meas = sub.add_parser("measure", help="poses, intersections and displacements of a measurement project "
+                                          "(docs/formats.md)")
+    meas.add_argument("project", help="project folder (holding project.json)")
+    meas.add_argument("--out", default=None, help="results folder (default PROJECT/results)")
+    meas.set_defaults(func=commands._cmd_measure)
+    rep = sub.add_parser("report", help="the HTML report of a measurement project")
+    rep.add_argument("project", help="project folder (holding project.json)")
+    rep.add_argument("--out", default=None, help="report folder (default PROJECT/report)")
+    rep.set_defaults(func=commands._cmd_report)
+    bench = sub.add_parser("bench", help="reproducible benchmarks against the peers")
+    bench_sub = bench.add_subparsers(dest="bench", required=True)
+    paper = bench_sub.add_parser("paper", help="reproduce a paper's simulated experiments")
+    paper.add_argument("paper", choices=["wang-zhao", "chen-chang"], help="which paper")
+    paper.add_argument("--trials", type=int, default=None,
+                       help="scenes per figure point (default 1000 for wang-zhao, 500 for chen-chang)")
+    paper.add_argument("--out", default=None, help="output folder (default bench/results/PAPER)")
+    paper.add_argument("--methods", default=None, help="comma-separated methods of ours (default: all)")
+    paper.add_argument("--no-peers", action="store_true", help="leave OpenCV and PoseLib out")
+    paper.add_argument("--quick", action="store_true",
+                       help="chen-chang: reduced size for CI (2 devices per cell, 4 stereo noise draws)")
+    paper.add_argument("--stages", default=None,
+                       help="chen-chang: comma-separated stages among rotation,k,noise,stereo (default: all)")
+    paper.set_defaults(func=commands._cmd_bench_paper)
+    prior = bench_sub.add_parser("prior", help="pose priors on the coplanar n = 4, sigma = 3 px protocol")
+    prior.add_argument("--trials", type=int, default=1000, help="scenes (default 1000)")
+    prior.add_argument("--seed", type=int, default=0, help="seed of the scenes and the priors' noise")
+    prior.add_argument("--out", default=None, help="output folder (default bench/results/prior)")
+    prior.set_defaults(func=commands._cmd_bench_prior)
+    bbatch = bench_sub.add_parser("batch", help="batch throughput (1 and 2 threads, LocalCluster) and a large run")
+    bbatch.add_argument("--problems", type=int, default=None, help="problems per throughput case "
+                        "(default 4000 for n = 10, 1000 for n = 100)")
+    bbatch.add_argument("--repeats", type=int, default=3, help="runs per case; the median is reported")
+    bbatch.add_argument("--rows", type=int, default=10_000_000, help="rows of the large run (0: none)")
+    bbatch.add_argument("--n", type=int, default=50, help="points per problem of the large run")
+    bbatch.add_argument("--no-cluster", action="store_true", help="leave the Dask LocalCluster out")
+    bbatch.add_argument("--out", default="bench/results/batch", help="output folder")
+    bbatch.set_defaults(func=commands._cmd_bench_batch)
+    speed = bench_sub.add_parser("speed", help="time auto, p3p, RANSAC and generalized PnP against the peers")
+    speed.add_argument("--quick", action="store_true", help="fewer scenes and repetitions, n up to 10,000")
+    speed.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
+    speed.set_defaults(func=commands._cmd_bench_speed)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code: int = args.func(args)
+        return code
+    except _resect.InputError as exc:
+        print(f"resect: error: {exc}", file=sys.stderr)
+        return 2
+    except _resect.DegenerateError as exc:
+        print(f"resect: error: degenerate input: {exc}", file=sys.stderr)
+        return 2
+    except _resect.NoSolutionError as exc:
+        print(f"resect: no pose found: {exc}", file=sys.stderr)
+        return 1

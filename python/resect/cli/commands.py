@@ -1,0 +1,181 @@
+"""The implementations of the ``resect`` commands (``_cmd_*``): each takes the parsed arguments and returns the
+exit code."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Sequence, TextIO
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import _resect
+from ..io import read_problem
+from ..pose import Pose
+from ..solve import PNP_METHODS, solve_pnp
+
+
+def _print_pose(pose: Pose, ids: Sequence[str], residuals_px: NDArray[np.float64], out: TextIO | None = None) -> None:
+    out = sys.stdout if out is None else out
+    c = pose.center
+    print(f"method            {pose.method}  (iterations {pose.iterations}, converged {pose.converged})", file=out)
+    print(f"rms reprojection  {pose.rms:.4f} px", file=out)
+    print(f"camera centre     X {c[0]:.4f}  Y {c[1]:.4f}  Z {c[2]:.4f}", file=out)
+    a = pose.euler_yxz_deg
+    print(f"alpha beta gamma  {a[0]:.6f}  {a[1]:.6f}  {a[2]:.6f} deg  (crane paper, y-x-z)", file=out)
+    o = pose.omega_phi_kappa_deg
+    print(f"omega phi kappa   {o[0]:.6f}  {o[1]:.6f}  {o[2]:.6f} deg", file=out)
+    q = pose.quaternion
+    print(f"quaternion wxyz   {q[0]:.9f}  {q[1]:.9f}  {q[2]:.9f}  {q[3]:.9f}", file=out)
+    r = pose.rvec
+    print(f"rvec              {r[0]:.9f}  {r[1]:.9f}  {r[2]:.9f}", file=out)
+    t = pose.t
+    print(f"tvec              {t[0]:.6f}  {t[1]:.6f}  {t[2]:.6f}", file=out)
+    print("R (world -> camera, x right, y down, z forward)", file=out)
+    for row in pose.R:
+        print("  " + "  ".join(f"{v: .9f}" for v in row), file=out)
+    print("residuals (px)", file=out)
+    for i, e in zip(ids, residuals_px):
+        print(f"  point {i:>6}  du {e[0]: .4f}  dv {e[1]: .4f}  |e| {np.hypot(*e):.4f}", file=out)
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    problem = read_problem(args.input)
+    pose = solve_pnp(problem.object_points, problem.image_points, problem.camera, method=args.method)
+    projected = problem.camera.project(pose.transform(problem.object_points))
+    residuals = projected - problem.image_points
+    if args.json:
+        d = pose.to_dict()
+        d["point_ids"] = problem.point_ids
+        d["residuals_px"] = residuals.tolist()
+        json.dump(d, sys.stdout, indent=2)
+        print()
+    else:
+        _print_pose(pose, problem.point_ids, residuals)
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from .. import crane
+
+    crane.run_demo()
+    return 0
+
+
+def _cmd_bench_paper(args: argparse.Namespace) -> int:
+    if args.trials is not None and args.trials < 1:
+        raise _resect.InputError(f"--trials must be >= 1, got {args.trials}")
+    out = args.out or f"bench/results/{args.paper}"
+    if args.paper == "chen-chang":
+        from ..bench import chen_chang
+
+        stages = tuple(args.stages.split(",")) if args.stages else chen_chang.STAGES
+        trials = args.trials or (chen_chang.QUICK_TRIALS if args.quick else 500)
+        stereo_trials = chen_chang.QUICK_STEREO_TRIALS if args.quick else 100
+        report = chen_chang.run(trials=trials, out_dir=out, with_peers=not args.no_peers, stages=stages,
+                                stereo_trials=stereo_trials)
+        print(f"wrote {out}/tables.md, the JSON results and figures")
+        if report.get("cells") and any(c["experiment"] == "noise" for c in report["cells"]):
+            print("\nsuccess rate (rotation error < 1 deg), W = 50 deg, against S (deg)")
+            print(chen_chang.success_table(report))
+        if report.get("stereo"):
+            from ..bench.chen_chang_stereo import tables
+
+            print()
+            print(tables(report["stereo"]))
+        return 0
+    from ..bench import wang_zhao
+
+    methods = args.methods.split(",") if args.methods else None
+    for m in methods or ():
+        if m not in PNP_METHODS:
+            raise _resect.InputError(f"unknown method {m!r}; choose from {', '.join(PNP_METHODS)}")
+    report = wang_zhao.run(trials=args.trials or 1000, out_dir=out, methods=methods, with_peers=not args.no_peers)
+    print(f"wrote {out}/results.json and figures")
+    print("\nbad poses (e_att >= 10 deg), n = 4..15, sigma = 3 px, non-coplanar")
+    print(wang_zhao.table(report, "points", False, "bad_rate"))
+    print("\nbad poses (e_att >= 10 deg), n = 4..15, sigma = 3 px, coplanar")
+    print(wang_zhao.table(report, "points", True, "bad_rate"))
+    print("\ncorrect poses (e_att < 5 deg), n = 4, sigma = 2 px, against the attitude angle")
+    print(wang_zhao.table(report, "tilt", False, "correct_rate"))
+    return 0
+
+
+def _cmd_bench_prior(args: argparse.Namespace) -> int:
+    from ..bench import prior
+
+    if args.trials < 1:
+        raise _resect.InputError(f"--trials must be >= 1, got {args.trials}")
+    out = args.out or "bench/results/prior"
+    report = prior.run(trials=args.trials, out_dir=out, seed=args.seed)
+    print(f"wrote {out}/results.json")
+    print(f"\n{report['protocol']}: bad poses (e_att >= 10 deg)")
+    print(prior.table(report))
+    return 0
+
+
+def _cmd_measure(args: argparse.Namespace) -> int:
+    from .. import measure
+
+    result = measure.measure(measure.read_project(args.project))
+    out = measure.write_results(result, args.out)
+    print(f"wrote {out}/results.json, poses.csv, points.csv, displacements.csv")
+    sig = [d for d in result.displacements if d.significant]
+    print(f"{len(result.images)} images, {len(result.displacements)} displacements tested "
+          f"(chi-square, 3 dof, threshold {result.threshold:.3f}), {len(sig)} significant")
+    for d in sig:
+        v, s = d.vector, d.std
+        print(f"  {d.epoch} {d.target:<6} d = ({v[0]:.2f}, {v[1]:.2f}, {v[2]:.2f}) +- ({s[0]:.2f}, {s[1]:.2f}, "
+              f"{s[2]:.2f})  T = {d.statistic:.1f}")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .. import measure, report
+
+    result = measure.measure(measure.read_project(args.project))
+    measure.write_results(result, None if args.out is None else Path(args.out) / "results")
+    path = report.write_report(result, args.out or Path(args.project) / "report")
+    print(f"wrote {path}")
+    return 0
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    from ..dataset import run_batch
+
+    if args.threads is not None and args.threads < 1:
+        raise _resect.InputError(f"--threads must be >= 1, got {args.threads}")
+    s = run_batch(args.input, args.cameras, args.out, method=args.method, threads=args.threads,
+                  chunk_rows=args.chunk_rows, max_problems=args.max_problems, progress=not args.quiet, seed=args.seed)
+    rate = (s.solved_now + s.failed_now) / s.seconds if s.seconds > 0 else float("nan")
+    print(f"{s.solved_now} solved, {s.failed_now} failed, {s.skipped} done before; {s.problems} problems "
+          f"({'contiguous' if s.contiguous else 'grouped by spilling'}) in {s.seconds:.1f} s ({rate:,.0f}/s)")
+    if s.finished:
+        print(f"wrote {args.out}")
+    else:
+        print(f"stopped after {s.solved_now + s.failed_now} problems; partial results in {args.out}.parts, "
+              "run the same command again to resume")
+    return 0
+
+
+def _cmd_bench_batch(args: argparse.Namespace) -> int:
+    from ..bench import batch as bench_batch
+
+    report = bench_batch.run(out_dir=args.out, problems=args.problems, repeats=args.repeats,
+                             large_rows=args.rows, large_n=args.n, with_cluster=not args.no_cluster)
+    print(bench_batch.table(report))
+    print(f"wrote {args.out}/results.json")
+    return 0
+
+
+def _cmd_bench_speed(args: argparse.Namespace) -> int:
+    from ..bench import speed
+
+    out = args.out or "bench/results/speed"
+    report = speed.run(quick=args.quick, out_dir=out)
+    print(f"wrote {out}/results.json and speed.png\n")
+    print(speed.table(report))
+    return 0
