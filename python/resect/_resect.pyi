@@ -1,6 +1,6 @@
 """Type stubs of the compiled core (resect._resect)."""
 
-from typing import Any, Sequence, final
+from typing import Any, Literal, Sequence, final
 
 import numpy as np
 import numpy.typing as npt
@@ -19,23 +19,26 @@ class NoSolutionError(ResectError): ...
 
 _F64 = npt.NDArray[np.float64]
 
+# begin camera models: generated from the registry of resect-core (camera/mod.rs, `models!`); tests/test_camera.py
+# checks it and rewrites it when run with RESECT_UPDATE_STUBS=1
+_CameraModelName = Literal["pinhole", "opencv", "fisheye", "photogrammetric"]
+_ColmapModelName = Literal["SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "FULL_OPENCV", "OPENCV_FISHEYE"]
+# end camera models
+CAMERA_MODELS: tuple[_CameraModelName, ...]
+COLMAP_MODELS: tuple[_ColmapModelName, ...]
+
 @final
 class Camera:
     @staticmethod
-    def pinhole(fx: float, fy: float, cx: float, cy: float, skew: float, width: int | None, height: int | None) -> Camera: ...
+    def from_params(model: str, params: list[float], width: int | None = None,
+                    height: int | None = None) -> Camera: ...
     @staticmethod
-    def opencv(fx: float, fy: float, cx: float, cy: float, skew: float, dist: list[float], width: int | None,
-               height: int | None) -> Camera: ...
-    @staticmethod
-    def fisheye(fx: float, fy: float, cx: float, cy: float, dist: list[float], width: int | None,
-                height: int | None) -> Camera: ...
+    def model_params(model: str) -> list[str]: ...
     @staticmethod
     def colmap(model: str, params: list[float], width: int | None, height: int | None) -> Camera: ...
-    @staticmethod
-    def photogrammetric(f_mm: float, pixel_mm: float, width: int, height: int, dx_mm: float, dy_mm: float,
-                        k1: float, k2: float, q1: float, q2: float, s1: float, s2: float) -> Camera: ...
+    def to_colmap(self) -> tuple[_ColmapModelName, list[float]] | None: ...
     @property
-    def model(self) -> str: ...
+    def model(self) -> _CameraModelName: ...
     @property
     def params(self) -> list[float]: ...
     @property

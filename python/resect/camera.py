@@ -3,6 +3,9 @@
 Pixel origin: the centre of the top-left pixel (OpenCV). Models: pinhole; OpenCV radial-tangential with rational
 terms; OpenCV fisheye (Kannala-Brandt); COLMAP's SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV,
 OPENCV_FISHEYE; the photogrammetric metric camera of the crane paper (Wang & Zhao 2019, Tables 1-2; Heikkilae 2000).
+
+Every model the core registers (``Camera.MODELS``, with ``Camera.COLMAP_MODELS``) is built by
+``Camera.from_params``; the named constructors are thin wrappers over it.
 """
 
 from __future__ import annotations
@@ -31,8 +34,27 @@ class Camera:
 
     __slots__ = ("_core",)
 
+    #: The names of the registered camera models, as ``model`` gives them.
+    MODELS: tuple[str, ...] = tuple(_resect.CAMERA_MODELS)
+    #: The COLMAP models ``colmap`` accepts.
+    COLMAP_MODELS: tuple[str, ...] = tuple(_resect.COLMAP_MODELS)
+
     def __init__(self, core: "_resect.Camera") -> None:
         self._core = core
+
+    @classmethod
+    def from_params(cls, model: str, params: Sequence[float], width: int | None = None,
+                    height: int | None = None) -> "Camera":
+        """A camera of any registered model (``Camera.MODELS``) from its parameters in the order of its
+        ``param_names`` (``Camera.model_params(model)``; pixels in our convention), as ``params`` gives them back."""
+        p = as_array(np.ravel(params), "params")
+        w, h = _size(width, height)
+        return cls(_resect.Camera.from_params(str(model), p.tolist(), w, h))
+
+    @staticmethod
+    def model_params(model: str) -> tuple[str, ...]:
+        """The parameter names of a registered model, in order."""
+        return tuple(_resect.Camera.model_params(str(model)))
 
     @classmethod
     def pinhole(cls, fx: float, fy: float, cx: float, cy: float, width: int | None = None,
@@ -40,7 +62,7 @@ class Camera:
         """A pinhole camera (focal lengths, principal point and skew in px)."""
         vals = [as_finite_float(v, n) for v, n in ((fx, "fx"), (fy, "fy"), (cx, "cx"), (cy, "cy"), (skew, "skew"))]
         w, h = _size(width, height)
-        return cls(_resect.Camera.pinhole(vals[0], vals[1], vals[2], vals[3], vals[4], w, h))
+        return cls(_resect.Camera.from_params("pinhole", vals, w, h))
 
     @classmethod
     def opencv(cls, K, dist: Sequence[float] = (), width: int | None = None, height: int | None = None) -> "Camera":
@@ -53,8 +75,8 @@ class Camera:
             raise _resect.InputError(f"dist has {d.size} coefficients; expected 4, 5 or 8 (k1 k2 p1 p2 [k3 [k4 k5 k6]])")
         coeffs = np.zeros(8)
         coeffs[: d.size] = d
-        return cls(_resect.Camera.opencv(K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1], coeffs.tolist(),
-                                         *_size(width, height)))
+        params = [K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1], *coeffs.tolist()]
+        return cls(_resect.Camera.from_params("opencv", params, *_size(width, height)))
 
     @classmethod
     def fisheye(cls, K, dist: Sequence[float], width: int | None = None, height: int | None = None) -> "Camera":
@@ -63,7 +85,8 @@ class Camera:
         d = as_array(np.ravel(dist), "dist")
         if d.size != 4:
             raise _resect.InputError(f"fisheye dist has {d.size} coefficients; expected 4 (k1 k2 k3 k4)")
-        return cls(_resect.Camera.fisheye(K[0, 0], K[1, 1], K[0, 2], K[1, 2], d.tolist(), *_size(width, height)))
+        params = [K[0, 0], K[1, 1], K[0, 2], K[1, 2], *d.tolist()]
+        return cls(_resect.Camera.from_params("fisheye", params, *_size(width, height)))
 
     @classmethod
     def colmap(cls, model: str, params: Sequence[float], width: int, height: int) -> "Camera":
@@ -86,7 +109,8 @@ class Camera:
         vals = [as_finite_float(v, n) for v, n in ((f_mm, "f_mm"), (pixel_mm, "pixel_mm"), (dx_mm, "dx_mm"),
                                                     (dy_mm, "dy_mm"), (k1, "k1"), (k2, "k2"), (q1, "q1"),
                                                     (q2, "q2"), (s1, "s1"), (s2, "s2"))]
-        return cls(_resect.Camera.photogrammetric(vals[0], vals[1], w, h, *vals[2:]))
+        f, pixel, *rest = vals
+        return cls(_resect.Camera.from_params("photogrammetric", [f, pixel, pixel, w, h, *rest]))
 
     @classmethod
     def crane_paper(cls) -> "Camera":
@@ -95,26 +119,39 @@ class Camera:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Camera":
-        """A camera from the JSON form of ``docs/formats.md``."""
+        """A camera from the JSON form of ``docs/formats.md``, or from ``to_dict``'s (a registered model's name
+        with its ``params``)."""
         model = str(d.get("model", "")).lower()
         size = (d.get("width"), d.get("height"))
         if model == "pinhole" and "fx" in d:
             return cls.pinhole(d["fx"], d["fy"], d["cx"], d["cy"], *size, skew=d.get("skew", 0.0))
         if model == "opencv" and "K" in d:
             return cls.opencv(d["K"], d.get("dist", ()), *size)
-        if model == "fisheye":
+        if model == "fisheye" and "K" in d:
             return cls.fisheye(d["K"], d["dist"], *size)
-        if model == "photogrammetric":
+        if model == "photogrammetric" and "f_mm" in d:
             keys = ("dx_mm", "dy_mm", "k1", "k2", "q1", "q2", "s1", "s2")
             return cls.photogrammetric(d["f_mm"], d["pixel_mm"], d["width"], d["height"],
                                        **{k: d[k] for k in keys if k in d})
         if "params" in d:
+            # a registered model's own parameters (to_dict), else COLMAP's (whose names PINHOLE and OPENCV are
+            # those of two registered models, with fewer parameters)
+            if model in cls.MODELS and (np.size(d["params"]) == len(cls.model_params(model))
+                                        or model.upper() not in cls.COLMAP_MODELS):
+                return cls.from_params(model, d["params"], *size)
             return cls.colmap(d["model"], d["params"], d["width"], d["height"])
         raise _resect.InputError(f"camera {d!r} is not a known form; see docs/formats.md")
 
     def to_dict(self) -> dict:
-        """The JSON form of this camera (COLMAP-style name and parameters, image size)."""
+        """The JSON form of this camera (its model's name and parameters, image size), which ``from_dict`` reads
+        back."""
         return {"model": self.model, "params": list(self.params), "width": self.width, "height": self.height}
+
+    def to_colmap(self) -> tuple[str, list[float]] | None:
+        """COLMAP's model name and parameters of this camera (COLMAP's pixel convention: the principal point moved
+        back by half a pixel), or None when COLMAP has no such model (skew, photogrammetric)."""
+        found = self._core.to_colmap()
+        return None if found is None else (found[0], list(found[1]))
 
     @property
     def model(self) -> str:
@@ -123,8 +160,13 @@ class Camera:
 
     @property
     def params(self) -> np.ndarray:
-        """The model parameters, in the order of ``model``."""
+        """The model parameters, in the order of ``param_names``."""
         return np.asarray(self._core.params, dtype=np.float64)
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        """The names of ``params``, in order."""
+        return tuple(self._core.param_names)
 
     @property
     def width(self) -> int | None:

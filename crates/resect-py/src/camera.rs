@@ -6,16 +6,16 @@ use nalgebra::{Vector2, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use resect_core::camera::{self as core, CameraModel, Model, OpenCv, Photogrammetric};
+use resect_core::camera::{self as core, CameraModel};
 use resect_core::Pose;
 
 /// Ray origins and directions as two (N, 3) arrays.
 type RayArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
-fn sized(camera: core::Camera, width: Option<u32>, height: Option<u32>) -> PyResult<core::Camera> {
+fn image_size(width: Option<u32>, height: Option<u32>) -> PyResult<Option<core::ImageSize>> {
     match (width, height) {
-        (Some(w), Some(h)) => camera.with_image_size(w, h).map_err(to_py_err),
-        (None, None) => Ok(camera),
+        (Some(width), Some(height)) => Ok(Some(core::ImageSize { width, height })),
+        (None, None) => Ok(None),
         _ => Err(InputError::new_err(
             "give both width and height, or neither",
         )),
@@ -31,70 +31,32 @@ pub struct PyCamera {
 
 #[pymethods]
 impl PyCamera {
+    /// A camera of a registered model (`CAMERA_MODELS`) from its parameters in the order of
+    /// `model_params(model)` (pixels in our convention), with an optional image size.
     #[staticmethod]
-    #[pyo3(signature = (fx, fy, cx, cy, skew, width, height))]
-    fn pinhole(
-        fx: f64,
-        fy: f64,
-        cx: f64,
-        cy: f64,
-        skew: f64,
+    #[pyo3(signature = (model, params, width=None, height=None))]
+    fn from_params(
+        model: &str,
+        params: Vec<f64>,
         width: Option<u32>,
         height: Option<u32>,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
-            let c = core::Camera::pinhole(fx, fy, cx, cy, skew).map_err(to_py_err)?;
+            let size = image_size(width, height)?;
             Ok(Self {
-                inner: sized(c, width, height)?,
+                inner: core::Camera::from_params(model, &params, size).map_err(to_py_err)?,
             })
         })
     }
 
+    /// The parameter names of a registered model, in order.
     #[staticmethod]
-    #[pyo3(signature = (fx, fy, cx, cy, skew, dist, width, height))]
-    fn opencv(
-        fx: f64,
-        fy: f64,
-        cx: f64,
-        cy: f64,
-        skew: f64,
-        dist: Vec<f64>,
-        width: Option<u32>,
-        height: Option<u32>,
-    ) -> PyResult<Self> {
-        crate::errors::guard(|| {
-            let d: [f64; 8] = dist.try_into().map_err(|d: Vec<f64>| {
-                InputError::new_err(format!("dist has {} coefficients; expected 8", d.len()))
-            })?;
-            let mut model = OpenCv::new(fx, fy, cx, cy, d);
-            model.skew = skew;
-            let c = core::Camera::new(Model::OpenCv(model), None).map_err(to_py_err)?;
-            Ok(Self {
-                inner: sized(c, width, height)?,
-            })
-        })
-    }
-
-    #[staticmethod]
-    #[pyo3(signature = (fx, fy, cx, cy, dist, width, height))]
-    fn fisheye(
-        fx: f64,
-        fy: f64,
-        cx: f64,
-        cy: f64,
-        dist: Vec<f64>,
-        width: Option<u32>,
-        height: Option<u32>,
-    ) -> PyResult<Self> {
-        crate::errors::guard(|| {
-            let k: [f64; 4] = dist.try_into().map_err(|d: Vec<f64>| {
-                InputError::new_err(format!("dist has {} coefficients; expected 4", d.len()))
-            })?;
-            let c = core::Camera::fisheye(fx, fy, cx, cy, k).map_err(to_py_err)?;
-            Ok(Self {
-                inner: sized(c, width, height)?,
-            })
-        })
+    fn model_params(model: &str) -> PyResult<Vec<&'static str>> {
+        core::MODELS
+            .iter()
+            .find(|m| m.name == model)
+            .map(|m| m.params.to_vec())
+            .ok_or_else(|| InputError::new_err(format!("unknown camera model '{model}'")))
     }
 
     #[staticmethod]
@@ -106,31 +68,9 @@ impl PyCamera {
         })
     }
 
-    #[staticmethod]
-    fn photogrammetric(
-        f_mm: f64,
-        pixel_mm: f64,
-        width: u32,
-        height: u32,
-        dx_mm: f64,
-        dy_mm: f64,
-        k1: f64,
-        k2: f64,
-        q1: f64,
-        q2: f64,
-        s1: f64,
-        s2: f64,
-    ) -> PyResult<Self> {
-        crate::errors::guard(|| {
-            let m = Photogrammetric::new(f_mm, pixel_mm, width, height)
-                .with_principal_point(dx_mm, dy_mm)
-                .with_radial(k1, k2)
-                .with_decentering(q1, q2)
-                .with_thin_prism(s1, s2);
-            Ok(Self {
-                inner: core::Camera::photogrammetric(m).map_err(to_py_err)?,
-            })
-        })
+    /// COLMAP's model name and parameters of this camera, or None when COLMAP has no such model.
+    fn to_colmap(&self) -> Option<(&'static str, Vec<f64>)> {
+        self.inner.to_colmap()
     }
 
     #[getter]
@@ -327,6 +267,10 @@ pub fn validate_rays<'py>(
 /// Register the classes and functions of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCamera>()?;
+    let models: Vec<&str> = core::MODELS.iter().map(|m| m.name).collect();
+    m.add("CAMERA_MODELS", pyo3::types::PyTuple::new(m.py(), models)?)?;
+    let colmap: Vec<&str> = core::COLMAP_MODELS.iter().map(|(name, _)| *name).collect();
+    m.add("COLMAP_MODELS", pyo3::types::PyTuple::new(m.py(), colmap)?)?;
     m.add_class::<PyRig>()?;
     m.add_function(wrap_pyfunction!(validate_rays, m)?)?;
     Ok(())

@@ -18,7 +18,9 @@
 //! `alpha` of `cv::fisheye` is not supported (it is 0 in COLMAP and in most calibrations).
 
 use super::pinhole::Pinhole;
+use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
 use super::{CameraModel, UnprojectError};
+
 use nalgebra::{Matrix2x3, Vector2, Vector3};
 use std::f64::consts::PI;
 
@@ -165,6 +167,44 @@ fn monotone_limit(k: &[f64; 4]) -> f64 {
         prev = theta;
     }
     PI
+}
+
+impl ModelSpec for Fisheye {
+    const NAME: &'static str = "fisheye";
+    const PARAMS: &'static [&'static str] = &["fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"];
+    const POSITIVE: &'static [(&'static str, Positive)] = &[
+        ("fx", Positive::FocalLength),
+        ("fy", Positive::FocalLength),
+    ];
+    const EXAMPLE: &'static [f64] = &[380.0, 381.0, 639.5, 479.5, 0.05, -0.01, 0.002, -0.0005];
+    const COLMAP: &'static [Colmap] = &[Colmap {
+        name: "OPENCV_FISHEYE",
+        params: &["fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"],
+        ours: &[
+            Value("fx"),
+            Value("fy"),
+            Pixel("cx"),
+            Pixel("cy"),
+            Value("k1"),
+            Value("k2"),
+            Value("k3"),
+            Value("k4"),
+        ],
+        written: true,
+    }];
+
+    fn from_params(params: &[f64]) -> crate::error::Result<Self> {
+        let &[fx, fy, cx, cy, k1, k2, k3, k4] = params else {
+            return Err(wrong_count(Self::NAME, Self::PARAMS, params.len()));
+        };
+        Ok(Self::new(fx, fy, cx, cy, [k1, k2, k3, k4]))
+    }
+
+    fn params(&self) -> Vec<f64> {
+        let mut params = vec![self.fx, self.fy, self.cx, self.cy];
+        params.extend(self.k);
+        params
+    }
 }
 
 impl CameraModel for Fisheye {

@@ -19,21 +19,15 @@ use nalgebra::{Matrix2x3, Vector2, Vector3};
 
 pub mod catadioptric;
 pub mod distortion;
-pub mod fisheye;
 pub mod generalized;
-pub mod opencv;
-pub mod photogrammetric;
-pub mod pinhole;
 pub mod raymap;
+pub mod registry;
 pub mod rig;
 
 pub use distortion::BrownDistortion;
-pub use fisheye::Fisheye;
 pub use generalized::Rays;
-pub use opencv::OpenCv;
-pub use photogrammetric::Photogrammetric;
-pub use pinhole::Pinhole;
 pub use raymap::{PixelRect, RayMap};
+pub use registry::{Colmap, ModelInfo, ModelSpec, Positive, Source};
 pub use rig::Rig;
 
 /// Why a pixel could not be turned into a bearing.
@@ -74,56 +68,141 @@ pub struct ImageSize {
     pub height: u32,
 }
 
-/// One of the camera models.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Model {
-    /// [`Pinhole`].
-    Pinhole(Pinhole),
-    /// [`OpenCv`].
-    OpenCv(OpenCv),
-    /// [`Fisheye`].
-    Fisheye(Fisheye),
-    /// [`Photogrammetric`].
-    Photogrammetric(Photogrammetric),
+/// The registry of camera models: from one `module::Type` line per model (the model's file, and its type, which
+/// implements [`CameraModel`] and [`ModelSpec`]) it declares the module, the [`Model`] enum with its static
+/// dispatch, [`MODELS`] and [`COLMAP_MODELS`].
+macro_rules! models {
+    ($($module:ident :: $model:ident),+ $(,)?) => {
+        $(
+            pub mod $module;
+            pub use $module::$model;
+        )+
+
+        /// One of the camera models (one variant per registered model, named as its type).
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub enum Model {
+            $(
+                #[doc = concat!("[`", stringify!($model), "`].")]
+                $model($model),
+            )+
+        }
+
+        $(
+            impl From<$model> for Model {
+                fn from(model: $model) -> Self {
+                    Model::$model(model)
+                }
+            }
+        )+
+
+        impl CameraModel for Model {
+            #[inline]
+            fn as_pinhole(&self) -> Option<Pinhole> {
+                match self {
+                    $(Model::$model(m) => m.as_pinhole(),)+
+                }
+            }
+
+            #[inline]
+            fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
+                match self {
+                    $(Model::$model(m) => m.project(point),)+
+                }
+            }
+
+            #[inline]
+            fn project_with_jacobian(
+                &self,
+                point: &Vector3<f64>,
+            ) -> Option<(Vector2<f64>, Matrix2x3<f64>)> {
+                match self {
+                    $(Model::$model(m) => m.project_with_jacobian(point),)+
+                }
+            }
+
+            #[inline]
+            fn unproject(
+                &self,
+                pixel: &Vector2<f64>,
+            ) -> std::result::Result<Vector3<f64>, UnprojectError> {
+                match self {
+                    $(Model::$model(m) => m.unproject(pixel),)+
+                }
+            }
+        }
+
+        /// Every registered model's declarations, in the order of registration.
+        pub const MODELS: &[ModelInfo] = &[$(ModelInfo::of::<$model>()),+];
+
+        impl Model {
+            /// The registered model of that name from its parameters ([`ModelSpec::from_params`]); `None` when
+            /// no model has that name.
+            fn from_params(name: &str, params: &[f64]) -> Option<Result<Self>> {
+                $(
+                    if name == <$model as ModelSpec>::NAME {
+                        return Some(<$model as ModelSpec>::from_params(params).map(Model::$model));
+                    }
+                )+
+                None
+            }
+
+            /// The model's declarations.
+            pub fn info(&self) -> ModelInfo {
+                match self {
+                    $(Model::$model(_) => ModelInfo::of::<$model>(),)+
+                }
+            }
+
+            /// [`ModelSpec::params`].
+            pub fn params(&self) -> Vec<f64> {
+                match self {
+                    $(Model::$model(m) => m.params(),)+
+                }
+            }
+
+            /// [`ModelSpec::own_image_size`].
+            pub fn own_image_size(&self) -> Option<ImageSize> {
+                match self {
+                    $(Model::$model(m) => m.own_image_size(),)+
+                }
+            }
+        }
+
+        const COLMAP_COUNT: usize = 0 $(+ <$model as ModelSpec>::COLMAP.len())+;
+
+        /// The COLMAP camera models [`Camera::colmap`] accepts, with their parameters: those of every
+        /// registered model, in the order of registration.
+        pub const COLMAP_MODELS: [(&str, &[&str]); COLMAP_COUNT] = {
+            let mut all: [(&str, &[&str]); COLMAP_COUNT] = [("", &[]); COLMAP_COUNT];
+            let mut i = 0;
+            $(
+                let forms = <$model as ModelSpec>::COLMAP;
+                let mut j = 0;
+                while j < forms.len() {
+                    all[i] = (forms[j].name, forms[j].params);
+                    i += 1;
+                    j += 1;
+                }
+            )+
+            all
+        };
+    };
 }
 
-impl CameraModel for Model {
-    fn as_pinhole(&self) -> Option<Pinhole> {
-        match self {
-            Model::Pinhole(m) => Some(*m),
-            _ => None,
-        }
-    }
+// The camera models: one line each.
+models! {
+    pinhole::Pinhole,
+    opencv::OpenCv,
+    fisheye::Fisheye,
+    photogrammetric::Photogrammetric,
+}
 
-    fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
-        match self {
-            Model::Pinhole(m) => m.project(point),
-            Model::OpenCv(m) => m.project(point),
-            Model::Fisheye(m) => m.project(point),
-            Model::Photogrammetric(m) => m.project(point),
-        }
-    }
-
-    fn project_with_jacobian(
-        &self,
-        point: &Vector3<f64>,
-    ) -> Option<(Vector2<f64>, Matrix2x3<f64>)> {
-        match self {
-            Model::Pinhole(m) => m.project_with_jacobian(point),
-            Model::OpenCv(m) => m.project_with_jacobian(point),
-            Model::Fisheye(m) => m.project_with_jacobian(point),
-            Model::Photogrammetric(m) => m.project_with_jacobian(point),
-        }
-    }
-
-    fn unproject(&self, pixel: &Vector2<f64>) -> std::result::Result<Vector3<f64>, UnprojectError> {
-        match self {
-            Model::Pinhole(m) => m.unproject(pixel),
-            Model::OpenCv(m) => m.unproject(pixel),
-            Model::Fisheye(m) => m.unproject(pixel),
-            Model::Photogrammetric(m) => m.unproject(pixel),
-        }
-    }
+/// A COLMAP model of a registered model, by COLMAP's name (upper case).
+fn colmap_model(name: &str) -> Option<&'static Colmap> {
+    MODELS
+        .iter()
+        .flat_map(|m| m.colmap)
+        .find(|form| form.name == name)
 }
 
 /// A calibrated camera: one of the models and, optionally, its image size (always known for the
@@ -137,41 +216,16 @@ pub struct Camera {
     image_size: Option<ImageSize>,
 }
 
-/// The COLMAP camera models [`Camera::colmap`] accepts, with their parameters.
-pub const COLMAP_MODELS: [(&str, &[&str]); 7] = [
-    ("SIMPLE_PINHOLE", &["f", "cx", "cy"]),
-    ("PINHOLE", &["fx", "fy", "cx", "cy"]),
-    ("SIMPLE_RADIAL", &["f", "cx", "cy", "k"]),
-    ("RADIAL", &["f", "cx", "cy", "k1", "k2"]),
-    ("OPENCV", &["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"]),
-    (
-        "FULL_OPENCV",
-        &[
-            "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6",
-        ],
-    ),
-    (
-        "OPENCV_FISHEYE",
-        &["fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"],
-    ),
-];
-
-/// COLMAP puts the image origin at the corner of the top-left pixel, we at its centre: ours = COLMAP's - 0.5.
-const COLMAP_PIXEL_SHIFT: f64 = 0.5;
-
 impl Camera {
-    /// A validated camera of any model, with an optional image size. For the photogrammetric model the size is
-    /// the model's, and a different `image_size` is an error.
+    /// A validated camera of any model, with an optional image size. For a model whose image size is its own
+    /// (photogrammetric) the size is the model's, and a different `image_size` is an error.
     pub fn new(model: Model, image_size: Option<ImageSize>) -> Result<Self> {
-        let image_size = match (&model, image_size) {
-            (Model::Photogrammetric(p), given) => {
-                let own = ImageSize {
-                    width: p.width,
-                    height: p.height,
-                };
+        let image_size = match (model.own_image_size(), image_size) {
+            (Some(own), given) => {
                 if given.is_some_and(|s| s != own) {
                     return Err(Error::InvalidInput(format!(
-                        "the photogrammetric camera is {} x {} px; an image size of {} x {} px contradicts it",
+                        "the {} camera is {} x {} px; an image size of {} x {} px contradicts it",
+                        model.info().name,
                         own.width,
                         own.height,
                         given.map_or(0, |s| s.width),
@@ -180,11 +234,33 @@ impl Camera {
                 }
                 Some(own)
             }
-            (_, given) => given,
+            (None, given) => given,
         };
         let camera = Self { model, image_size };
         camera.validate()?;
         Ok(camera)
+    }
+
+    /// A validated camera of the registered model `name` ([`MODELS`]) from its parameters in the order of its
+    /// [`ModelInfo::params`] (pixels in our convention), with an optional image size: the generic constructor
+    /// behind every other.
+    pub fn from_params(name: &str, params: &[f64], image_size: Option<ImageSize>) -> Result<Self> {
+        let Some(info) = MODELS.iter().find(|m| m.name == name) else {
+            let known: Vec<&str> = MODELS.iter().map(|m| m.name).collect();
+            return Err(Error::InvalidInput(format!(
+                "unknown camera model '{name}'; the models are: {}",
+                known.join(", ")
+            )));
+        };
+        if params.len() != info.params.len() {
+            return Err(registry::wrong_count(info.name, info.params, params.len()));
+        }
+        if let Some((param, &value)) = info.params.iter().zip(params).find(|(_, v)| !v.is_finite())
+        {
+            return Err(registry::not_finite(info.name, param, value));
+        }
+        let model = Model::from_params(info.name, params).expect("a registered model")?;
+        Self::new(model, image_size)
     }
 
     /// A pinhole camera (pixels): `u = fx x/z + skew y/z + cx`, `v = fy y/z + cy`.
@@ -226,111 +302,52 @@ impl Camera {
         Self::new(Model::Photogrammetric(model), None)
     }
 
-    /// A camera from a COLMAP `cameras.txt` model name and parameter list: SIMPLE_PINHOLE (f, cx, cy), PINHOLE
-    /// (fx, fy, cx, cy), SIMPLE_RADIAL (f, cx, cy, k), RADIAL (f, cx, cy, k1, k2), OPENCV (fx, fy, cx, cy, k1,
-    /// k2, p1, p2), FULL_OPENCV (fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6), OPENCV_FISHEYE (fx, fy, cx, cy,
-    /// k1, k2, k3, k4).
+    /// A camera from a COLMAP `cameras.txt` model name and parameter list ([`COLMAP_MODELS`]): SIMPLE_PINHOLE
+    /// (f, cx, cy), PINHOLE (fx, fy, cx, cy), SIMPLE_RADIAL (f, cx, cy, k), RADIAL (f, cx, cy, k1, k2), OPENCV
+    /// (fx, fy, cx, cy, k1, k2, p1, p2), FULL_OPENCV (fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6),
+    /// OPENCV_FISHEYE (fx, fy, cx, cy, k1, k2, k3, k4).
     ///
     /// `cx, cy` are given in COLMAP's pixel convention (origin at the corner of the top-left pixel) and are
     /// converted to ours (origin at its centre) by subtracting 0.5; [`Camera::params`] then reports the converted
     /// values and [`Camera::to_colmap`] converts back. The names are matched without regard to case.
     pub fn colmap(model: &str, params: &[f64], width: u32, height: u32) -> Result<Self> {
         let name = model.trim().to_ascii_uppercase();
-        let Some((name, expected)) = COLMAP_MODELS.iter().find(|(n, _)| *n == name) else {
+        let Some(form) = colmap_model(&name) else {
             let known: Vec<&str> = COLMAP_MODELS.iter().map(|(n, _)| *n).collect();
             return Err(Error::InvalidInput(format!(
                 "unknown COLMAP camera model '{model}'; supported models: {}",
                 known.join(", ")
             )));
         };
-        if params.len() != expected.len() {
+        if params.len() != form.params.len() {
             return Err(Error::InvalidInput(format!(
-                "COLMAP model {name} takes {} parameters ({}), got {}",
-                expected.len(),
-                expected.join(", "),
+                "COLMAP model {} takes {} parameters ({}), got {}",
+                form.name,
+                form.params.len(),
+                form.params.join(", "),
                 params.len()
             )));
         }
-        let p = params;
-        let s = COLMAP_PIXEL_SHIFT;
-        let model = match *name {
-            "SIMPLE_PINHOLE" => Model::Pinhole(Pinhole::new(p[0], p[0], p[1] - s, p[2] - s)),
-            "PINHOLE" => Model::Pinhole(Pinhole::new(p[0], p[1], p[2] - s, p[3] - s)),
-            "SIMPLE_RADIAL" => Model::OpenCv(OpenCv::new(
-                p[0],
-                p[0],
-                p[1] - s,
-                p[2] - s,
-                [p[3], 0., 0., 0., 0., 0., 0., 0.],
-            )),
-            "RADIAL" => Model::OpenCv(OpenCv::new(
-                p[0],
-                p[0],
-                p[1] - s,
-                p[2] - s,
-                [p[3], p[4], 0., 0., 0., 0., 0., 0.],
-            )),
-            "OPENCV" => Model::OpenCv(OpenCv::new(
-                p[0],
-                p[1],
-                p[2] - s,
-                p[3] - s,
-                [p[4], p[5], p[6], p[7], 0., 0., 0., 0.],
-            )),
-            "FULL_OPENCV" => Model::OpenCv(OpenCv::new(
-                p[0],
-                p[1],
-                p[2] - s,
-                p[3] - s,
-                [p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11]],
-            )),
-            _ => Model::Fisheye(Fisheye::new(
-                p[0],
-                p[1],
-                p[2] - s,
-                p[3] - s,
-                [p[4], p[5], p[6], p[7]],
-            )),
-        };
+        let owner = MODELS
+            .iter()
+            .find(|m| m.colmap.contains(form))
+            .expect("a COLMAP model of a registered model");
+        let model =
+            Model::from_params(owner.name, &form.to_ours(params)).expect("a registered model")?;
         Self::new(model, Some(ImageSize { width, height }))
     }
 
-    /// The COLMAP model name and parameters of this camera (COLMAP's pixel convention, cx and cy + 0.5), or
-    /// `None` when COLMAP has no such model (skew, photogrammetric).
+    /// The COLMAP model name and parameters of this camera (COLMAP's pixel convention, cx and cy + 0.5): the
+    /// first of its model's written COLMAP models ([`Colmap::written`]) that holds it exactly, or `None` when
+    /// there is none (skew, photogrammetric).
     pub fn to_colmap(&self) -> Option<(&'static str, Vec<f64>)> {
-        let s = COLMAP_PIXEL_SHIFT;
-        match &self.model {
-            Model::Pinhole(m) if m.skew == 0.0 => {
-                Some(("PINHOLE", vec![m.fx, m.fy, m.cx + s, m.cy + s]))
-            }
-            Model::OpenCv(m) if m.skew == 0.0 => {
-                let rational = [m.k3, m.k4, m.k5, m.k6].iter().any(|&k| k != 0.0);
-                let mut params = vec![m.fx, m.fy, m.cx + s, m.cy + s, m.k1, m.k2, m.p1, m.p2];
-                if rational {
-                    params.extend([m.k3, m.k4, m.k5, m.k6]);
-                    Some(("FULL_OPENCV", params))
-                } else {
-                    Some(("OPENCV", params))
-                }
-            }
-            Model::Fisheye(m) => {
-                let k = m.k();
-                Some((
-                    "OPENCV_FISHEYE",
-                    vec![
-                        m.fx(),
-                        m.fy(),
-                        m.cx() + s,
-                        m.cy() + s,
-                        k[0],
-                        k[1],
-                        k[2],
-                        k[3],
-                    ],
-                ))
-            }
-            _ => None,
-        }
+        let params = self.params();
+        self.model
+            .info()
+            .colmap
+            .iter()
+            .filter(|form| form.written)
+            .find_map(|form| form.from_ours(&params).map(|p| (form.name, p)))
     }
 
     /// This camera with an image size; for the photogrammetric model only its own size is accepted.
@@ -409,103 +426,36 @@ impl Camera {
         }
     }
 
-    /// The model's name: "pinhole", "opencv", "fisheye" or "photogrammetric".
+    /// The model's name ([`ModelSpec::NAME`]): "pinhole", "opencv", "fisheye", "photogrammetric", ...
     pub fn model_name(&self) -> &'static str {
-        match self.model {
-            Model::Pinhole(_) => "pinhole",
-            Model::OpenCv(_) => "opencv",
-            Model::Fisheye(_) => "fisheye",
-            Model::Photogrammetric(_) => "photogrammetric",
-        }
+        self.model.info().name
     }
 
-    /// The names of [`Camera::params`], in order.
+    /// The names of [`Camera::params`], in order ([`ModelSpec::PARAMS`]).
     pub fn param_names(&self) -> &'static [&'static str] {
-        match self.model {
-            Model::Pinhole(_) => &["fx", "fy", "cx", "cy", "skew"],
-            Model::OpenCv(_) => &[
-                "fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6",
-            ],
-            Model::Fisheye(_) => &["fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"],
-            Model::Photogrammetric(_) => &[
-                "focal_mm",
-                "pixel_x_mm",
-                "pixel_y_mm",
-                "width",
-                "height",
-                "dx_mm",
-                "dy_mm",
-                "k1",
-                "k2",
-                "q1",
-                "q2",
-                "s1",
-                "s2",
-            ],
-        }
+        self.model.info().params
     }
 
     /// The model's parameters in the order of [`Camera::param_names`] (pixels in our convention).
     pub fn params(&self) -> Vec<f64> {
-        match &self.model {
-            Model::Pinhole(m) => vec![m.fx, m.fy, m.cx, m.cy, m.skew],
-            Model::OpenCv(m) => {
-                let mut v = vec![m.fx, m.fy, m.cx, m.cy, m.skew];
-                v.extend([m.k1, m.k2, m.p1, m.p2, m.k3, m.k4, m.k5, m.k6]);
-                v
-            }
-            Model::Fisheye(m) => {
-                let mut v = vec![m.fx(), m.fy(), m.cx(), m.cy()];
-                v.extend(m.k());
-                v
-            }
-            Model::Photogrammetric(m) => vec![
-                m.focal_mm,
-                m.pixel_x_mm,
-                m.pixel_y_mm,
-                f64::from(m.width),
-                f64::from(m.height),
-                m.dx_mm,
-                m.dy_mm,
-                m.k1,
-                m.k2,
-                m.q1,
-                m.q2,
-                m.s1,
-                m.s2,
-            ],
-        }
+        self.model.params()
     }
 
-    /// Checks that every parameter is finite, the focal lengths, pixel sizes and the image size are positive.
+    /// Checks that every parameter is finite, those the model declares positive ([`ModelSpec::POSITIVE`]: focal
+    /// lengths, pixel sizes) are, and so is the image size.
     pub fn validate(&self) -> Result<()> {
-        let name = self.model_name();
-        for (param, value) in self.param_names().iter().zip(self.params()) {
+        let info = self.model.info();
+        let params = self.params();
+        for (param, &value) in info.params.iter().zip(&params) {
             if !value.is_finite() {
-                return Err(Error::InvalidInput(format!(
-                    "camera parameter {param} of the {name} model is {value}; every parameter must be finite"
-                )));
+                return Err(registry::not_finite(info.name, param, value));
             }
         }
-        let focal: &[(&str, f64)] = &match &self.model {
-            Model::Pinhole(m) => [("fx", m.fx), ("fy", m.fy)],
-            Model::OpenCv(m) => [("fx", m.fx), ("fy", m.fy)],
-            Model::Fisheye(m) => [("fx", m.fx()), ("fy", m.fy())],
-            Model::Photogrammetric(m) => [("focal_mm", m.focal_mm), ("focal_mm", m.focal_mm)],
-        };
-        if let Some((param, f)) = focal.iter().find(|(_, f)| *f <= 0.0) {
-            return Err(Error::InvalidInput(format!(
-                "camera focal length {param} of the {name} model is {f}; it must be positive (give the \
-                 calibrated focal length)"
-            )));
-        }
-        if let Model::Photogrammetric(m) = &self.model {
-            for (param, value) in [("pixel_x_mm", m.pixel_x_mm), ("pixel_y_mm", m.pixel_y_mm)] {
-                if value <= 0.0 {
-                    return Err(Error::InvalidInput(format!(
-                        "camera pixel size {param} is {value} mm; it must be positive"
-                    )));
-                }
+        for &(param, kind) in info.positive {
+            let at = info.params.iter().position(|p| *p == param);
+            let value = at.map_or(f64::NAN, |i| params[i]);
+            if !(value > 0.0) {
+                return Err(registry::not_positive(info.name, param, kind, value));
             }
         }
         if let Some(s) = self.image_size {

@@ -17,7 +17,9 @@
 
 use super::distortion::BrownDistortion;
 use super::pinhole::{bearing_from_normalized, normalize_with_jacobian, Pinhole};
+use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
 use super::{CameraModel, UnprojectError};
+
 use nalgebra::{Matrix2x3, Vector2, Vector3};
 
 /// OpenCV intrinsics (pixels) and distortion coefficients (dimensionless).
@@ -127,6 +129,120 @@ impl OpenCv {
         self.distortion()
             .distort(n)
             .map(|d| self.pinhole().pixel_from_normalized(&d))
+    }
+}
+
+impl ModelSpec for OpenCv {
+    const NAME: &'static str = "opencv";
+    const PARAMS: &'static [&'static str] = &[
+        "fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6",
+    ];
+    const POSITIVE: &'static [(&'static str, Positive)] = &[
+        ("fx", Positive::FocalLength),
+        ("fy", Positive::FocalLength),
+    ];
+    const EXAMPLE: &'static [f64] = &[
+        1200.0, 1190.0, 639.5, 479.5, 0.0, -0.21, 0.08, 0.001, -0.0005, 0.0, 0.0, 0.0, 0.0,
+    ];
+    const COLMAP: &'static [Colmap] = &[
+        Colmap {
+            name: "SIMPLE_RADIAL",
+            params: &["f", "cx", "cy", "k"],
+            ours: &[
+                Value("f"),
+                Value("f"),
+                Pixel("cx"),
+                Pixel("cy"),
+                Zero,
+                Value("k"),
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+            ],
+            written: false,
+        },
+        Colmap {
+            name: "RADIAL",
+            params: &["f", "cx", "cy", "k1", "k2"],
+            ours: &[
+                Value("f"),
+                Value("f"),
+                Pixel("cx"),
+                Pixel("cy"),
+                Zero,
+                Value("k1"),
+                Value("k2"),
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+            ],
+            written: false,
+        },
+        Colmap {
+            name: "OPENCV",
+            params: &["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"],
+            ours: &[
+                Value("fx"),
+                Value("fy"),
+                Pixel("cx"),
+                Pixel("cy"),
+                Zero,
+                Value("k1"),
+                Value("k2"),
+                Value("p1"),
+                Value("p2"),
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+            ],
+            written: true,
+        },
+        Colmap {
+            name: "FULL_OPENCV",
+            params: &[
+                "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6",
+            ],
+            ours: &[
+                Value("fx"),
+                Value("fy"),
+                Pixel("cx"),
+                Pixel("cy"),
+                Zero,
+                Value("k1"),
+                Value("k2"),
+                Value("p1"),
+                Value("p2"),
+                Value("k3"),
+                Value("k4"),
+                Value("k5"),
+                Value("k6"),
+            ],
+            written: true,
+        },
+    ];
+
+    fn from_params(params: &[f64]) -> crate::error::Result<Self> {
+        let &[fx, fy, cx, cy, skew, k1, k2, p1, p2, k3, k4, k5, k6] = params else {
+            return Err(wrong_count(Self::NAME, Self::PARAMS, params.len()));
+        };
+        Ok(Self {
+            skew,
+            ..Self::new(fx, fy, cx, cy, [k1, k2, p1, p2, k3, k4, k5, k6])
+        })
+    }
+
+    fn params(&self) -> Vec<f64> {
+        let mut params = vec![self.fx, self.fy, self.cx, self.cy, self.skew];
+        params.extend(self.dist());
+        params
     }
 }
 

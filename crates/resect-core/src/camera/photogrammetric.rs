@@ -23,7 +23,9 @@
 
 use super::distortion::BrownDistortion;
 use super::pinhole::normalize_with_jacobian;
-use super::{CameraModel, UnprojectError};
+use super::registry::{wrong_count, ModelSpec, Positive};
+use super::{CameraModel, ImageSize, UnprojectError};
+use crate::error::Error;
 use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 
 /// A metric camera with Heikkilae / Brown distortion on photogrammetric normalized coordinates.
@@ -225,6 +227,95 @@ impl Photogrammetric {
     ) -> Result<Vector3<f64>, UnprojectError> {
         let n = self.normalized_from_image_mm(image_mm)?;
         Ok(Vector3::new(n.x, -n.y, 1.0).normalize())
+    }
+}
+
+/// An image size in pixels given as a parameter: a whole number in `0..=u32::MAX` (0 is refused by the image
+/// size check).
+fn pixels(param: &str, value: f64) -> crate::error::Result<u32> {
+    if value.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&value) {
+        Ok(value as u32)
+    } else {
+        Err(Error::InvalidInput(format!(
+            "camera parameter {param} of the photogrammetric model is {value}; it must be a whole number of \
+             pixels"
+        )))
+    }
+}
+
+impl ModelSpec for Photogrammetric {
+    const NAME: &'static str = "photogrammetric";
+    const PARAMS: &'static [&'static str] = &[
+        "focal_mm",
+        "pixel_x_mm",
+        "pixel_y_mm",
+        "width",
+        "height",
+        "dx_mm",
+        "dy_mm",
+        "k1",
+        "k2",
+        "q1",
+        "q2",
+        "s1",
+        "s2",
+    ];
+    const POSITIVE: &'static [(&'static str, Positive)] = &[
+        ("focal_mm", Positive::FocalLength),
+        ("pixel_x_mm", Positive::PixelSizeMm),
+        ("pixel_y_mm", Positive::PixelSizeMm),
+    ];
+    /// The crane paper's camera ([`Photogrammetric::crane_paper`]).
+    const EXAMPLE: &'static [f64] = &[
+        57.516, 0.00414, 0.00414, 8688.0, 5792.0, 0.2898, -1.7181, -0.1259, -0.1309, 0.0, 0.0, 0.0, 0.0,
+    ];
+
+    fn from_params(params: &[f64]) -> crate::error::Result<Self> {
+        let &[focal_mm, pixel_x_mm, pixel_y_mm, width, height, dx_mm, dy_mm, k1, k2, q1, q2, s1, s2] =
+            params
+        else {
+            return Err(wrong_count(Self::NAME, Self::PARAMS, params.len()));
+        };
+        Ok(Self {
+            focal_mm,
+            pixel_x_mm,
+            pixel_y_mm,
+            width: pixels("width", width)?,
+            height: pixels("height", height)?,
+            dx_mm,
+            dy_mm,
+            k1,
+            k2,
+            q1,
+            q2,
+            s1,
+            s2,
+        })
+    }
+
+    fn params(&self) -> Vec<f64> {
+        vec![
+            self.focal_mm,
+            self.pixel_x_mm,
+            self.pixel_y_mm,
+            f64::from(self.width),
+            f64::from(self.height),
+            self.dx_mm,
+            self.dy_mm,
+            self.k1,
+            self.k2,
+            self.q1,
+            self.q2,
+            self.s1,
+            self.s2,
+        ]
+    }
+
+    fn own_image_size(&self) -> Option<ImageSize> {
+        Some(ImageSize {
+            width: self.width,
+            height: self.height,
+        })
     }
 }
 

@@ -1,6 +1,8 @@
 //! The pinhole camera: `u = fx x/z + skew y/z + cx`, `v = fy y/z + cy`.
 
+use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
 use super::{CameraModel, UnprojectError};
+
 use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
 
 /// Pinhole intrinsics in pixels.
@@ -85,6 +87,47 @@ pub fn bearing_from_normalized(n: &Vector2<f64>) -> Vector3<f64> {
     // Scaled first so that (x, y, 1) of a pixel far outside the image does not overflow in the norm.
     let s = n.x.abs().max(n.y.abs()).max(1.0);
     Vector3::new(n.x / s, n.y / s, 1.0 / s).normalize()
+}
+
+impl ModelSpec for Pinhole {
+    const NAME: &'static str = "pinhole";
+    const PARAMS: &'static [&'static str] = &["fx", "fy", "cx", "cy", "skew"];
+    const POSITIVE: &'static [(&'static str, Positive)] = &[
+        ("fx", Positive::FocalLength),
+        ("fy", Positive::FocalLength),
+    ];
+    const EXAMPLE: &'static [f64] = &[800.0, 790.0, 319.5, 239.5, 0.0];
+    const COLMAP: &'static [Colmap] = &[
+        Colmap {
+            name: "SIMPLE_PINHOLE",
+            params: &["f", "cx", "cy"],
+            ours: &[Value("f"), Value("f"), Pixel("cx"), Pixel("cy"), Zero],
+            written: false,
+        },
+        Colmap {
+            name: "PINHOLE",
+            params: &["fx", "fy", "cx", "cy"],
+            ours: &[Value("fx"), Value("fy"), Pixel("cx"), Pixel("cy"), Zero],
+            written: true,
+        },
+    ];
+
+    fn from_params(params: &[f64]) -> crate::error::Result<Self> {
+        let &[fx, fy, cx, cy, skew] = params else {
+            return Err(wrong_count(Self::NAME, Self::PARAMS, params.len()));
+        };
+        Ok(Self {
+            fx,
+            fy,
+            cx,
+            cy,
+            skew,
+        })
+    }
+
+    fn params(&self) -> Vec<f64> {
+        vec![self.fx, self.fy, self.cx, self.cy, self.skew]
+    }
 }
 
 impl CameraModel for Pinhole {
