@@ -4,7 +4,7 @@
 //! finite answer.
 
 use nalgebra::{Vector2, Vector3};
-use resect_core::camera::{Camera, CameraModel, Rays};
+use resect_core::camera::{Camera, CameraModel, Rays, COLMAP_MODELS, MODELS};
 use resect_core::gpnp::{solve_gpnp, GpnpMethod, GpnpOptions};
 use resect_core::pnp::{solve_pnp_all, Method, SolveOptions};
 use resect_core::pose::Pose;
@@ -56,23 +56,25 @@ fn finite_pose(p: &Pose) -> bool {
     p.rotation.iter().all(|x| x.is_finite()) && p.translation.iter().all(|x| x.is_finite())
 }
 
-/// A camera from the bytes: one of the models with decoded parameters (most are refused by validation).
-fn camera(r: &mut Reader) -> Option<Camera> {
-    let f = 100.0 + (r.tame() * 30.0).abs();
-    let (cx, cy) = (320.0 + r.tame(), 240.0 + r.tame());
-    let built = match r.byte() % 4 {
-        0 => Camera::pinhole(f, f, cx, cy, 0.0),
-        1 => Camera::opencv(
-            f,
-            f,
-            cx,
-            cy,
-            &[r.tame() * 0.1, r.tame() * 0.01, 0.0, 0.0, r.tame() * 0.001],
-        ),
-        2 => Camera::fisheye(f, f, cx, cy, [r.tame() * 0.01, 0.0, 0.0, 0.0]),
-        _ => Camera::pinhole(r.number(), r.number(), r.number(), r.number(), r.number()),
+/// A camera from the bytes: one of the registered models (`MODELS`, each as likely) with its example calibration,
+/// each parameter kept, scaled, shifted or replaced by a decoded number; or a pinhole of decoded numbers. Most of
+/// the replaced ones are refused by validation.
+pub fn camera(r: &mut Reader) -> Option<Camera> {
+    let which = usize::from(r.byte()) % (MODELS.len() + 1);
+    let Some(model) = MODELS.get(which) else {
+        return Camera::pinhole(r.number(), r.number(), r.number(), r.number(), r.number()).ok();
     };
-    built.ok()
+    let params: Vec<f64> = model
+        .example
+        .iter()
+        .map(|&v| match r.byte() % 16 {
+            0..=9 => v,
+            10..=12 => v * (1.0 + 0.01 * r.tame()),
+            13 | 14 => v + 0.001 * r.tame(),
+            _ => r.number(),
+        })
+        .collect();
+    Camera::from_params(model.name, &params, None).ok()
 }
 
 /// Central PnP: every method of `Method::ALL` on decoded points and pixels.
@@ -157,24 +159,46 @@ pub fn ransac(data: &[u8]) {
     }
 }
 
-/// Camera models: construction from arbitrary parameters, then projection and unprojection round trips.
+/// Camera models: construction from arbitrary COLMAP parameters or from a registered model's, then projection and
+/// unprojection, and the round trips through the model's own parameters and COLMAP's.
 pub fn camera_models(data: &[u8]) {
     let mut r = Reader::new(data);
-    let names = [
-        "SIMPLE_PINHOLE",
-        "PINHOLE",
-        "SIMPLE_RADIAL",
-        "RADIAL",
-        "OPENCV",
-        "OPENCV_FISHEYE",
-        "FULL_OPENCV",
-    ];
-    let name = names[usize::from(r.byte()) % names.len()];
-    let count = r.count(12);
-    let params: Vec<f64> = (0..count).map(|_| r.number()).collect();
-    let Ok(cam) = Camera::colmap(name, &params, 640, 480) else {
+    let which = usize::from(r.byte()) % (COLMAP_MODELS.len() + 1);
+    let (name, cam) = match COLMAP_MODELS.get(which) {
+        Some(&(name, _)) => {
+            let count = r.count(12);
+            let params: Vec<f64> = (0..count).map(|_| r.number()).collect();
+            (name, Camera::colmap(name, &params, 640, 480))
+        }
+        None => match camera(&mut r) {
+            Some(cam) => (cam.model_name(), Ok(cam)),
+            None => return,
+        },
+    };
+    let Ok(cam) = cam else {
         return;
     };
+    let again = Camera::from_params(cam.model_name(), &cam.params(), cam.image_size());
+    assert_eq!(
+        again.ok(),
+        Some(cam),
+        "{name}: not rebuilt from its parameters"
+    );
+    if let Some((colmap, params)) = cam.to_colmap() {
+        let size = cam.image_size().unwrap_or(resect_core::camera::ImageSize {
+            width: 640,
+            height: 480,
+        });
+        let back = Camera::colmap(colmap, &params, size.width, size.height)
+            .unwrap_or_else(|e| panic!("{name}: not rebuilt from {colmap}: {e}"));
+        assert_eq!(back.model_name(), cam.model_name(), "{name} -> {colmap}");
+        for (a, b) in back.params().iter().zip(cam.params()) {
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                "{name} -> {colmap}: {a} vs {b}"
+            );
+        }
+    }
     for _ in 0..4 {
         let pixel = Vector2::new(r.number(), r.number());
         if let Ok(bearing) = cam.unproject(&pixel) {

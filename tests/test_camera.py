@@ -142,3 +142,109 @@ def test_points_behind_the_camera_project_to_nan_and_bad_undistortion_raises():
     # far outside the image, where k1 = -0.6 folds the image back, undistortion has no answer
     with pytest.raises(rs.InputError, match="pixel 1"):
         cam.unproject(np.array([[331.2, 242.7], [331.2 + 5000.0, 242.7 + 5000.0]]))
+
+
+# The registry of camera models: every registered model through the generic paths, the stub's list of them.
+
+import json
+import os
+from pathlib import Path
+
+from resect import _resect
+
+STUB = Path(__file__).resolve().parents[1] / "python" / "resect" / "_resect.pyi"
+STUB_BEGIN, STUB_END = "# begin camera models", "# end camera models"
+
+
+def _stub_models_block() -> str:
+    """The stub's generated lines, from the compiled module's registry."""
+    def literal(alias, names):
+        return f"{alias} = Literal[{', '.join(json.dumps(n) for n in names)}]"
+    return "\n".join([literal("_CameraModelName", _resect.CAMERA_MODELS),
+                      literal("_ColmapModelName", _resect.COLMAP_MODELS)])
+
+
+def test_stub_lists_every_registered_model():
+    lines = STUB.read_text(encoding="utf-8").split("\n")
+    begin = next(i for i, line in enumerate(lines) if line.startswith(STUB_BEGIN))
+    end = next(i for i, line in enumerate(lines) if line.startswith(STUB_END))
+    keep = begin + 1
+    while lines[keep].startswith("#"):  # the rest of the opening comment
+        keep += 1
+    block, want = "\n".join(lines[keep:end]), _stub_models_block()
+    if block != want and os.environ.get("RESECT_UPDATE_STUBS"):
+        STUB.write_text("\n".join(lines[:keep] + [want] + lines[end:]), encoding="utf-8")
+        return
+    assert block == want, "the stub's camera models are not the registry's: rerun this test with " \
+        "RESECT_UPDATE_STUBS=1 to regenerate them"
+
+
+def test_the_registry_reaches_python():
+    assert rs.Camera.MODELS == tuple(_resect.CAMERA_MODELS)
+    assert {"pinhole", "opencv", "fisheye", "photogrammetric"} <= set(rs.Camera.MODELS)
+    assert len(set(rs.Camera.MODELS)) == len(rs.Camera.MODELS)
+    assert {"SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "FULL_OPENCV",
+            "OPENCV_FISHEYE"} <= set(rs.Camera.COLMAP_MODELS)
+    with pytest.raises(rs.InputError, match="unknown camera model 'bogus'; the models are: pinhole"):
+        rs.Camera.from_params("bogus", [1.0])
+    with pytest.raises(rs.InputError, match="unknown camera model"):
+        rs.Camera.model_params("bogus")
+
+
+@pytest.mark.parametrize("model", rs.Camera.MODELS)
+def test_every_registered_model_round_trips_through_params_dict_and_colmap(model):
+    cam = rs.Camera.example(model)
+    assert cam.model == model
+    names = rs.Camera.model_params(model)
+    assert cam.param_names == names and len(cam.params) == len(names)
+    # params
+    again = rs.Camera.from_params(model, cam.params, cam.width, cam.height)
+    assert again.model == model and np.array_equal(again.params, cam.params)
+    assert (again.width, again.height) == (cam.width, cam.height)
+    # dict, as JSON
+    d = json.loads(json.dumps(cam.to_dict()))
+    back = rs.Camera.from_dict(d)
+    assert back.model == model and np.array_equal(back.params, cam.params)
+    assert (back.width, back.height) == (cam.width, cam.height)
+    # COLMAP, where the model has a counterpart
+    w, h = (cam.width, cam.height) if cam.width is not None else (W, H)
+    found = cam.to_colmap()
+    if found is not None:
+        name, params = found
+        assert name in rs.Camera.COLMAP_MODELS
+        sized = rs.Camera.from_params(model, cam.params, w, h)
+        colmap = rs.Camera.colmap(name, params, w, h)
+        assert colmap.model == model and np.allclose(colmap.params, sized.params, rtol=0, atol=1e-12)
+        d = colmap.to_dict()
+        assert np.array_equal(rs.Camera.from_dict(d).params, colmap.params)
+    # the same pixels through every path
+    pts = np.array([[0.1, -0.05, 2.0], [0.0, 0.0, 1.0]])
+    np.testing.assert_array_equal(back.project(pts), cam.project(pts))
+    # a wrong count names the model
+    with pytest.raises(rs.InputError, match=f"the {model} model takes {len(names)} parameters"):
+        rs.Camera.from_params(model, list(cam.params)[:-1])
+
+
+def test_named_constructors_are_the_generic_path():
+    Kp = np.array([[800.0, 0.5, 320.0], [0.0, 790.0, 240.0], [0.0, 0.0, 1.0]])
+    pairs = [
+        (rs.Camera.pinhole(800, 790, 320, 240, 640, 480, skew=0.5),
+         rs.Camera.from_params("pinhole", [800, 790, 320, 240, 0.5], 640, 480)),
+        (rs.Camera.opencv(Kp, [-0.2, 0.05, 1e-3, -1e-3, 0.01]),
+         rs.Camera.from_params("opencv", [800, 790, 320, 240, 0.5, -0.2, 0.05, 1e-3, -1e-3, 0.01, 0, 0, 0])),
+        (rs.Camera.fisheye(K, [0.05, -0.01, 0.002, -0.0005], W, H),
+         rs.Camera.from_params("fisheye", [812.5, 806.1, 331.2, 242.7, 0.05, -0.01, 0.002, -0.0005], W, H)),
+        (rs.Camera.photogrammetric(50.0, 0.005, 1001, 801, dx_mm=0.5, k1=-0.1, s2=1e-4),
+         rs.Camera.from_params("photogrammetric", [50, 0.005, 0.005, 1001, 801, 0.5, 0, -0.1, 0, 0, 0, 0, 1e-4])),
+    ]
+    for named, generic in pairs:
+        assert named.model == generic.model
+        np.testing.assert_array_equal(named.params, generic.params)
+        assert (named.width, named.height) == (generic.width, generic.height)
+    assert rs.Camera.pinhole(800, 800, 320, 240).to_colmap() == ("PINHOLE", [800.0, 800.0, 320.5, 240.5])
+    assert rs.Camera.pinhole(800, 800, 320, 240, skew=1.0).to_colmap() is None
+    assert rs.Camera.crane_paper().to_colmap() is None
+    with pytest.raises(rs.InputError, match="whole number of pixels"):
+        rs.Camera.from_params("photogrammetric", [50, 0.005, 0.005, 1001.5, 801, 0, 0, 0, 0, 0, 0, 0, 0])
+    with pytest.raises(rs.InputError, match="contradicts"):
+        rs.Camera.from_params("photogrammetric", [50, 0.005, 0.005, 1001, 801, 0, 0, 0, 0, 0, 0, 0, 0], 640, 480)

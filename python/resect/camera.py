@@ -57,6 +57,12 @@ class Camera:
         return tuple(_resect.Camera.model_params(str(model)))
 
     @classmethod
+    def example(cls, model: str) -> "Camera":
+        """A camera of a registered model with the example calibration the model declares (no image size unless
+        the size is part of the model)."""
+        return cls(_resect.Camera.example(str(model)))
+
+    @classmethod
     def pinhole(cls, fx: float, fy: float, cx: float, cy: float, width: int | None = None,
                 height: int | None = None, skew: float = 0.0) -> "Camera":
         """A pinhole camera (focal lengths, principal point and skew in px)."""

@@ -1,10 +1,15 @@
 //! Camera models: round trips over whole images, analytic Jacobians, non-invertible distortion, COLMAP
-//! constructors, validation and rigs.
+//! constructors, validation, rigs, and the registry of models (every registered model through its parameters,
+//! COLMAP and the fuzz targets).
+
+#[path = "../../../fuzz/bodies.rs"]
+#[allow(dead_code)]
+mod bodies;
 
 use nalgebra::{Matrix2x3, Vector2, Vector3};
 use resect_core::camera::{
-    Camera, CameraModel, Fisheye, ImageSize, Model, OpenCv, Photogrammetric, Pinhole, Rig,
-    UnprojectError,
+    Camera, CameraModel, Fisheye, ImageSize, Model, OpenCv, Photogrammetric, Pinhole, Rig, Source,
+    UnprojectError, COLMAP_MODELS, MODELS,
 };
 use resect_core::pose::matrix_from_rvec;
 use resect_core::rng::Rng;
@@ -612,5 +617,218 @@ fn unproject_all_gives_every_pixel_its_bearing() {
             (Err(g), Err(w)) => assert_eq!(g, w, "{name}"),
             (g, w) => panic!("{name}: {:?} vs {:?}", g.is_ok(), w.is_ok()),
         }
+    }
+}
+
+/// The size the registry tests give a camera whose model has no size of its own.
+const SIZE: ImageSize = ImageSize {
+    width: 640,
+    height: 480,
+};
+
+#[test]
+fn the_registered_models_declare_themselves_consistently() {
+    assert!(!MODELS.is_empty());
+    for (i, info) in MODELS.iter().enumerate() {
+        let name = info.name;
+        assert!(
+            !name.is_empty() && name == name.to_ascii_lowercase(),
+            "{name}: a model's name is lower case"
+        );
+        assert!(
+            MODELS[..i].iter().all(|other| other.name != name),
+            "{name} is registered twice"
+        );
+        for (j, param) in info.params.iter().enumerate() {
+            assert!(
+                !info.params[..j].contains(param),
+                "{name}: parameter {param} twice"
+            );
+        }
+        assert_eq!(
+            info.example.len(),
+            info.params.len(),
+            "{name}: one example value per parameter"
+        );
+        for (param, _) in info.positive {
+            assert!(
+                info.params.contains(param),
+                "{name}: positive {param} is not a parameter"
+            );
+        }
+        for form in info.colmap {
+            let colmap = form.name;
+            assert_eq!(colmap, colmap.to_ascii_uppercase(), "{colmap}");
+            assert_eq!(
+                form.ours.len(),
+                info.params.len(),
+                "{colmap}: one source per parameter of {name}"
+            );
+            let named: Vec<&str> = form
+                .ours
+                .iter()
+                .filter_map(|s| match *s {
+                    Source::Value(n) | Source::Pixel(n) => Some(n),
+                    Source::Zero => None,
+                })
+                .collect();
+            for n in &named {
+                assert!(
+                    form.params.contains(n),
+                    "{colmap}: source {n} is not a parameter"
+                );
+            }
+            for p in form.params {
+                assert!(named.contains(p), "{colmap}: parameter {p} feeds nothing");
+            }
+        }
+        if !info.colmap.is_empty() {
+            assert!(
+                info.colmap.iter().any(|f| f.written),
+                "{name}: a model with COLMAP counterparts writes one of them"
+            );
+        }
+    }
+    // COLMAP_MODELS is every registered COLMAP model once, in the order of registration.
+    let forms: Vec<(&str, &[&str])> = MODELS
+        .iter()
+        .flat_map(|m| m.colmap)
+        .map(|f| (f.name, f.params))
+        .collect();
+    assert_eq!(COLMAP_MODELS.to_vec(), forms);
+    for (i, (name, _)) in forms.iter().enumerate() {
+        assert!(
+            forms[..i].iter().all(|(other, _)| other != name),
+            "{name} twice"
+        );
+    }
+}
+
+#[test]
+fn every_registered_model_round_trips_through_its_parameters() {
+    for info in MODELS {
+        let name = info.name;
+        let cam = Camera::from_params(name, info.example, None)
+            .unwrap_or_else(|e| panic!("{name}: example refused: {e}"));
+        assert_eq!(cam.model_name(), name);
+        assert_eq!(cam.model().info(), *info);
+        assert_eq!(cam.param_names(), info.params);
+        assert_eq!(cam.params(), info.example, "{name}");
+        assert_eq!(
+            Camera::from_params(name, &cam.params(), cam.image_size()).unwrap(),
+            cam,
+            "{name}"
+        );
+        // with an image size (a model whose size is its own keeps it)
+        let size = cam.image_size().unwrap_or(SIZE);
+        let sized = Camera::from_params(name, info.example, Some(size)).unwrap();
+        assert_eq!(sized.image_size(), Some(size), "{name}");
+        // the example images the optical axis and unprojects it back
+        let axis = Vector3::new(0.0, 0.0, 1.0);
+        let pixel = cam.project(&axis).unwrap();
+        assert!(
+            (cam.unproject(&pixel).unwrap() - axis).norm() < 1e-12,
+            "{name}"
+        );
+
+        let msg = Camera::from_params(name, &info.example[1..], None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains(name)
+                && msg.contains(&format!("takes {}", info.params.len()))
+                && msg.contains(&format!("got {}", info.params.len() - 1)),
+            "{msg}"
+        );
+        for (i, param) in info.params.iter().enumerate() {
+            let mut bad = info.example.to_vec();
+            bad[i] = f64::NAN;
+            let msg = Camera::from_params(name, &bad, None)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                msg.contains(&format!("parameter {param} of the {name} model is NaN")),
+                "{msg}"
+            );
+        }
+        for &(param, _) in info.positive {
+            let mut bad = info.example.to_vec();
+            bad[info.params.iter().position(|p| *p == param).unwrap()] = 0.0;
+            let msg = Camera::from_params(name, &bad, None)
+                .unwrap_err()
+                .to_string();
+            assert!(msg.contains(param) && msg.contains("positive"), "{msg}");
+        }
+    }
+    let msg = Camera::from_params("PINHOLE", &[500.0, 500.0, 320.0, 240.0], None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("'PINHOLE'") && msg.contains("pinhole, opencv, fisheye, photogrammetric"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn every_registered_colmap_model_round_trips() {
+    for info in MODELS {
+        for form in info.colmap {
+            let colmap = form.name;
+            // distinct, exactly representable values (positive, so that focal lengths pass)
+            let params: Vec<f64> = (0..form.params.len())
+                .map(|j| 100.0 + 10.0 * j as f64)
+                .collect();
+            let cam = Camera::colmap(colmap, &params, SIZE.width, SIZE.height)
+                .unwrap_or_else(|e| panic!("{colmap}: {e}"));
+            assert_eq!(cam.model_name(), info.name, "{colmap}");
+            assert_eq!(cam.params(), form.to_ours(&params), "{colmap}");
+            assert_eq!(cam.image_size(), Some(SIZE));
+            let (written, again) = cam
+                .to_colmap()
+                .unwrap_or_else(|| panic!("{colmap}: no COLMAP model written"));
+            if form.written {
+                assert_eq!((written, again.as_slice()), (colmap, params.as_slice()));
+            }
+            assert_eq!(
+                Camera::colmap(written, &again, SIZE.width, SIZE.height).unwrap(),
+                cam,
+                "{colmap} -> {written}"
+            );
+        }
+        // the model's example, when COLMAP has it, goes there and back
+        let cam = Camera::from_params(info.name, info.example, Some(SIZE));
+        let Ok(cam) = cam else {
+            continue; // a model whose size is its own and not 640 x 480
+        };
+        match cam.to_colmap() {
+            Some((written, params)) => assert_eq!(
+                Camera::colmap(written, &params, SIZE.width, SIZE.height).unwrap(),
+                cam,
+                "{} -> {written}",
+                info.name
+            ),
+            None => assert!(info.colmap.is_empty(), "{}", info.name),
+        }
+    }
+}
+
+#[test]
+fn every_registered_model_appears_in_the_fuzz_camera_choices() {
+    let mut rng = Rng::new(5);
+    let mut seen: Vec<&str> = Vec::new();
+    for _ in 0..2000 {
+        let bytes: Vec<u8> = (0..64).map(|_| rng.below(256) as u8).collect();
+        if let Some(cam) = bodies::camera(&mut bodies::Reader::new(&bytes)) {
+            if !seen.contains(&cam.model_name()) {
+                seen.push(cam.model_name());
+            }
+        }
+    }
+    for info in MODELS {
+        assert!(
+            seen.contains(&info.name),
+            "the fuzz targets never build a {} camera",
+            info.name
+        );
     }
 }

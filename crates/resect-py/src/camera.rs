@@ -52,11 +52,17 @@ impl PyCamera {
     /// The parameter names of a registered model, in order.
     #[staticmethod]
     fn model_params(model: &str) -> PyResult<Vec<&'static str>> {
-        core::MODELS
-            .iter()
-            .find(|m| m.name == model)
-            .map(|m| m.params.to_vec())
-            .ok_or_else(|| InputError::new_err(format!("unknown camera model '{model}'")))
+        Ok(core::model_info(model).map_err(to_py_err)?.params.to_vec())
+    }
+
+    /// A camera of a registered model with the model's example calibration (no image size unless it is the
+    /// model's own).
+    #[staticmethod]
+    fn example(model: &str) -> PyResult<Self> {
+        let info = core::model_info(model).map_err(to_py_err)?;
+        Ok(Self {
+            inner: core::Camera::from_params(info.name, info.example, None).map_err(to_py_err)?,
+        })
     }
 
     #[staticmethod]

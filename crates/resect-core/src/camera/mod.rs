@@ -197,6 +197,17 @@ models! {
     photogrammetric::Photogrammetric,
 }
 
+/// The declarations of the registered model of that name, or an error that lists the registered models.
+pub fn model_info(name: &str) -> Result<&'static ModelInfo> {
+    MODELS.iter().find(|m| m.name == name).ok_or_else(|| {
+        let known: Vec<&str> = MODELS.iter().map(|m| m.name).collect();
+        Error::InvalidInput(format!(
+            "unknown camera model '{name}'; the models are: {}",
+            known.join(", ")
+        ))
+    })
+}
+
 /// A COLMAP model of a registered model, by COLMAP's name (upper case).
 fn colmap_model(name: &str) -> Option<&'static Colmap> {
     MODELS
@@ -245,13 +256,7 @@ impl Camera {
     /// [`ModelInfo::params`] (pixels in our convention), with an optional image size: the generic constructor
     /// behind every other.
     pub fn from_params(name: &str, params: &[f64], image_size: Option<ImageSize>) -> Result<Self> {
-        let Some(info) = MODELS.iter().find(|m| m.name == name) else {
-            let known: Vec<&str> = MODELS.iter().map(|m| m.name).collect();
-            return Err(Error::InvalidInput(format!(
-                "unknown camera model '{name}'; the models are: {}",
-                known.join(", ")
-            )));
-        };
+        let info = model_info(name)?;
         if params.len() != info.params.len() {
             return Err(registry::wrong_count(info.name, info.params, params.len()));
         }
@@ -452,9 +457,12 @@ impl Camera {
             }
         }
         for &(param, kind) in info.positive {
-            let at = info.params.iter().position(|p| *p == param);
-            let value = at.map_or(f64::NAN, |i| params[i]);
-            if !(value > 0.0) {
+            // a declared name is one of the parameters (the registry's tests check it); each is finite here
+            let Some(at) = info.params.iter().position(|p| *p == param) else {
+                continue;
+            };
+            let value = params[at];
+            if value <= 0.0 {
                 return Err(registry::not_positive(info.name, param, kind, value));
             }
         }
