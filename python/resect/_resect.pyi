@@ -21,7 +21,7 @@ _F64 = npt.NDArray[np.float64]
 
 # begin camera models: generated from the registry of resect-core (camera/mod.rs, `models!`); tests/test_camera.py
 # checks it and rewrites it when run with RESECT_UPDATE_STUBS=1
-_CameraModelName = Literal["pinhole", "opencv", "fisheye", "photogrammetric", "division"]
+_CameraModelName = Literal["pinhole", "opencv", "fisheye", "photogrammetric"]
 _ColmapModelName = Literal["SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "FULL_OPENCV", "OPENCV_FISHEYE"]
 # end camera models
 CAMERA_MODELS: tuple[_CameraModelName, ...]

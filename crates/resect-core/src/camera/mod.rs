@@ -195,7 +195,6 @@ models! {
     opencv::OpenCv,
     fisheye::Fisheye,
     photogrammetric::Photogrammetric,
-    division::Division,
 }
 
 /// The declarations of the registered model of that name, or an error that lists the registered models.
