@@ -5,8 +5,11 @@
 //!
 //! Models: [`Pinhole`]; [`OpenCv`] (radial-tangential with rational terms, as `cv2.projectPoints`); [`Fisheye`]
 //! (Kannala-Brandt, as `cv2.fisheye` and COLMAP's OPENCV_FISHEYE); [`Photogrammetric`] (the crane paper's metric
-//! camera: f, pixel size and principal point in mm, Heikkilae / Brown distortion). [`Camera`] wraps any of them with an optional image
-//! size, validation and COLMAP constructors; [`Rig`] turns pixels of several cameras into [`Rays`]; [`RayMap`] is the
+//! camera: f, pixel size and principal point in mm, Heikkilae / Brown distortion). Each is one file that declares
+//! everything about itself ([`ModelSpec`], see [`registry`]) and one line of the `models!` list below, from which
+//! the [`Model`] enum and its static dispatch, [`MODELS`] and [`COLMAP_MODELS`] are derived. [`Camera`] wraps any
+//! of them with an optional image size, validation, the generic constructor [`Camera::from_params`] and the
+//! COLMAP constructors; [`Rig`] turns pixels of several cameras into [`Rays`]; [`RayMap`] is the
 //! two-surface ray model of a generalized device (Chen & Chang 2004, Section 6.1), and [`catadioptric`] a simulated
 //! non-central catadioptric device.
 //!
