@@ -101,8 +101,6 @@ pub fn refine_bearings(
     refine_observations(pose, object_points, observations, None, options)
 }
 
-/// Refine a pose on its observations (pixels or bearings) and the soft terms of a [`PosePrior`], whose rows are
-
 /// Every refinement: the scene centred and scaled (a central camera images `s p` like `p`), then
 /// [`refine_in_frame`].
 fn refine_observations(

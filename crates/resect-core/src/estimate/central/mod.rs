@@ -104,12 +104,6 @@ pub struct Solution {
 /// `bearings[i]` is the (not necessarily unit) direction of `object_points[i]` in the camera frame. With
 /// `camera = Some((model, pixels))`, `pixels[i]` is the pixel of the same point and the refinement and the
 /// reported residuals are in pixels; without, they are on the bearings' tangent planes.
-
-/// Validate the input, solve with `method`, refine, and report the best pose.
-///
-/// `bearings[i]` is the (not necessarily unit) direction of `object_points[i]` in the camera frame. With
-/// `camera = Some((model, pixels))`, `pixels[i]` is the pixel of the same point and the refinement and the
-/// reported residuals are in pixels; without, they are on the bearings' tangent planes.
 pub fn solve_pnp(
     object_points: &[Vector3<f64>],
     bearings: &[Vector3<f64>],

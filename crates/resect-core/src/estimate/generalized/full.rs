@@ -45,7 +45,7 @@ pub(crate) fn solve(
         stats.push(("solutions", Stat::Count(poses.len())));
         found.extend(poses.into_iter().map(closed));
     } else {
-        let init = chen_chang_init(&xs, &nr, &options.init);
+        let init = chen_chang_init(xs, nr, &options.init);
         stats.push(("triples_drawn", Stat::Count(init.drawn)));
         stats.push(("triples_dropped", Stat::Count(init.dropped)));
         stats.push(("candidates", Stat::Count(init.candidates.len())));
@@ -58,7 +58,7 @@ pub(crate) fn solve(
                 .chain(
                     extra
                         .into_iter()
-                        .map(|p| (point_to_ray_error(&p, &xs, &nr), p)),
+                        .map(|p| (point_to_ray_error(&p, xs, nr), p)),
                 )
                 .filter(|(e, _)| e.is_finite())
                 .collect();
@@ -80,7 +80,7 @@ pub(crate) fn solve(
             }
             GpnpMethod::Icp => {
                 if let Some(s) = best_start {
-                    let r = icp(&xs, &nr, &s, &options.icp);
+                    let r = icp(xs, nr, &s, &options.icp);
                     found.push(Found {
                         pose: r.pose,
                         iterations: r.iterations,
@@ -93,7 +93,7 @@ pub(crate) fn solve(
                 let s = starts(Vec::new());
                 stats.push(("starts", Stat::Count(s.len())));
                 found.extend(
-                    icp_multi_start(&xs, &nr, &s, &options.icp)
+                    icp_multi_start(xs, nr, &s, &options.icp)
                         .iter()
                         .map(|r| Found {
                             pose: r.pose,
@@ -105,21 +105,21 @@ pub(crate) fn solve(
             }
             GpnpMethod::GaussNewton => {
                 if let Some(s) = best_start {
-                    found.push(from_lm(&gauss_newton(&s, &xs, &nr, &options.lm)));
+                    found.push(from_lm(&gauss_newton(&s, xs, nr, &options.lm)));
                 }
             }
             GpnpMethod::LevenbergMarquardt => {
                 if let Some(s) = best_start {
-                    found.push(from_lm(&levenberg_marquardt(&s, &xs, &nr, &options.lm)));
+                    found.push(from_lm(&levenberg_marquardt(&s, xs, nr, &options.lm)));
                 }
             }
             GpnpMethod::Auto | GpnpMethod::Np3p => {
                 let used: Vec<[usize; 3]> = init.candidates.iter().map(|c| c.triple).collect();
                 let mut extra = Vec::new();
-                for t in np3p_triples(&xs, options.auto_np3p_triples, &used) {
+                for t in np3p_triples(xs, options.auto_np3p_triples, &used) {
                     extra.extend(chen_chang_init::triple_poses(
-                        &xs,
-                        &nr,
+                        xs,
+                        nr,
                         t,
                         true,
                         &init.virtual_centre,
@@ -128,7 +128,7 @@ pub(crate) fn solve(
                 stats.push(("np3p_candidates", Stat::Count(extra.len())));
                 let s = starts(extra);
                 stats.push(("starts", Stat::Count(s.len())));
-                let icps = icp_multi_start(&xs, &nr, &s, &options.icp);
+                let icps = icp_multi_start(xs, nr, &s, &options.icp);
                 // Angular refinement from the best distinct ICP results and the best raw starts.
                 let mut seeds: Vec<Pose> = Vec::new();
                 for p in icps.iter().map(|r| r.pose).chain(s.iter().copied()) {
@@ -142,7 +142,7 @@ pub(crate) fn solve(
                 // The perspective approximation on all the points (eq. 15's virtual centre, SQPnP on the ray
                 // directions): a start that needs no solvable triple, so noise that leaves every exact or
                 // approximated triple without a solution still gives a pose.
-                let central = whole_set_perspective_starts(&xs, &nr, &init.virtual_centre);
+                let central = whole_set_perspective_starts(xs, nr, &init.virtual_centre);
                 stats.push(("perspective_starts", Stat::Count(central.len())));
                 for p in central {
                     if !seeds.iter().any(|q| q.same_as(&p, SAME_MINIMUM)) {
@@ -152,14 +152,14 @@ pub(crate) fn solve(
                 found.extend(
                     seeds
                         .iter()
-                        .map(|p| from_lm(&refine_angular(p, &xs, &nr, &options.lm))),
+                        .map(|p| from_lm(&refine_angular(p, xs, nr, &options.lm))),
                 );
             }
         }
         if options.refine && method != GpnpMethod::Auto {
             angular_ranking = true;
             for f in &mut found {
-                *f = from_lm(&refine_angular(&f.pose, &xs, &nr, &options.lm));
+                *f = from_lm(&refine_angular(&f.pose, xs, nr, &options.lm));
             }
         }
     }

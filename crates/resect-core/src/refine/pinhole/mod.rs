@@ -100,10 +100,6 @@ pub(crate) fn linearize_pinhole(
     }
 }
 
-/// The cost, sums and completeness of [`linearize_pinhole`]: on AVX-512 when the processor has it ([`pinhole_avx512`],
-/// four points a step), else on AVX2 with FMA ([`pinhole_avx2`], two points a step), else on SSE2
-/// ([`pinhole_sums_sse2`]).
-
 /// The cost, sums and completeness of [`linearize_pinhole`] on `kernel` (one the processor runs).
 #[allow(unsafe_code)]
 fn pinhole_sums(
