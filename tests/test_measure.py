@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import resect as rs
-from resect import crane_monitoring, measure
+from resect import measure
+from resect.measure import crane_monitoring
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "crane-monitoring"
 

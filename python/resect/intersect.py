@@ -1,7 +1,7 @@
 """Forward intersection: 3D points from two or more posed images (``rs.intersect``), with the covariance of every
 point (the poses' covariances propagated when they carry one) and a test of every observation.
 
-The least squares, the covariance and the outlier test are those of the Rust core (``resect_core::intersect``):
+The least squares, the covariance and the outlier test are those of the Rust core (``resect_core::triangulation::intersect``):
 Gauss-Newton on the image residuals weighted by ``sigma^2 I + A S_pose A^T``; an observation is flagged when
 ``r^T Q^+ r > chi2_{1 - significance}(rank Q)``, ``Q`` the covariance of its residual (data snooping, Baarda),
 the worst one removed and the point refitted while three or more images remain (with two, both are flagged).

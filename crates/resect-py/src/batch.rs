@@ -1,5 +1,5 @@
 //! Many central PnP problems at once: columnar numpy input (flat points and problem offsets), every problem
-//! solved by the same entry points as one call (`pnp::solve_pnp`, `robust::ransac_pnp`) on a rayon pool with the
+//! solved by the same entry points as one call (`estimate::solve_pnp`, `estimate::ransac_pnp`) on a rayon pool with the
 //! GIL released, columnar output. A problem that fails gives its error text and never stops the batch.
 
 use crate::camera::{try_directions_all, try_unproject_all, PyCamera};
@@ -23,9 +23,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// How every problem of a batch is solved.
 enum Task {
-    /// `pnp::solve_pnp` with one method and its options.
+    /// `estimate::solve_pnp` with one method and its options.
     Direct(Method, Box<SolveOptions>),
-    /// `robust::ransac_pnp`; the seed of each problem replaces `options.seed`.
+    /// `estimate::ransac_pnp`; the seed of each problem replaces `options.seed`.
     Ransac(RansacOptions),
 }
 

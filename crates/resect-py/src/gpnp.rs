@@ -1,4 +1,4 @@
-//! Generalized PnP of resect_core::gpnp, with the GIL released around the solver.
+//! Generalized PnP of resect_core::estimate::solve_gpnp, with the GIL released around the solver.
 
 use crate::convert::{points3, to_py_err};
 use crate::results::{PyPoseResult, Reported};

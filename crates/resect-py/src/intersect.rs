@@ -1,4 +1,4 @@
-//! Forward intersection of resect_core::intersect for Python.
+//! Forward intersection of resect_core::triangulation::intersect for Python.
 
 use crate::camera::PyCamera;
 use crate::convert::{array1, matrix3, to_py_err, vector};

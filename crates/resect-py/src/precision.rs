@@ -1,4 +1,4 @@
-//! Pose priors (resect_core::prior) and pose precision (resect_core::precision) for Python.
+//! Pose priors (resect_core::refine::prior) and pose precision (resect_core::estimate::precision) for Python.
 
 use crate::convert::matrix3;
 use crate::errors::InputError;

@@ -1,4 +1,4 @@
-//! LO-RANSAC of resect_core::robust, with the GIL released around the loop.
+//! LO-RANSAC of resect_core::estimate::{ransac_pnp, ransac_gpnp}, with the GIL released around the loop.
 
 use crate::camera::{unproject_all, PyCamera};
 use crate::convert::{points2, points3, to_py_err};

@@ -1,4 +1,4 @@
-//! Central PnP of resect_core::pnp, with the GIL released around the solver.
+//! Central PnP of resect_core::estimate::solve_pnp_all, with the GIL released around the solver.
 
 use crate::camera::{directions_all, PyCamera};
 use crate::convert::{

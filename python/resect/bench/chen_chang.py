@@ -30,7 +30,7 @@ from ..pose import Pose
 from ..rays import Rays
 from ..sim import Scene, chen_chang_scene
 from . import peers as peer_lib
-from .progress import Progress
+from .._progress import Progress
 
 SUCCESS_DEG = 1.0
 STAGES = ("rotation", "k", "noise", "stereo")

@@ -32,7 +32,7 @@ from ..metrics import attitude_error_deg, position_error_pct
 from ..pose import Pose
 from ..solve import PNP_METHODS, PnpMethod, refine_pose, solve_pnp
 from . import peers as peer_lib
-from .progress import Progress
+from .._progress import Progress
 
 BAD_DEG = 10.0
 CORRECT_DEG = 5.0

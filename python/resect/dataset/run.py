@@ -177,7 +177,7 @@ def run_batch(input_path: PathLike, cameras_path: PathLike, out: PathLike, *, me
     result row per problem to ``out`` (Parquet or CSV by extension). ``max_problems`` stops after that many
     problems of this run (the output is then left in ``out.parts`` for a rerun to resume). ``options`` go to
     :func:`resect.solve_pnp_batch`."""
-    from ..bench.progress import Progress
+    from .._progress import Progress
 
     file_format(out)
     if chunk_rows < 1:

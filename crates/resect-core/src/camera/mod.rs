@@ -393,7 +393,7 @@ impl Camera {
     }
 
     /// The direction of every pixel's ray, for a solver that scales its bearings itself
-    /// ([`crate::pnp::solve_pnp_all`]): through a pinhole `(x, y, 1)` in normalized image coordinates (no square
+    /// ([`crate::estimate::solve_pnp_all`]): through a pinhole `(x, y, 1)` in normalized image coordinates (no square
     /// root or division per pixel), through any other model (or a pixel so far out that `x^2 + y^2` overflows) the
     /// unit bearing of [`Camera::unproject_all`].
     pub fn directions_all(

@@ -1,13 +1,15 @@
 //! The validated entry points, central and generalized alike, above the solvers of [`crate::pnp`] and
 //! [`crate::gpnp`]: one input check ([`checks`]), one normalization frame ([`crate::geometry::frame`]), one
 //! ranking of minima ([`rank`]), one set of verdicts ([`verdict`]: fit, ambiguity, precision), one fast/full
-//! `auto` with one set of parameters ([`auto`]), and the precision of a pose ([`precision`]). [`central`] and
-//! [`generalized`] are the PnP entry points, [`robust`](mod@robust) the RANSAC ones.
+//! `auto` with one set of parameters ([`auto`]), the methods by name ([`methods`]) and the precision of a pose
+//! ([`precision`]). [`central`] and [`generalized`] are the PnP entry points, [`robust`](mod@robust) the RANSAC
+//! ones.
 
 pub mod auto;
 pub mod central;
 pub mod checks;
 pub mod generalized;
+pub mod methods;
 pub mod precision;
 pub mod rank;
 pub mod robust;

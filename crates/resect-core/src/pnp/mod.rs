@@ -9,6 +9,7 @@ pub mod epnp;
 pub mod ippe;
 pub mod oi;
 pub mod p3p;
+pub mod p3p_many;
 pub mod posit;
 pub mod rpp;
 pub mod sqpnp;

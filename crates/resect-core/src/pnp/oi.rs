@@ -241,7 +241,7 @@ pub fn oi(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose> {
         .collect()
 }
 
-/// The OI pose and its report (`iterations`, `objective`, `converged`) for [`super::Method::solve_reporting`].
+/// The OI pose and its report (`iterations`, `objective`, `converged`), as the entry point reports it.
 pub fn solve_reporting(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> (Vec<Pose>, Stats) {
     match oi_with(points, bearings, &OiOptions::default()) {
         Some(r) => (vec![r.pose], report(&r)),

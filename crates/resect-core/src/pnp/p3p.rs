@@ -39,78 +39,13 @@
 //! nanoseconds per call). Degenerate triples (coincident or collinear points, coincident bearings) give no pose;
 //! nothing here panics or returns NaN.
 //!
-//! [`p3p_many`] is the `Method::P3p` solver for more than three points: it solves on a few well-spread triples
-//! and ranks every solution by the angular cost over all points.
+//! [`crate::pnp::p3p_many`] is the `Method::P3p` solver for more than three points.
 
-use crate::geometry::angular::bearing_cost;
-use crate::geometry::shape::widest_triple;
-use crate::pose::{rotation_angle, Pose};
-use crate::rng::Rng;
+use crate::pose::Pose;
 use nalgebra::{Matrix3, Vector3};
 
-/// The most poses a P3P problem has.
-pub const MAX_P3P_SOLUTIONS: usize = 4;
-
-/// A set of at most [`MAX_P3P_SOLUTIONS`] poses on the stack (the minimal solver's output).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PoseSet {
-    poses: [Pose; MAX_P3P_SOLUTIONS],
-    len: usize,
-}
-
-impl Default for PoseSet {
-    fn default() -> Self {
-        Self {
-            poses: [Pose::identity(); MAX_P3P_SOLUTIONS],
-            len: 0,
-        }
-    }
-}
-
-impl PoseSet {
-    /// An empty set.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Add a pose; `false` (and nothing added) when the set is full.
-    pub fn push(&mut self, pose: Pose) -> bool {
-        if self.len == MAX_P3P_SOLUTIONS {
-            return false;
-        }
-        self.poses[self.len] = pose;
-        self.len += 1;
-        true
-    }
-
-    /// The poses.
-    pub fn as_slice(&self) -> &[Pose] {
-        &self.poses[..self.len]
-    }
-}
-
-impl std::ops::Deref for PoseSet {
-    type Target = [Pose];
-    fn deref(&self) -> &[Pose] {
-        self.as_slice()
-    }
-}
-
-impl IntoIterator for PoseSet {
-    type Item = Pose;
-    type IntoIter = std::iter::Take<std::array::IntoIter<Pose, MAX_P3P_SOLUTIONS>>;
-    fn into_iter(self) -> Self::IntoIter {
-        self.poses.into_iter().take(self.len)
-    }
-}
-
-impl<'a> IntoIterator for &'a PoseSet {
-    type Item = &'a Pose;
-    type IntoIter = std::slice::Iter<'a, Pose>;
-    fn into_iter(self) -> Self::IntoIter {
-        self.as_slice().iter()
-    }
-}
+mod pose_set;
+pub use pose_set::{PoseSet, MAX_P3P_SOLUTIONS};
 
 /// A triangle whose doubled area is below this fraction of its longest squared side counts as collinear.
 const COLLINEAR_AREA_RATIO: f64 = 1e-9;
@@ -664,99 +599,5 @@ fn depths_acceptable(l: &[f64; 3], residual: &[f64; 3]) -> bool {
         && residual.iter().all(|v| v.abs() <= DEPTH_RESIDUAL_RATIO)
 }
 
-/// Extra random triples tried by [`p3p_many`] beside the widest one.
-const EXTRA_TRIPLES: usize = 4;
-
-/// `Method::P3p`: with exactly three points every P3P pose; with more, the poses of the widest triple (largest
-/// triangle, found greedily) and of a few seeded random triples, ranked by the angular cost over all points
-/// (best first, duplicates removed).
-pub fn p3p_many(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose> {
-    let n = points.len();
-    if n != bearings.len() || n < 3 {
-        return Vec::new();
-    }
-    let triple_poses = |t: [usize; 3]| {
-        p3p(
-            &[points[t[0]], points[t[1]], points[t[2]]],
-            &[bearings[t[0]], bearings[t[1]], bearings[t[2]]],
-        )
-    };
-    if n == 3 {
-        return triple_poses([0, 1, 2]).into_iter().collect();
-    }
-    let mut triples: Vec<[usize; 3]> = widest_triple(points).into_iter().collect();
-    let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15 ^ n as u64);
-    for _ in 0..EXTRA_TRIPLES {
-        triples.push(rng.distinct_triple(n));
-    }
-    let mut ranked: Vec<(f64, Pose)> = triples
-        .into_iter()
-        .flat_map(triple_poses)
-        .map(|p| (bearing_cost(&p, points, bearings), p))
-        .filter(|(c, _)| c.is_finite())
-        .collect();
-    ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut out: Vec<Pose> = Vec::with_capacity(ranked.len());
-    for (_, pose) in ranked {
-        let scale = 1.0 + pose.center().norm();
-        if !out.iter().any(|q| {
-            rotation_angle(&q.rotation, &pose.rotation) < 1e-9
-                && (q.center() - pose.center()).norm() < 1e-9 * scale
-        }) {
-            out.push(pose);
-        }
-    }
-    out
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn cubic_roots_are_found() {
-        // (x - 1)(x - 2)(x + 3) = x^3 - 7x + 6
-        let (m, r, n) = real_cubic_roots(1.0, 0.0, -7.0, 6.0);
-        assert_eq!(n, 3);
-        let mut r = r.map(|x| polish_cubic_root(x, &m));
-        r.sort_by(f64::total_cmp);
-        assert!(
-            (r[0] + 3.0).abs() < 1e-14 && (r[1] - 1.0).abs() < 1e-14 && (r[2] - 2.0).abs() < 1e-14
-        );
-        // (x - 2)(x^2 + 1)
-        let (m, r, n) = real_cubic_roots(2.0, -4.0, 2.0, -4.0);
-        assert_eq!(n, 1);
-        assert!((polish_cubic_root(r[0], &m) - 2.0).abs() < 1e-14);
-    }
-
-    #[test]
-    fn pose_set_holds_at_most_four() {
-        let mut s = PoseSet::new();
-        assert!(s.is_empty());
-        for _ in 0..4 {
-            assert!(s.push(Pose::identity()));
-        }
-        assert!(!s.push(Pose::identity()));
-        assert_eq!(s.len(), 4);
-        assert_eq!(s.into_iter().count(), 4);
-    }
-
-    #[test]
-    fn known_triple_is_solved() {
-        let mut rng = Rng::new(11);
-        let pose = Pose::new(rng.rotation(), Vector3::new(0.1, -0.2, 5.0));
-        let pts = [
-            Vector3::new(1.0, 0.0, 0.2),
-            Vector3::new(-0.5, 0.8, 0.0),
-            Vector3::new(-0.3, -0.9, -0.4),
-        ];
-        let world = pts.map(|p| pose.inverse().transform(&(p + Vector3::new(0.0, 0.0, 5.0))));
-        let bearings = world.map(|x| pose.transform(&x).normalize());
-        let set = p3p(&world, &bearings);
-        assert!(!set.is_empty());
-        assert!(set
-            .iter()
-            .any(|p| rotation_angle(&p.rotation, &pose.rotation) < 1e-10
-                && (p.translation - pose.translation).norm() < 1e-9));
-    }
-}
+mod tests;

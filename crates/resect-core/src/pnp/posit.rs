@@ -369,7 +369,7 @@ pub fn posit_coplanar(
 }
 
 /// The POSIT poses and the report of the best (`branch`: "non-coplanar" or "coplanar", `poses`, then the best
-/// pose's `iterations`, `image_error`, `converged`) for [`super::Method::solve_reporting`].
+/// pose's `iterations`, `image_error`, `converged`), as the entry point reports it.
 pub fn solve_reporting(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> (Vec<Pose>, Stats) {
     let results = posit_with(points, bearings, &PositOptions::default());
     let branch = if is_coplanar(points) {

@@ -171,7 +171,7 @@ fn object_space_form(lines: &LinesOfSight, points: &[Vector3<f64>]) -> Matrix9 {
 }
 
 /// The RPP poses and the report of the best (`minima`: how many distinct minima were found, then the best
-/// pose's OI `iterations`, `objective`, `converged`) for [`super::Method::solve_reporting`].
+/// pose's OI `iterations`, `objective`, `converged`), as the entry point reports it.
 pub fn solve_reporting(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> (Vec<Pose>, Stats) {
     let results = rpp_with(points, bearings, &OiOptions::default());
     let mut stats: Stats = vec![("minima", Stat::Count(results.len()))];

@@ -50,115 +50,10 @@ use crate::report::{Stat, Stats};
 use crate::stats::chi_square_quantile;
 use nalgebra::{Matrix3, Matrix3x6, Matrix4, Matrix6, SymmetricEigen, Vector3, Vector6};
 
-/// The objective threshold of the local-minimum test (step 4).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Threshold {
-    /// The paper's test: the first pose is a local minimum when `E > value`. `E` has units of squared length of the
-    /// points the solver sees (through [`crate::pnp::solve_pnp`], the world points centred and scaled to a mean
-    /// distance of sqrt(3) from their centroid, about the size of the paper's simulated scenes) and grows with the
-    /// noise and the squared depths, so the value is scene dependent; the paper gives none.
-    Paper(f64),
-    /// A scale-free test: with `s_i` the sine of the angle between bearing `i` and its point under the pose, the
-    /// first pose is a local minimum when `sum_i s_i^2 / sigma_rad^2` exceeds the chi-square quantile of
-    /// `1 - significance` for `2n - 6` degrees of freedom (at least 1): the sum is chi-square distributed at the
-    /// true minimum when each bearing carries isotropic angular noise of standard deviation `sigma_rad` (pixel noise
-    /// over the focal length in pixels). A larger `sigma_rad` accepts more first poses; too small a value only
-    /// costs the three re-runs.
-    ChiSquare {
-        /// The angular standard deviation of a bearing, per tangent direction (radians).
-        sigma_rad: f64,
-        /// The probability of calling a true minimum a local one.
-        significance: f64,
-    },
-}
-
-/// The paper's threshold used by [`WangZhaoOptions::paper`]: `E` of 3 px noise on a paper scene (f = 800 px,
-/// depths of a few units, four points) is of the order 1e-3.
-pub const PAPER_THRESHOLD: f64 = 1e-2;
-
-/// Options of [`wang_zhao`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WangZhaoOptions {
-    /// The objective threshold of the local-minimum test. Default
-    /// `ChiSquare { sigma_rad: 1e-3, significance: 0.01 }` (1 px at a focal length of 1000 px).
-    pub objective_threshold: Threshold,
-    /// Stop a run when `(E_prev - E) / E_prev` falls below this. Default 1e-12.
-    pub tolerance: f64,
-    /// The cap on attitude steps of one run. Default 5000.
-    pub max_iterations: usize,
-    /// Re-run from every column of G when the test fires, instead of stopping at the first re-run that passes the
-    /// test. Default true.
-    pub try_all_candidates: bool,
-    /// Beyond the paper: when a run ends with a point behind the camera, re-run once from the attitude turned by
-    /// 180 deg about the normal of the points' best-fit plane (`R' = R (2 n n^T - I)`). `E` only sees lines of
-    /// sight, so a pose and its mirror `X_c -> -X_c` through the camera centre have the same objective; for
-    /// coplanar points the turned attitude with its optimal position is exactly that mirror, the physical
-    /// solution the alternation missed. Default true.
-    pub flip_behind: bool,
-    /// Beyond the paper: when the test fires, also re-run from the first attitude and the three columns of G with
-    /// `gamma + 180 deg` (the attitude turned by 180 deg about the optical axis, `Rz(pi) R`). G keeps `gamma`, so
-    /// it cannot leave a minimum whose roll is half a turn off, the usual wrong minimum of non-coplanar scenes.
-    /// When the first run ended behind the camera and its [`WangZhaoOptions::flip_behind`] re-run did better, the
-    /// turned attitudes of both are tried. Default true.
-    pub try_gamma_flip: bool,
-    /// Beyond the paper: for coplanar points, make the re-runs even when the first pose passes the test. Coplanar
-    /// points have two minima of `E` in general (the planar pose ambiguity, the paper's Fig. 2), and a wrong one
-    /// can have a residual below any noise-based threshold; of all runs the one with the smallest `E` is kept.
-    /// Default true.
-    pub rerun_coplanar: bool,
-    /// Beyond the paper: after the first [`GAUSS_NEWTON_AFTER`] attitude steps, each step is followed by a
-    /// Gauss-Newton step on the same `E(R, t)` of eq. 11 (then the position of eq. 13), kept when it lowers `E`.
-    /// The alternation converges linearly, at times very slowly; Gauss-Newton converges quadratically at a
-    /// zero-residual minimum and fast near any other. Default true.
-    pub gauss_newton: bool,
-    /// Beyond the paper: the local-minimum test also requires the run to have ended at a stationary point of `E`
-    /// (the Gauss-Newton step there turns the attitude by at most [`STATIONARY_RAD`]), so a run that stopped on a
-    /// plateau or at the iteration cap is not accepted for a small residual. Default true.
-    pub require_stationary: bool,
-}
-
-/// The attitude steps of a run before [`WangZhaoOptions::gauss_newton`] starts: the first steps of the alternation
-/// make its large moves, which decide the basin it ends in.
-pub const GAUSS_NEWTON_AFTER: usize = 3;
-
-/// The largest attitude change (radians) of the Gauss-Newton step at a pose called stationary.
-pub const STATIONARY_RAD: f64 = 1e-8;
-
-impl Default for WangZhaoOptions {
-    fn default() -> Self {
-        Self {
-            objective_threshold: Threshold::ChiSquare {
-                sigma_rad: 1e-3,
-                significance: 0.01,
-            },
-            tolerance: 1e-12,
-            max_iterations: 5000,
-            try_all_candidates: true,
-            flip_behind: true,
-            try_gamma_flip: true,
-            rerun_coplanar: true,
-            gauss_newton: true,
-            require_stationary: true,
-        }
-    }
-}
-
-impl WangZhaoOptions {
-    /// The paper's method as written: the threshold on `E` ([`PAPER_THRESHOLD`]), the first acceptable re-run,
-    /// the plain alternation and none of the re-runs beyond G.
-    pub fn paper() -> Self {
-        Self {
-            objective_threshold: Threshold::Paper(PAPER_THRESHOLD),
-            try_all_candidates: false,
-            flip_behind: false,
-            try_gamma_flip: false,
-            rerun_coplanar: false,
-            gauss_newton: false,
-            require_stationary: false,
-            ..Self::default()
-        }
-    }
-}
+mod options;
+pub use options::{
+    Threshold, WangZhaoOptions, GAUSS_NEWTON_AFTER, PAPER_THRESHOLD, STATIONARY_RAD,
+};
 
 /// Where a run started.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -313,28 +208,7 @@ pub fn wang_zhao(
     }
     let local_minimum = !problem.accepts(&base, options);
     if local_minimum || (options.rerun_coplanar && problem.coplanar) {
-        let mut starts: Vec<(Matrix3<f64>, Start)> = g_candidates(&base.pose.rotation)
-            .into_iter()
-            .enumerate()
-            .map(|(k, r)| (r, Start::GColumn(k)))
-            .collect();
-        if options.try_gamma_flip {
-            let mut sources = vec![base.pose.rotation];
-            if base.flipped {
-                sources.push(first.pose.rotation);
-            }
-            for source in sources {
-                let turned = roll_half_turn(&source);
-                starts.push((turned, Start::GammaFlip(None)));
-                starts.extend(
-                    g_candidates(&turned)
-                        .into_iter()
-                        .enumerate()
-                        .map(|(k, r)| (r, Start::GammaFlip(Some(k)))),
-                );
-            }
-        }
-        for (rotation, start) in starts {
+        for (rotation, start) in restarts(&base, &first, options.try_gamma_flip) {
             let Some(run) = problem.run(rotation, start, options) else {
                 continue;
             };
@@ -351,6 +225,45 @@ pub fn wang_zhao(
             }
         }
     }
+    let (order, poses) = distinct_minima(&runs);
+    let report = Report {
+        chosen: order[0],
+        runs,
+        local_minimum,
+    };
+    (poses, report)
+}
+
+/// Step 4's restarts from the accepted-or-not `base` run: the three attitudes of G, and with `gamma_flip` the roll
+/// half-turns of `base` (and of the `first` run when `base` is its flip) with their own three.
+fn restarts(base: &Run, first: &Run, gamma_flip: bool) -> Vec<(Matrix3<f64>, Start)> {
+    let mut starts: Vec<(Matrix3<f64>, Start)> = g_candidates(&base.pose.rotation)
+        .into_iter()
+        .enumerate()
+        .map(|(k, r)| (r, Start::GColumn(k)))
+        .collect();
+    if gamma_flip {
+        let mut sources = vec![base.pose.rotation];
+        if base.flipped {
+            sources.push(first.pose.rotation);
+        }
+        for source in sources {
+            let turned = roll_half_turn(&source);
+            starts.push((turned, Start::GammaFlip(None)));
+            starts.extend(
+                g_candidates(&turned)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(k, r)| (r, Start::GammaFlip(Some(k)))),
+            );
+        }
+    }
+    starts
+}
+
+/// The runs in Fig. 5's order (the constraint satisfied first, then the smallest residual), and the distinct
+/// minima among their poses in that order.
+fn distinct_minima(runs: &[Run]) -> (Vec<usize>, Vec<Pose>) {
     let mut order: Vec<usize> = (0..runs.len()).collect();
     order.sort_by(|&a, &b| {
         let (ka, kb) = (
@@ -370,12 +283,7 @@ pub fn wang_zhao(
             poses.push(p);
         }
     }
-    let report = Report {
-        chosen: order[0],
-        runs,
-        local_minimum,
-    };
-    (poses, report)
+    (order, poses)
 }
 
 /// The three initial attitudes of the combination matrix G (step 4) for a first attitude `rotation` (ours): the
@@ -662,54 +570,4 @@ impl Problem {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::rng::Rng;
-
-    #[test]
-    fn g_columns_flip_the_paper_angles() {
-        let mut rng = Rng::new(5);
-        for _ in 0..20 {
-            let angles = [
-                rng.uniform_in(-1.2, 1.2),
-                rng.uniform_in(-1.2, 1.2),
-                rng.uniform_in(-3.0, 3.0),
-            ];
-            let r = photo_from_cv(&matrix_from_euler_yxz(angles));
-            let [a, b, g] = angles;
-            for (cand, col) in g_candidates(&r)
-                .iter()
-                .zip([[-a, -b, g], [-a, b, g], [a, -b, g]])
-            {
-                let got = euler_yxz_from_matrix(&photo_from_cv(cand));
-                for k in 0..3 {
-                    assert!((got[k] - col[k]).abs() < 1e-9, "{got:?} vs {col:?}");
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn the_truth_is_a_fixed_point_with_zero_objective() {
-        let mut rng = Rng::new(8);
-        let pose = Pose::new(rng.rotation(), Vector3::new(0.1, -0.2, 8.0));
-        let points: Vec<Vector3<f64>> = (0..6).map(|_| rng.unit_vector() * 2.0).collect();
-        let bearings: Vec<Vector3<f64>> = points.iter().map(|p| pose.transform(p)).collect();
-        let (e, at) = objective_at(&points, &bearings, &pose.rotation).unwrap();
-        assert!(e < 1e-24, "{e}");
-        assert!((at.translation - pose.translation).norm() < 1e-12);
-        let problem = Problem::new(&points, &bearings).unwrap();
-        let r = problem.attitude(&pose).unwrap();
-        assert!(rotation_angle(&r, &pose.rotation) < 1e-12);
-    }
-
-    #[test]
-    fn degenerate_input_gives_no_pose() {
-        let p = vec![Vector3::new(1.0, 0.0, 0.0); 4];
-        let b = vec![Vector3::z(); 4];
-        assert!(wang_zhao(&p, &b, &WangZhaoOptions::default()).0.is_empty());
-        assert!(wang_zhao(&p[..2], &b[..2], &WangZhaoOptions::default())
-            .0
-            .is_empty());
-    }
-}
+mod tests;

@@ -197,51 +197,121 @@ where
     L: Fn(&Pose) -> Linearization,
     C: Fn(&Pose) -> f64,
 {
-    let mut pose = start;
-    let mut at = linearize(&pose);
+    let at = linearize(&start);
     if !at.cost.is_finite() {
         return None;
     }
-    let (mut cost, mut a, mut g) = (at.cost, at.normal, at.gradient);
-    let mut lambda = if damped {
-        options.initial_lambda.max(0.0)
+    Some(if damped {
+        levenberg_marquardt(start, at, options, final_step, &linearize)
     } else {
-        0.0
+        gauss_newton(start, at, options, &linearize, &cost_at)
+    })
+}
+
+/// Why to stop before solving another step at `at`: a zero cost or a gradient within tolerance, the iteration
+/// limit, or a normal matrix without a positive diagonal. Else the step is counted in `iterations` and the largest
+/// diagonal entry returned.
+fn stop_before_step(
+    at: &Linearization,
+    iterations: &mut usize,
+    options: &LmOptions,
+) -> std::result::Result<f64, Termination> {
+    if at.cost == 0.0
+        || gradient_cosine(&at.normal, &at.gradient, at.cost) <= options.gradient_tolerance
+    {
+        return Err(Termination::GradientTolerance);
+    }
+    if *iterations >= options.max_iterations {
+        return Err(Termination::MaxIterations);
+    }
+    *iterations += 1;
+    let max_diag = (0..6).map(|k| at.normal[(k, k)]).fold(0.0, f64::max);
+    if max_diag.is_nan() || max_diag <= 0.0 {
+        return Err(Termination::NoProgress);
+    }
+    Ok(max_diag)
+}
+
+/// A step too small to move the pose (relative to its translation).
+fn negligible_step(step: &Vector6<f64>, pose: &Pose, options: &LmOptions) -> bool {
+    step.norm() <= options.step_tolerance * (1.0 + pose.translation.norm())
+}
+
+/// Gauss-Newton from `pose` (linearized at `at`): the full step, halved until the cost decreases.
+fn gauss_newton<L, C>(
+    mut pose: Pose,
+    mut at: Linearization,
+    options: &LmOptions,
+    linearize: &L,
+    cost_at: &C,
+) -> Minimum
+where
+    L: Fn(&Pose) -> Linearization,
+    C: Fn(&Pose) -> f64,
+{
+    let mut iterations = 0;
+    let termination = loop {
+        let max_diag = match stop_before_step(&at, &mut iterations, options) {
+            Ok(max_diag) => max_diag,
+            Err(stop) => break stop,
+        };
+        let Some(chol) = Ldlt::new(&ridged(&at.normal, 1e-14, max_diag)) else {
+            break Termination::NoProgress;
+        };
+        let step = chol.solve(&(-at.gradient));
+        if negligible_step(&step, &pose, options) {
+            break Termination::StepTolerance;
+        }
+        let Some(trial) = halved_step(&pose, &step, at.cost, cost_at) else {
+            break Termination::NoProgress;
+        };
+        let previous = at.cost;
+        pose = trial;
+        at = linearize(&pose);
+        if previous - at.cost <= options.relative_cost_tolerance * previous {
+            break Termination::CostTolerance;
+        }
     };
+    Minimum {
+        pose,
+        iterations,
+        termination,
+        at,
+        corrected: None,
+    }
+}
+
+/// Levenberg-Marquardt from `pose` (linearized at `at`), with the unverified last correction of `final_step`.
+fn levenberg_marquardt<L>(
+    mut pose: Pose,
+    mut at: Linearization,
+    options: &LmOptions,
+    final_step: bool,
+    linearize: &L,
+) -> Minimum
+where
+    L: Fn(&Pose) -> Linearization,
+{
+    let mut lambda = options.initial_lambda.max(0.0);
     let mut nu = 2.0;
     let mut iterations = 0;
     let mut corrected = None;
     let mut previous_predicted = f64::NAN; // no rate before the second step
     let termination = loop {
-        if cost == 0.0 || gradient_cosine(&a, &g, cost) <= options.gradient_tolerance {
-            break Termination::GradientTolerance;
-        }
-        if iterations >= options.max_iterations {
-            break Termination::MaxIterations;
-        }
-        iterations += 1;
-        let max_diag = (0..6).map(|k| a[(k, k)]).fold(0.0, f64::max);
-        if max_diag.is_nan() || max_diag <= 0.0 {
-            break Termination::NoProgress;
-        }
-        let mut m = a;
-        let ridge = if damped { lambda } else { 1e-14 };
-        for k in 0..6 {
-            m[(k, k)] += ridge * a[(k, k)].max(1e-12 * max_diag);
-        }
-        let Some(chol) = Ldlt::new(&m) else {
-            if !damped {
-                break Termination::NoProgress;
-            }
-            lambda = if lambda > 0.0 { lambda * nu } else { 1e-12 };
-            nu *= 2.0;
-            if lambda > MAX_LAMBDA {
-                break Termination::NoProgress;
+        let max_diag = match stop_before_step(&at, &mut iterations, options) {
+            Ok(max_diag) => max_diag,
+            Err(stop) => break stop,
+        };
+        let Some(chol) = Ldlt::new(&ridged(&at.normal, lambda, max_diag)) else {
+            match raised_damping(lambda, nu) {
+                Some(raised) => (lambda, nu) = raised,
+                None => break Termination::NoProgress,
             }
             continue;
         };
+        let (cost, a, g) = (at.cost, at.normal, at.gradient);
         let step = chol.solve(&(-g));
-        if step.norm() <= options.step_tolerance * (1.0 + pose.translation.norm()) {
+        if negligible_step(&step, &pose, options) {
             break Termination::StepTolerance;
         }
         // The decrease the linear model predicts for this step; when the damping is light and it is below the
@@ -250,7 +320,7 @@ where
         let relative = predicted / cost;
         let next = relative * (relative / previous_predicted);
         previous_predicted = relative;
-        if damped && lambda < LIGHT_DAMPING {
+        if lambda < LIGHT_DAMPING {
             if final_step && next <= options.relative_cost_tolerance {
                 let newton = Ldlt::new(&a).map_or(step, |c| c.solve(&(-g)));
                 corrected = Some(pose);
@@ -261,67 +331,80 @@ where
                 break Termination::CostTolerance;
             }
         }
-        if !damped {
-            // Gauss-Newton: the full step, halved until the cost decreases.
-            let mut scale = 1.0;
-            let mut accepted = None;
-            for _ in 0..=MAX_HALVINGS {
-                let trial = apply_step(&pose, &(step * scale));
-                let c = cost_at(&trial);
-                if c.is_finite() && c < cost {
-                    accepted = Some((trial, c));
-                    break;
-                }
-                scale *= 0.5;
-            }
-            let Some((trial, _)) = accepted else {
-                break Termination::NoProgress;
-            };
-            let previous = cost;
-            pose = trial;
-            at = linearize(&pose);
-            (cost, a, g) = (at.cost, at.normal, at.gradient);
-            if previous - cost <= options.relative_cost_tolerance * previous {
-                break Termination::CostTolerance;
-            }
-            continue;
-        }
         // The trial is linearized at once (one pass over the points instead of a cost pass and, on success, a
         // linearization pass); a rejected trial's normal matrix is dropped.
         let trial = apply_step(&pose, &step);
         let trial_at = linearize(&trial);
-        let trial_cost = trial_at.cost;
-        if trial_cost.is_finite() && trial_cost < cost {
-            let decrease = cost - trial_cost;
-            let rho = if predicted > 0.0 {
-                decrease / predicted
-            } else {
-                1.0
-            };
-            let previous = cost;
+        if trial_at.cost.is_finite() && trial_at.cost < cost {
+            let decrease = cost - trial_at.cost;
             pose = trial;
             at = trial_at;
-            (cost, a, g) = (at.cost, at.normal, at.gradient);
-            lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+            lambda = nielsen_damping(lambda, decrease, predicted);
             nu = 2.0;
-            if decrease <= options.relative_cost_tolerance * previous {
+            if decrease <= options.relative_cost_tolerance * cost {
                 break Termination::CostTolerance;
             }
         } else {
-            lambda = if lambda > 0.0 { lambda * nu } else { 1e-12 };
-            nu *= 2.0;
-            if lambda > MAX_LAMBDA {
-                break Termination::NoProgress;
+            match raised_damping(lambda, nu) {
+                Some(raised) => (lambda, nu) = raised,
+                None => break Termination::NoProgress,
             }
         }
     };
-    Some(Minimum {
+    Minimum {
         pose,
         iterations,
         termination,
         at,
         corrected,
-    })
+    }
+}
+
+/// `a` with `ridge` times its diagonal (each entry floored at 1e-12 of the largest, `max_diag`) added to the
+/// diagonal: Marquardt's scaled damping.
+fn ridged(a: &Matrix6<f64>, ridge: f64, max_diag: f64) -> Matrix6<f64> {
+    let mut m = *a;
+    for k in 0..6 {
+        m[(k, k)] += ridge * a[(k, k)].max(1e-12 * max_diag);
+    }
+    m
+}
+
+/// The damping and its growth factor after a rejected step or a failed factorization; `None` once the damping
+/// would exceed `MAX_LAMBDA`.
+fn raised_damping(lambda: f64, nu: f64) -> Option<(f64, f64)> {
+    let raised = if lambda > 0.0 { lambda * nu } else { 1e-12 };
+    (raised <= MAX_LAMBDA).then_some((raised, nu * 2.0))
+}
+
+/// Nielsen's update of the damping after an accepted step, from the ratio of the actual to the predicted decrease.
+fn nielsen_damping(lambda: f64, decrease: f64, predicted: f64) -> f64 {
+    let rho = if predicted > 0.0 {
+        decrease / predicted
+    } else {
+        1.0
+    };
+    lambda * (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0)
+}
+
+/// Gauss-Newton's full `step` from `pose`, halved (at most `MAX_HALVINGS` times) until the cost falls below
+/// `cost`; `None` when it never does.
+fn halved_step<C: Fn(&Pose) -> f64>(
+    pose: &Pose,
+    step: &Vector6<f64>,
+    cost: f64,
+    cost_at: &C,
+) -> Option<Pose> {
+    let mut scale = 1.0;
+    for _ in 0..=MAX_HALVINGS {
+        let trial = apply_step(pose, &(step * scale));
+        let c = cost_at(&trial);
+        if c.is_finite() && c < cost {
+            return Some(trial);
+        }
+        scale *= 0.5;
+    }
+    None
 }
 
 /// Where [`minimize_pose`] stopped: the pose, the steps solved, why it stopped, and the linearization at the pose

@@ -316,6 +316,65 @@ fn stopping_bound<E: Estimator>(
     }
 }
 
+/// The models of one sample scored against the best so far (`best`), which the first better one replaces (its
+/// inliers found again); whether any did.
+fn keep_best<E: Estimator>(
+    est: &E,
+    models: &mut Vec<E::Model>,
+    t2: f64,
+    best: &mut Option<Best<E::Model>>,
+) -> bool {
+    let mut improved = false;
+    for model in models.drain(..) {
+        let limit = best.as_ref().map_or(f64::INFINITY, |b| b.score);
+        let score = msac_score(est, &model, t2, limit);
+        if score < limit {
+            let mut inliers = best
+                .take()
+                .map(|b| b.inliers)
+                .unwrap_or_else(|| Vec::with_capacity(est.num_data()));
+            inlier_indices(est, &model, t2, &mut inliers);
+            *best = Some(Best {
+                model,
+                score,
+                inliers,
+            });
+            improved = true;
+        }
+    }
+    improved
+}
+
+/// The final refit of `best` on its inliers, then the inlier set of the refit model (a second time if the set
+/// changed); whether the last refit accepted converged.
+fn final_refit<E: Estimator>(est: &E, best: &mut Best<E::Model>, t2: f64) -> bool {
+    let mut refit_converged = false;
+    let mut inliers = Vec::with_capacity(est.num_data());
+    for _ in 0..2 {
+        if best.inliers.len() < est.sample_size() {
+            break;
+        }
+        let Some((model, converged)) = est.final_refit(&best.model, &best.inliers) else {
+            break;
+        };
+        let score = msac_score(est, &model, t2, f64::INFINITY);
+        // A least-squares refit on the inliers may raise the truncated score a little; reject only a divergence.
+        if !(score.is_finite() && score <= best.score * 1.01 + f64::MIN_POSITIVE) {
+            break;
+        }
+        refit_converged = converged;
+        inlier_indices(est, &model, t2, &mut inliers);
+        let same = inliers == best.inliers;
+        best.model = model;
+        best.score = score;
+        std::mem::swap(&mut best.inliers, &mut inliers);
+        if same {
+            break;
+        }
+    }
+    refit_converged
+}
+
 /// Run LO-RANSAC on `est`. The options are assumed valid (threshold finite and positive, confidence in (0, 1),
 /// scores of the data's length; the public entry points check them). `None` when no sample gave a model or the
 /// data are fewer than a sample.
@@ -351,24 +410,7 @@ pub fn ransac<E: Estimator>(est: &E, options: &RansacOptions) -> Option<RansacRe
         }
         models.clear();
         est.minimal_solve(&sample, &mut models);
-        let mut improved = false;
-        for model in models.drain(..) {
-            let limit = best.as_ref().map_or(f64::INFINITY, |b| b.score);
-            let score = msac_score(est, &model, t2, limit);
-            if score < limit {
-                let mut inliers = best
-                    .take()
-                    .map(|b| b.inliers)
-                    .unwrap_or_else(|| Vec::with_capacity(n));
-                inlier_indices(est, &model, t2, &mut inliers);
-                best = Some(Best {
-                    model,
-                    score,
-                    inliers,
-                });
-                improved = true;
-            }
-        }
+        let mut improved = keep_best(est, &mut models, t2, &mut best);
         pending_lo |= improved;
         if let Some(b) = best.as_mut() {
             if options.lo && pending_lo && iterations >= LO_START_ITERATION {
@@ -387,31 +429,7 @@ pub fn ransac<E: Estimator>(est: &E, options: &RansacOptions) -> Option<RansacRe
         bound = stopping_bound(est, &best, prosac.as_ref(), options.confidence, &mut flags);
     }
     let stopped_by_confidence = bound <= iterations;
-    // The final refit on the inliers, then the inlier set of the refit model (twice if the set changed).
-    let mut refit_converged = false;
-    let mut inliers = Vec::with_capacity(n);
-    for _ in 0..2 {
-        if best.inliers.len() < m {
-            break;
-        }
-        let Some((model, converged)) = est.final_refit(&best.model, &best.inliers) else {
-            break;
-        };
-        let score = msac_score(est, &model, t2, f64::INFINITY);
-        // A least-squares refit on the inliers may raise the truncated score a little; reject only a divergence.
-        if !(score.is_finite() && score <= best.score * 1.01 + f64::MIN_POSITIVE) {
-            break;
-        }
-        refit_converged = converged;
-        inlier_indices(est, &model, t2, &mut inliers);
-        let same = inliers == best.inliers;
-        best.model = model;
-        best.score = score;
-        std::mem::swap(&mut best.inliers, &mut inliers);
-        if same {
-            break;
-        }
-    }
+    let refit_converged = final_refit(est, &mut best, t2);
     let mut inlier = vec![false; n];
     for &i in &best.inliers {
         inlier[i] = true;

@@ -5,7 +5,7 @@
 //!
 //! A [`Sighting`] is one observation of the point: a pixel of a central camera, or a ray `(origin, direction)` of a
 //! generalized device, in the frame of a pose world -> camera (device) with, optionally, the pose's covariance in
-//! the `(w, C)` parametrization of [`crate::precision`] (left rotation increment, centre).
+//! the `(w, C)` parametrization of [`crate::estimate::precision`] (left rotation increment, centre).
 //!
 //! Model. With `p = R (X - C)` the point in the camera frame, the residual is the pixel `project(p) - pixel`, or
 //! for a ray the tangent-plane angular error of `p - origin` against the direction (radians). Each residual has

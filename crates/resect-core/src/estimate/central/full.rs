@@ -13,7 +13,7 @@ use super::SolveOptions;
 use crate::estimate::auto::FULL_ALL_TRIPLES_UP_TO;
 use crate::estimate::rank::{distinct_by, SAME_START};
 use crate::geometry::shape::{is_coplanar, principal_axes};
-use crate::pnp::{dlt, epnp, ippe, p3p, rpp, sqpnp, wang_zhao};
+use crate::pnp::{dlt, epnp, ippe, p3p, p3p_many, rpp, sqpnp, wang_zhao};
 use crate::pose::Pose;
 use nalgebra::Vector3;
 
@@ -46,7 +46,7 @@ pub fn auto_starts(
             }
         }
     } else {
-        starts.extend(p3p::p3p_many(points, bearings));
+        starts.extend(p3p_many::p3p_many(points, bearings));
     }
     if coplanar {
         let flipped: Vec<Pose> = starts

@@ -8,7 +8,7 @@ pub mod fast;
 pub mod full;
 pub mod method;
 
-pub use method::Method;
+pub use super::methods::Method;
 
 use super::auto::{AMBIGUITY_ANGLE_DEG, AMBIGUITY_SIGNIFICANCE};
 use super::checks::{prepare, Prepared};

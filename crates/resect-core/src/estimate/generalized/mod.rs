@@ -10,6 +10,7 @@ pub mod full;
 pub mod report;
 
 use super::checks::check_generalized;
+pub use super::methods::GpnpMethod;
 use crate::camera::Rays;
 use crate::error::{Configuration, Error, Result};
 use crate::estimate::precision::PosePrecision;
@@ -25,81 +26,6 @@ use nalgebra::Vector3;
 use report::rank_and_report;
 
 type V3 = Vector3<f64>;
-
-/// A generalized PnP method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum GpnpMethod {
-    /// Algorithm 1 with exact NP3P on a few well-spread triples, multi-start Algorithm 2, then the angular-error
-    /// refinement of the best starts; the lowest angular error wins (3+ points; with 3, every NP3P solution).
-    Auto,
-    /// The exact NP3P solutions (Section 3.1-3.2): exactly 3 points, every solution.
-    Np3p,
-    /// Algorithm 1 alone: every candidate, ranked by eq. (18) (4+ points).
-    ChenChangInit,
-    /// Algorithm 2 from Algorithm 1's best candidate (4+ points).
-    Icp,
-    /// Algorithm 1 followed by the multi-start Algorithm 2, as the paper runs them (4+ points).
-    ChenChang,
-    /// The paper's Gauss-Newton baseline on eq. (18), from Algorithm 1's best candidate (4+ points).
-    GaussNewton,
-    /// The paper's Levenberg-Marquardt baseline on eq. (18), from Algorithm 1's best candidate (4+ points).
-    LevenbergMarquardt,
-}
-
-impl GpnpMethod {
-    /// Every method, in the order they are documented.
-    pub const ALL: &'static [GpnpMethod] = &[
-        GpnpMethod::Auto,
-        GpnpMethod::Np3p,
-        GpnpMethod::ChenChangInit,
-        GpnpMethod::Icp,
-        GpnpMethod::ChenChang,
-        GpnpMethod::GaussNewton,
-        GpnpMethod::LevenbergMarquardt,
-    ];
-
-    /// The name the API and the Python bindings use.
-    pub fn name(self) -> &'static str {
-        match self {
-            GpnpMethod::Auto => "auto",
-            GpnpMethod::Np3p => "np3p",
-            GpnpMethod::ChenChangInit => "chen-chang-init",
-            GpnpMethod::Icp => "icp",
-            GpnpMethod::ChenChang => "chen-chang",
-            GpnpMethod::GaussNewton => "gauss-newton",
-            GpnpMethod::LevenbergMarquardt => "levenberg-marquardt",
-        }
-    }
-
-    /// The method of a name (case-insensitive).
-    pub fn from_name(name: &str) -> Result<GpnpMethod> {
-        let wanted = name.trim().to_ascii_lowercase();
-        GpnpMethod::ALL
-            .iter()
-            .copied()
-            .find(|m| m.name() == wanted)
-            .ok_or_else(|| Error::UnknownName {
-                what: "generalized PnP method",
-                name: name.to_string(),
-                choices: GpnpMethod::ALL.iter().map(|m| m.name()).collect(),
-            })
-    }
-
-    /// The fewest points the method accepts.
-    pub fn min_points(self) -> usize {
-        match self {
-            // Three points have up to 8 exact solutions that fit equally: only np3p, which returns them all.
-            GpnpMethod::Np3p => 3,
-            _ => 4,
-        }
-    }
-}
-
-impl std::fmt::Display for GpnpMethod {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// Options of [`solve_gpnp`].
 #[derive(Debug, Clone, Copy, PartialEq)]

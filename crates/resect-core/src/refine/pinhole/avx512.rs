@@ -1,4 +1,4 @@
-//! The skew-free pinhole loops of the refinement on AVX-512: [`pinhole_sums`] is the loop of [`super::pinhole_avx2`]
+//! The skew-free pinhole loops of the refinement on AVX-512: [`pinhole_sums`] is the loop of [`super::avx2`]
 //! with four points a step in the eight lanes of 512-bit registers, `(u_a, v_a, u_b, v_b, u_c, v_c, u_d, v_d)`, so
 //! that one fused multiply-add serves four points' products. The checks of [`super::pinhole_projection`] are lane
 //! masks; the lanes are folded back into the pairs of [`super::PinholeSums`] at the end (the even lanes, the odd
@@ -34,7 +34,7 @@ struct Quad {
     imaged: __mmask8,
 }
 
-/// The pose's rows and the camera, laid out for [`project`] (see [`super::pinhole_avx2`]).
+/// The pose's rows and the camera, laid out for [`project`] (see [`super::avx2`]).
 struct Frame {
     rows: [__m512d; 4],
     depth: [__m512d; 4],
