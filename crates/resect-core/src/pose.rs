@@ -124,6 +124,19 @@ impl Pose {
     }
 }
 
+/// The items in order with those whose pose (`pose_of`, in a normalized frame) is not finite or within
+/// `tolerance` of an earlier one's dropped.
+pub fn distinct_by<T>(items: Vec<T>, tolerance: f64, pose_of: impl Fn(&T) -> Pose) -> Vec<T> {
+    let mut kept: Vec<(Pose, T)> = Vec::with_capacity(items.len());
+    for item in items {
+        let pose = pose_of(&item);
+        if pose.is_finite() && !kept.iter().any(|(q, _)| q.same_as(&pose, tolerance)) {
+            kept.push((pose, item));
+        }
+    }
+    kept.into_iter().map(|(_, item)| item).collect()
+}
+
 /// `diag(1, -1, -1) R`: turns our rotation into the photogrammetric one and back (the map is its own inverse).
 pub fn photo_from_cv(rotation: &Matrix3<f64>) -> Matrix3<f64> {
     let mut m = *rotation;

@@ -10,7 +10,7 @@ use crate::camera::{CameraModel, Pinhole, Rays};
 use crate::error::{Error, Result};
 use crate::pose::{matrix_from_euler_yxz, photo_from_cv, Pose};
 use crate::rng::Rng;
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 
 /// Focal length of the crane paper's virtual camera (px).
 pub const WANG_ZHAO_FOCAL_PX: f64 = 800.0;
@@ -92,15 +92,19 @@ pub fn wang_zhao_scene(
         )));
     }
     if !(noise_px.is_finite() && noise_px >= 0.0) {
-        return Err(Error::InvalidInput(format!(
-            "noise_px must be finite and >= 0, got {noise_px}"
-        )));
+        return Err(Error::OutOfRange {
+            parameter: "noise_px",
+            value: noise_px,
+            requirement: "finite and >= 0",
+        });
     }
     if let Some(a) = attitude_deg {
         if !(a.is_finite() && a.abs() < 90.0) {
-            return Err(Error::InvalidInput(format!(
-                "attitude_deg must be in (-90, 90), got {a}"
-            )));
+            return Err(Error::OutOfRange {
+                parameter: "attitude_deg",
+                value: a,
+                requirement: "in (-90, 90)",
+            });
         }
     }
     let mut rng = Rng::new(seed);
@@ -114,43 +118,12 @@ pub fn wang_zhao_scene(
             Vector3::new(rng.uniform_in(-2.0, 2.0), rng.uniform_in(-2.0, 2.0), z)
         })
         .collect();
-    let rotation = match attitude_deg {
-        Some(a) => {
-            let gamma = rng.uniform_in(-180.0, 180.0);
-            photo_from_cv(&matrix_from_euler_yxz([
-                a.to_radians(),
-                0.0,
-                gamma.to_radians(),
-            ]))
-        }
-        None if coplanar => loop {
-            let r = rng.rotation();
-            // The viewing direction (camera +z) in the world is the third row of R; it must point down onto
-            // the plane (towards -z) within the tilt bound.
-            if -r[(2, 2)] >= MAX_COPLANAR_TILT_DEG.to_radians().cos() {
-                break r;
-            }
-        },
-        None => rng.rotation(),
-    };
+    let rotation = scene_rotation(&mut rng, coplanar, attitude_deg);
     let centroid = object_points.iter().sum::<Vector3<f64>>() / n as f64;
     let f = WANG_ZHAO_FOCAL_PX;
     let (w, h) = (WANG_ZHAO_WIDTH as f64, WANG_ZHAO_HEIGHT as f64);
-    let half_w = 0.5 * w * (1.0 - IMAGE_MARGIN);
-    let half_h = 0.5 * h * (1.0 - IMAGE_MARGIN);
-    // Point i in a camera at distance d along the viewing axis: q_i + (0, 0, d), q_i = R (p_i - centroid).
-    // Point i in a camera at distance d along the viewing axis: q_i + (0, 0, d), q_i = R (p_i - centroid); it is
-    // inside the image when f |q_x| / (q_z + d) <= half width (same for y) and deep enough when q_z + d >= 0.1 d.
-    let d_min = object_points
-        .iter()
-        .map(|p| {
-            let q = rotation * (p - centroid);
-            (f * q.x.abs() / half_w - q.z)
-                .max(f * q.y.abs() / half_h - q.z)
-                .max(-q.z / 0.9)
-        })
-        .fold(1e-3_f64, f64::max);
-    let distance = d_min * rng.uniform_in(1.0, 1.5);
+    let distance =
+        closest_distance(&object_points, &rotation, &centroid) * rng.uniform_in(1.0, 1.5);
     let translation = Vector3::new(0.0, 0.0, distance) - rotation * centroid;
     let pose_true = Pose::new(rotation, translation);
     let camera = Pinhole::new(f, f, 0.5 * (w - 1.0), 0.5 * (h - 1.0));
@@ -174,6 +147,53 @@ pub fn wang_zhao_scene(
         image_size: (WANG_ZHAO_WIDTH, WANG_ZHAO_HEIGHT),
         pose_true,
     })
+}
+
+/// The camera's attitude in a Wang-Zhao scene: the given pitch with a random roll (`attitude_deg`), else random,
+/// looking down onto a coplanar target within [`MAX_COPLANAR_TILT_DEG`].
+fn scene_rotation(rng: &mut Rng, coplanar: bool, attitude_deg: Option<f64>) -> Matrix3<f64> {
+    match attitude_deg {
+        Some(a) => {
+            let gamma = rng.uniform_in(-180.0, 180.0);
+            photo_from_cv(&matrix_from_euler_yxz([
+                a.to_radians(),
+                0.0,
+                gamma.to_radians(),
+            ]))
+        }
+        None if coplanar => loop {
+            let r = rng.rotation();
+            // The viewing direction (camera +z) in the world is the third row of R; it must point down onto
+            // the plane (towards -z) within the tilt bound.
+            if -r[(2, 2)] >= MAX_COPLANAR_TILT_DEG.to_radians().cos() {
+                break r;
+            }
+        },
+        None => rng.rotation(),
+    }
+}
+
+/// The smallest distance along the viewing axis at which a camera of attitude `rotation` aimed at `centroid` sees
+/// every point inside the Wang-Zhao image (with its margin) and at a depth of at least a tenth of the distance.
+fn closest_distance(
+    points: &[Vector3<f64>],
+    rotation: &Matrix3<f64>,
+    centroid: &Vector3<f64>,
+) -> f64 {
+    let f = WANG_ZHAO_FOCAL_PX;
+    let half_w = 0.5 * WANG_ZHAO_WIDTH as f64 * (1.0 - IMAGE_MARGIN);
+    let half_h = 0.5 * WANG_ZHAO_HEIGHT as f64 * (1.0 - IMAGE_MARGIN);
+    // Point i in a camera at distance d along the viewing axis: q_i + (0, 0, d), q_i = R (p_i - centroid); it is
+    // inside the image when f |q_x| / (q_z + d) <= half width (same for y) and deep enough when q_z + d >= 0.1 d.
+    points
+        .iter()
+        .map(|p| {
+            let q = rotation * (p - centroid);
+            (f * q.x.abs() / half_w - q.z)
+                .max(f * q.y.abs() / half_h - q.z)
+                .max(-q.z / 0.9)
+        })
+        .fold(1e-3_f64, f64::max)
 }
 
 /// Radius of the disk holding the ray origins in Chen & Chang's simulation.

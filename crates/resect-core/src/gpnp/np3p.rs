@@ -41,7 +41,7 @@ use super::ray_geometry::{pose_on_rays, PARALLEL_SINE};
 use super::special_cases::{self, Geometry3};
 use crate::error::{Error, Result};
 use crate::geometry::poly;
-use crate::pose::{rotation_angle, Pose};
+use crate::pose::{distinct_by, Pose};
 use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;
@@ -257,6 +257,9 @@ pub(crate) fn feet(ci: &V3, vi: &V3, cj: &V3, vj: &V3) -> (f64, f64) {
 }
 
 /// Section 3.1 on the normalized problem with the lines relabelled so that `pair` is `(l_1, l_2)`.
+///
+/// One piece (about 90 lines) on purpose: it is Section 3.1's derivation as the paper writes it, eqs. (4)-(8) and
+/// their back-substitution, every intermediate polynomial under the paper's name.
 fn general(p: &[V3; 3], c: &[V3; 3], v: &[V3; 3], pair: (usize, usize)) -> Vec<Pose> {
     let third = 3 - pair.0 - pair.1;
     let order = [pair.0, pair.1, third];
@@ -351,15 +354,5 @@ fn general(p: &[V3; 3], c: &[V3; 3], v: &[V3; 3], pair: (usize, usize)) -> Vec<P
 
 /// Poses closer than 1e-9 (rotation angle, translation relative to its size) count as one.
 pub(crate) fn dedup(poses: Vec<Pose>) -> Vec<Pose> {
-    let mut out: Vec<Pose> = Vec::with_capacity(poses.len());
-    for p in poses {
-        let scale = 1.0 + p.translation.norm();
-        if !out.iter().any(|q| {
-            rotation_angle(&p.rotation, &q.rotation) < 1e-9
-                && (p.translation - q.translation).norm() < 1e-9 * scale
-        }) {
-            out.push(p);
-        }
-    }
-    out
+    distinct_by(poses, 1e-9, |p| *p)
 }

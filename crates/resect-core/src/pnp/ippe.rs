@@ -52,8 +52,19 @@ pub fn ippe(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose> {
     solve(points, bearings).unwrap_or_default()
 }
 
-fn solve(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Option<Vec<Pose>> {
-    // Step 1: plane frame and rotated image.
+/// Step 1's plane frame of the object points.
+struct PlaneFrame {
+    centroid: Vector3<f64>,
+    /// The principal axes as columns, the plane's normal last.
+    axes: Matrix3<f64>,
+    /// The scale that brings the points' mean distance from the centroid to sqrt(2).
+    scale: f64,
+    /// The points' scaled coordinates on the plane of the first two axes.
+    plane: Vec<Vector2<f64>>,
+}
+
+/// The plane frame of the points; `None` unless they are coplanar and span the plane.
+fn plane_coordinates(points: &[Vector3<f64>]) -> Option<PlaneFrame> {
     let (centroid, variances, axes) = principal_axes(points)?;
     if variances[1].is_nan()
         || variances[1] <= 0.0
@@ -73,7 +84,49 @@ fn solve(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Option<Vec<Pose>
     if !(scale.is_finite() && scale > 0.0) {
         return None;
     }
-    let plane: Vec<Vector2<f64>> = plane.iter().map(|u| u * scale).collect();
+    let world_axes = Matrix3::from_columns(&[
+        axes.column(0).into_owned(),
+        axes.column(1).into_owned(),
+        axes.column(2).into_owned(),
+    ]);
+    Some(PlaneFrame {
+        centroid,
+        axes: world_axes,
+        scale,
+        plane: plane.iter().map(|u| u * scale).collect(),
+    })
+}
+
+/// A pose near the fronto-parallel case polished by a few Levenberg-Marquardt steps on the bearings, when that
+/// lowers its angular cost `cost`; the pose and its cost.
+fn polished(
+    pose: Pose,
+    cost: f64,
+    points: &[Vector3<f64>],
+    bearings: &[Vector3<f64>],
+) -> (Pose, f64) {
+    let options = LmOptions {
+        max_iterations: POLISH_STEPS,
+        initial_lambda: 1e-12,
+        ..LmOptions::default()
+    };
+    let candidate = refine_bearings(&pose, points, bearings, &options).pose;
+    let candidate_cost = bearing_cost(&candidate, points, bearings);
+    if candidate_cost < cost {
+        (candidate, candidate_cost)
+    } else {
+        (pose, cost)
+    }
+}
+
+fn solve(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Option<Vec<Pose>> {
+    // Step 1: plane frame and rotated image.
+    let PlaneFrame {
+        centroid,
+        axes: world_axes,
+        scale,
+        plane,
+    } = plane_coordinates(points)?;
     let mean_bearing = bearings
         .iter()
         .map(|b| b.try_normalize(0.0).unwrap_or_else(Vector3::zeros))
@@ -97,11 +150,6 @@ fn solve(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Option<Vec<Pose>
     let (v, jac) = image_and_jacobian(&h)?;
     let (rotations, b_norm) = ippe_rotations(&v, &jac)?;
     // Step 6 and the map back to the world frame: X_c = Q^T (R' s A^T (X - c) + t') / s.
-    let world_axes = Matrix3::from_columns(&[
-        axes.column(0).into_owned(),
-        axes.column(1).into_owned(),
-        axes.column(2).into_owned(),
-    ]);
     let sim = Frame::central(centroid, scale);
     let mut poses: Vec<(f64, Pose)> = Vec::with_capacity(2);
     for r in rotations {
@@ -115,23 +163,9 @@ fn solve(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Option<Vec<Pose>
         let mut pose = sim.pose_to_original(&normalized);
         let mut cost = bearing_cost(&pose, points, bearings);
         if b_norm < FRONTO_PARALLEL_B {
-            let options = LmOptions {
-                max_iterations: POLISH_STEPS,
-                initial_lambda: 1e-12,
-                ..LmOptions::default()
-            };
-            let polished = refine_bearings(&pose, points, bearings, &options).pose;
-            let polished_cost = bearing_cost(&polished, points, bearings);
-            if polished_cost < cost {
-                (pose, cost) = (polished, polished_cost);
-            }
+            (pose, cost) = polished(pose, cost, points, bearings);
         }
-        let finite = pose
-            .rotation
-            .iter()
-            .chain(pose.translation.iter())
-            .all(|x| x.is_finite());
-        if finite && cost.is_finite() {
+        if pose.is_finite() && cost.is_finite() {
             poses.push((cost, pose));
         }
     }

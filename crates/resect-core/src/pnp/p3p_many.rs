@@ -4,7 +4,7 @@
 use crate::geometry::angular::bearing_cost;
 use crate::geometry::shape::widest_triple;
 use crate::pnp::p3p::p3p;
-use crate::pose::{rotation_angle, Pose};
+use crate::pose::{distinct_by, Pose};
 use crate::rng::Rng;
 use nalgebra::Vector3;
 
@@ -40,15 +40,8 @@ pub fn p3p_many(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose>
         .filter(|(c, _)| c.is_finite())
         .collect();
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut out: Vec<Pose> = Vec::with_capacity(ranked.len());
-    for (_, pose) in ranked {
-        let scale = 1.0 + pose.center().norm();
-        if !out.iter().any(|q| {
-            rotation_angle(&q.rotation, &pose.rotation) < 1e-9
-                && (q.center() - pose.center()).norm() < 1e-9 * scale
-        }) {
-            out.push(pose);
-        }
-    }
-    out
+    distinct_by(ranked, 1e-9, |(_, p)| *p)
+        .into_iter()
+        .map(|(_, p)| p)
+        .collect()
 }

@@ -43,8 +43,8 @@
 
 use crate::geometry::shape::{is_coplanar, principal_axes};
 use crate::pose::{
-    euler_yxz_from_matrix, matrix_from_euler_yxz, matrix_from_quaternion, matrix_from_rvec,
-    photo_from_cv, rotation_angle, Pose,
+    distinct_by, euler_yxz_from_matrix, matrix_from_euler_yxz, matrix_from_quaternion,
+    matrix_from_rvec, photo_from_cv, Pose,
 };
 use crate::report::{Stat, Stats};
 use crate::stats::chi_square_quantile;
@@ -163,8 +163,7 @@ fn iterations_key(run: &Run) -> &'static str {
     KEYS[row][usize::from(run.flipped)]
 }
 
-/// Two runs whose rotations differ by less than this (radians) and whose centres differ by less than this fraction
-/// of their distance from the origin reached the same minimum.
+/// Two runs whose poses are within this of each other ([`Pose::same_as`]) reached the same minimum.
 const SAME_MINIMUM: f64 = 1e-6;
 
 /// The method of the paper (steps 1-5): every distinct local minimum reached, best first (the constraint
@@ -272,17 +271,11 @@ fn distinct_minima(runs: &[Run]) -> (Vec<usize>, Vec<Pose>) {
         );
         ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
     });
-    let mut poses: Vec<Pose> = Vec::with_capacity(runs.len());
-    for &i in &order {
-        let p = runs[i].pose;
-        let scale = 1.0 + p.center().norm();
-        if !poses.iter().any(|q| {
-            rotation_angle(&q.rotation, &p.rotation) < SAME_MINIMUM
-                && (q.center() - p.center()).norm() < SAME_MINIMUM * scale
-        }) {
-            poses.push(p);
-        }
-    }
+    let poses = distinct_by(
+        order.iter().map(|&i| runs[i].pose).collect(),
+        SAME_MINIMUM,
+        |p| *p,
+    );
     (order, poses)
 }
 

@@ -282,11 +282,8 @@ fn pseudo_inverse_statistic(q: &Matrix2<f64>, r: &Vector2<f64>) -> (f64, usize) 
     (t, rank)
 }
 
-/// The point seen by two or more sightings, with its covariance, residuals and outlier flags.
-pub fn intersect(
-    sightings: &[Sighting<'_>],
-    options: &IntersectOptions,
-) -> Result<IntersectedPoint> {
+/// At least two sightings, a significance in (0, 1), positive finite sigmas and finite pose covariances.
+fn check_sightings(sightings: &[Sighting<'_>], options: &IntersectOptions) -> Result<()> {
     let k = sightings.len();
     if k < 2 {
         return Err(Error::InvalidInput(format!(
@@ -314,6 +311,41 @@ pub fn intersect(
             }
         }
     }
+    Ok(())
+}
+
+/// The test of every observation of the point `x` (covariance `n_inv`) at `significance`: its residual, the
+/// statistic, its degrees of freedom, the p-value, whether it is flagged, and the residual's covariance. A used
+/// observation's residual covariance is reduced by the point's spread, a left-out one's increased by it.
+#[allow(clippy::type_complexity)]
+fn observation_tests(
+    sightings: &[Sighting<'_>],
+    used: &[bool],
+    x: &Vector3<f64>,
+    n_inv: &Matrix3<f64>,
+    significance: f64,
+) -> Result<Vec<(Vector2<f64>, f64, usize, f64, bool, Matrix2<f64>)>> {
+    let mut tests = Vec::with_capacity(sightings.len());
+    for (i, s) in sightings.iter().enumerate() {
+        let (r, b, a) = residual(s, x).ok_or_else(behind)?;
+        let cov = observation_covariance(s, &a);
+        let spread = b * n_inv * b.transpose();
+        let q = if used[i] { cov - spread } else { cov + spread };
+        let (t, dof) = pseudo_inverse_statistic(&q, &r);
+        let p_value = wilson_hilferty_z(t, dof);
+        let flagged = dof > 0 && t > chi_square_quantile(1.0 - significance, dof as f64);
+        tests.push((r, t, dof, p_value, flagged, cov));
+    }
+    Ok(tests)
+}
+
+/// The point seen by two or more sightings, with its covariance, residuals and outlier flags.
+pub fn intersect(
+    sightings: &[Sighting<'_>],
+    options: &IntersectOptions,
+) -> Result<IntersectedPoint> {
+    check_sightings(sightings, options)?;
+    let k = sightings.len();
     let rays = sightings
         .iter()
         .map(world_ray)
@@ -323,18 +355,7 @@ pub fn intersect(
     let mut outlier = vec![false; k];
     loop {
         let (x, n_inv) = fit(sightings, &used, start, options)?;
-        let mut tests = Vec::with_capacity(k);
-        for (i, s) in sightings.iter().enumerate() {
-            let (r, b, a) = residual(s, &x).ok_or_else(behind)?;
-            let cov = observation_covariance(s, &a);
-            let spread = b * n_inv * b.transpose();
-            let q = if used[i] { cov - spread } else { cov + spread };
-            let (t, dof) = pseudo_inverse_statistic(&q, &r);
-            let p_value = wilson_hilferty_z(t, dof);
-            let flagged =
-                dof > 0 && t > chi_square_quantile(1.0 - options.significance, dof as f64);
-            tests.push((r, t, dof, p_value, flagged, cov));
-        }
+        let tests = observation_tests(sightings, &used, &x, &n_inv, options.significance)?;
         let used_count = used.iter().filter(|&&u| u).count();
         let worst = (0..k)
             .filter(|&i| used[i] && tests[i].4)

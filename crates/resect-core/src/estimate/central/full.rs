@@ -11,9 +11,10 @@
 
 use super::SolveOptions;
 use crate::estimate::auto::FULL_ALL_TRIPLES_UP_TO;
-use crate::estimate::rank::{distinct_by, SAME_START};
+use crate::estimate::rank::SAME_START;
 use crate::geometry::shape::{is_coplanar, principal_axes};
 use crate::pnp::{dlt, epnp, ippe, p3p, p3p_many, rpp, sqpnp, wang_zhao};
+use crate::pose::distinct_by;
 use crate::pose::Pose;
 use nalgebra::Vector3;
 

@@ -2,6 +2,7 @@
 //! taken back to the original frame with both objectives (point-to-ray and angular) and the precision.
 
 use super::{Found, GpnpMethod, GpnpOptions, GpnpSolution, NormalizedProblem};
+use crate::camera::Rays;
 use crate::error::{Error, Result};
 use crate::estimate::precision::{precision_of_residuals, PosePrecision};
 use crate::estimate::rank::SAME_MINIMUM;
@@ -9,10 +10,12 @@ use crate::estimate::verdict::with_precision_stats;
 use crate::geometry::frame::Frame;
 use crate::gpnp::chen_chang_init::point_to_ray_error;
 use crate::metrics::point_to_ray_rms;
+use crate::pose::distinct_by;
 use crate::pose::Pose;
 use crate::refine::frame_change::normal_to_original;
 use crate::refine::rays::{angular_errors, angular_residual, AngularRays};
 use crate::report::Stats;
+use nalgebra::Vector3;
 
 /// The poses found ranked in the normalized frame (by the angular cost when `angular_ranking`, else by eq. 18),
 /// duplicates removed, reported in the original frame with both objectives and the precision (never empty).
@@ -38,32 +41,16 @@ pub(crate) fn rank_and_report(
     } = *problem;
     let n = xs.len();
     // Rank in the normalized frame, remove duplicates, report in the original one.
-    let angular_cost = |p: &Pose| angular_errors(p, xs, nr).iter().map(|a| a * a).sum::<f64>();
-    let mut scored: Vec<(f64, Found)> = found
-        .into_iter()
-        .filter(|f| f.pose.is_finite())
-        .map(|f| {
-            let key = if let Some(o) = objective {
-                o.cost(&f.pose)
-            } else if angular_ranking {
-                angular_cost(&f.pose)
-            } else {
-                point_to_ray_error(&f.pose, xs, nr)
-            };
-            (key, f)
-        })
-        .filter(|(k, _)| k.is_finite())
-        .collect();
-    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut distinct: Vec<Found> = Vec::new();
-    for (_, f) in scored {
-        if !distinct
-            .iter()
-            .any(|d| d.pose.same_as(&f.pose, SAME_MINIMUM))
-        {
-            distinct.push(f);
+    let key = |p: &Pose| {
+        if let Some(o) = objective {
+            o.cost(p)
+        } else if angular_ranking {
+            angular_errors(p, xs, nr).iter().map(|a| a * a).sum::<f64>()
+        } else {
+            point_to_ray_error(p, xs, nr)
         }
-    }
+    };
+    let distinct = ranked_distinct(found, key);
     if distinct.is_empty() {
         return Err(Error::NoPoseFound {
             method: method.name(),
@@ -75,7 +62,6 @@ pub(crate) fn rank_and_report(
         .into_iter()
         .map(|f| {
             let pose = frame.pose_to_original(&f.pose);
-            let angles = angular_errors(&pose, object_points, rays);
             let precision = match objective {
                 Some(o) => precision_from_normalized(o, frame, &f, options.noise_sigma),
                 None => precision_of_residuals(
@@ -86,7 +72,7 @@ pub(crate) fn rank_and_report(
             GpnpSolution {
                 pose,
                 point_to_ray_rms: point_to_ray_rms(&pose, object_points, rays),
-                angular_rms_rad: (angles.iter().map(|a| a * a).sum::<f64>() / n as f64).sqrt(),
+                angular_rms_rad: angular_rms(&pose, object_points, rays),
                 iterations: f.iterations,
                 converged: f.converged,
                 method,
@@ -98,17 +84,43 @@ pub(crate) fn rank_and_report(
         .filter(|s| s.pose.is_finite())
         .collect();
     if solutions.is_empty() {
-        return Err(Error::NoSolution(format!(
-            "{method}: the pose overflows in the input's units (coordinates up to {:.1e}); rescale the \
-             points and ray origins",
-            object_points
-                .iter()
-                .chain(rays.origins.iter())
-                .map(|p| p.amax())
-                .fold(0.0, f64::max)
-        )));
+        return Err(overflow(method, object_points, rays));
     }
     Ok(solutions)
+}
+
+/// The finite poses found with a finite `key`, lowest first, those within [`SAME_MINIMUM`] of a better one dropped.
+fn ranked_distinct(found: Vec<Found>, key: impl Fn(&Pose) -> f64) -> Vec<Found> {
+    let mut scored: Vec<(f64, Found)> = found
+        .into_iter()
+        .filter(|f| f.pose.is_finite())
+        .map(|f| (key(&f.pose), f))
+        .filter(|(k, _)| k.is_finite())
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    distinct_by(scored, SAME_MINIMUM, |(_, f)| f.pose)
+        .into_iter()
+        .map(|(_, f)| f)
+        .collect()
+}
+
+/// The root-mean-square angle (radians) between the rays and the points under `pose`.
+fn angular_rms(pose: &Pose, object_points: &[Vector3<f64>], rays: &Rays) -> f64 {
+    let angles = angular_errors(pose, object_points, rays);
+    (angles.iter().map(|a| a * a).sum::<f64>() / angles.len() as f64).sqrt()
+}
+
+/// The error of a pose that overflowed on its way back to the input's units.
+fn overflow(method: GpnpMethod, object_points: &[Vector3<f64>], rays: &Rays) -> Error {
+    Error::NoSolution(format!(
+        "{method}: the pose overflows in the input's units (coordinates up to {:.1e}); rescale the points and \
+         ray origins",
+        object_points
+            .iter()
+            .chain(rays.origins.iter())
+            .map(|p| p.amax())
+            .fold(0.0, f64::max)
+    ))
 }
 
 /// The precision in the original frame of the pose `normalized` of the normalized frame, from the angular

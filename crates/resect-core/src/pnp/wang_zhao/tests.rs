@@ -1,6 +1,7 @@
 //! Tests of the Wang & Zhao internals.
 
 use super::*;
+use crate::pose::rotation_angle;
 use crate::rng::Rng;
 
 #[test]
