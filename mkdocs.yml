@@ -28,6 +28,7 @@ nav:
   - API reference:
       - Python: api/python.md
       - Rust: api/rust.md
+  - Architecture: architecture.md
   - Changelog: changelog.md
 markdown_extensions:
   - admonition
