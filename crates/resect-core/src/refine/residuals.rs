@@ -119,25 +119,10 @@ pub fn bearing_residual(
 mod tests {
     use super::*;
     use crate::refine::lm::apply_step;
+    use crate::refine::tests::scene;
     use crate::refine::{refine_bearings, LmOptions, Termination};
     use crate::rng::Rng;
     use nalgebra::Vector6;
-
-    fn scene(rng: &mut Rng, n: usize, scale: f64) -> (Pose, Vec<Vector3<f64>>) {
-        let pose = Pose::new(rng.rotation(), Vector3::new(0.1, -0.2, 6.0) * scale);
-        let pts = (0..n)
-            .map(|_| {
-                let c = Vector3::new(
-                    rng.uniform_in(-2.0, 2.0),
-                    rng.uniform_in(-2.0, 2.0),
-                    rng.uniform_in(-2.0, 2.0),
-                );
-                pose.inverse()
-                    .transform(&(c * scale + Vector3::new(0.0, 0.0, 6.0) * scale))
-            })
-            .collect();
-        (pose, pts)
-    }
 
     fn numeric_jacobian(f: impl Fn(&Pose) -> Vector2<f64>, pose: &Pose) -> Matrix2x6<f64> {
         let mut j = Matrix2x6::zeros();

@@ -1,8 +1,8 @@
 //! The reprojection error of a skew-free [`Pinhole`] camera, written out: its linearization (cost, `J^T J`,
 //! `J^T r`) and its residual norms over all points, on the widest kernel the processor runs. The kernel is chosen
 //! once per process ([`Kernel::active`]): AVX-512F ([`avx512`], four points a step), else AVX2 with FMA
-//! ([`avx2`], two points a step), else SSE2 pairs ([`sse2`], one point a step). Each wide kernel is
-//! tested against SSE2 and the scalar residuals.
+//! ([`avx2`], two points a step), else SSE2 pairs ([`sse2`], one point a step). Every kernel the processor runs
+//! is tested against the scalar residuals and their generic linearization.
 
 use super::lm::Linearization;
 use super::residuals::{pinhole_error, BEHIND_CAMERA_RESIDUAL_PX};
@@ -30,6 +30,9 @@ pub enum Kernel {
 }
 
 impl Kernel {
+    /// Every kernel, narrowest first.
+    pub const ALL: [Kernel; 3] = [Kernel::Sse2, Kernel::Avx2, Kernel::Avx512];
+
     /// The kernel every call of this process uses: the widest one the processor runs, or the one named by the
     /// environment variable `RESECT_PINHOLE_KERNEL` (`sse2`, `avx2`, `avx512`; a kernel the processor lacks is
     /// ignored), read once for measurements that compare kernels in one build.
@@ -340,8 +343,9 @@ mod tests {
         crate::refine::tests::scene(rng, n, scale)
     }
 
-    #[test]
-    fn the_pinhole_loop_equals_the_generic_one() {
+    /// 71 points (several blocks of every kernel and a short last step), two of them behind the camera (one inside
+    /// a full step of every loop, one last), with their noisy pixels.
+    fn fixture() -> (Pinhole, Pose, Vec<Vector3<f64>>, Vec<Vector2<f64>>) {
         let mut rng = Rng::new(34);
         let cam = Pinhole {
             fx: 810.0,
@@ -351,7 +355,6 @@ mod tests {
             skew: 0.0,
         };
         let (pose, mut pts) = scene(&mut rng, 69, 1.0);
-        // behind the camera, inside a full step of every loop (and the last point behind too)
         pts.insert(33, pose.inverse().transform(&Vector3::new(0.5, 0.2, -3.0)));
         pts.push(pose.inverse().transform(&Vector3::new(-0.4, 0.1, -2.0)));
         let pixels: Vec<_> = pts
@@ -362,59 +365,76 @@ mod tests {
                     + Vector2::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-1.0, 1.0))
             })
             .collect();
-        // the dispatched sums (AVX-512 or AVX2 where the processor has them, four or two points a step: 71 points
-        // make several blocks and a short last step) against the SSE2 loop
-        let (sse2, dispatched) = (
-            sse2::pinhole_sums(&pose, &pts, &pixels, &cam),
-            pinhole_sums(Kernel::active(), &pose, &pts, &pixels, &cam),
-        );
-        let (a, b) = (sse2.1.matrices(), dispatched.1.matrices());
-        assert!(
-            (a.0 - b.0).norm() <= 1e-12 * a.0.norm() && (a.1 - b.1).norm() <= 1e-12 * a.1.norm()
-        );
-        assert!((sse2.0 - dispatched.0).abs() <= 1e-12 * sse2.0 && sse2.2 == dispatched.2);
-        // and the AVX2 loop alone, where the dispatch above took AVX-512
-        #[cfg(target_arch = "x86_64")]
-        if has_avx2_fma() {
-            #[allow(unsafe_code)]
-            // SAFETY: AVX2 and FMA are checked just above.
-            let avx2 = unsafe { avx2::pinhole_sums(&pose, &pts, &pixels, &cam) };
-            let c = avx2.1.matrices();
-            assert!(
-                (a.0 - c.0).norm() <= 1e-12 * a.0.norm()
-                    && (a.1 - c.1).norm() <= 1e-12 * a.1.norm()
-            );
-            assert!((sse2.0 - avx2.0).abs() <= 1e-12 * sse2.0 && sse2.2 == avx2.2);
-        }
-        // the dispatched residual norms (four points a step on AVX2) against the scalar residuals
-        let norms = pinhole_residual_norms(&pose, &pts, &pixels, &cam);
-        assert_eq!(norms.len(), pts.len());
-        for ((x, px), norm) in pts.iter().zip(&pixels).zip(&norms) {
-            let scalar = pinhole_error(&pose, x, px, &cam).norm();
-            assert!(
-                (norm - scalar).abs() <= 1e-9 * scalar.max(1.0),
-                "{norm} {scalar}"
-            );
-        }
-        assert!(norms.contains(&BEHIND_CAMERA_RESIDUAL_PX));
-        #[cfg(target_arch = "x86_64")]
-        if has_avx2_fma() {
-            #[allow(unsafe_code)]
-            // SAFETY: AVX2 and FMA are checked just above.
-            let avx2 = unsafe { avx2::pinhole_residual_norms(&pose, &pts, &pixels, &cam) };
-            assert_eq!(avx2.len(), norms.len());
-            for (a, b) in avx2.iter().zip(&norms) {
-                assert!((a - b).abs() <= 1e-9 * b.max(1.0), "{a} {b}");
-            }
-        }
-        let fast = linearize_pinhole(&pose, &pts, &pixels, &cam);
+        (cam, pose, pts, pixels)
+    }
+
+    /// The kernels this processor runs (SSE2 always), named on stderr so that a run says what it tested.
+    fn available_kernels() -> Vec<Kernel> {
+        let kernels: Vec<Kernel> = Kernel::ALL
+            .iter()
+            .copied()
+            .filter(|k| k.is_available())
+            .collect();
+        eprintln!("pinhole kernels tested on this processor: {kernels:?}");
+        kernels
+    }
+
+    #[test]
+    fn every_available_kernel_linearizes_as_the_scalar_path() {
+        let (cam, pose, pts, pixels) = fixture();
         let generic = linearize(&pose, &pts, &|p, xs, i| {
             reprojection_residual(p, &xs[i], &pixels[i], &cam)
         });
-        assert!((fast.cost - generic.cost).abs() <= 1e-12 * generic.cost);
-        assert!((fast.normal - generic.normal).norm() <= 1e-12 * generic.normal.norm());
-        assert!((fast.gradient - generic.gradient).norm() <= 1e-12 * generic.gradient.norm());
-        assert!(!fast.complete && !generic.complete);
+        assert!(!generic.complete);
+        for kernel in available_kernels() {
+            let (cost, sums, complete) = pinhole_sums(kernel, &pose, &pts, &pixels, &cam);
+            let (normal, gradient) = from_camera_increment(&sums.matrices(), &pose.translation);
+            assert!(
+                (cost - generic.cost).abs() <= 1e-12 * generic.cost,
+                "{kernel:?}"
+            );
+            assert!(
+                (normal - generic.normal).norm() <= 1e-12 * generic.normal.norm(),
+                "{kernel:?}"
+            );
+            assert!(
+                (gradient - generic.gradient).norm() <= 1e-12 * generic.gradient.norm(),
+                "{kernel:?}"
+            );
+            assert_eq!(complete, generic.complete, "{kernel:?}");
+        }
+        let dispatched = linearize_pinhole(&pose, &pts, &pixels, &cam);
+        assert!((dispatched.cost - generic.cost).abs() <= 1e-12 * generic.cost);
+    }
+
+    #[test]
+    fn every_available_kernel_gives_the_scalar_residual_norms() {
+        let (cam, pose, pts, pixels) = fixture();
+        let scalar: Vec<f64> = pts
+            .iter()
+            .zip(&pixels)
+            .map(|(x, px)| pinhole_error(&pose, x, px, &cam).norm())
+            .collect();
+        assert!(scalar.contains(&BEHIND_CAMERA_RESIDUAL_PX));
+        for kernel in available_kernels() {
+            let norms = residual_norms_on(kernel, &pose, &pts, &pixels, &cam);
+            assert_eq!(norms.len(), pts.len(), "{kernel:?}");
+            for (norm, s) in norms.iter().zip(&scalar) {
+                assert!(
+                    (norm - s).abs() <= 1e-9 * s.max(1.0),
+                    "{kernel:?}: {norm} {s}"
+                );
+            }
+        }
+        assert_eq!(
+            pinhole_residual_norms(&pose, &pts, &pixels, &cam).len(),
+            pts.len()
+        );
+    }
+
+    #[test]
+    fn the_written_out_error_equals_the_camera_model_one() {
+        let (cam, pose, pts, pixels) = fixture();
         for (x, px) in pts.iter().zip(&pixels) {
             let (a, b) = (
                 pinhole_error(&pose, x, px, &cam),
