@@ -24,7 +24,7 @@ pub enum Error {
     /// An argument that needs one entry per object point has another length.
     #[error(
         "{reference} has {expected} points but {argument} has {actual}; give one {} per {}",
-        singular(argument),
+        singular(argument).replace('_', " "),
         singular(reference).replace('_', " ")
     )]
     LengthMismatch {
@@ -204,11 +204,13 @@ impl Configuration {
         }
     }
 
-    /// The name Python gives the configuration (`configuration` attribute).
+    /// The configuration's stable snake_case name (the `configuration` field of [`Error::fields`], the
+    /// `configuration` attribute of Python's `DegenerateError`).
     pub fn name(self) -> &'static str {
         match self {
-            Configuration::CoincidentPoints => "coincident",
-            Configuration::CollinearPoints | Configuration::CollinearGeneralized => "collinear",
+            Configuration::CoincidentPoints => "coincident_points",
+            Configuration::CollinearPoints => "collinear_points",
+            Configuration::CollinearGeneralized => "collinear_generalized",
             Configuration::ParallelRays => "parallel_rays",
         }
     }
@@ -239,7 +241,158 @@ fn scene_kind(coplanar: bool) -> &'static str {
     }
 }
 
+/// The value of one field of an [`Error`] (see [`Error::fields`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FieldValue<'a> {
+    /// A name: an argument, a method, a configuration, ...
+    Str(&'a str),
+    /// A count or an index.
+    Int(usize),
+    /// A scalar value.
+    Float(f64),
+    /// A yes or no (`coplanar`).
+    Bool(bool),
+    /// A row of values (a point, a direction).
+    Floats(&'a [f64]),
+    /// Indices.
+    Ints(&'a [usize]),
+    /// Names (the choices of an unknown name).
+    Strs(&'a [&'static str]),
+}
+
 impl Error {
+    /// The stable snake_case name of the variant: `length_mismatch`, `not_finite`, `not_a_direction`,
+    /// `out_of_range`, `unknown_name`, `too_few_points`, `wrong_count`, `duplicate_points`, `wrong_scene_kind`,
+    /// `behind_image_plane`, `degenerate_configuration`, `no_pose_found`, and `invalid_input`, `degenerate`,
+    /// `no_solution` for the errors known by their message only (Python's `reason` attribute).
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Error::LengthMismatch { .. } => "length_mismatch",
+            Error::NotFinite { .. } => "not_finite",
+            Error::NotADirection { .. } => "not_a_direction",
+            Error::OutOfRange { .. } => "out_of_range",
+            Error::UnknownName { .. } => "unknown_name",
+            Error::TooFewPoints { .. } => "too_few_points",
+            Error::WrongCount { .. } => "wrong_count",
+            Error::DuplicatePoints { .. } => "duplicate_points",
+            Error::WrongSceneKind { .. } => "wrong_scene_kind",
+            Error::BehindImagePlane { .. } => "behind_image_plane",
+            Error::DegenerateConfiguration { .. } => "degenerate_configuration",
+            Error::NoPoseFound { .. } => "no_pose_found",
+            Error::InvalidInput(_) => "invalid_input",
+            Error::Degenerate(_) => "degenerate",
+            Error::NoSolution(_) => "no_solution",
+        }
+    }
+
+    /// The variant's fields as (name, value) pairs, in the order they are declared (the configuration of
+    /// [`Error::DegenerateConfiguration`] by its [`Configuration::name`]); none for the errors known by their
+    /// message only. The Python binding sets them as the exception's attributes.
+    pub fn fields(&self) -> Vec<(&'static str, FieldValue<'_>)> {
+        use FieldValue::{Bool, Float, Floats, Int, Ints, Str, Strs};
+        match self {
+            Error::LengthMismatch {
+                argument,
+                actual,
+                reference,
+                expected,
+            } => vec![
+                ("argument", Str(argument)),
+                ("actual", Int(*actual)),
+                ("reference", Str(reference)),
+                ("expected", Int(*expected)),
+            ],
+            Error::NotFinite {
+                argument,
+                index,
+                value,
+            }
+            | Error::NotADirection {
+                argument,
+                index,
+                value,
+            } => vec![
+                ("argument", Str(argument)),
+                ("index", Int(*index)),
+                ("value", Floats(value)),
+            ],
+            Error::OutOfRange {
+                parameter,
+                value,
+                requirement,
+            } => vec![
+                ("parameter", Str(parameter)),
+                ("value", Float(*value)),
+                ("requirement", Str(requirement)),
+            ],
+            Error::UnknownName {
+                what,
+                name,
+                choices,
+            } => vec![
+                ("what", Str(what)),
+                ("name", Str(name)),
+                ("choices", Strs(choices)),
+            ],
+            Error::TooFewPoints {
+                method,
+                required,
+                actual,
+            } => vec![
+                ("method", Str(method)),
+                ("required", Int(*required)),
+                ("actual", Int(*actual)),
+            ],
+            Error::WrongCount {
+                method,
+                required,
+                actual,
+                hint,
+            } => vec![
+                ("method", Str(method)),
+                ("required", Int(*required)),
+                ("actual", Int(*actual)),
+                ("hint", Str(hint)),
+            ],
+            Error::DuplicatePoints {
+                first,
+                second,
+                point,
+            } => vec![
+                ("first", Int(*first)),
+                ("second", Int(*second)),
+                ("point", Floats(point)),
+            ],
+            Error::WrongSceneKind { method, coplanar } => {
+                vec![("method", Str(method)), ("coplanar", Bool(*coplanar))]
+            }
+            Error::BehindImagePlane {
+                method,
+                required,
+                in_front,
+                behind,
+            } => vec![
+                ("method", Str(method)),
+                ("required", Int(*required)),
+                ("in_front", Int(*in_front)),
+                ("behind", Ints(behind)),
+            ],
+            Error::DegenerateConfiguration { configuration } => {
+                vec![("configuration", Str(configuration.name()))]
+            }
+            Error::NoPoseFound {
+                method,
+                count,
+                what,
+            } => vec![
+                ("method", Str(method)),
+                ("count", Int(*count)),
+                ("what", Str(what)),
+            ],
+            Error::InvalidInput(_) | Error::Degenerate(_) | Error::NoSolution(_) => Vec::new(),
+        }
+    }
+
     /// The class of this error.
     pub fn kind(&self) -> ErrorKind {
         match self {
@@ -263,17 +416,18 @@ impl Error {
         }
     }
 
-    /// The same error with its argument renamed (`from` to `to`): an entry point that passes its caller's
-    /// argument on under another name (pixels for image_points) reports the caller's name.
+    /// The same error with its argument (or parameter) renamed (`from` to `to`): an entry point that passes its
+    /// caller's argument on under another name (pixels for image_points, noise_sigma for sigma_rad) reports the
+    /// caller's name.
     pub fn renamed(mut self, from: &str, to: &'static str) -> Self {
         match &mut self {
             Error::LengthMismatch { argument, .. }
             | Error::NotFinite { argument, .. }
             | Error::NotADirection { argument, .. }
-                if *argument == from =>
-            {
-                *argument = to
-            }
+            | Error::OutOfRange {
+                parameter: argument,
+                ..
+            } if *argument == from => *argument = to,
             _ => {}
         }
         self

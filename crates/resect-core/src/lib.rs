@@ -22,5 +22,5 @@ pub mod sim;
 pub mod stats;
 pub mod triangulation;
 
-pub use error::{Error, ErrorKind, Result};
+pub use error::{Error, ErrorKind, FieldValue, Result};
 pub use pose::Pose;

@@ -63,10 +63,12 @@ impl Rays {
             )));
         }
         if self.len() != n {
-            return Err(Error::InvalidInput(format!(
-                "object_points has {n} points but rays has {}; give one ray per object point",
-                self.len()
-            )));
+            return Err(Error::LengthMismatch {
+                argument: "rays",
+                actual: self.len(),
+                reference: "object_points",
+                expected: n,
+            });
         }
         Ok(())
     }

@@ -55,7 +55,7 @@ fn validate_options(options: &RansacOptions, n: usize) -> Result<()> {
         return Err(Error::OutOfRange {
             parameter: "confidence",
             value: c,
-            requirement: "in (0, 1), e.g. 0.9999,",
+            requirement: "in (0, 1), e.g. 0.9999",
         });
     }
     if options.max_iterations == 0 {
