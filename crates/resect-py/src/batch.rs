@@ -267,11 +267,17 @@ pub fn solve_pnp_batch<'py>(
         let obj = points3_unchecked(&object_points, "object_points")?;
         let px = points2_unchecked(&image_points, "image_points")?;
         if obj.len() != px.len() {
-            return Err(InputError::new_err(format!(
-                "object_points has {} rows but image_points has {}",
+            return Err(crate::convert::length_mismatch(
+                format!(
+                    "object_points has {} rows but image_points has {}",
+                    obj.len(),
+                    px.len()
+                ),
+                "image_points",
+                px.len(),
+                "object_points",
                 obj.len(),
-                px.len()
-            )));
+            ));
         }
         let offsets = offsets_from(&offsets.as_array().to_vec(), obj.len())?;
         let camera_index = camera_index.as_array().to_vec();

@@ -8,23 +8,137 @@ use numpy::{
     ToPyArray,
 };
 use pyo3::prelude::*;
-use resect_core::{Error, ErrorKind};
+use pyo3::IntoPyObjectExt;
+use resect_core::{Error, ErrorKind, FieldValue};
 
-/// A core error as the matching Python exception.
+/// A core error as the matching Python exception: its message, `reason` and fields as attributes (and
+/// `argument` for the errors that blame one under another field's name: `parameter`, the duplicated
+/// `object_points`).
 pub fn to_py_err(e: Error) -> PyErr {
-    let msg = e.to_string();
-    match e.kind() {
-        ErrorKind::Input => InputError::new_err(msg),
-        ErrorKind::Degenerate => DegenerateError::new_err(msg),
-        ErrorKind::NoSolution => NoSolutionError::new_err(msg),
+    let mut fields = e.fields();
+    if let Some(argument) = e.argument() {
+        if fields.iter().all(|(name, _)| *name != "argument") {
+            fields.push(("argument", FieldValue::Str(argument)));
+        }
     }
+    exception(e.kind(), e.to_string(), Some(e.reason()), &fields)
+}
+
+/// The exception of `kind` with `message`, and `reason` (when given) and `fields` set as attributes of the
+/// instance (the class's are None).
+pub fn exception(
+    kind: ErrorKind,
+    message: String,
+    reason: Option<&str>,
+    fields: &[(&str, FieldValue<'_>)],
+) -> PyErr {
+    let err = match kind {
+        ErrorKind::Input => InputError::new_err(message),
+        ErrorKind::Degenerate => DegenerateError::new_err(message),
+        ErrorKind::NoSolution => NoSolutionError::new_err(message),
+    };
+    Python::attach(|py| {
+        let value = err.value(py);
+        let set = || -> PyResult<()> {
+            if let Some(reason) = reason {
+                value.setattr(pyo3::intern!(py, "reason"), reason)?;
+            }
+            for (name, field) in fields {
+                value.setattr(*name, field_object(py, field)?)?;
+            }
+            Ok(())
+        };
+        set().err().unwrap_or(err)
+    })
+}
+
+/// An InputError of the binding's own checks, with its attributes (see [`exception`]).
+pub fn input_error(
+    message: String,
+    reason: Option<&str>,
+    fields: &[(&str, FieldValue<'_>)],
+) -> PyErr {
+    exception(ErrorKind::Input, message, reason, fields)
+}
+
+/// The Python value of a field: str, int, float, bool or a list of them.
+fn field_object<'py>(py: Python<'py>, field: &FieldValue<'_>) -> PyResult<Bound<'py, PyAny>> {
+    match *field {
+        FieldValue::Str(s) => s.into_bound_py_any(py),
+        FieldValue::Int(i) => i.into_bound_py_any(py),
+        FieldValue::Float(v) => v.into_bound_py_any(py),
+        FieldValue::Bool(b) => b.into_bound_py_any(py),
+        FieldValue::Floats(v) => v.into_bound_py_any(py),
+        FieldValue::Ints(v) => v.into_bound_py_any(py),
+        FieldValue::Strs(v) => v.into_bound_py_any(py),
+    }
+}
+
+/// InputError for an array argument of another shape than `expected` (`(N, 3)`, `(3, 3)`, ...).
+pub fn wrong_shape(name: &str, shape: &[usize], expected: &str) -> PyErr {
+    input_error(
+        format!("{name} has shape {shape:?}; expected {expected}"),
+        None,
+        &[("argument", FieldValue::Str(name))],
+    )
+}
+
+/// InputError for a NaN or an infinity at `(row, column)` of the array argument `name`, whose row `values`
+/// holds it: reason `not_finite`, the argument, the row as `index` and its values as `value` (the fields of
+/// the core's `Error::NotFinite`).
+pub fn non_finite(name: &str, row: usize, column: usize, values: &[f64]) -> PyErr {
+    input_error(
+        format!("{name} holds a non-finite value (NaN or inf) at index ({row}, {column})"),
+        Some("not_finite"),
+        &[
+            ("argument", FieldValue::Str(name)),
+            ("index", FieldValue::Int(row)),
+            ("value", FieldValue::Floats(values)),
+        ],
+    )
+}
+
+/// InputError for `argument` having `actual` rows where `reference` has `expected` (the fields of the core's
+/// `Error::LengthMismatch`), with `message`.
+pub fn length_mismatch(
+    message: String,
+    argument: &str,
+    actual: usize,
+    reference: &str,
+    expected: usize,
+) -> PyErr {
+    input_error(
+        message,
+        Some("length_mismatch"),
+        &[
+            ("argument", FieldValue::Str(argument)),
+            ("actual", FieldValue::Int(actual)),
+            ("reference", FieldValue::Str(reference)),
+            ("expected", FieldValue::Int(expected)),
+        ],
+    )
+}
+
+/// InputError (reason `length_mismatch`) unless there are as many image points as object points.
+pub fn check_rows(object_points: usize, image_points: usize) -> PyResult<()> {
+    if object_points != image_points {
+        return Err(length_mismatch(
+            format!(
+                "object_points has {object_points} rows but image_points has {image_points}; give one image \
+                 point per object point"
+            ),
+            "image_points",
+            image_points,
+            "object_points",
+            object_points,
+        ));
+    }
+    Ok(())
 }
 
 fn expect_columns(shape: &[usize], cols: usize, name: &str) -> PyResult<()> {
     if shape.len() != 2 || shape[1] != cols {
-        return Err(InputError::new_err(format!(
-            "{name} has shape {shape:?}; expected (N, {cols})"
-        )));
+        return Err(wrong_shape(name, shape, &format!("(N, {cols})")));
     }
     Ok(())
 }
@@ -38,18 +152,14 @@ fn rows_of<const C: usize, T>(
     make: impl Fn([f64; C]) -> T,
 ) -> PyResult<Vec<T>> {
     expect_columns(a.shape(), C, name)?;
-    let non_finite = |i: usize, k: usize| {
-        InputError::new_err(format!(
-            "{name} holds a non-finite value (NaN or inf) at index ({i}, {k})"
-        ))
-    };
     // a C-contiguous array is read as one flat slice (several times faster than the strided row view); a
     // Fortran-ordered one is contiguous too, by columns, so the order is checked first
     if let Some(flat) = a.is_c_contiguous().then(|| a.as_slice().ok()).flatten() {
         // the check is a flag over the whole array (no branch per value), the culprit looked up after
         if finite && !flat.iter().fold(true, |ok, x| ok & x.is_finite()) {
             let at = flat.iter().position(|x| !x.is_finite()).unwrap_or(0);
-            return Err(non_finite(at / C, at % C));
+            let row = at / C;
+            return Err(non_finite(name, row, at % C, &flat[row * C..row * C + C]));
         }
         let out = flat
             .chunks_exact(C)
@@ -62,7 +172,7 @@ fn rows_of<const C: usize, T>(
     for (i, r) in view.rows().into_iter().enumerate() {
         let v: [f64; C] = std::array::from_fn(|k| r[k]);
         if let Some(k) = v.iter().position(|x| finite && !x.is_finite()) {
-            return Err(non_finite(i, k));
+            return Err(non_finite(name, i, k, &v));
         }
         out.push(make(v));
     }
@@ -91,11 +201,7 @@ pub fn check_finite<const C: usize>(
         .position(|x| !x.is_finite())
     {
         None => Ok(()),
-        Some(at) => Err(InputError::new_err(format!(
-            "{name} holds a non-finite value (NaN or inf) at index ({}, {})",
-            at / C,
-            at % C
-        ))),
+        Some(at) => Err(non_finite(name, at / C, at % C, points[at / C].as_slice())),
     }
 }
 
@@ -113,10 +219,7 @@ pub fn points2_unchecked(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<
 /// A (3, 3) float64 array as a matrix.
 pub fn matrix3(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Matrix3<f64>> {
     if a.shape() != [3, 3] {
-        return Err(InputError::new_err(format!(
-            "{name} has shape {:?}; expected (3, 3)",
-            a.shape()
-        )));
+        return Err(wrong_shape(name, a.shape(), "(3, 3)"));
     }
     let v = a.as_array();
     Ok(Matrix3::from_fn(|i, j| v[[i, j]]))
@@ -126,10 +229,11 @@ pub fn matrix3(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Matrix3<f6
 pub fn vector<const N: usize>(a: &PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<[f64; N]> {
     let v = a.as_array();
     if v.len() != N {
-        return Err(InputError::new_err(format!(
-            "{name} has shape ({},); expected ({N},)",
-            v.len()
-        )));
+        return Err(input_error(
+            format!("{name} has shape ({},); expected ({N},)", v.len()),
+            None,
+            &[("argument", FieldValue::Str(name))],
+        ));
     }
     Ok(std::array::from_fn(|i| v[i]))
 }

@@ -1,32 +1,107 @@
-//! The Python exception hierarchy: ResectError and its three subclasses.
+//! The Python exception hierarchy: ResectError and its three subclasses, with the attributes that say what was
+//! wrong (set on an instance by `convert::to_py_err` from the core error's fields, None on the class).
 
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
 
 create_exception!(
     _resect,
     ResectError,
     PyValueError,
-    "Base class of every error resect raises."
+    "Base class of every error resect raises.\n\
+     \n\
+     Besides its message, an error says what was wrong in attributes, each None where the error does not know it:\n\
+     \n\
+     - reason: the cause, a stable snake_case name: length_mismatch, not_finite, not_a_direction, out_of_range,\n\
+       unknown_name, too_few_points, wrong_count, duplicate_points, behind_image_plane (InputError),\n\
+       degenerate_configuration, wrong_scene_kind (DegenerateError), no_pose_found (NoSolutionError), and\n\
+       invalid_input, degenerate, no_solution for the errors known by their message only. None for the checks\n\
+       made before conversion (types, dtypes, shapes), which set argument only.\n\
+     - argument: the argument at fault (the parameter of out_of_range, object_points for duplicate_points).\n\
+     - index (int), value (the row's values, list of floats; the value given, a float, for out_of_range): where\n\
+       an array argument is wrong.\n\
+     - actual, expected (int) and reference (str): the length of argument and of the argument it must match.\n\
+     - parameter, requirement (str): the parameter out of range and what it must be.\n\
+     - what, name (str), choices (list of str): an unknown name and the names that exist.\n\
+     - method (str), required, actual (int), hint (str): a method given too few points or the wrong count.\n\
+     - first, second (int), point (list of floats): two object points that are the same point.\n\
+     - coplanar (bool): whether the points given are coplanar (wrong_scene_kind).\n\
+     - required, in_front (int), behind (list of int): the bearings with z > 0 a method needs and has.\n\
+     - configuration (str): coincident_points, collinear_points, collinear_generalized or parallel_rays.\n\
+     - method, count (int), what (str): the method that found no pose, on how many correspondences."
 );
 create_exception!(
     _resect,
     InputError,
     ResectError,
-    "Wrong shapes, non-finite values, mismatched counts, too few points or bad parameters."
+    "Wrong shapes, non-finite values, mismatched counts, too few points or bad parameters.\n\
+     \n\
+     reason and its attributes: length_mismatch (argument, actual, reference, expected), not_finite (argument,\n\
+     index, value), not_a_direction (argument, index, value), out_of_range (parameter, argument, value,\n\
+     requirement), unknown_name (what, name, choices), too_few_points (method, required, actual), wrong_count\n\
+     (method, required, actual, hint), duplicate_points (first, second, point, argument), behind_image_plane\n\
+     (method, required, in_front, behind), invalid_input (none); None with argument for a wrong type, dtype or\n\
+     shape. See ResectError."
 );
 create_exception!(
     _resect,
     DegenerateError,
     ResectError,
-    "The geometry does not determine a pose (collinear points, parallel rays, ...)."
+    "The geometry does not determine a pose (collinear points, parallel rays, ...).\n\
+     \n\
+     reason and its attributes: degenerate_configuration (configuration), wrong_scene_kind (method, coplanar),\n\
+     degenerate (none). See ResectError."
 );
 create_exception!(
     _resect,
     NoSolutionError,
     ResectError,
-    "The method ran but found no acceptable pose."
+    "The method ran but found no acceptable pose.\n\
+     \n\
+     reason and its attributes: no_pose_found (method, count, what), no_solution (none). See ResectError."
 );
+
+/// The attributes an error may carry (see ResectError's docstring), None on the class.
+pub const ATTRIBUTES: [&str; 23] = [
+    "reason",
+    "argument",
+    "index",
+    "value",
+    "actual",
+    "expected",
+    "reference",
+    "parameter",
+    "requirement",
+    "what",
+    "name",
+    "choices",
+    "method",
+    "required",
+    "hint",
+    "first",
+    "second",
+    "point",
+    "coplanar",
+    "in_front",
+    "behind",
+    "configuration",
+    "count",
+];
+
+/// Add the four classes to the module, [`ATTRIBUTES`] None on ResectError.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    let base = py.get_type::<ResectError>();
+    for name in ATTRIBUTES {
+        base.setattr(name, py.None())?;
+    }
+    m.add("ResectError", base)?;
+    m.add("InputError", py.get_type::<InputError>())?;
+    m.add("DegenerateError", py.get_type::<DegenerateError>())?;
+    m.add("NoSolutionError", py.get_type::<NoSolutionError>())?;
+    Ok(())
+}
 
 /// Runs a binding's body and turns a panic inside it into `ResectError` (an internal error, with what the
 /// panic said), so that no Rust panic reaches Python as a `PanicException`.

@@ -71,7 +71,7 @@ pub fn solve_gpnp<'py>(
         options.init.seed = seed;
         let found = py
             .detach(|| estimate::solve_gpnp(&obj, &rays, method, &options))
-            .map_err(to_py_err)?;
+            .map_err(|e| to_py_err(e.renamed("noise_sigma", "sigma_rad")))?;
         let keep = if first_only { 1 } else { found.len() };
         found[..keep]
             .iter()

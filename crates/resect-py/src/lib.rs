@@ -21,12 +21,8 @@ mod solve;
 
 #[pymodule]
 fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("ResectError", py.get_type::<errors::ResectError>())?;
-    m.add("InputError", py.get_type::<errors::InputError>())?;
-    m.add("DegenerateError", py.get_type::<errors::DegenerateError>())?;
-    m.add("NoSolutionError", py.get_type::<errors::NoSolutionError>())?;
+    errors::register(m)?;
     batch::register(m)?;
     camera::register(m)?;
     gpnp::register(m)?;

@@ -5,6 +5,7 @@
 //! `PoseResult`s (a rotation and a translation array each, every other field its default).
 
 use crate::camera::{unproject_all, PyCamera};
+use crate::convert::{non_finite, wrong_shape};
 use crate::errors::InputError;
 use crate::results::{PyPoseResult, Reported};
 use nalgebra::{Vector2, Vector3};
@@ -19,9 +20,7 @@ use resect_core::pnp::p3p;
 fn rows<const C: usize>(a: &Bound<'_, PyArray2<f64>>, name: &str) -> PyResult<Vec<[f64; C]>> {
     let shape = a.shape();
     if shape.len() != 2 || shape[1] != C {
-        return Err(InputError::new_err(format!(
-            "{name} has shape {shape:?}; expected (N, {C})"
-        )));
+        return Err(wrong_shape(name, shape, &format!("(N, {C})")));
     }
     let n = shape[0];
     // One copy of a C-contiguous array (`to_vec` copies memory order, which is by columns for a Fortran-ordered
@@ -33,11 +32,8 @@ fn rows<const C: usize>(a: &Bound<'_, PyArray2<f64>>, name: &str) -> PyResult<Ve
             .collect(),
     };
     if let Some(k) = flat.iter().position(|v| !v.is_finite()) {
-        return Err(InputError::new_err(format!(
-            "{name} holds a non-finite value (NaN or inf) at index ({}, {})",
-            k / C,
-            k % C
-        )));
+        let row = k / C;
+        return Err(non_finite(name, row, k % C, &flat[row * C..row * C + C]));
     }
     Ok(flat
         .chunks_exact(C)

@@ -1,7 +1,7 @@
 //! LO-RANSAC of resect_core::robust, with the GIL released around the loop.
 
 use crate::camera::{unproject_all, PyCamera};
-use crate::convert::{points2, points3, to_py_err};
+use crate::convert::{check_rows, points2, points3, to_py_err};
 use crate::results::{PyPoseResult, Reported};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
@@ -82,6 +82,7 @@ pub fn ransac_pnp<'py>(
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let px = points2(&image_points, "image_points")?;
+        check_rows(obj.len(), px.len())?;
         let bearings = unproject_all(&camera.inner, &px)?;
         let opts = options(
             threshold_px,
@@ -92,9 +93,10 @@ pub fn ransac_pnp<'py>(
             scores,
         );
         let cam = camera.inner;
+        // the core checks the rest and the options; its threshold is the caller's threshold_px
         let s = py
             .detach(|| estimate::ransac_pnp(&obj, &bearings, Some((&cam, &px)), &opts))
-            .map_err(to_py_err)?;
+            .map_err(|e| to_py_err(e.renamed("threshold", "threshold_px")))?;
         solution_result(py, &s, sigma_px)
     })
 }

@@ -2,8 +2,8 @@
 
 use crate::camera::{directions_all, PyCamera};
 use crate::convert::{
-    check_finite, matrix3, points2, points2_unchecked, points3, points3_unchecked, to_py_err,
-    vector,
+    check_finite, check_rows, matrix3, points2, points2_unchecked, points3, points3_unchecked,
+    to_py_err, vector,
 };
 use crate::results::{PyPoseResult, Reported};
 use nalgebra::Vector3;
@@ -106,13 +106,7 @@ pub fn solve_pnp<'py>(
                 .err()
                 .unwrap_or(other)
         };
-        if obj.len() != px.len() {
-            return Err(crate::errors::InputError::new_err(format!(
-            "object_points has {} rows but image_points has {}; give one image point per object point",
-            obj.len(),
-            px.len()
-        )));
-        }
+        check_rows(obj.len(), px.len())?;
         let method = Method::from_name(method).map_err(to_py_err)?;
         // the rays' directions: the solver scales the ones it reads to unit length
         let bearings = directions_all(&camera.inner, &px).map_err(blame)?;
@@ -158,12 +152,13 @@ pub fn refine_pnp_py<'py>(
         let start = Pose::new(matrix3(&r, "R")?, Vector3::from(vector::<3>(&t, "t")?));
         let obj = points3(&object_points, "object_points")?;
         let px = points2(&image_points, "image_points")?;
-        if obj.len() != px.len() || obj.len() < 3 {
+        check_rows(obj.len(), px.len())?;
+        if obj.len() < 3 {
             return Err(crate::errors::InputError::new_err(format!(
-            "refinement needs at least 3 matched points, got {} object points and {} image points",
-            obj.len(),
-            px.len()
-        )));
+                "refinement needs at least 3 matched points, got {} object points and {} image points",
+                obj.len(),
+                px.len()
+            )));
         }
         resect_core::estimate::checks::check_not_collinear(&obj).map_err(to_py_err)?;
         let options = LmOptions {
