@@ -10,10 +10,80 @@ PNP_METHODS: tuple[str, ...]
 GPNP_METHODS: tuple[str, ...]
 NP3P_CASES: tuple[str, ...]
 
-class ResectError(ValueError): ...
-class InputError(ResectError): ...
-class DegenerateError(ResectError): ...
-class NoSolutionError(ResectError): ...
+class ResectError(ValueError):
+    """Base class of every error resect raises.
+
+    Besides its message, an error says what was wrong in attributes, each None where the error does not know it
+    (None on the class, set on an instance when known): ``reason``, the cause as a stable snake_case name, and the
+    fields of that cause. InputError: ``length_mismatch`` (argument, actual, reference, expected), ``not_finite``
+    and ``not_a_direction`` (argument, index, value: the row's values), ``out_of_range`` (parameter, argument,
+    value, requirement), ``unknown_name`` (what, name, choices), ``too_few_points`` (method, required, actual),
+    ``wrong_count`` (method, required, actual, hint), ``duplicate_points`` (first, second, point, argument),
+    ``behind_image_plane`` (method, required, in_front, behind), ``invalid_input`` (none), and reason None with
+    ``argument`` for a wrong type, dtype or shape. DegenerateError: ``degenerate_configuration`` (configuration:
+    ``coincident_points``, ``collinear_points``, ``collinear_generalized`` or ``parallel_rays``),
+    ``wrong_scene_kind`` (method, coplanar), ``degenerate`` (none). NoSolutionError: ``no_pose_found`` (method,
+    count, what), ``no_solution`` (none).
+    """
+
+    #: The cause (``length_mismatch``, ``not_finite``, ...); None for the checks made before conversion.
+    reason: str | None
+    #: The argument at fault (the parameter of ``out_of_range``; ``object_points`` for ``duplicate_points``).
+    argument: str | None
+    #: The row of the argument that holds the bad value.
+    index: int | None
+    #: The row's values (``not_finite``, ``not_a_direction``), or the value given (``out_of_range``).
+    value: float | list[float] | None
+    #: The length of ``argument`` (``length_mismatch``), or the number of points given.
+    actual: int | None
+    #: The length of ``reference``.
+    expected: int | None
+    #: The argument whose length ``argument`` must match (``object_points``).
+    reference: str | None
+    #: The parameter out of range.
+    parameter: str | None
+    #: What the parameter must be.
+    requirement: str | None
+    #: What was named (``PnP method``, ``generalized PnP method``, ``NP3P case``), or what the correspondences
+    #: are called (``no_pose_found``).
+    what: str | None
+    #: The unknown name given.
+    name: str | None
+    #: The names that exist.
+    choices: list[str] | None
+    #: The method.
+    method: str | None
+    #: The number of points (or bearings in front) the method needs.
+    required: int | None
+    #: What to use instead (``wrong_count``).
+    hint: str | None
+    #: The first of two object points that are the same point.
+    first: int | None
+    #: The second of them.
+    second: int | None
+    #: That point.
+    point: list[float] | None
+    #: Whether the points given are coplanar (``wrong_scene_kind``).
+    coplanar: bool | None
+    #: How many bearings have z > 0 (``behind_image_plane``).
+    in_front: int | None
+    #: The indices of the bearings with z <= 0.
+    behind: list[int] | None
+    #: The degenerate configuration (``collinear_points``, ...).
+    configuration: str | None
+    #: How many correspondences the method had (``no_pose_found``).
+    count: int | None
+
+class InputError(ResectError):
+    """Wrong shapes, non-finite values, mismatched counts, too few points or bad parameters (see ResectError for
+    the reasons and their attributes)."""
+
+class DegenerateError(ResectError):
+    """The geometry does not determine a pose: collinear points, parallel rays, a method given the wrong kind of
+    scene (see ResectError for the reasons and their attributes)."""
+
+class NoSolutionError(ResectError):
+    """The method ran but found no acceptable pose (see ResectError for the reasons and their attributes)."""
 
 _F64 = npt.NDArray[np.float64]
 _Bool = npt.NDArray[np.bool_]

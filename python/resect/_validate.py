@@ -10,32 +10,44 @@ from numpy.typing import NDArray
 from ._resect import InputError
 
 
+def input_error(message: str, **attributes: object) -> InputError:
+    """An :class:`InputError` with ``message`` and ``attributes`` (``argument``, ``index``, ...; see
+    :class:`ResectError`) set on it, for the checks made here before the core sees the value."""
+    error = InputError(message)
+    for name, value in attributes.items():
+        setattr(error, name, value)
+    return error
+
+
 def as_array(value: Any, name: str, *, columns: int | None = None,
-             shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
+             shape: tuple[int, ...] | None = None, finite: bool = True) -> NDArray[np.float64]:
     """``value`` as a C-contiguous float64 array; ``columns`` asks for shape (N, columns), ``shape`` for an exact shape.
 
     Integer and Fortran-ordered input is accepted and converted; anything that is not numeric, or has the wrong
-    shape, or holds NaN or inf, raises :class:`InputError`.
+    shape, or holds NaN or inf (unless ``finite`` is false: for the arguments whose values the core checks),
+    raises :class:`InputError`.
     """
     try:
         array = np.asarray(value)
     except Exception as exc:  # ragged lists and the like
-        raise InputError(f"{name} could not be read as an array: {exc}") from None
+        raise input_error(f"{name} could not be read as an array: {exc}", argument=name) from None
     if array.dtype == object or not (np.issubdtype(array.dtype, np.number) or array.dtype == bool):
-        raise InputError(f"{name} has dtype {array.dtype}; expected numbers")
+        raise input_error(f"{name} has dtype {array.dtype}; expected numbers", argument=name)
     if np.issubdtype(array.dtype, np.complexfloating):
-        raise InputError(f"{name} is complex; expected real numbers")
+        raise input_error(f"{name} is complex; expected real numbers", argument=name)
     array = np.ascontiguousarray(array, dtype=np.float64)
     if columns is not None:
         if array.ndim == 1 and array.size == columns:
             array = array.reshape(1, columns)
         if array.ndim != 2 or array.shape[1] != columns:
-            raise InputError(f"{name} has shape {array.shape}; expected (N, {columns})")
+            raise input_error(f"{name} has shape {array.shape}; expected (N, {columns})", argument=name)
     if shape is not None and array.shape != shape:
-        raise InputError(f"{name} has shape {array.shape}; expected {shape}")
-    if not np.all(np.isfinite(array)):
-        bad = np.argwhere(~np.isfinite(array))[0]
-        raise InputError(f"{name} holds a non-finite value (NaN or inf) at index {tuple(int(i) for i in bad)}")
+        raise input_error(f"{name} has shape {array.shape}; expected {shape}", argument=name)
+    if finite and not np.all(np.isfinite(array)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        row = array[bad[0]] if array.ndim > 0 else array
+        raise input_error(f"{name} holds a non-finite value (NaN or inf) at index {bad}", reason="not_finite",
+                          argument=name, index=bad[0] if bad else 0, value=[float(v) for v in np.ravel(row)])
     return array
 
 
@@ -49,14 +61,19 @@ def as_points(value: Any, name: str, columns: int) -> NDArray[np.float64]:
     return as_array(value, name, columns=columns)
 
 
+def as_float(value: Any, name: str) -> float:
+    """A scalar as a float (any value: for the parameters whose range the core checks)."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise input_error(f"{name} must be a number, got {value!r}", argument=name) from None
+
+
 def as_finite_float(value: Any, name: str) -> float:
     """A finite scalar."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
+    x = as_float(value, name)
     if not np.isfinite(x):
-        raise InputError(f"{name} must be finite, got {x}")
+        raise input_error(f"{name} must be finite, got {x}", argument=name)
     return x
 
 
@@ -65,8 +82,8 @@ def as_seed(value: Any, name: str = "seed") -> int:
     if value is None:
         return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0])
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InputError(f"{name} must be an integer in [0, 2^64) or None, got {value!r}")
+        raise input_error(f"{name} must be an integer in [0, 2^64) or None, got {value!r}", argument=name)
     s = int(value)
     if not 0 <= s < 2**64:
-        raise InputError(f"{name} must be an integer in [0, 2^64), got {value!r}")
+        raise input_error(f"{name} must be an integer in [0, 2^64), got {value!r}", argument=name)
     return s

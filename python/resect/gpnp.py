@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Literal, cast
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _resect
-from ._validate import as_array, as_points, as_seed
+from ._validate import as_float, as_points, as_seed, input_error
 from .pose import Pose
 from .rays import Rays
 
@@ -33,21 +32,18 @@ def _solve(object_points: ArrayLike, rays: Rays, method: str, triples: int, max_
            seed: int, sigma_rad: float | None, np3p_case: str, first_only: bool) -> list[Pose]:
     if not isinstance(rays, Rays):
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
-    obj = as_points(object_points, "object_points", 3)
-    if len(obj) != len(rays):
-        raise _resect.InputError(f"object_points has {len(obj)} rows but there are {len(rays)} rays; "
-                                 "give one ray per object point")
+    obj = as_points(object_points, "object_points", 3)  # the core checks one ray per point
     name = method if method in _METHOD_SET else str(method).lower().replace("_", "-")
     if name not in _METHOD_SET:
-        raise _resect.InputError(f"unknown method {method!r}; choose one of {', '.join(GPNP_METHODS)}")
+        raise input_error(f"unknown method {method!r}; choose one of {', '.join(GPNP_METHODS)}",
+                          reason="unknown_name", what="generalized PnP method", name=str(method),
+                          choices=list(GPNP_METHODS))
     if triples.__class__ is not int or max_starts.__class__ is not int:
         triples, max_starts = int(triples), int(max_starts)
     if triples < 1 or max_starts < 0:
         raise _resect.InputError(f"triples must be >= 1 and max_starts >= 0, got {triples}, {max_starts}")
     s = seed if seed.__class__ is int and 0 <= seed < 2**64 else as_seed(seed)
-    sigma = None if sigma_rad is None else float(sigma_rad)
-    if sigma is not None and not (np.isfinite(sigma) and sigma > 0):
-        raise _resect.InputError(f"sigma_rad must be finite and > 0, got {sigma_rad}")
+    sigma = None if sigma_rad is None else as_float(sigma_rad, "sigma_rad")  # finite and > 0: the core checks
     found = _resect.solve_gpnp(obj, rays.origins, rays.directions, name, triples, max_starts, bool(refine), s,
                                sigma, np3p_case, first_only)
     return [_pose(f) for f in found]
@@ -91,13 +87,10 @@ def np3p(object_points3: ArrayLike, rays3: Rays, case: Np3pCase = "auto") -> lis
     in closed form (at most 4 solutions), otherwise ``general`` (the eighth-order polynomial). Forcing a case on rays
     without its geometry raises :class:`InputError`; ``general`` works on every non-singular geometry.
     """
-    name = str(case).lower().replace("_", "-")
-    if name not in NP3P_CASES:
-        raise _resect.InputError(f"unknown NP3P case {case!r}; choose one of {', '.join(NP3P_CASES)}")
-    return _solve(object_points3, rays3, "np3p", 100, 20, False, 0, None, name, False)
+    return _solve(object_points3, rays3, "np3p", 100, 20, False, 0, None, str(case), False)  # the core reads case
 
 
 def refine_gpnp(pose: Pose, object_points: ArrayLike, rays: Rays) -> Pose:
     """Levenberg-Marquardt on the angular error of the rays, started from ``pose``."""
-    obj = as_array(object_points, "object_points", columns=3)
+    obj = as_points(object_points, "object_points", 3)
     return _pose(_resect.refine_gpnp_angular(pose.R, pose.t, obj, rays.origins, rays.directions))

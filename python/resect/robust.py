@@ -7,29 +7,24 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _resect
-from ._validate import as_array, as_finite_float, as_seed
+from ._validate import as_array, as_finite_float, as_float, as_points, as_seed
 from .camera import Camera
 from .pose import Pose
 from .rays import Rays
 
 
 def _options(threshold: float, confidence: float, max_iterations: int, min_iterations: int, seed: int | None,
-             scores: ArrayLike | None, n: int) -> tuple[float, float, int, int, int, list[float] | None]:
-    thr = as_finite_float(threshold, "threshold")
-    if thr <= 0:
-        raise _resect.InputError(f"the threshold must be > 0, got {thr}")
-    conf = as_finite_float(confidence, "confidence")
-    if not 0 < conf < 1:
-        raise _resect.InputError(f"confidence must be in (0, 1), got {conf}")
+             scores: ArrayLike | None) -> tuple[float, float, int, int, int, list[float] | None]:
+    # the core checks the threshold (finite and > 0), the confidence (in (0, 1)) and the scores (one finite score
+    # per correspondence); a negative count would not convert
+    thr = as_float(threshold, "threshold")
+    conf = as_float(confidence, "confidence")
     if int(max_iterations) < 1 or int(min_iterations) < 0:
         raise _resect.InputError("max_iterations must be >= 1 and min_iterations >= 0")
     s = as_seed(seed)
     sc: list[float] | None = None
     if scores is not None:
-        values = as_array(np.ravel(scores), "scores")
-        if len(values) != n:
-            raise _resect.InputError(f"scores has {len(values)} entries for {n} correspondences")
-        sc = values.tolist()
+        sc = as_array(np.ravel(scores), "scores", finite=False).tolist()
     return thr, conf, int(max_iterations), int(min_iterations), s, sc
 
 
@@ -56,11 +51,9 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
     given, else the a-posteriori variance factor (see :class:`Pose`)."""
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
-    obj = as_array(object_points, "object_points", columns=3)
-    img = as_array(image_points, "image_points", columns=2)
-    if len(obj) != len(img):
-        raise _resect.InputError(f"object_points has {len(obj)} rows but image_points has {len(img)}")
-    opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores, len(obj))
+    obj = as_points(object_points, "object_points", 3)  # the compiled module checks the values and the counts
+    img = as_points(image_points, "image_points", 2)
+    opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores)
     return _pose(_resect.ransac_pnp(obj, img, camera._core, *opts, _sigma(sigma_px, "sigma_px")))
 
 
@@ -72,8 +65,6 @@ def ransac_gpnp(object_points: ArrayLike, rays: Rays, threshold: float = 0.01, c
     inliers' angular residuals, with ``sigma_rad`` when given, else the a-posteriori variance factor."""
     if not isinstance(rays, Rays):
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
-    obj = as_array(object_points, "object_points", columns=3)
-    if len(obj) != len(rays):
-        raise _resect.InputError(f"object_points has {len(obj)} rows but there are {len(rays)} rays")
-    opts = _options(threshold, confidence, max_iterations, min_iterations, seed, scores, len(obj))
+    obj = as_points(object_points, "object_points", 3)  # the core checks the values and one ray per point
+    opts = _options(threshold, confidence, max_iterations, min_iterations, seed, scores)
     return _pose(_resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, _sigma(sigma_rad, "sigma_rad")))

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_finite_float, as_points
+from ._validate import as_finite_float, as_points, input_error
 from .camera import Camera
 from .pose import Pose
 
@@ -89,18 +89,15 @@ def _inputs(object_points: ArrayLike, image_points: ArrayLike,
             camera: Camera) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
-    obj = as_points(object_points, "object_points", 3)
-    img = as_points(image_points, "image_points", 2)
-    if len(obj) != len(img):
-        raise _resect.InputError(f"object_points has {len(obj)} rows but image_points has {len(img)}; "
-                                 "give one image point per object point")
-    return obj, img
+    # the compiled module checks that the counts match
+    return as_points(object_points, "object_points", 3), as_points(image_points, "image_points", 2)
 
 
 def _method(method: str) -> str:
     name = str(method).lower().replace("_", "-")
     if name not in PNP_METHODS:
-        raise _resect.InputError(f"unknown method {method!r}; choose one of {', '.join(PNP_METHODS)}")
+        raise input_error(f"unknown method {method!r}; choose one of {', '.join(PNP_METHODS)}",
+                          reason="unknown_name", what="PnP method", name=str(method), choices=list(PNP_METHODS))
     return name
 
 

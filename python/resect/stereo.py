@@ -101,9 +101,10 @@ def matching_curve(origin_world: ArrayLike, direction_world: ArrayLike, device_b
                    tolerance: float = 1e-6) -> NDArray[np.float64]:
     """The pixels (M, 2) of device B (a ray map, posed world -> device) whose rays meet the world ray: a polyline,
     nearest depth first."""
+    # the core checks 0 < depth_min < depth_max; a negative count would not convert
     lo, hi = as_finite_float(depth_min, "depth_min"), as_finite_float(depth_max, "depth_max")
-    if not 0 < lo < hi or int(samples) < 2 or not as_finite_float(tolerance, "tolerance") > 0:
-        raise _resect.InputError("need 0 < depth_min < depth_max, samples >= 2 and tolerance > 0")
+    if int(samples) < 2 or not as_finite_float(tolerance, "tolerance") > 0:
+        raise _resect.InputError("need samples >= 2 and tolerance > 0")
     return _resect.matching_curve(as_array(origin_world, "origin_world", shape=(3,)),
                                   as_array(direction_world, "direction_world", shape=(3,)), device_b._core,
                                   pose_b.R, pose_b.t, lo, hi, int(samples), float(tolerance))
