@@ -1,7 +1,7 @@
 //! The reprojection error of a skew-free [`Pinhole`] camera, written out: its linearization (cost, `J^T J`,
 //! `J^T r`) and its residual norms over all points, on the widest kernel the processor runs. The kernel is chosen
-//! once per process ([`Kernel::active`]): AVX-512F ([`avx512`], four points a step), else AVX2 with FMA
-//! ([`avx2`], two points a step), else SSE2 pairs ([`sse2`], one point a step). Every kernel the processor runs
+//! once per process ([`Kernel::active`]): AVX2 with FMA ([`avx2`], two points a step) where the processor
+//! has it, else SSE2 pairs ([`sse2`], one point a step). Every kernel the processor runs
 //! is tested against the scalar residuals and their generic linearization.
 
 use super::lm::Linearization;
@@ -14,8 +14,6 @@ use wide::f64x2;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
-#[cfg(target_arch = "x86_64")]
-mod avx512;
 mod sse2;
 
 /// A kernel of the pinhole loops.
@@ -25,16 +23,14 @@ pub enum Kernel {
     Sse2,
     /// AVX2 with FMA.
     Avx2,
-    /// AVX-512F (with AVX2 and FMA).
-    Avx512,
 }
 
 impl Kernel {
     /// Every kernel, narrowest first.
-    pub const ALL: [Kernel; 3] = [Kernel::Sse2, Kernel::Avx2, Kernel::Avx512];
+    pub const ALL: [Kernel; 2] = [Kernel::Sse2, Kernel::Avx2];
 
     /// The kernel every call of this process uses: the widest one the processor runs, or the one named by the
-    /// environment variable `RESECT_PINHOLE_KERNEL` (`sse2`, `avx2`, `avx512`; a kernel the processor lacks is
+    /// environment variable `RESECT_PINHOLE_KERNEL` (`sse2`, `avx2`; a kernel the processor lacks is
     /// ignored), read once for measurements that compare kernels in one build.
     pub fn active() -> Kernel {
         static ACTIVE: OnceLock<Kernel> = OnceLock::new();
@@ -48,12 +44,11 @@ impl Kernel {
         })
     }
 
-    /// The kernel of a name (`sse2`, `avx2`, `avx512`).
+    /// The kernel of a name (`sse2`, `avx2`).
     pub fn from_name(name: &str) -> Option<Kernel> {
         match name.trim().to_ascii_lowercase().as_str() {
             "sse2" => Some(Kernel::Sse2),
             "avx2" => Some(Kernel::Avx2),
-            "avx512" => Some(Kernel::Avx512),
             _ => None,
         }
     }
@@ -64,8 +59,6 @@ impl Kernel {
             Kernel::Sse2 => true,
             #[cfg(target_arch = "x86_64")]
             Kernel::Avx2 => has_avx2_fma(),
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => has_avx2_fma() && std::arch::is_x86_feature_detected!("avx512f"),
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -73,10 +66,11 @@ impl Kernel {
 
     /// The widest kernel this processor runs.
     pub fn widest_available() -> Kernel {
-        [Kernel::Avx512, Kernel::Avx2]
-            .into_iter()
-            .find(|k| k.is_available())
-            .unwrap_or(Kernel::Sse2)
+        if Kernel::Avx2.is_available() {
+            Kernel::Avx2
+        } else {
+            Kernel::Sse2
+        }
     }
 }
 
@@ -114,18 +108,14 @@ fn pinhole_sums(
 ) -> (f64, PinholeSums, bool) {
     match kernel {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: the kernel's only requirement is a processor with AVX-512F, AVX2 and FMA, which
-        // `Kernel::active` checked.
-        Kernel::Avx512 => unsafe { avx512::pinhole_sums(pose, xs, pixels, camera) },
-        #[cfg(target_arch = "x86_64")]
         // SAFETY: the kernel's only requirement is a processor with AVX2 and FMA, which `Kernel::active` checked.
         Kernel::Avx2 => unsafe { avx2::pinhole_sums(pose, xs, pixels, camera) },
         _ => sse2::pinhole_sums(pose, xs, pixels, camera),
     }
 }
 
-/// The residual norms of [`pinhole_error`] over all points, in one loop on the active kernel (eight points a step
-/// on AVX-512, four on AVX2).
+/// The residual norms of [`pinhole_error`] over all points, in one loop on the active kernel (four points a step
+/// on AVX2).
 pub(crate) fn pinhole_residual_norms(
     pose: &Pose,
     xs: &[Vector3<f64>],
@@ -146,9 +136,6 @@ fn residual_norms_on(
     match kernel {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as in `pinhole_sums`.
-        Kernel::Avx512 => unsafe { avx512::pinhole_residual_norms(pose, xs, pixels, camera) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `pinhole_sums`.
         Kernel::Avx2 => unsafe { avx2::pinhole_residual_norms(pose, xs, pixels, camera) },
         _ => xs
             .iter()
@@ -158,7 +145,7 @@ fn residual_norms_on(
     }
 }
 
-/// Whether the processor has AVX2 and FMA, which the [`avx2`] and [`avx512`] kernels both need.
+/// Whether the processor has AVX2 and FMA, which the [`avx2`] kernel needs.
 #[cfg(target_arch = "x86_64")]
 fn has_avx2_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
