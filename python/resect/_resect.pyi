@@ -151,6 +151,10 @@ class PoseResult:
     def covariance(self) -> _F64 | None: ...
     @property
     def inliers(self) -> _Bool | None: ...
+    def fields(self) -> tuple[_F64, _F64, float | None, float | None, _F64 | None, int, bool, bool, str,
+                              _Bool | None, dict[str, Any] | None, _F64 | None]:
+        """Every field at once, in the order of ``resect.Pose``'s slots."""
+        ...
 
 @final
 class CentralScene:

@@ -81,18 +81,8 @@ class Pose:
         """The pose of a solver's result, every field taken as the core made it (a float64 rotation and
         translation, already checked there): no copy and no validation. The one way the solvers make poses."""
         pose = _new(cls)
-        pose.R = result.R
-        pose.t = result.t
-        pose.cost = result.cost
-        pose.rms = result.rms
-        pose.residuals = result.residuals
-        pose.iterations = result.iterations
-        pose.converged = result.converged
-        pose.ambiguous = result.ambiguous
-        pose.method = result.method
-        pose.inliers = result.inliers
-        pose.stats = result.stats
-        pose.covariance = result.covariance
+        (pose.R, pose.t, pose.cost, pose.rms, pose.residuals, pose.iterations, pose.converged, pose.ambiguous,
+         pose.method, pose.inliers, pose.stats, pose.covariance) = result.fields()
         return pose
 
     # --- constructors -------------------------------------------------------------------------------------------

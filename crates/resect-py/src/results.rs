@@ -116,6 +116,44 @@ impl PyPoseResult {
     }
 }
 
+/// Every field of a result at once, in the order of `resect.Pose`'s slots.
+type PoseFields = (
+    Py<PyArray2<f64>>,
+    Py<PyArray1<f64>>,
+    Py<PyAny>,
+    Py<PyAny>,
+    Py<PyAny>,
+    Py<PyAny>,
+    Py<PyBool>,
+    Py<PyBool>,
+    Py<PyString>,
+    Py<PyAny>,
+    Py<PyAny>,
+    Py<PyAny>,
+);
+
+#[pymethods]
+impl PyPoseResult {
+    /// `(R, t, cost, rms, residuals, iterations, converged, ambiguous, method, inliers, stats, covariance)`: one
+    /// call instead of twelve attribute reads, for `Pose._from_result`.
+    fn fields(&self, py: Python<'_>) -> PoseFields {
+        (
+            self.r.clone_ref(py),
+            self.t.clone_ref(py),
+            self.cost.clone_ref(py),
+            self.rms.clone_ref(py),
+            self.residuals.clone_ref(py),
+            self.iterations.clone_ref(py),
+            self.converged.clone_ref(py),
+            self.ambiguous.clone_ref(py),
+            self.method.clone_ref(py),
+            self.inliers.clone_ref(py),
+            self.stats.clone_ref(py),
+            self.covariance.clone_ref(py),
+        )
+    }
+}
+
 /// A simulated central scene (the crane paper's protocol): object points (N, 3), their noisy and exact pixels
 /// (N, 2), the pinhole camera and image size, the true pose.
 #[pyclass(name = "CentralScene", module = "resect._resect", frozen)]
