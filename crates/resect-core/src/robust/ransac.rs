@@ -282,12 +282,7 @@ fn local_optimization<E: Estimator>(est: &E, best: &mut Best<E::Model>, t2: f64)
         if score.partial_cmp(&best.score) != Some(std::cmp::Ordering::Less) {
             break;
         }
-        inlier_indices(est, &model, t2, &mut inliers);
-        let same = inliers == best.inliers;
-        best.model = model;
-        best.score = score;
-        std::mem::swap(&mut best.inliers, &mut inliers);
-        if same {
+        if adopt(est, best, model, score, t2, &mut inliers) {
             break;
         }
     }
@@ -345,6 +340,24 @@ fn keep_best<E: Estimator>(
     improved
 }
 
+/// `best` replaced by `model` (of MSAC score `score`) and its inlier set, found into the spare vector `inliers`
+/// (which gets the old set); whether the set stayed the same.
+fn adopt<E: Estimator>(
+    est: &E,
+    best: &mut Best<E::Model>,
+    model: E::Model,
+    score: f64,
+    t2: f64,
+    inliers: &mut Vec<usize>,
+) -> bool {
+    inlier_indices(est, &model, t2, inliers);
+    let same = *inliers == best.inliers;
+    best.model = model;
+    best.score = score;
+    std::mem::swap(&mut best.inliers, inliers);
+    same
+}
+
 /// The final refit of `best` on its inliers, then the inlier set of the refit model (a second time if the set
 /// changed); whether the last refit accepted converged.
 fn final_refit<E: Estimator>(est: &E, best: &mut Best<E::Model>, t2: f64) -> bool {
@@ -363,12 +376,7 @@ fn final_refit<E: Estimator>(est: &E, best: &mut Best<E::Model>, t2: f64) -> boo
             break;
         }
         refit_converged = converged;
-        inlier_indices(est, &model, t2, &mut inliers);
-        let same = inliers == best.inliers;
-        best.model = model;
-        best.score = score;
-        std::mem::swap(&mut best.inliers, &mut inliers);
-        if same {
+        if adopt(est, best, model, score, t2, &mut inliers) {
             break;
         }
     }
