@@ -25,7 +25,6 @@ GPNP_METHODS: tuple[GpnpMethod, ...] = cast("tuple[GpnpMethod, ...]", tuple(_res
 NP3P_CASES: tuple[Np3pCase, ...] = cast("tuple[Np3pCase, ...]", tuple(_resect.NP3P_CASES))
 
 
-_pose = Pose._from_result
 
 
 def _solve(object_points: ArrayLike, rays: Rays, method: str, triples: int, max_starts: int, refine: bool,
@@ -46,7 +45,7 @@ def _solve(object_points: ArrayLike, rays: Rays, method: str, triples: int, max_
     sigma = None if sigma_rad is None else as_float(sigma_rad, "sigma_rad")  # finite and > 0: the core checks
     found = _resect.solve_gpnp(obj, rays.origins, rays.directions, name, triples, max_starts, bool(refine), s,
                                sigma, np3p_case, first_only)
-    return [_pose(f) for f in found]
+    return found
 
 
 _METHOD_SET = frozenset(GPNP_METHODS)
@@ -93,4 +92,4 @@ def np3p(object_points3: ArrayLike, rays3: Rays, case: Np3pCase = "auto") -> lis
 def refine_gpnp(pose: Pose, object_points: ArrayLike, rays: Rays) -> Pose:
     """Levenberg-Marquardt on the angular error of the rays, started from ``pose``."""
     obj = as_points(object_points, "object_points", 3)
-    return _pose(_resect.refine_gpnp_angular(pose.R, pose.t, obj, rays.origins, rays.directions))
+    return _resect.refine_gpnp_angular(pose.R, pose.t, obj, rays.origins, rays.directions)

@@ -10,7 +10,6 @@ from .camera import Camera
 from .pose import Pose
 
 _p3p = _resect.p3p
-_pose = Pose._from_result
 
 
 def p3p(object_points: ArrayLike, observations: ArrayLike, camera: Camera | None = None) -> list[Pose]:
@@ -22,7 +21,7 @@ def p3p(object_points: ArrayLike, observations: ArrayLike, camera: Camera | None
             found = _p3p(object_points, observations, None)
         except (TypeError, _resect.InputError):
             found = _p3p(as_points(object_points, "object_points", 3), as_points(observations, "bearings", 3), None)
-        return [_pose(r) for r in found]
+        return found
     core = getattr(camera, "_core", None)
     if core is None:
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
@@ -30,4 +29,4 @@ def p3p(object_points: ArrayLike, observations: ArrayLike, camera: Camera | None
         found = _p3p(object_points, observations, core)
     except (TypeError, _resect.InputError):
         found = _p3p(as_points(object_points, "object_points", 3), as_points(observations, "image_points", 2), core)
-    return [_pose(r) for r in found]
+    return found

@@ -17,7 +17,6 @@ from . import _resect
 from ._validate import as_array
 
 
-_new = object.__new__
 _F64 = NDArray[np.float64]
 
 
@@ -43,21 +42,23 @@ class Pose:
     variance factor, with ``stats["redundancy"]``.
     """
 
-    __slots__ = ("R", "t", "cost", "rms", "residuals", "iterations", "converged", "ambiguous", "method",
-                 "inliers", "stats", "covariance")
+    # The pose and its method in slots; what a solver reports in the instance's dict, the class's values (those of
+    # a raw pose) standing where nothing was reported, so that the binding makes a raw pose (P3P's) with three
+    # stores.
+    __slots__ = ("R", "t", "method", "__dict__")
 
     R: _F64
     t: _F64
-    cost: float | None
-    rms: float | None
-    residuals: _F64 | None
-    iterations: int
-    converged: bool
-    ambiguous: bool
     method: str | None
-    inliers: NDArray[np.bool_] | None
-    stats: dict[str, Any] | None
-    covariance: _F64 | None
+    cost: float | None = None
+    rms: float | None = None
+    residuals: _F64 | None = None
+    iterations: int = 0
+    converged: bool = True
+    ambiguous: bool = False
+    inliers: NDArray[np.bool_] | None = None
+    stats: dict[str, Any] | None = None
+    covariance: _F64 | None = None
 
     def __init__(self, R: ArrayLike, t: ArrayLike, *, cost: float | None = None, rms: float | None = None,
                  residuals: ArrayLike | None = None, iterations: int = 0, converged: bool = True,
@@ -75,15 +76,6 @@ class Pose:
         self.inliers = None if inliers is None else np.asarray(inliers, dtype=bool)
         self.stats = stats
         self.covariance = None if covariance is None else np.asarray(covariance, dtype=np.float64)
-
-    @classmethod
-    def _from_result(cls, result: _resect.PoseResult) -> Pose:
-        """The pose of a solver's result, every field taken as the core made it (a float64 rotation and
-        translation, already checked there): no copy and no validation. The one way the solvers make poses."""
-        pose = _new(cls)
-        (pose.R, pose.t, pose.cost, pose.rms, pose.residuals, pose.iterations, pose.converged, pose.ambiguous,
-         pose.method, pose.inliers, pose.stats, pose.covariance) = result.fields()
-        return pose
 
     # --- constructors -------------------------------------------------------------------------------------------
     @classmethod

@@ -28,7 +28,6 @@ def _options(threshold: float, confidence: float, max_iterations: int, min_itera
     return thr, conf, int(max_iterations), int(min_iterations), s, sc
 
 
-_pose = Pose._from_result
 
 
 def _sigma(value: float | None, name: str) -> float | None:
@@ -54,7 +53,7 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
     obj = as_points(object_points, "object_points", 3)  # the compiled module checks the values and the counts
     img = as_points(image_points, "image_points", 2)
     opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores)
-    return _pose(_resect.ransac_pnp(obj, img, camera._core, *opts, _sigma(sigma_px, "sigma_px")))
+    return _resect.ransac_pnp(obj, img, camera._core, *opts, _sigma(sigma_px, "sigma_px"))
 
 
 def ransac_gpnp(object_points: ArrayLike, rays: Rays, threshold: float = 0.01, confidence: float = 0.9999,
@@ -67,4 +66,4 @@ def ransac_gpnp(object_points: ArrayLike, rays: Rays, threshold: float = 0.01, c
         raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
     obj = as_points(object_points, "object_points", 3)  # the core checks the values and one ray per point
     opts = _options(threshold, confidence, max_iterations, min_iterations, seed, scores)
-    return _pose(_resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, _sigma(sigma_rad, "sigma_rad")))
+    return _resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, _sigma(sigma_rad, "sigma_rad"))

@@ -82,7 +82,6 @@ class WangZhaoOptions:
                        require_stationary=bool(self.require_stationary))
 
 
-_pose = Pose._from_result
 
 
 def _inputs(object_points: ArrayLike, image_points: ArrayLike,
@@ -104,7 +103,7 @@ def _method(method: str) -> str:
 def _solve(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: str, refine: bool,
            max_iterations: int, sigma_px: float | None, ambiguity_significance: float,
            wang_zhao: WangZhaoOptions | None, first_only: bool,
-           prior: _resect.PosePrior | None = None) -> list[_resect.PoseResult]:
+           prior: _resect.PosePrior | None = None) -> list[Pose]:
     """The core's solutions, the arguments checked."""
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
@@ -147,8 +146,8 @@ def solve_pnp_all(object_points: ArrayLike, image_points: ArrayLike, camera: Cam
                   prior: _resect.PosePrior | None = None) -> list[Pose]:
     """Every distinct pose the method finds (each refined by Levenberg-Marquardt on the reprojection error when
     ``refine``), poses with every point in front of the camera first, then by cost."""
-    return [_pose(f) for f in _solve(object_points, image_points, camera, method, refine, max_iterations,
-                                      sigma_px, ambiguity_significance, wang_zhao, False, prior)]
+    return _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
+                  ambiguity_significance, wang_zhao, False, prior)
 
 
 def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: PnpMethod = "auto", *,
@@ -178,12 +177,12 @@ def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera,
     Raises InputError (shapes, NaN, counts), DegenerateError (collinear points, a method given the wrong kind of
     scene) or NoSolutionError.
     """
-    return _pose(_solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
-                        ambiguity_significance, wang_zhao, True, prior)[0])
+    return _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
+                  ambiguity_significance, wang_zhao, True, prior)[0]
 
 
 def refine_pose(pose: Pose, object_points: ArrayLike, image_points: ArrayLike, camera: Camera, *,
                 max_iterations: int = 100) -> Pose:
     """Levenberg-Marquardt on the reprojection error, started from ``pose``."""
     obj, img = _inputs(object_points, image_points, camera)
-    return _pose(_resect.refine_pnp(pose.R, pose.t, obj, img, camera._core, int(max_iterations)))
+    return _resect.refine_pnp(pose.R, pose.t, obj, img, camera._core, int(max_iterations))

@@ -1,7 +1,7 @@
 //! Generalized PnP of resect_core::estimate::solve_gpnp, with the GIL released around the solver.
 
 use crate::convert::{points3, to_py_err};
-use crate::results::{PyPoseResult, Reported};
+use crate::results::{new_pose, Reported};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple};
@@ -10,13 +10,13 @@ use resect_core::estimate;
 use resect_core::estimate::{GpnpMethod, GpnpOptions, GpnpSolution};
 use resect_core::gpnp::np3p::Np3pCase;
 
-/// A solution as a [`PyPoseResult`]: `rms` is the angular RMS (rad); the stats hold both objectives and the
+/// A solution as a `resect.Pose`: `rms` is the angular RMS (rad); the stats hold both objectives and the
 /// precision's source.
-fn solution_result(py: Python<'_>, s: &GpnpSolution) -> PyResult<PyPoseResult> {
+fn solution_result(py: Python<'_>, s: &GpnpSolution) -> PyResult<Py<PyAny>> {
     let stats = crate::convert::stats_dict(py, &s.stats)?;
     stats.set_item("point_to_ray_rms", s.point_to_ray_rms)?;
     stats.set_item("angular_rms_rad", s.angular_rms_rad)?;
-    PyPoseResult::new(
+    new_pose(
         py,
         &s.pose,
         &PyString::new(py, s.method.name()),
@@ -51,7 +51,7 @@ pub fn solve_gpnp<'py>(
     sigma_rad: Option<f64>,
     np3p_case: &str,
     first_only: bool,
-) -> PyResult<Vec<PyPoseResult>> {
+) -> PyResult<Vec<Py<PyAny>>> {
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let rays = Rays::new(
@@ -89,7 +89,7 @@ pub fn refine_gpnp_angular<'py>(
     object_points: PyReadonlyArray2<'py, f64>,
     origins: PyReadonlyArray2<'py, f64>,
     directions: PyReadonlyArray2<'py, f64>,
-) -> PyResult<PyPoseResult> {
+) -> PyResult<Py<PyAny>> {
     crate::errors::guard(|| {
         let start = resect_core::Pose::new(
             crate::convert::matrix3(&r, "R")?,
@@ -117,7 +117,7 @@ pub fn refine_gpnp_angular<'py>(
                 &resect_core::refine::LmOptions::default(),
             )
         });
-        PyPoseResult::new(
+        new_pose(
             py,
             &res.pose,
             pyo3::intern!(py, "angular-lm"),

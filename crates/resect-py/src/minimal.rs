@@ -2,12 +2,12 @@
 //!
 //! P3P itself takes a fraction of a microsecond, so this binding is built for its overhead: the 3x3 inputs are
 //! read element by element (no copy into a vector, no borrow tracking), and the solutions come back as raw
-//! `PoseResult`s (a rotation and a translation array each, every other field its default).
+//! poses (`resect.Pose`, a rotation and a translation array each, every other field its default).
 
 use crate::camera::{unproject_all, PyCamera};
 use crate::convert::{non_finite, wrong_shape};
 use crate::errors::InputError;
-use crate::results::{PyPoseResult, Reported};
+use crate::results::{new_pose, Reported};
 use nalgebra::{Vector2, Vector3};
 use numpy::{PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
@@ -60,7 +60,7 @@ pub fn p3p_py<'py>(
     object_points: &Bound<'py, PyAny>,
     observations: &Bound<'py, PyAny>,
     camera: Option<PyRef<'py, PyCamera>>,
-) -> PyResult<Vec<PyPoseResult>> {
+) -> PyResult<Vec<Py<PyAny>>> {
     crate::errors::guard(|| {
         let obj = rows::<3>(
             float_array(object_points, "object_points")?,
@@ -94,7 +94,7 @@ pub fn p3p_py<'py>(
         let method = intern!(py, "p3p");
         poses
             .iter()
-            .map(|pose| PyPoseResult::new(py, pose, method, Reported::default()))
+            .map(|pose| new_pose(py, pose, method, Reported::default()))
             .collect()
     })
 }

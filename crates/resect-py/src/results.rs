@@ -2,57 +2,21 @@
 //!
 //! Every field is a Python object made once, when the result is built, so that Python reads it as a struct
 //! member (no getter call, no conversion per read): the Python layer copies a result into its own types
-//! (`resect.Pose`, `resect.IntersectedPoint`, ...) field by field, at the cost of a slot read each.
+//! (`resect.IntersectedPoint`, ...) field by field, at the cost of a slot read each. Poses are the exception:
+//! the binding makes them as `resect.Pose` objects at once ([`new_pose`]), for P3P's sake.
 
 use crate::convert::{array1, array_from_matrix3};
 use numpy::{PyArray1, PyArray2, ToPyArray};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList, PyString};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyList, PyString, PyType};
 use pyo3::BoundObject;
 use resect_core::Pose;
 
-/// A pose a solver found, world -> camera (or device), with what the solver reports: `cost`, `rms`,
-/// `residuals`, `stats`, `covariance` (6 x 6, rotation increment then centre) and `inliers` are None where the
-/// solver does not provide them.
-#[pyclass(name = "PoseResult", module = "resect._resect", frozen)]
-pub struct PyPoseResult {
-    /// The rotation (3, 3).
-    #[pyo3(get, name = "R")]
-    r: Py<PyArray2<f64>>,
-    /// The translation (3,).
-    #[pyo3(get)]
-    t: Py<PyArray1<f64>>,
-    /// The final cost (float or None).
-    #[pyo3(get)]
-    cost: Py<PyAny>,
-    /// The RMS residual (float or None).
-    #[pyo3(get)]
-    rms: Py<PyAny>,
-    /// The residual of each point (array or None).
-    #[pyo3(get)]
-    residuals: Py<PyAny>,
-    /// The iterations of the refinement (int).
-    #[pyo3(get)]
-    iterations: Py<PyAny>,
-    /// Whether the refinement converged (bool).
-    #[pyo3(get)]
-    converged: Py<PyBool>,
-    /// Whether another pose explains the data about as well (bool).
-    #[pyo3(get)]
-    ambiguous: Py<PyBool>,
-    /// The name of the method that found the pose.
-    #[pyo3(get)]
-    method: Py<PyString>,
-    /// The method's reported quantities (dict or None).
-    #[pyo3(get)]
-    stats: Py<PyAny>,
-    /// The first-order covariance (6, 6) or None.
-    #[pyo3(get)]
-    covariance: Py<PyAny>,
-    /// The inlier mask of a robust method (bool array or None).
-    #[pyo3(get)]
-    inliers: Py<PyAny>,
-}
+/// `object.__new__` and `resect.Pose`, looked up once.
+static OBJECT_NEW: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static POSE_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 /// What a solver reports beside its pose; `Default` is a raw pose (nothing reported, zero iterations,
 /// converged, not ambiguous).
@@ -84,6 +48,21 @@ impl Default for Reported<'_, '_> {
     }
 }
 
+impl Reported<'_, '_> {
+    /// Nothing is reported beside the pose (the values `resect.Pose` holds for a raw pose).
+    fn is_raw(&self) -> bool {
+        self.cost.is_none()
+            && self.rms.is_none()
+            && self.residuals.is_none()
+            && self.iterations == 0
+            && self.converged
+            && !self.ambiguous
+            && self.stats.is_none()
+            && self.covariance.is_none()
+            && self.inliers.is_none()
+    }
+}
+
 fn optional<'py, T: IntoPyObject<'py>>(py: Python<'py>, v: Option<T>) -> PyResult<Py<PyAny>> {
     Ok(match v {
         Some(v) => v.into_pyobject(py).map_err(Into::into)?.into_any().unbind(),
@@ -91,67 +70,41 @@ fn optional<'py, T: IntoPyObject<'py>>(py: Python<'py>, v: Option<T>) -> PyResul
     })
 }
 
-impl PyPoseResult {
-    /// A result of `pose` found by `method`.
-    pub fn new<'py>(
-        py: Python<'py>,
-        pose: &Pose,
-        method: &Bound<'py, PyString>,
-        r: Reported<'_, 'py>,
-    ) -> PyResult<Self> {
-        Ok(Self {
-            r: array_from_matrix3(py, &pose.rotation).unbind(),
-            t: array1(py, pose.translation.as_slice()).unbind(),
-            cost: optional(py, r.cost)?,
-            rms: optional(py, r.rms)?,
-            residuals: optional(py, r.residuals.map(|v| array1(py, v)))?,
-            iterations: r.iterations.into_pyobject(py)?.into_any().unbind(),
-            converged: PyBool::new(py, r.converged).to_owned().unbind(),
-            ambiguous: PyBool::new(py, r.ambiguous).to_owned().unbind(),
-            method: method.clone().unbind(),
-            stats: optional(py, r.stats)?,
-            covariance: optional(py, r.covariance)?,
-            inliers: optional(py, r.inliers.map(|v| v.to_pyarray(py)))?,
-        })
+/// The one way the binding makes a `resect.Pose` of a pose a solver found: the rotation and translation as new
+/// arrays and the method's name in the pose's slots, and what the solver reports (`r`) in its other attributes. A
+/// raw pose (P3P's) is left with the class's values for them, so it costs three stores.
+pub fn new_pose<'py>(
+    py: Python<'py>,
+    pose: &Pose,
+    method: &Bound<'py, PyString>,
+    r: Reported<'_, 'py>,
+) -> PyResult<Py<PyAny>> {
+    let ty = POSE_TYPE.import(py, "resect.pose", "Pose")?;
+    let new = OBJECT_NEW.get_or_try_init(py, || {
+        py.get_type::<PyAny>().getattr("__new__").map(Bound::unbind)
+    })?;
+    let obj = new.bind(py).call1((ty,))?;
+    obj.setattr(intern!(py, "R"), array_from_matrix3(py, &pose.rotation))?;
+    obj.setattr(intern!(py, "t"), array1(py, pose.translation.as_slice()))?;
+    obj.setattr(intern!(py, "method"), method)?;
+    if !r.is_raw() {
+        obj.setattr(intern!(py, "cost"), optional(py, r.cost)?)?;
+        obj.setattr(intern!(py, "rms"), optional(py, r.rms)?)?;
+        obj.setattr(
+            intern!(py, "residuals"),
+            optional(py, r.residuals.map(|v| array1(py, v)))?,
+        )?;
+        obj.setattr(intern!(py, "iterations"), r.iterations)?;
+        obj.setattr(intern!(py, "converged"), r.converged)?;
+        obj.setattr(intern!(py, "ambiguous"), r.ambiguous)?;
+        obj.setattr(
+            intern!(py, "inliers"),
+            optional(py, r.inliers.map(|v| v.to_pyarray(py)))?,
+        )?;
+        obj.setattr(intern!(py, "stats"), optional(py, r.stats)?)?;
+        obj.setattr(intern!(py, "covariance"), optional(py, r.covariance)?)?;
     }
-}
-
-/// Every field of a result at once, in the order of `resect.Pose`'s slots.
-type PoseFields = (
-    Py<PyArray2<f64>>,
-    Py<PyArray1<f64>>,
-    Py<PyAny>,
-    Py<PyAny>,
-    Py<PyAny>,
-    Py<PyAny>,
-    Py<PyBool>,
-    Py<PyBool>,
-    Py<PyString>,
-    Py<PyAny>,
-    Py<PyAny>,
-    Py<PyAny>,
-);
-
-#[pymethods]
-impl PyPoseResult {
-    /// `(R, t, cost, rms, residuals, iterations, converged, ambiguous, method, inliers, stats, covariance)`: one
-    /// call instead of twelve attribute reads, for `Pose._from_result`.
-    fn fields(&self, py: Python<'_>) -> PoseFields {
-        (
-            self.r.clone_ref(py),
-            self.t.clone_ref(py),
-            self.cost.clone_ref(py),
-            self.rms.clone_ref(py),
-            self.residuals.clone_ref(py),
-            self.iterations.clone_ref(py),
-            self.converged.clone_ref(py),
-            self.ambiguous.clone_ref(py),
-            self.method.clone_ref(py),
-            self.inliers.clone_ref(py),
-            self.stats.clone_ref(py),
-            self.covariance.clone_ref(py),
-        )
-    }
+    Ok(obj.unbind())
 }
 
 /// A simulated central scene (the crane paper's protocol): object points (N, 3), their noisy and exact pixels
@@ -274,7 +227,6 @@ pub fn int<'py, T: IntoPyObject<'py>>(py: Python<'py>, v: T) -> PyResult<Py<PyAn
 
 /// Register the classes of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyPoseResult>()?;
     m.add_class::<PyCentralScene>()?;
     m.add_class::<PyRayScene>()?;
     m.add_class::<PyIntersectionResult>()?;

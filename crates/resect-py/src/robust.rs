@@ -2,7 +2,7 @@
 
 use crate::camera::{unproject_all, PyCamera};
 use crate::convert::{check_rows, points2, points3, to_py_err};
-use crate::results::{PyPoseResult, Reported};
+use crate::results::{new_pose, Reported};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -11,13 +11,9 @@ use resect_core::estimate;
 use resect_core::estimate::RobustSolution;
 use resect_core::robust::RansacOptions;
 
-/// A robust solution as a [`PyPoseResult`] of method `ransac`: the inliers, their RMS, the loop's stats (the
+/// A robust solution as a `resect.Pose` of method `ransac`: the inliers, their RMS, the loop's stats (the
 /// RANSAC iterations also as the pose's) and the precision on the inliers (with `sigma` when given).
-fn solution_result(
-    py: Python<'_>,
-    s: &RobustSolution,
-    sigma: Option<f64>,
-) -> PyResult<PyPoseResult> {
+fn solution_result(py: Python<'_>, s: &RobustSolution, sigma: Option<f64>) -> PyResult<Py<PyAny>> {
     let stats = PyDict::new(py);
     stats.set_item("iterations", s.stats.iterations)?;
     stats.set_item("inliers", s.stats.inliers)?;
@@ -27,7 +23,7 @@ fn solution_result(
     let (precision_stats, covariance) =
         crate::precision::precision_of(py, &s.pose, s.precision.as_ref(), sigma, Vec::new())?;
     stats.update(precision_stats.as_mapping())?;
-    PyPoseResult::new(
+    new_pose(
         py,
         &s.pose,
         pyo3::intern!(py, "ransac"),
@@ -78,7 +74,7 @@ pub fn ransac_pnp<'py>(
     seed: u64,
     scores: Option<Vec<f64>>,
     sigma_px: Option<f64>,
-) -> PyResult<PyPoseResult> {
+) -> PyResult<Py<PyAny>> {
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let px = points2(&image_points, "image_points")?;
@@ -117,7 +113,7 @@ pub fn ransac_gpnp<'py>(
     seed: u64,
     scores: Option<Vec<f64>>,
     sigma_rad: Option<f64>,
-) -> PyResult<PyPoseResult> {
+) -> PyResult<Py<PyAny>> {
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let rays = Rays::new(

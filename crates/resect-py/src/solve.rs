@@ -5,7 +5,7 @@ use crate::convert::{
     check_finite, check_rows, matrix3, points2, points2_unchecked, points3, points3_unchecked,
     to_py_err, vector,
 };
-use crate::results::{PyPoseResult, Reported};
+use crate::results::{new_pose, Reported};
 use nalgebra::Vector3;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -53,10 +53,10 @@ pub(crate) fn wang_zhao_options(o: WangZhaoArgs) -> WangZhaoOptions {
     }
 }
 
-/// A solution as a [`PyPoseResult`]: an empty stats dict reads as None.
-fn solution_result(py: Python<'_>, s: &Solution) -> PyResult<PyPoseResult> {
+/// A solution as a `resect.Pose`: an empty stats dict reads as None.
+fn solution_result(py: Python<'_>, s: &Solution) -> PyResult<Py<PyAny>> {
     let stats = crate::convert::stats_dict(py, &s.stats)?;
-    PyPoseResult::new(
+    new_pose(
         py,
         &s.pose,
         &PyString::new(py, s.method.name()),
@@ -94,7 +94,7 @@ pub fn solve_pnp<'py>(
     wang_zhao: Option<WangZhaoArgs>,
     prior: Option<PyRef<'py, crate::precision::PyPosePrior>>,
     first_only: bool,
-) -> PyResult<Vec<PyPoseResult>> {
+) -> PyResult<Vec<Py<PyAny>>> {
     crate::errors::guard(|| {
         // read unchecked: the core checks every value; an error is then blamed on the first non-finite value, if
         // any, with the message of points3 and points2
@@ -147,7 +147,7 @@ pub fn refine_pnp_py<'py>(
     image_points: PyReadonlyArray2<'py, f64>,
     camera: PyRef<'py, PyCamera>,
     max_iterations: usize,
-) -> PyResult<PyPoseResult> {
+) -> PyResult<Py<PyAny>> {
     crate::errors::guard(|| {
         let start = Pose::new(matrix3(&r, "R")?, Vector3::from(vector::<3>(&t, "t")?));
         let obj = points3(&object_points, "object_points")?;
@@ -167,7 +167,7 @@ pub fn refine_pnp_py<'py>(
         };
         let cam = camera.inner;
         let res: LmResult = py.detach(|| refine_reprojection(&start, &obj, &px, &cam, &options));
-        PyPoseResult::new(
+        new_pose(
             py,
             &res.pose,
             pyo3::intern!(py, "lm"),
