@@ -5,7 +5,7 @@ origin at the centre of the top-left pixel. See ``docs/conventions.md``.
 """
 
 from ._resect import DegenerateError, InputError, NoSolutionError, PosePrior, ResectError, __version__
-from . import crane, io, metrics, sim
+from . import colmap, crane, io, metrics, sim
 from .batch import BatchResult, pack_problems, solve_pnp_batch
 from .camera import Camera
 from .intersect import IntersectedPoint, intersect
@@ -24,5 +24,5 @@ __all__ = [
     "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp", "p3p",
     "solve_pnp_batch", "pack_problems", "BatchResult",
-    "intersect", "IntersectedPoint", "ResectError", "InputError", "DegenerateError", "NoSolutionError", "crane", "io", "metrics", "sim", "__version__",
+    "intersect", "IntersectedPoint", "ResectError", "InputError", "DegenerateError", "NoSolutionError", "colmap", "crane", "io", "metrics", "sim", "__version__",
 ]
