@@ -37,7 +37,7 @@ def device() -> Any:
 
 def test_the_class_holds_none_for_every_attribute() -> None:
     names = ("reason", "argument", "index", "value", "actual", "expected", "reference", "parameter", "requirement",
-             "what", "name", "choices", "method", "required", "hint", "first", "second", "point", "coplanar",
+             "what", "name", "choices", "method", "required", "hint", "distinct", "total", "coplanar",
              "in_front", "behind", "configuration", "count")
     for cls in (rs.ResectError, rs.InputError, rs.DegenerateError, rs.NoSolutionError):
         assert all(getattr(cls, n) is None for n in names), cls
@@ -138,14 +138,17 @@ def test_out_of_range(scene, device) -> None:
     assert str(err) == "sigma_rad must be finite and > 0 (radians), got -1"
 
 
-def test_duplicate_points(scene) -> None:
-    obj = scene.object_points.copy()
-    obj[6] = obj[1]
-    err = raised(rs.InputError, lambda: rs.solve_pnp(obj, scene.image_points, scene.camera))
-    assert attributes(err) == {"reason": "duplicate_points", "first": 1, "second": 6, "point": list(obj[1]),
-                               "argument": "object_points"}
-    point = ", ".join(repr(float(v)) for v in obj[1])
-    assert str(err) == f"object_points[1] and object_points[6] are the same point ({point}); remove duplicates"
+def test_too_few_distinct_points(scene) -> None:
+    # eight rows at three positions: repeated points are data, but a pose needs four distinct ones
+    obj = scene.object_points[[0, 1, 2, 0, 1, 2, 0, 1]]
+    px = scene.image_points[[0, 1, 2, 0, 1, 2, 0, 1]]
+    err = raised(rs.DegenerateError, lambda: rs.solve_pnp(obj, px, scene.camera, method="epnp"))
+    assert attributes(err) == {"reason": "too_few_distinct_points", "method": "epnp", "required": 4,
+                               "distinct": 3, "total": 8, "argument": "object_points"}
+    assert str(err) == ("epnp needs at least 4 distinct object points and these 8 rows hold 3 distinct positions "
+                        "(repeated points count once toward the minimum)")
+    again = raised(rs.DegenerateError, lambda: rs.ransac_pnp(obj, px, scene.camera, seed=1))
+    assert (again.reason, again.distinct, again.total) == ("too_few_distinct_points", 3, 8)
 
 
 def test_behind_image_plane(scene) -> None:

@@ -155,11 +155,18 @@ def test_collinear_points(scene):
         rs.solve_pnp(obj, px, scene.camera)
 
 
-def test_duplicate_points(scene):
-    obj = scene.object_points.copy()
-    obj[6] = obj[1]
-    with pytest.raises(rs.InputError, match=r"object_points\[1\] and object_points\[6\]"):
-        rs.solve_pnp(obj, scene.image_points, scene.camera)
+def test_repeated_points_are_data(scene):
+    # a point seen at two keypoints, and two points at one position: every row counts, the pose stays exact
+    rows = np.r_[np.arange(len(scene.object_points)), [1, 1, 4]]
+    obj, px = scene.object_points[rows], scene.image_points[rows]
+    for method in ("auto", "epnp", "sqpnp", "dlt", "wang-zhao"):
+        pose = rs.solve_pnp(obj, px, scene.camera, method=method)
+        assert rs.metrics.rotation_angle_deg(pose.R, scene.pose_true.R) < 1e-6, method
+    assert len(rs.solve_pnp_all(obj, px, scene.camera)[0].residuals) == len(rows)
+    batch = rs.solve_pnp_batch(np.vstack([obj, obj]), np.vstack([px, px]), [0, len(rows), 2 * len(rows)],
+                               scene.camera)
+    assert batch.ok.all()
+    assert np.allclose(batch.pose(1).R, scene.pose_true.R, atol=1e-8)
 
 
 def test_unknown_method_and_bad_options(scene):

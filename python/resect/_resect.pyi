@@ -20,17 +20,17 @@ class ResectError(ValueError):
     fields of that cause. InputError: ``length_mismatch`` (argument, actual, reference, expected), ``not_finite``
     and ``not_a_direction`` (argument, index, value: the row's values), ``out_of_range`` (parameter, argument,
     value, requirement), ``unknown_name`` (what, name, choices), ``too_few_points`` (method, required, actual),
-    ``wrong_count`` (method, required, actual, hint), ``duplicate_points`` (first, second, point, argument),
+    ``wrong_count`` (method, required, actual, hint),
     ``behind_image_plane`` (method, required, in_front, behind), ``invalid_input`` (none), and reason None with
     ``argument`` for a wrong type, dtype or shape. DegenerateError: ``degenerate_configuration`` (configuration:
     ``coincident_points``, ``collinear_points``, ``collinear_generalized`` or ``parallel_rays``),
-    ``wrong_scene_kind`` (method, coplanar), ``degenerate`` (none). NoSolutionError: ``no_pose_found`` (method,
+    ``too_few_distinct_points`` (method, required, distinct, total, argument), ``wrong_scene_kind`` (method, coplanar), ``degenerate`` (none). NoSolutionError: ``no_pose_found`` (method,
     count, what), ``no_solution`` (none).
     """
 
     #: The cause (``length_mismatch``, ``not_finite``, ...); None for the checks made before conversion.
     reason: str | None
-    #: The argument at fault (the parameter of ``out_of_range``; ``object_points`` for ``duplicate_points``).
+    #: The argument at fault (the parameter of ``out_of_range``; ``object_points`` for ``too_few_distinct_points``).
     argument: str | None
     #: The row of the argument that holds the bad value.
     index: int | None
@@ -59,12 +59,10 @@ class ResectError(ValueError):
     required: int | None
     #: What to use instead (``wrong_count``).
     hint: str | None
-    #: The first of two object points that are the same point.
-    first: int | None
-    #: The second of them.
-    second: int | None
-    #: That point.
-    point: list[float] | None
+    #: The number of distinct object point positions given (``too_few_distinct_points``).
+    distinct: int | None
+    #: The number of rows given (``too_few_distinct_points``).
+    total: int | None
     #: Whether the points given are coplanar (``wrong_scene_kind``).
     coplanar: bool | None
     #: How many bearings have z > 0 (``behind_image_plane``).

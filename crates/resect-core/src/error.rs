@@ -102,18 +102,21 @@ pub enum Error {
         /// What to use instead.
         hint: &'static str,
     },
-    /// Two object points are the same point.
+    /// Enough rows but too few distinct object point positions (repeated points are data, but a pose needs
+    /// `required` distinct ones).
     #[error(
-        "object_points[{first}] and object_points[{second}] are the same point {}; remove duplicates",
-        tuple(point)
+        "{method} needs at least {required} distinct object points and these {total} rows hold {distinct} \
+         distinct positions (repeated points count once toward the minimum)"
     )]
-    DuplicatePoints {
-        /// The first of the pair.
-        first: usize,
-        /// The second.
-        second: usize,
-        /// The point.
-        point: Vec<f64>,
+    TooFewDistinctPoints {
+        /// The method.
+        method: &'static str,
+        /// The number of distinct positions it needs.
+        required: usize,
+        /// The number of distinct positions given.
+        distinct: usize,
+        /// The number of rows given.
+        total: usize,
     },
     /// A method works on coplanar (or on non-coplanar) object points only and was given the other kind.
     #[error(
@@ -262,7 +265,7 @@ pub enum FieldValue<'a> {
 
 impl Error {
     /// The stable snake_case name of the variant: `length_mismatch`, `not_finite`, `not_a_direction`,
-    /// `out_of_range`, `unknown_name`, `too_few_points`, `wrong_count`, `duplicate_points`, `wrong_scene_kind`,
+    /// `out_of_range`, `unknown_name`, `too_few_points`, `wrong_count`, `too_few_distinct_points`, `wrong_scene_kind`,
     /// `behind_image_plane`, `degenerate_configuration`, `no_pose_found`, and `invalid_input`, `degenerate`,
     /// `no_solution` for the errors known by their message only (Python's `reason` attribute).
     pub fn reason(&self) -> &'static str {
@@ -274,7 +277,7 @@ impl Error {
             Error::UnknownName { .. } => "unknown_name",
             Error::TooFewPoints { .. } => "too_few_points",
             Error::WrongCount { .. } => "wrong_count",
-            Error::DuplicatePoints { .. } => "duplicate_points",
+            Error::TooFewDistinctPoints { .. } => "too_few_distinct_points",
             Error::WrongSceneKind { .. } => "wrong_scene_kind",
             Error::BehindImagePlane { .. } => "behind_image_plane",
             Error::DegenerateConfiguration { .. } => "degenerate_configuration",
@@ -354,14 +357,16 @@ impl Error {
                 ("actual", Int(*actual)),
                 ("hint", Str(hint)),
             ],
-            Error::DuplicatePoints {
-                first,
-                second,
-                point,
+            Error::TooFewDistinctPoints {
+                method,
+                required,
+                distinct,
+                total,
             } => vec![
-                ("first", Int(*first)),
-                ("second", Int(*second)),
-                ("point", Floats(point)),
+                ("method", Str(method)),
+                ("required", Int(*required)),
+                ("distinct", Int(*distinct)),
+                ("total", Int(*total)),
             ],
             Error::WrongSceneKind { method, coplanar } => {
                 vec![("method", Str(method)), ("coplanar", Bool(*coplanar))]
@@ -397,6 +402,7 @@ impl Error {
     pub fn kind(&self) -> ErrorKind {
         match self {
             Error::DegenerateConfiguration { .. }
+            | Error::TooFewDistinctPoints { .. }
             | Error::WrongSceneKind { .. }
             | Error::Degenerate(_) => ErrorKind::Degenerate,
             Error::NoPoseFound { .. } | Error::NoSolution(_) => ErrorKind::NoSolution,
@@ -411,7 +417,7 @@ impl Error {
             | Error::NotFinite { argument, .. }
             | Error::NotADirection { argument, .. } => Some(argument),
             Error::OutOfRange { parameter, .. } => Some(parameter),
-            Error::DuplicatePoints { .. } => Some("object_points"),
+            Error::TooFewDistinctPoints { .. } => Some("object_points"),
             _ => None,
         }
     }

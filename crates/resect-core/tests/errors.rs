@@ -52,10 +52,11 @@ fn one_of_each() -> Vec<Error> {
             actual: 5,
             hint: "use method \"auto\"",
         },
-        Error::DuplicatePoints {
-            first: 1,
-            second: 6,
-            point: vec![0.5, 1.0, 2.0],
+        Error::TooFewDistinctPoints {
+            method: "epnp",
+            required: 4,
+            distinct: 3,
+            total: 9,
         },
         Error::WrongSceneKind {
             method: "ippe",
@@ -92,7 +93,7 @@ fn variant(e: &Error) -> usize {
         Error::UnknownName { .. } => 4,
         Error::TooFewPoints { .. } => 5,
         Error::WrongCount { .. } => 6,
-        Error::DuplicatePoints { .. } => 7,
+        Error::TooFewDistinctPoints { .. } => 7,
         Error::WrongSceneKind { .. } => 8,
         Error::BehindImagePlane { .. } => 9,
         Error::DegenerateConfiguration { .. } => 10,

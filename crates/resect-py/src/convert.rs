@@ -12,8 +12,8 @@ use pyo3::IntoPyObjectExt;
 use resect_core::{Error, ErrorKind, FieldValue};
 
 /// A core error as the matching Python exception: its message, `reason` and fields as attributes (and
-/// `argument` for the errors that blame one under another field's name: `parameter`, the duplicated
-/// `object_points`).
+/// `argument` for the errors that blame one under another field's name: `parameter`, the
+/// `object_points` of too few distinct points).
 pub fn to_py_err(e: Error) -> PyErr {
     let mut fields = e.fields();
     if let Some(argument) = e.argument() {

@@ -14,18 +14,18 @@ create_exception!(
      Besides its message, an error says what was wrong in attributes, each None where the error does not know it:\n\
      \n\
      - reason: the cause, a stable snake_case name: length_mismatch, not_finite, not_a_direction, out_of_range,\n\
-       unknown_name, too_few_points, wrong_count, duplicate_points, behind_image_plane (InputError),\n\
-       degenerate_configuration, wrong_scene_kind (DegenerateError), no_pose_found (NoSolutionError), and\n\
+       unknown_name, too_few_points, wrong_count, behind_image_plane (InputError), degenerate_configuration,\n\
+       too_few_distinct_points, wrong_scene_kind (DegenerateError), no_pose_found (NoSolutionError), and\n\
        invalid_input, degenerate, no_solution for the errors known by their message only. None for the checks\n\
        made before conversion (types, dtypes, shapes), which set argument only.\n\
-     - argument: the argument at fault (the parameter of out_of_range, object_points for duplicate_points).\n\
+     - argument: the argument at fault (the parameter of out_of_range, object_points for too_few_distinct_points).\n\
      - index (int), value (the row's values, list of floats; the value given, a float, for out_of_range): where\n\
        an array argument is wrong.\n\
      - actual, expected (int) and reference (str): the length of argument and of the argument it must match.\n\
      - parameter, requirement (str): the parameter out of range and what it must be.\n\
      - what, name (str), choices (list of str): an unknown name and the names that exist.\n\
      - method (str), required, actual (int), hint (str): a method given too few points or the wrong count.\n\
-     - first, second (int), point (list of floats): two object points that are the same point.\n\
+     - distinct, total (int): the distinct object point positions and the rows given (too_few_distinct_points).\n\
      - coplanar (bool): whether the points given are coplanar (wrong_scene_kind).\n\
      - required, in_front (int), behind (list of int): the bearings with z > 0 a method needs and has.\n\
      - configuration (str): coincident_points, collinear_points, collinear_generalized or parallel_rays.\n\
@@ -40,9 +40,8 @@ create_exception!(
      reason and its attributes: length_mismatch (argument, actual, reference, expected), not_finite (argument,\n\
      index, value), not_a_direction (argument, index, value), out_of_range (parameter, argument, value,\n\
      requirement), unknown_name (what, name, choices), too_few_points (method, required, actual), wrong_count\n\
-     (method, required, actual, hint), duplicate_points (first, second, point, argument), behind_image_plane\n\
-     (method, required, in_front, behind), invalid_input (none); None with argument for a wrong type, dtype or\n\
-     shape. See ResectError."
+     (method, required, actual, hint), behind_image_plane (method, required, in_front, behind), invalid_input\n\
+     (none); None with argument for a wrong type, dtype or shape. See ResectError."
 );
 create_exception!(
     _resect,
@@ -50,8 +49,8 @@ create_exception!(
     ResectError,
     "The geometry does not determine a pose (collinear points, parallel rays, ...).\n\
      \n\
-     reason and its attributes: degenerate_configuration (configuration), wrong_scene_kind (method, coplanar),\n\
-     degenerate (none). See ResectError."
+     reason and its attributes: degenerate_configuration (configuration), too_few_distinct_points (method,\n\
+     required, distinct, total, argument), wrong_scene_kind (method, coplanar), degenerate (none). See ResectError."
 );
 create_exception!(
     _resect,
@@ -63,7 +62,7 @@ create_exception!(
 );
 
 /// The attributes an error may carry (see ResectError's docstring), None on the class.
-pub const ATTRIBUTES: [&str; 23] = [
+pub const ATTRIBUTES: [&str; 22] = [
     "reason",
     "argument",
     "index",
@@ -79,9 +78,8 @@ pub const ATTRIBUTES: [&str; 23] = [
     "method",
     "required",
     "hint",
-    "first",
-    "second",
-    "point",
+    "distinct",
+    "total",
     "coplanar",
     "in_front",
     "behind",

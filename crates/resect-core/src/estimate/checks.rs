@@ -1,6 +1,9 @@
 //! The input checks of every entry point. A central PnP problem is checked and normalized, in as few passes over the points as the checks
-//! allow: shapes, finiteness, counts, duplicates, degeneracy (collinear points, a method given the wrong kind of
-//! scene), then the scene centred and scaled for the solvers and the refinement. The bearings are checked, and
+//! allow: shapes, finiteness, counts, repeated points, degeneracy (collinear points, a method given the wrong kind
+//! of scene), then the scene centred and scaled for the solvers and the refinement. Repeated object points (one
+//! point seen at two keypoints, two points at one position) are data: the counts and the degeneracy are judged on
+//! the distinct positions, the solvers see one row per position ([`Prepared::solver_rows`]) and the refinement
+//! every row. The bearings are checked, and
 //! scaled to unit length only where a solver reads them ([`Prepared::unit_bearings`]): a refinement on pixels
 //! does not.
 
@@ -15,14 +18,15 @@ use std::borrow::Cow;
 use wide::{f64x2, f64x4};
 
 /// A checked problem: whether its points are coplanar, its bearings (finite, non-zero, not always unit), whether
-/// they are unit already, and its object points in the frame of
-/// `frame` (`Frame::normalizing(.., MEAN_DISTANCE)`).
+/// they are unit already, its object points in the frame of `frame` (`Frame::normalizing(.., MEAN_DISTANCE)`),
+/// and, when some rows repeat a position, the first row of each distinct position (`None`: every row distinct).
 pub(crate) struct Prepared<'a> {
     pub coplanar: bool,
     pub bearings: &'a [Vector3<f64>],
     pub unit: bool,
     pub frame: Frame,
     pub normalized: Vec<Vector3<f64>>,
+    pub distinct: Option<Vec<usize>>,
 }
 
 /// The problem checked and normalized; the first failing check's error.
@@ -42,20 +46,19 @@ pub(crate) fn prepare<'a>(
         return Err(not_finite_points(object_points));
     }
     let (unit, in_front) = check_bearings(bearings)?;
+    let distinct = distinct_positions(object_points, &scan);
+    let n_distinct = distinct.as_ref().map_or(n, Vec::len);
     check_count(
         method,
-        n,
+        (n, n_distinct),
         method.min_points(true).min(method.min_points(false)),
     )?;
-    if let Some((first, second)) = find_duplicate(object_points, &scan) {
-        return Err(Error::DuplicatePoints {
-            first,
-            second,
-            point: object_points[first].iter().copied().collect(),
-        });
-    }
     let (frame, normalized, covariance) = normalize(object_points, &scan)
         .ok_or_else(|| degenerate(Configuration::CoincidentPoints))?;
+    let covariance = match &distinct {
+        Some(rows) => covariance_of(rows.iter().map(|&i| normalized[i])),
+        None => covariance,
+    };
     let (flatness, thinness) = shapes_of_covariance(&covariance);
     if flatness < COLLINEAR_RATIO {
         return Err(degenerate(Configuration::CollinearPoints));
@@ -68,7 +71,7 @@ pub(crate) fn prepare<'a>(
         });
     }
     let required = method.min_points(coplanar);
-    check_count(method, n, required)?;
+    check_count(method, (n, n_distinct), required)?;
     if method.needs_positive_z() && in_front < required {
         return Err(Error::BehindImagePlane {
             method: method.name(),
@@ -85,6 +88,7 @@ pub(crate) fn prepare<'a>(
         unit,
         frame,
         normalized,
+        distinct,
     })
 }
 
@@ -101,13 +105,21 @@ pub fn check_length(argument: &'static str, actual: usize, expected: usize) -> R
     Ok(())
 }
 
-/// `method` needs at least `required` points and has `n`.
-fn check_count(method: Method, n: usize, required: usize) -> Result<()> {
+/// `method` needs at least `required` distinct points and has `n` rows holding `n_distinct` distinct positions.
+fn check_count(method: Method, (n, n_distinct): (usize, usize), required: usize) -> Result<()> {
     if n < required {
         return Err(Error::TooFewPoints {
             method: method.name(),
             required,
             actual: n,
+        });
+    }
+    if n_distinct < required {
+        return Err(Error::TooFewDistinctPoints {
+            method: method.name(),
+            required,
+            distinct: n_distinct,
+            total: n,
         });
     }
     Ok(())
@@ -172,13 +184,7 @@ pub(crate) fn check_generalized(
             hint: "use method \"auto\" or \"chen-chang\" for more",
         });
     }
-    if n < method.min_points() {
-        return Err(Error::TooFewPoints {
-            method: method.name(),
-            required: method.min_points(),
-            actual: n,
-        });
-    }
+    check_distinct(points, method.name(), method.min_points())?;
     check_singular(points, &rays)?;
     Ok(rays)
 }
@@ -266,6 +272,22 @@ impl Prepared<'_> {
         match self.unit {
             true => Cow::Borrowed(self.bearings),
             false => Cow::Owned(scaled_to_unit(self.bearings)),
+        }
+    }
+
+    /// What the solvers are given: the normalized object points and `bearings` (one per row), at one row per
+    /// distinct position (every row when none repeats). A minimal solver given two rows of one position would
+    /// solve a degenerate sample; the refinement, on every row, gives the least-squares pose over all of them.
+    pub fn solver_rows<'b>(
+        &'b self,
+        bearings: &'b [Vector3<f64>],
+    ) -> (Cow<'b, [Vector3<f64>]>, Cow<'b, [Vector3<f64>]>) {
+        match &self.distinct {
+            None => (Cow::Borrowed(&self.normalized), Cow::Borrowed(bearings)),
+            Some(rows) => (
+                Cow::Owned(rows.iter().map(|&i| self.normalized[i]).collect()),
+                Cow::Owned(rows.iter().map(|&i| bearings[i]).collect()),
+            ),
         }
     }
 }
@@ -370,6 +392,94 @@ fn normalize(
     let normalized = points.iter().map(|p| (p - centroid) * scale).collect();
     let covariance = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) / n;
     Some((Frame::central(centroid, scale), normalized, covariance))
+}
+
+/// The number of distinct positions among finite object points (rows closer than 1e-12 times the cloud's extent
+/// are one position).
+pub fn distinct_count(points: &[Vector3<f64>]) -> usize {
+    let scan = scan(points);
+    distinct_positions(points, &scan).map_or(points.len(), |rows| rows.len())
+}
+
+/// `method` needs `required` distinct object point positions: `TooFewPoints` for fewer rows,
+/// `TooFewDistinctPoints` for enough rows that repeat positions.
+pub fn check_distinct(
+    points: &[Vector3<f64>],
+    method: &'static str,
+    required: usize,
+) -> Result<()> {
+    let n = points.len();
+    if n < required {
+        return Err(Error::TooFewPoints {
+            method,
+            required,
+            actual: n,
+        });
+    }
+    let distinct = distinct_count(points);
+    if distinct < required {
+        return Err(Error::TooFewDistinctPoints {
+            method,
+            required,
+            distinct,
+            total: n,
+        });
+    }
+    Ok(())
+}
+
+/// The covariance of centred points.
+fn covariance_of(points: impl Iterator<Item = Vector3<f64>> + Clone) -> Matrix3<f64> {
+    let n = points.clone().count().max(1) as f64;
+    let mean = points.clone().sum::<Vector3<f64>>() / n;
+    points
+        .map(|p| (p - mean) * (p - mean).transpose())
+        .sum::<Matrix3<f64>>()
+        / n
+}
+
+/// The first row of each distinct object point position, in row order, when some rows repeat one (closer than
+/// 1e-12 times the cloud's extent, as [`find_duplicate`] judges); `None` when every row is distinct. Only a cloud
+/// with a repeat pays for the sort.
+fn distinct_positions(points: &[Vector3<f64>], scan: &Scan) -> Option<Vec<usize>> {
+    find_duplicate(points, scan)?;
+    let n = points.len();
+    let keys = &scan.keys;
+    let tol = 1e-12 * scan.extent;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_unstable_by(|&a, &b| keys[a].total_cmp(&keys[b]).then(a.cmp(&b)));
+    let mut rank = vec![0; n];
+    for (k, &i) in order.iter().enumerate() {
+        rank[i] = k;
+    }
+    // in row order, each row not yet claimed claims the later rows close to it, found on both sides of it in key
+    // order: a group of copies is swept once, by its first row
+    let mut repeat = vec![false; n];
+    for i in 0..n {
+        if repeat[i] {
+            continue;
+        }
+        let mut claim = |j: usize| {
+            if j > i && !repeat[j] && (points[i] - points[j]).norm() <= tol {
+                repeat[j] = true;
+            }
+        };
+        let k = rank[i];
+        for &j in order[k + 1..]
+            .iter()
+            .take_while(|&&j| keys[j] - keys[i] <= tol)
+        {
+            claim(j);
+        }
+        for &j in order[..k]
+            .iter()
+            .rev()
+            .take_while(|&&j| keys[i] - keys[j] <= tol)
+        {
+            claim(j);
+        }
+    }
+    Some((0..n).filter(|&i| !repeat[i]).collect())
 }
 
 /// The first pair of object points closer than 1e-12 times the cloud's extent.

@@ -6,7 +6,9 @@
 //! reprojection error with a camera, on the bearings without, on the angular error for rays), with the inlier set
 //! recomputed for the refined pose.
 
-use super::checks::{check_generalized, check_length, check_not_collinear, check_pixels};
+use super::checks::{
+    check_distinct, check_generalized, check_length, check_not_collinear, check_pixels,
+};
 use super::generalized::GpnpMethod;
 use super::precision::{precision_of_residuals, PosePrecision};
 use crate::camera::{CameraModel, Rays};
@@ -79,15 +81,12 @@ fn validate_options(options: &RansacOptions, n: usize) -> Result<()> {
 }
 
 fn validate_points(object_points: &[V3], required: usize, method: &'static str) -> Result<()> {
-    let n = object_points.len();
-    if n < required {
-        return Err(Error::TooFewPoints {
-            method,
-            required,
-            actual: n,
-        });
+    if object_points.len() >= required {
+        if let Some(e) = not_finite("object_points", object_points) {
+            return Err(e);
+        }
     }
-    not_finite("object_points", object_points).map_or(Ok(()), Err)
+    check_distinct(object_points, method, required)
 }
 
 /// The RMS of the residual norms over the inliers.

@@ -47,6 +47,11 @@ pub fn degenerate_points(p: &[V3; 3]) -> bool {
     !(longest > 0.0 && longest.is_finite() && area2 > SAMPLE_COLLINEAR_RATIO * longest)
 }
 
+/// Whether two world points are one position (to 1e-12 of their size).
+fn same_point(a: &V3, b: &V3) -> bool {
+    (a - b).norm() <= 1e-12 * a.amax().max(b.amax())
+}
+
 /// The angle between two non-zero vectors (robust near 0 and pi).
 fn angle(a: &V3, b: &V3) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
@@ -138,6 +143,10 @@ impl Estimator for CentralPose<'_> {
         models.extend(p3p(&p, &b));
     }
 
+    fn same_position(&self, a: usize, b: usize) -> bool {
+        same_point(&self.points[a], &self.points[b])
+    }
+
     fn residual(&self, model: &Pose, i: usize) -> f64 {
         let p = model.transform(&self.points[i]);
         match self.residual {
@@ -208,6 +217,10 @@ impl Estimator for GeneralizedPose<'_> {
             self.rays.directions[s[2]],
         ];
         models.extend(np3p(&p, (&c, &v)));
+    }
+
+    fn same_position(&self, a: usize, b: usize) -> bool {
+        same_point(&self.points[a], &self.points[b])
     }
 
     fn residual(&self, model: &Pose, i: usize) -> f64 {

@@ -45,6 +45,12 @@ pub trait Estimator {
     /// caller). A degenerate sample pushes none.
     fn minimal_solve(&self, sample: &[usize], models: &mut Vec<Self::Model>);
 
+    /// Whether data `a` and `b` are at one position (two rows of one world point): a sample holding both is
+    /// redrawn. Default: only a datum with itself.
+    fn same_position(&self, a: usize, b: usize) -> bool {
+        a == b
+    }
+
     /// The squared error of datum `i` under `model`, in the squared units of the threshold (`INFINITY` where the
     /// model cannot explain it at all).
     fn residual(&self, model: &Self::Model, i: usize) -> f64;
@@ -225,6 +231,17 @@ impl Prosac {
         }
         best
     }
+}
+
+/// Draws of one sample before a sample that repeats a position is taken as it is.
+const REDRAWS: usize = 16;
+
+/// Whether two data of `sample` are at one position ([`Estimator::same_position`]).
+fn repeats_a_position<E: Estimator>(est: &E, sample: &[usize]) -> bool {
+    sample
+        .iter()
+        .enumerate()
+        .any(|(k, &a)| sample[k + 1..].iter().any(|&b| est.same_position(a, b)))
 }
 
 /// `out.len()` distinct uniform indices below `n` (rejection; `n >= out.len()`).
@@ -412,9 +429,16 @@ pub fn ransac<E: Estimator>(est: &E, options: &RansacOptions) -> Option<RansacRe
     let mut iterations = 0;
     while iterations < max_iterations && (iterations < min_iterations || iterations < bound) {
         iterations += 1;
-        match prosac.as_mut() {
-            Some(p) => p.draw(iterations, m, &mut rng, &mut sample),
-            None => draw_distinct(&mut rng, n, &mut sample),
+        // a sample that repeats a position is drawn again (a few times: a set with few distinct positions
+        // near the top of PROSAC's ranking may have no other)
+        for _ in 0..REDRAWS {
+            match prosac.as_mut() {
+                Some(p) => p.draw(iterations, m, &mut rng, &mut sample),
+                None => draw_distinct(&mut rng, n, &mut sample),
+            }
+            if !repeats_a_position(est, &sample) {
+                break;
+            }
         }
         models.clear();
         est.minimal_solve(&sample, &mut models);

@@ -34,12 +34,9 @@ use nalgebra::{Vector2, Vector3};
 pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
     let prepared = problem.prepared;
     let normalized = &prepared.normalized;
-    // the fast starts scale the few bearings they read
-    let starts = fast_starts(
-        normalized,
-        prepared.bearings,
-        refined_starts(normalized.len()),
-    );
+    // the fast starts, on one row per distinct position, scale the few bearings they read
+    let (points, bearings) = prepared.solver_rows(prepared.bearings);
+    let starts = fast_starts(&points, &bearings, refined_starts(points.len()));
     let candidates: Vec<Pose> = starts
         .iter()
         .map(|p| prepared.frame.pose_to_original(p))

@@ -155,7 +155,8 @@ pub fn solve_pnp_all(
             return Ok(found);
         }
     }
-    let (raw, mut stats) = method.solve_reporting(&prepared.normalized, unit(), options);
+    let (points, rows_bearings) = prepared.solver_rows(unit());
+    let (raw, mut stats) = method.solve_reporting(&points, &rows_bearings, options);
     if method == Method::Auto {
         stats.push(("path", Stat::Text("full".into())));
     }

@@ -146,3 +146,31 @@ fn the_first_bad_bearing_is_named() {
     assert!((unit[0] - Vector3::new(0.6, 0.0, -0.8)).norm() < 1e-15);
     assert!((unit[1] - Vector3::new(0.0, 0.6, 0.8)).norm() < 1e-15);
 }
+
+#[test]
+fn distinct_positions_keep_the_first_row_of_each_position() {
+    // random clouds with copies and near-copies (closer than the tolerance) of random rows, and clusters of many
+    // copies (the sort path): the rows kept are the first of each position, as a comparison of every pair says
+    let mut rng = crate::rng::Rng::new(23);
+    for trial in 0..200 {
+        let n = 6 + trial % 50;
+        let mut pts: Vec<_> = (0..n)
+            .map(|_| Vector3::new(rng.normal(), rng.normal(), rng.normal()))
+            .collect();
+        assert_eq!(distinct_positions(&pts, &scan(&pts)), None);
+        let copies = 1 + rng.below(if trial % 5 == 0 { 40 } else { 4 });
+        for _ in 0..copies {
+            let i = rng.below(pts.len());
+            let nudge = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 1e-14;
+            let at = rng.below(pts.len() + 1);
+            pts.insert(at, pts[i] + nudge);
+        }
+        let tol = 1e-12 * scan(&pts).extent;
+        let brute: Vec<usize> = (0..pts.len())
+            .filter(|&j| !(0..j).any(|i| (pts[i] - pts[j]).norm() <= tol))
+            .collect();
+        let found = distinct_positions(&pts, &scan(&pts)).expect("a repeat");
+        assert_eq!(found, brute, "trial {trial}");
+        assert_eq!(distinct_count(&pts), brute.len());
+    }
+}

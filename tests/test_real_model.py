@@ -1,0 +1,47 @@
+"""The real COLMAP model of tests/data/colmap-boxes through the estimation entry points, rows as COLMAP has them
+(repeated points included): nothing refused, and the poses agree with COLMAP's bundle adjustment."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import resect as rs
+
+MODEL = Path(__file__).parent / "data" / "colmap-boxes"
+
+
+@pytest.fixture(scope="module")
+def images() -> list[rs.colmap.ColmapImage]:
+    return rs.colmap.read_colmap(MODEL)
+
+
+def repeated_rows(image: rs.colmap.ColmapImage) -> int:
+    _, counts = np.unique(image.object_points, axis=0, return_counts=True)
+    return int((counts - 1).sum())
+
+
+def test_the_model_repeats_points(images) -> None:
+    # the rows as COLMAP has them: a 3D point seen at two keypoints of one image, or two points at one position
+    assert sum(repeated_rows(im) > 0 for im in images) == len(images)
+
+
+def test_solve_pnp_takes_every_image_and_agrees_with_colmap(images) -> None:
+    errors = []
+    for im in images:
+        pose = rs.solve_pnp(im.object_points, im.image_points, im.camera)
+        assert len(pose.residuals) == len(im.object_points)
+        errors.append(rs.metrics.rotation_angle_deg(pose.R, im.pose.R))
+    assert max(errors) < 0.005 and float(np.median(errors)) < 0.001, errors
+
+
+def test_the_batch_takes_every_image(images) -> None:
+    obj = np.vstack([im.object_points for im in images])
+    px = np.vstack([im.image_points for im in images])
+    offsets = np.r_[0, np.cumsum([len(im.object_points) for im in images])]
+    result = rs.solve_pnp_batch(obj, px, offsets, [im.camera for im in images], np.arange(len(images)))
+    assert result.ok.all(), result.error
+    for i, im in enumerate(images):
+        assert rs.metrics.rotation_angle_deg(result.pose(i).R, im.pose.R) < 0.005
