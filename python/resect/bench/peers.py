@@ -2,14 +2,21 @@
 
 Each peer is a function ``(object_points, image_points, K) -> (R, t) or None`` (None when the peer refuses the input
 or fails). Peers are available only when their package is installed (``pip install resect[compare]``).
+
+For cameras with distortion (real models): :func:`opencv_pnp` and :func:`opencv_ransac` take OpenCV's distortion
+coefficients too, :func:`poselib_absolute` a COLMAP camera dict, and :func:`opencv_camera` and
+:func:`poselib_camera` give those forms of a resect camera.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Optional
+from typing import TYPE_CHECKING, Any, Callable, Optional, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from ..camera import Camera
 
 #: Peers that apply to coplanar points only.
 PLANAR_ONLY = frozenset({"opencv-ippe"})
@@ -19,6 +26,130 @@ PeerResult = Optional[tuple[_F64, _F64]]
 Peer = Callable[[_F64, _F64, _F64], PeerResult]
 #: A generalized peer: ``(object_points, origins, directions) -> (R, t) or None``.
 GeneralizedPeer = Callable[[_F64, _F64, _F64], PeerResult]
+#: A robust peer's answer: ``(R, t, inlier mask)``, or None when it fails.
+RobustResult = Optional[tuple[_F64, _F64, NDArray[np.bool_]]]
+
+
+class DistortedPeer(Protocol):
+    """An OpenCV solver with the camera's distortion: ``(object_points, image_points, K, dist=None)``."""
+
+    def __call__(self, obj: _F64, img: _F64, K: _F64, dist: _F64 | None = None) -> PeerResult: ...
+
+
+class DistortedRobustPeer(Protocol):
+    """An OpenCV robust solver with the camera's distortion: ``(object_points, image_points, K, dist=None)``."""
+
+    def __call__(self, obj: _F64, img: _F64, K: _F64, dist: _F64 | None = None) -> RobustResult: ...
+
+
+def _finite_pose(R: _F64, t: _F64) -> PeerResult:
+    return (R, t) if np.all(np.isfinite(R)) and np.all(np.isfinite(t)) else None
+
+
+def opencv_pnp(flag: int, refine_lm: bool = False) -> DistortedPeer:
+    """OpenCV's ``solvePnP`` with ``flag`` (a ``cv2.SOLVEPNP_*``), followed by ``solvePnPRefineLM`` when
+    ``refine_lm``, as ``(object_points, image_points, K, dist=None) -> (R, t) or None``."""
+    import cv2
+
+    def run(obj: _F64, img: _F64, K: _F64, dist: _F64 | None = None) -> PeerResult:
+        try:
+            ok, rvec, tvec = cv2.solvePnP(obj, img, K, dist, flags=flag)
+            if not ok:
+                return None
+            if refine_lm:
+                rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec, tvec)
+        except cv2.error:
+            return None
+        R = np.asarray(cv2.Rodrigues(rvec)[0], dtype=np.float64)
+        return _finite_pose(R, np.ravel(np.asarray(tvec, dtype=np.float64)))
+
+    return run
+
+
+def opencv_ransac(flag: int, threshold_px: float, confidence: float, max_iterations: int) -> DistortedRobustPeer:
+    """OpenCV's ``solvePnPRansac`` with ``flag`` (``cv2.USAC_MAGSAC``, ``cv2.USAC_DEFAULT``, ...), its inlier
+    threshold, confidence and iteration cap, as ``(object_points, image_points, K, dist=None) -> (R, t, inliers)
+    or None``."""
+    import cv2
+
+    def run(obj: _F64, img: _F64, K: _F64, dist: _F64 | None = None) -> RobustResult:
+        try:
+            ok, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, K, dist, iterationsCount=max_iterations,
+                                                     reprojectionError=threshold_px, confidence=confidence,
+                                                     flags=flag)
+        except cv2.error:
+            return None
+        if not ok or inl is None:
+            return None
+        found = _finite_pose(np.asarray(cv2.Rodrigues(rvec)[0], dtype=np.float64),
+                             np.ravel(np.asarray(tvec, dtype=np.float64)))
+        if found is None:
+            return None
+        mask = np.zeros(len(obj), dtype=bool)
+        mask[np.ravel(inl)] = True
+        return found[0], found[1], mask
+
+    return run
+
+
+def poselib_absolute(obj: _F64, img: _F64, camera: dict[str, Any], ransac_options: dict[str, Any]) -> RobustResult:
+    """PoseLib's ``estimate_absolute_pose`` (LO-RANSAC, then its bundle adjustment) with a COLMAP camera dict
+    (``model``, ``width``, ``height``, ``params``; the pixels in the same convention as its principal point), as
+    ``(R, t, inliers)`` or None when it fails. Raises ImportError without PoseLib."""
+    import poselib
+
+    try:
+        pose, info = poselib.estimate_absolute_pose(img, obj, camera, ransac_options, {})
+    except Exception:
+        return None
+    found = _finite_pose(np.asarray(pose.R, dtype=np.float64), np.asarray(pose.t, dtype=np.float64))
+    if found is None:
+        return None
+    return found[0], found[1], np.asarray(info["inliers"], dtype=bool)
+
+
+def opencv_camera(camera: Camera) -> tuple[_F64, _F64] | None:
+    """OpenCV's ``K`` and distortion coefficients (k1 k2 p1 p2 k3, or all eight when the rational terms are used)
+    of a resect camera, or None when OpenCV's ``solvePnP`` cannot take the model (fisheye, photogrammetric, skew).
+    resect's pixel convention is OpenCV's, so the parameters are taken as they are."""
+    p = camera.params
+    if camera.model not in ("pinhole", "opencv") or p[4] != 0.0:
+        return None
+    K = np.array([[p[0], 0.0, p[2]], [0.0, p[1], p[3]], [0.0, 0.0, 1.0]])
+    dist = np.zeros(8)
+    dist[: len(p) - 5] = p[5:]
+    return K, (dist if np.any(dist[5:]) else dist[:5])
+
+
+def colmap_camera(camera: Camera) -> tuple[str, list[float]] | None:
+    """The smallest COLMAP model (and its parameters) that is the same projection as a resect camera, its principal
+    point in resect's pixel convention (pass the pixels in resect's convention too); None when COLMAP has no such
+    model (skew, photogrammetric)."""
+    p = [float(v) for v in camera.params]
+    if camera.model == "fisheye":
+        return "OPENCV_FISHEYE", p
+    if camera.model not in ("pinhole", "opencv") or p[4] != 0.0:
+        return None
+    fx, fy, cx, cy = p[:4]
+    d = p[5:] + [0.0] * (13 - len(p))
+    k1, k2, p1, p2 = d[:4]
+    if any(d[4:]):
+        return "FULL_OPENCV", [fx, fy, cx, cy, *d]
+    if fx != fy or p1 or p2:
+        return "OPENCV", [fx, fy, cx, cy, k1, k2, p1, p2]
+    if k2:
+        return "RADIAL", [fx, cx, cy, k1, k2]
+    if k1:
+        return "SIMPLE_RADIAL", [fx, cx, cy, k1]
+    return "SIMPLE_PINHOLE", [fx, cx, cy]
+
+
+def poselib_camera(camera: Camera) -> dict[str, Any] | None:
+    """PoseLib's camera dict of a resect camera (:func:`colmap_camera`), or None when COLMAP has no such model."""
+    found = colmap_camera(camera)
+    if found is None:
+        return None
+    return {"model": found[0], "width": camera.width or 0, "height": camera.height or 0, "params": found[1]}
 
 
 def _opencv_peers() -> dict[str, Peer]:
@@ -27,24 +158,7 @@ def _opencv_peers() -> dict[str, Peer]:
     except ImportError:
         return {}
 
-    def solve(flag: int, refine_lm: bool = False) -> Peer:
-        def run(obj: _F64, img: _F64, K: _F64) -> PeerResult:
-            try:
-                ok, rvec, tvec = cv2.solvePnP(obj, img, K, None, flags=flag)
-                if not ok:
-                    return None
-                if refine_lm:
-                    rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, None, rvec, tvec)
-            except cv2.error:
-                return None
-            R = np.asarray(cv2.Rodrigues(rvec)[0], dtype=np.float64)
-            t = np.ravel(np.asarray(tvec, dtype=np.float64))
-            if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
-                return None
-            return R, t
-
-        return run
-
+    solve = opencv_pnp
     return {
         "opencv-iterative": solve(cv2.SOLVEPNP_ITERATIVE),
         "opencv-epnp": solve(cv2.SOLVEPNP_EPNP),
@@ -56,21 +170,14 @@ def _opencv_peers() -> dict[str, Peer]:
 
 def _poselib_peers(threshold_px: float) -> dict[str, Peer]:
     try:
-        import poselib
+        import poselib  # noqa: F401
     except ImportError:
         return {}
 
     def run(obj: _F64, img: _F64, K: _F64) -> PeerResult:
         camera = {"model": "PINHOLE", "width": 0, "height": 0, "params": [K[0, 0], K[1, 1], K[0, 2], K[1, 2]]}
-        try:
-            pose, _ = poselib.estimate_absolute_pose(img, obj, camera,
-                                                     {"max_reproj_error": threshold_px, "min_iterations": 10}, {})
-        except Exception:
-            return None
-        R, t = np.asarray(pose.R, dtype=np.float64), np.asarray(pose.t, dtype=np.float64)
-        if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
-            return None
-        return R, t
+        found = poselib_absolute(obj, img, camera, {"max_reproj_error": threshold_px, "min_iterations": 10})
+        return None if found is None else (found[0], found[1])
 
     return {"poselib-ransac": run}
 

@@ -79,6 +79,18 @@ def build_parser() -> argparse.ArgumentParser:
     speed.add_argument("--quick", action="store_true", help="fewer scenes and repetitions, n up to 10,000")
     speed.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
     speed.set_defaults(func=commands._cmd_bench_speed)
+    real = bench_sub.add_parser("real", help="a real COLMAP model: every image against COLMAP's pose, subsets, "
+                                             "injected outliers and timing, against OpenCV and PoseLib")
+    real.add_argument("dir", help="COLMAP model folder (cameras, images, points3D)")
+    real.add_argument("--out", default=None, help="output folder (default bench/results/real/<DIR's name>)")
+    real.add_argument("--seed", type=int, default=0, help="seed of the subsets, the outliers and RANSAC (default 0)")
+    real.add_argument("--quick", action="store_true",
+                      help="20 subsets per image and n, one outlier draw, three timed rounds")
+    real.add_argument("--subsets", type=int, default=None,
+                      help="random subsets per image and n (default 200, 20 with --quick)")
+    real.add_argument("--images", type=int, default=None, help="only the first N images by id (default: all)")
+    real.add_argument("--quiet", action="store_true", help="no progress bar")
+    real.set_defaults(func=commands._cmd_bench_real)
     return parser
 
 

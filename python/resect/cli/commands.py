@@ -179,3 +179,17 @@ def _cmd_bench_speed(args: argparse.Namespace) -> int:
     print(f"wrote {out}/results.json and speed.png\n")
     print(speed.table(report))
     return 0
+
+
+def _cmd_bench_real(args: argparse.Namespace) -> int:
+    from ..bench import real
+
+    if args.subsets is not None and args.subsets < 1:
+        raise _resect.InputError(f"--subsets must be >= 1, got {args.subsets}")
+    if args.images is not None and args.images < 1:
+        raise _resect.InputError(f"--images must be >= 1, got {args.images}")
+    settings = real.settings_for(quick=args.quick, subsets=args.subsets, seed=args.seed, max_images=args.images)
+    report = real.run(args.dir, out_dir=args.out, settings=settings, progress=not args.quiet)
+    print(real.tables(report))
+    print(f"\nwrote {report['out']}/results.json and tables.md")
+    return 0
