@@ -29,7 +29,8 @@ def _error_text(exc: Exception) -> str:
 def _mixed_problems():
     """Problems of two cameras, coplanar and not, n = 4..12, with a few that must fail."""
     cams = [rs.Camera.pinhole(800, 800, 319.5, 239.5, 640, 480),
-            rs.Camera.colmap("OPENCV", [700, 710, 330, 250, -0.05, 0.01, 0.001, -0.001], 640, 480)]
+            rs.Camera.colmap("OPENCV", [700, 710, 330, 250, -0.05, 0.01, 0.001, -0.001], 640, 480,
+                             pixel_origin="corner")]
     probs = []
     for i in range(40):
         s = rs.sim.wang_zhao_scene(n=4 + i % 9, noise_px=1.0, coplanar=i % 3 == 0, seed=100 + i)
@@ -86,7 +87,7 @@ def test_batch_ransac_equals_ransac_pnp():
     obj = np.column_stack([cols["X"], cols["Y"], cols["Z"]])
     img = np.column_stack([cols["u"], cols["v"]])
     off = np.arange(13) * 60
-    cam = rs.Camera.colmap(CAMERA["model"], CAMERA["params"], 640, 480)
+    cam = rs.Camera.colmap(CAMERA["model"], CAMERA["params"], 640, 480, pixel_origin="corner")
     seeds = seeds_from_ids(np.arange(12) * 7, seed=5)
     opts = RansacOptions(threshold_px=3.0, min_iterations=30)
     res = rs.solve_pnp_batch(obj, img, off, cam, method="ransac", seeds=seeds, ransac=opts, threads=2)
@@ -264,7 +265,7 @@ def test_generated_problems_are_exact_without_noise():
     cols = synthetic_problems(30, 10, seed=2, sigma_px=0.0)
     obj = np.column_stack([cols["X"], cols["Y"], cols["Z"]])
     img = np.column_stack([cols["u"], cols["v"]])
-    cam = rs.Camera.colmap(CAMERA["model"], CAMERA["params"], 640, 480)
+    cam = rs.Camera.colmap(CAMERA["model"], CAMERA["params"], 640, 480, pixel_origin="corner")
     res = rs.solve_pnp_batch(obj, img, np.arange(31) * 10, cam)
     assert res.ok.all() and (res.rms < 1e-9).all()
     for i in range(30):

@@ -88,7 +88,7 @@ def test_fisheye_matches_cv2_fisheye():
     ("OPENCV_FISHEYE", [500, 500, 320, 240, 0.05, -0.01, 0.002, -0.0005]),
 ])
 def test_colmap_models_round_trip_and_match_opencv(model, params):
-    cam = rs.Camera.colmap(model, params, W, H)
+    cam = rs.Camera.colmap(model, params, W, H, pixel_origin="corner")
     px = grid(n=40)
     assert np.max(np.abs(cam.project(cam.unproject(px)) - px)) < 1e-9
     if model in ("OPENCV", "PINHOLE"):
@@ -102,9 +102,9 @@ def test_colmap_models_round_trip_and_match_opencv(model, params):
 
 def test_colmap_bad_model_and_count():
     with pytest.raises(rs.InputError, match="NOT_A_MODEL"):
-        rs.Camera.colmap("NOT_A_MODEL", [1, 2, 3], W, H)
+        rs.Camera.colmap("NOT_A_MODEL", [1, 2, 3], W, H, pixel_origin="corner")
     with pytest.raises(rs.InputError, match="PINHOLE"):
-        rs.Camera.colmap("PINHOLE", [800, 320, 240], W, H)
+        rs.Camera.colmap("PINHOLE", [800, 320, 240], W, H, pixel_origin="corner")
 
 
 def test_photogrammetric_crane_camera_round_trip_over_the_whole_image():
@@ -213,7 +213,7 @@ def test_every_registered_model_round_trips_through_params_dict_and_colmap(model
         name, params = found
         assert name in rs.Camera.COLMAP_MODELS
         sized = rs.Camera.from_params(model, cam.params, w, h)
-        colmap = rs.Camera.colmap(name, params, w, h)
+        colmap = rs.Camera.colmap(name, params, w, h, pixel_origin="corner")
         assert colmap.model == model and np.allclose(colmap.params, sized.params, rtol=0, atol=1e-12)
         d = colmap.to_dict()
         assert np.array_equal(rs.Camera.from_dict(d).params, colmap.params)

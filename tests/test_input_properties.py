@@ -73,7 +73,7 @@ def test_solve_gpnp_on_noisy_devices(n: int, w: float, s: float, seed: int, meth
                               "FULL_OPENCV", "BOGUS"]))
 def test_colmap_camera_from_arbitrary_parameters(params: np.ndarray, model: str) -> None:
     try:
-        cam = rs.Camera.colmap(model, params, 640, 480)
+        cam = rs.Camera.colmap(model, params, 640, 480, pixel_origin="corner")
     except rs.ResectError:
         return
     pixels = cam.project(np.array([[0.1, -0.2, 1.0], [0.0, 0.0, 2.0]]))

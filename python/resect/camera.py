@@ -2,7 +2,8 @@
 
 Pixel origin: the centre of the top-left pixel (OpenCV). Models: pinhole; OpenCV radial-tangential with rational
 terms; OpenCV fisheye (Kannala-Brandt); COLMAP's SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV,
-OPENCV_FISHEYE; the photogrammetric metric camera of the crane paper (Wang & Zhao 2019, Tables 1-2; Heikkilae 2000).
+FULL_OPENCV, OPENCV_FISHEYE (``Camera.colmap``, told where the parameters have their pixel origin); the
+photogrammetric metric camera of the crane paper (Wang & Zhao 2019, Tables 1-2; Heikkilae 2000).
 
 Every model the core registers (``Camera.MODELS``, with ``Camera.COLMAP_MODELS``) is built by
 ``Camera.from_params``; the named constructors are thin wrappers over it.
@@ -10,13 +11,18 @@ Every model the core registers (``Camera.MODELS``, with ``Camera.COLMAP_MODELS``
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Literal, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_array, as_finite_float
+from ._colmap_models import colmap_model_params
+from ._validate import as_array, as_finite_float, input_error
+
+#: Where a COLMAP camera's principal point has its origin (``Camera.colmap``): ``"corner"`` of the top-left pixel
+#: (COLMAP's convention) or its ``"center"`` (resect's).
+PixelOrigin = Literal["corner", "center"]
 
 
 def _size(width: Any, height: Any) -> tuple[int | None, int | None]:
@@ -28,6 +34,29 @@ def _size(width: Any, height: Any) -> tuple[int | None, int | None]:
     if w <= 0 or h <= 0 or w != width or h != height:
         raise _resect.InputError(f"image size must be positive integers, got width={width}, height={height}")
     return w, h
+
+
+def _pixel_origin(value: Any) -> PixelOrigin:
+    if value is None:
+        raise input_error("pixel_origin is required: 'corner' for COLMAP's convention (the principal point moves by "
+                          "-0.5 px; move COLMAP's keypoints by -0.5 px too) or 'center' for parameters already in "
+                          "resect's convention (used unchanged)", argument="pixel_origin")
+    if isinstance(value, str) and value == "corner":
+        return "corner"
+    if isinstance(value, str) and value == "center":
+        return "center"
+    raise input_error(f"pixel_origin must be 'corner' or 'center', got {value!r}", argument="pixel_origin")
+
+
+def _unshifted(core: "_resect.Camera", model: str, params: list[float], width: int | None,
+               height: int | None) -> "_resect.Camera":
+    """The camera ``core`` (built by the core from COLMAP's parameters, its principal point moved by -0.5 px) with
+    the principal point as COLMAP's parameters give it, exactly."""
+    colmap_names = colmap_model_params(model) or ()
+    ours = list(core.params)
+    for name in ("cx", "cy"):
+        ours[list(core.param_names).index(name)] = params[colmap_names.index(name)]
+    return _resect.Camera.from_params(core.model, ours, width, height)
 
 
 class Camera:
@@ -96,12 +125,30 @@ class Camera:
         return cls(_resect.Camera.from_params("fisheye", params, *_size(width, height)))
 
     @classmethod
-    def colmap(cls, model: str, params: Sequence[float], width: int, height: int) -> "Camera":
-        """A COLMAP camera (cameras.txt): model name, its parameters, image size. COLMAP puts the pixel origin at
-        the corner of the top-left pixel; the principal point is moved by half a pixel to ours."""
+    def colmap(cls, model: str, params: Sequence[float], width: int, height: int, *,
+               pixel_origin: PixelOrigin | None = None) -> "Camera":
+        """A COLMAP camera: model name (``Camera.COLMAP_MODELS``), its parameters in COLMAP's order, image size.
+
+        ``pixel_origin`` is required and says where ``params``' principal point has its origin:
+
+        - ``"corner"``: COLMAP's convention, the corner of the top-left pixel (``cameras.txt`` and ``cameras.bin``
+          as they are). The principal point is moved by -0.5 px to resect's convention (the centre of that pixel),
+          so COLMAP's keypoints (``images.txt``, ``images.bin``) must be moved by -0.5 px too, in x and y, before
+          they go to a solver; ``resect.io.read_colmap`` does both.
+        - ``"center"``: the parameters are already in resect's convention and are used unchanged; keypoints must
+          be in resect's convention as well. COLMAP's parameters and COLMAP's keypoints, both unchanged, are also
+          consistent with each other this way.
+
+        Mixing the two (a ``"corner"`` camera with COLMAP's keypoints unchanged) biases every pixel by half a pixel,
+        which is why there is no default: a missing or unknown ``pixel_origin`` raises InputError naming it.
+        """
+        origin = _pixel_origin(pixel_origin)
         p = as_array(np.ravel(params), "params")
         w, h = _size(width, height)
-        return cls(_resect.Camera.colmap(str(model), p.tolist(), w, h))
+        core = _resect.Camera.colmap(str(model), p.tolist(), w, h)
+        if origin == "center":
+            core = _unshifted(core, str(model), p.tolist(), w, h)
+        return cls(core)
 
     @classmethod
     def photogrammetric(cls, f_mm: float, pixel_mm: float, width: int, height: int, dx_mm: float = 0.0,
@@ -146,7 +193,8 @@ class Camera:
             if model in cls.MODELS and (np.size(d["params"]) == len(cls.model_params(model))
                                         or model.upper() not in cls.COLMAP_MODELS):
                 return cls.from_params(model, d["params"], *size)
-            return cls.colmap(d["model"], d["params"], d["width"], d["height"])
+            return cls.colmap(d["model"], d["params"], d["width"], d["height"],
+                              pixel_origin=d.get("pixel_origin", "corner"))
         raise _resect.InputError(f"camera {d!r} is not a known form; see docs/formats.md")
 
     def to_dict(self) -> dict[str, Any]:

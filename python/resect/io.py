@@ -1,4 +1,5 @@
-"""The JSON problem format of ``resect solve`` (documented in ``docs/formats.md``)."""
+"""Files: the JSON problem format of ``resect solve`` (documented in ``docs/formats.md``), and COLMAP's sparse models
+(``read_colmap``, from :mod:`resect.colmap`)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from numpy.typing import NDArray
 from . import _resect
 from ._validate import as_array
 from .camera import Camera
+from .colmap import ColmapImage as ColmapImage, read_colmap as read_colmap
 from .pose import Pose
 
 

@@ -103,7 +103,7 @@ def _packed(problems: int, n: int, seed: int, outliers: float = 0.0) -> tuple[
     obj = np.column_stack([cols["X"], cols["Y"], cols["Z"]])
     img = np.column_stack([cols["u"], cols["v"]])
     offsets = np.arange(problems + 1, dtype=np.int64) * n
-    cam = Camera.colmap(CAMERA["model"], CAMERA["params"], CAMERA["width"], CAMERA["height"])
+    cam = Camera.colmap(CAMERA["model"], CAMERA["params"], CAMERA["width"], CAMERA["height"], pixel_origin="corner")
     return obj, img, offsets, cam, cols
 
 

@@ -82,7 +82,8 @@ class CameraTable:
             if row["camera_id"] in ids:
                 raise _resect.InputError(f"camera_id {row['camera_id']!r} appears twice in the camera table")
             try:
-                cams.append(Camera.colmap(row["model"], row["params"], int(row["width"]), int(row["height"])))
+                cams.append(Camera.colmap(row["model"], row["params"], int(row["width"]), int(row["height"]),
+                                          pixel_origin="corner"))
             except _resect.InputError as exc:
                 raise _resect.InputError(f"camera {row['camera_id']!r}: {exc}") from None
             ids.append(row["camera_id"])
