@@ -136,7 +136,9 @@ def _dataset(tmp_path, problems=120, n=8):
 
 
 def _read(path):
-    table = pq.read_table(path) if str(path).endswith(".parquet") else pa.csv.read_csv(path)
+    # the text columns as text (an all-empty column would be inferred as nulls)
+    text = pa.csv.ConvertOptions(column_types={"warnings": pa.string(), "error": pa.string()})
+    table = pq.read_table(path) if str(path).endswith(".parquet") else pa.csv.read_csv(path, convert_options=text)
     return table.to_pandas().sort_values("problem_id").reset_index(drop=True)
 
 

@@ -23,7 +23,8 @@ from .solve import WangZhaoOptions, _method
 
 #: The result columns of the batch format (docs/formats.md), in order.
 RESULT_COLUMNS: tuple[str, ...] = ("problem_id", "qw", "qx", "qy", "qz", "tx", "ty", "tz", "cx", "cy", "cz", "rms",
-                                   "cost", "num_points", "num_inliers", "converged", "ambiguous", "error")
+                                   "cost", "num_points", "num_inliers", "converged", "ambiguous", "fit_ok",
+                                   "trusted", "warnings", "error")
 
 #: The methods of :func:`solve_pnp_batch`: every PnP method and ``ransac``.
 BATCH_METHODS: tuple[str, ...] = (*_resect.PNP_METHODS, "ransac")
@@ -52,9 +53,10 @@ class RansacOptions:
 @dataclass
 class BatchResult:
     """One entry per problem: ``quaternion`` (P, 4: w, x, y, z), ``translation`` (P, 3), ``center`` (P, 3),
-    ``rms``, ``cost`` (P,), ``num_points``, ``num_inliers`` (P,), ``converged``, ``ambiguous`` (P,) and ``error``
-    (list of P texts, ``""`` where the problem was solved; else ``"ErrorClass: message"`` with the exception one
-    call would raise). Failed problems hold NaN, 0 inliers and False."""
+    ``rms``, ``cost`` (P,), ``num_points``, ``num_inliers`` (P,), ``converged``, ``ambiguous``, ``fit_ok`` (P,),
+    ``warnings`` (list of P texts, the pose's warnings joined by ``"; "``) and ``error`` (list of P texts, ``""``
+    where the problem was solved; else ``"ErrorClass: message"`` with the exception one call would raise), and
+    ``trusted`` (converged, fit_ok, not ambiguous). Failed problems hold NaN, 0 inliers and False."""
 
     quaternion: NDArray[np.float64]
     translation: NDArray[np.float64]
@@ -65,10 +67,17 @@ class BatchResult:
     num_inliers: NDArray[np.int64]
     converged: NDArray[np.bool_]
     ambiguous: NDArray[np.bool_]
+    fit_ok: NDArray[np.bool_]
+    warnings: list[str]
     error: list[str]
 
     def __len__(self) -> int:
         return len(self.error)
+
+    @property
+    def trusted(self) -> NDArray[np.bool_]:
+        """Which poses can be taken as they are: converged, a fit the noise explains, not ambiguous."""
+        return self.converged & self.fit_ok & ~self.ambiguous
 
     @property
     def ok(self) -> NDArray[np.bool_]:
@@ -80,7 +89,12 @@ class BatchResult:
         if self.error[i]:
             kind, _, message = self.error[i].partition(": ")
             raise getattr(_resect, kind, _resect.ResectError)(message)
-        return Pose.from_quaternion(self.quaternion[i], self.translation[i])
+        pose = Pose.from_quaternion(self.quaternion[i], self.translation[i])
+        pose.rms, pose.cost = float(self.rms[i]), float(self.cost[i])
+        pose.converged, pose.ambiguous = bool(self.converged[i]), bool(self.ambiguous[i])
+        pose.fit_ok = bool(self.fit_ok[i])
+        pose.warnings = tuple(w for w in self.warnings[i].split("; ") if w)
+        return pose
 
     def columns(self, problem_ids: ArrayLike) -> dict[str, NDArray[Any]]:
         """The result table of docs/formats.md as a dict of columns (``RESULT_COLUMNS``)."""
@@ -90,7 +104,8 @@ class BatchResult:
             for j, axis in enumerate(k):
                 cols[name + axis] = array[:, j]
         cols.update(rms=self.rms, cost=self.cost, num_points=self.num_points, num_inliers=self.num_inliers,
-                    converged=self.converged, ambiguous=self.ambiguous, error=np.asarray(self.error, dtype=object))
+                    converged=self.converged, ambiguous=self.ambiguous, fit_ok=self.fit_ok, trusted=self.trusted,
+                    warnings=np.asarray(self.warnings, dtype=object), error=np.asarray(self.error, dtype=object))
         return cols
 
 
@@ -165,7 +180,8 @@ def solve_pnp_batch(object_points: ArrayLike, image_points: ArrayLike, offsets: 
                                 alpha, wz, ro)
     return BatchResult(quaternion=found.quaternion, translation=found.translation, center=found.center,
                        rms=found.rms, cost=found.cost, num_points=found.num_points, num_inliers=found.num_inliers,
-                       converged=found.converged, ambiguous=found.ambiguous, error=found.error)
+                       converged=found.converged, ambiguous=found.ambiguous, fit_ok=found.fit_ok,
+                       warnings=found.warnings, error=found.error)
 
 
 def pack_problems(problems: Iterable[tuple[ArrayLike, ArrayLike, Camera]]) -> dict[str, Any]:

@@ -31,9 +31,16 @@ def _rotation(value: ArrayLike, name: str = "R") -> _F64:
 class Pose:
     """A camera pose world -> camera, with what the solver that found it reports.
 
-    Attributes ``cost``, ``rms`` (px for pixel problems), ``residuals`` (per point), ``iterations``, ``converged``,
-    ``ambiguous`` (another pose explains the data about as well), ``method``, ``inliers`` (bool mask, robust
-    methods), ``stats`` (dict), ``covariance`` are ``None`` where the producer does not provide them.
+    Attributes ``cost``, ``rms`` (px for pixel problems), ``residuals`` (per point; NaN for a point behind the
+    camera), ``iterations``, ``converged``, ``ambiguous`` (another pose explains the data about as well),
+    ``method``, ``inliers`` (bool mask, robust methods), ``stats`` (dict), ``covariance`` are ``None`` where the
+    producer does not provide them.
+
+    The verdict: ``fit_ok`` (the residuals are consistent with the stated noise, ``sigma_px`` or 1 px by default:
+    every point in front of the camera, none beyond 10 sigma, the chi-square test at 0.1 %; for a RANSAC pose, a
+    consensus larger than chance), ``warnings`` (a tuple of one-line reasons, empty when there is nothing to say)
+    and ``trusted`` (converged, fit_ok and not ambiguous). A pose built by hand has nothing judged: ``fit_ok``
+    True and no warnings.
 
     ``covariance`` is the first-order 6x6 covariance of ``(w, C)``: ``w`` the small rotation vector (rad) of the
     camera frame with ``R_true = exp([w]x) R`` (a left increment, the refinement's parametrization), then the camera
@@ -56,6 +63,8 @@ class Pose:
     iterations: int = 0
     converged: bool = True
     ambiguous: bool = False
+    fit_ok: bool = True
+    warnings: tuple[str, ...] = ()
     inliers: NDArray[np.bool_] | None = None
     stats: dict[str, Any] | None = None
     covariance: _F64 | None = None
@@ -182,6 +191,11 @@ class Pose:
         """World points (N, 3) into the camera frame."""
         return as_array(points, "points", columns=3) @ self.R.T + self.t
 
+    @property
+    def trusted(self) -> bool:
+        """Whether the pose can be taken as it is: converged, a fit the noise explains, not ambiguous."""
+        return self.converged and self.fit_ok and not self.ambiguous
+
     def to_dict(self) -> dict[str, Any]:
         """Every convention and every reported quantity as plain Python values (JSON-ready)."""
         d: dict[str, Any] = {
@@ -198,9 +212,14 @@ class Pose:
             "iterations": self.iterations,
             "converged": self.converged,
             "ambiguous": self.ambiguous,
+            "fit_ok": self.fit_ok,
+            "trusted": self.trusted,
+            "warnings": list(self.warnings),
         }
+        if d["rms"] is not None and not np.isfinite(d["rms"]):
+            d["rms"] = None
         if self.residuals is not None:
-            d["residuals"] = self.residuals.tolist()
+            d["residuals"] = [None if np.isnan(r) else r for r in self.residuals.tolist()]
         if self.inliers is not None:
             d["inliers"] = self.inliers.tolist()
         if self.stats is not None:
@@ -216,4 +235,5 @@ class Pose:
         c = ", ".join(f"{v:.6g}" for v in self.center)
         a = ", ".join(f"{v:.4f}" for v in self.euler_yxz_deg)
         extra = f", rms={self.rms:.4g}" if self.rms is not None else ""
+        extra += "" if self.trusted else ", trusted=False"
         return f"Pose(center=[{c}], euler_yxz_deg=[{a}], method={self.method!r}{extra})"

@@ -37,6 +37,8 @@ struct Row {
     num_inliers: usize,
     converged: bool,
     ambiguous: bool,
+    fit_ok: bool,
+    warnings: String,
 }
 
 /// The text of a core error, prefixed with the name of the Python exception one call would raise.
@@ -71,6 +73,8 @@ fn solve_one(
                 num_inliers: obj.len(),
                 converged: s.converged,
                 ambiguous: s.ambiguous,
+                fit_ok: s.fit_ok,
+                warnings: s.warnings.join("; "),
             })
         }
         Task::Ransac(options) => {
@@ -90,6 +94,8 @@ fn solve_one(
                 num_inliers,
                 converged: s.converged,
                 ambiguous: false,
+                fit_ok: s.fit_ok,
+                warnings: s.warnings.join("; "),
             })
         }
     }
@@ -192,6 +198,8 @@ fn columns(
     let mut num_inliers = Array1::<i64>::zeros(p);
     let mut converged = Array1::<bool>::from_elem(p, false);
     let mut ambiguous = Array1::<bool>::from_elem(p, false);
+    let mut fit_ok = Array1::<bool>::from_elem(p, false);
+    let mut warnings: Vec<&str> = vec![""; p];
     let mut errors: Vec<&str> = vec![""; p];
     for (i, r) in rows.iter().enumerate() {
         match r {
@@ -210,6 +218,8 @@ fn columns(
                 num_inliers[i] = r.num_inliers as i64;
                 converged[i] = r.converged;
                 ambiguous[i] = r.ambiguous;
+                fit_ok[i] = r.fit_ok;
+                warnings[i] = &r.warnings;
             }
             Err(e) => errors[i] = e,
         }
@@ -229,6 +239,8 @@ fn columns(
         num_inliers: num_inliers.into_pyarray(py).unbind(),
         converged: converged.into_pyarray(py).unbind(),
         ambiguous: ambiguous.into_pyarray(py).unbind(),
+        fit_ok: fit_ok.into_pyarray(py).unbind(),
+        warnings: PyList::new(py, warnings)?.unbind(),
         error: PyList::new(py, errors)?.unbind(),
     })
 }

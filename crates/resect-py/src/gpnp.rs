@@ -24,6 +24,8 @@ fn solution_result(py: Python<'_>, s: &GpnpSolution) -> PyResult<Py<PyAny>> {
             rms: Some(s.angular_rms_rad),
             iterations: s.iterations,
             converged: s.converged,
+            fit_ok: s.fit_ok,
+            warnings: Some(&s.warnings),
             stats: Some(stats),
             covariance: s
                 .precision
@@ -117,6 +119,16 @@ pub fn refine_gpnp_angular<'py>(
                 &resect_core::refine::LmOptions::default(),
             )
         });
+        let (fit_ok, mut warnings) = estimate::verdict::fit_verdict(
+            &resect_core::refine::rays::angular_errors(&res.pose, &obj, &rays),
+            resect_core::estimate::auto::DEFAULT_SIGMA_RAD,
+            0,
+            estimate::verdict::ResidualUnits::Rays,
+        );
+        warnings.extend(estimate::verdict::state_warnings(
+            (!res.converged).then(|| res.termination.describe()),
+            false,
+        ));
         new_pose(
             py,
             &res.pose,
@@ -124,6 +136,8 @@ pub fn refine_gpnp_angular<'py>(
             Reported {
                 iterations: res.iterations,
                 converged: res.converged,
+                fit_ok,
+                warnings: Some(&warnings),
                 ..Reported::default()
             },
         )

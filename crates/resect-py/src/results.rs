@@ -10,7 +10,7 @@ use numpy::{PyArray1, PyArray2, ToPyArray};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyList, PyString, PyType};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple, PyType};
 use pyo3::BoundObject;
 use resect_core::Pose;
 
@@ -19,7 +19,7 @@ static OBJECT_NEW: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 static POSE_TYPE: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 /// What a solver reports beside its pose; `Default` is a raw pose (nothing reported, zero iterations,
-/// converged, not ambiguous).
+/// converged, not ambiguous, a fit not judged).
 pub struct Reported<'a, 'py> {
     pub cost: Option<f64>,
     pub rms: Option<f64>,
@@ -27,6 +27,8 @@ pub struct Reported<'a, 'py> {
     pub iterations: usize,
     pub converged: bool,
     pub ambiguous: bool,
+    pub fit_ok: bool,
+    pub warnings: Option<&'a [String]>,
     pub stats: Option<Bound<'py, PyDict>>,
     pub covariance: Option<Bound<'py, PyArray2<f64>>>,
     pub inliers: Option<&'a [bool]>,
@@ -41,6 +43,8 @@ impl Default for Reported<'_, '_> {
             iterations: 0,
             converged: true,
             ambiguous: false,
+            fit_ok: true,
+            warnings: None,
             stats: None,
             covariance: None,
             inliers: None,
@@ -57,6 +61,8 @@ impl Reported<'_, '_> {
             && self.iterations == 0
             && self.converged
             && !self.ambiguous
+            && self.fit_ok
+            && self.warnings.is_none()
             && self.stats.is_none()
             && self.covariance.is_none()
             && self.inliers.is_none()
@@ -97,6 +103,10 @@ pub fn new_pose<'py>(
         obj.setattr(intern!(py, "iterations"), r.iterations)?;
         obj.setattr(intern!(py, "converged"), r.converged)?;
         obj.setattr(intern!(py, "ambiguous"), r.ambiguous)?;
+        obj.setattr(intern!(py, "fit_ok"), r.fit_ok)?;
+        if let Some(w) = r.warnings {
+            obj.setattr(intern!(py, "warnings"), PyTuple::new(py, w)?)?;
+        }
         obj.setattr(
             intern!(py, "inliers"),
             optional(py, r.inliers.map(|v| v.to_pyarray(py)))?,
@@ -211,6 +221,10 @@ pub struct PyBatchColumns {
     pub converged: Py<PyArray1<bool>>,
     #[pyo3(get)]
     pub ambiguous: Py<PyArray1<bool>>,
+    #[pyo3(get)]
+    pub fit_ok: Py<PyArray1<bool>>,
+    #[pyo3(get)]
+    pub warnings: Py<PyList>,
     #[pyo3(get)]
     pub error: Py<PyList>,
 }

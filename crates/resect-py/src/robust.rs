@@ -31,6 +31,8 @@ fn solution_result(py: Python<'_>, s: &RobustSolution, sigma: Option<f64>) -> Py
             rms: Some(s.rms),
             iterations: s.stats.iterations,
             converged: s.converged,
+            fit_ok: s.fit_ok,
+            warnings: Some(&s.warnings),
             stats: Some(stats),
             covariance,
             inliers: Some(&s.inliers),

@@ -11,6 +11,7 @@ use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use resect_core::estimate;
+use resect_core::estimate::verdict::{fit_verdict, state_warnings, ResidualUnits};
 use resect_core::estimate::{Method, Solution, SolveOptions};
 use resect_core::pnp::wang_zhao::{Threshold, WangZhaoOptions};
 use resect_core::refine::{refine_reprojection, LmOptions, LmResult};
@@ -67,6 +68,8 @@ fn solution_result(py: Python<'_>, s: &Solution) -> PyResult<Py<PyAny>> {
             iterations: s.iterations,
             converged: s.converged,
             ambiguous: s.ambiguous,
+            fit_ok: s.fit_ok,
+            warnings: Some(&s.warnings),
             stats: (!stats.is_empty()).then_some(stats),
             covariance: s
                 .precision
@@ -167,6 +170,11 @@ pub fn refine_pnp_py<'py>(
         };
         let cam = camera.inner;
         let res: LmResult = py.detach(|| refine_reprojection(&start, &obj, &px, &cam, &options));
+        let (fit_ok, mut warnings) = fit_verdict(&res.residuals, 1.0, 0, ResidualUnits::Pixels);
+        warnings.extend(state_warnings(
+            (!res.converged).then(|| res.termination.describe()),
+            false,
+        ));
         new_pose(
             py,
             &res.pose,
@@ -177,6 +185,8 @@ pub fn refine_pnp_py<'py>(
                 residuals: Some(&res.residuals),
                 iterations: res.iterations,
                 converged: res.converged,
+                fit_ok,
+                warnings: Some(&warnings),
                 ..Reported::default()
             },
         )

@@ -233,15 +233,13 @@ def _median(values: Sequence[float]) -> Optional[float]:
 
 
 def pose_flag(pose: Pose) -> bool:
-    """Whether a pose warns about itself: ``not pose.trusted`` when poses have that attribute, else
-    ``pose.ambiguous``."""
-    trusted = getattr(pose, "trusted", None)
-    return (not bool(trusted)) if trusted is not None else bool(pose.ambiguous)
+    """Whether a pose warns about itself (``not pose.trusted``: not converged, a bad fit, or ambiguous)."""
+    return not pose.trusted
 
 
 def flag_name() -> str:
-    """The name of the flag :func:`pose_flag` reads (poses with a ``trusted`` attribute: ``not trusted``)."""
-    return "not trusted" if hasattr(Pose, "trusted") else "ambiguous"
+    """The name of the flag :func:`pose_flag` reads."""
+    return "not trusted"
 
 
 def resect_solver(camera: Camera, method: PnpMethod) -> Estimator:

@@ -37,17 +37,18 @@ def _frame(cols: dict[str, Any]) -> Any:
     frame = pd.DataFrame({k: cols[k] for k in RESULT_COLUMNS})
     for k in ("problem_id", "num_points", "num_inliers"):
         frame[k] = frame[k].astype("int64")
-    for k in ("converged", "ambiguous"):
+    for k in ("converged", "ambiguous", "fit_ok", "trusted"):
         frame[k] = frame[k].astype(bool)
     for k in RESULT_COLUMNS[1:13]:
         frame[k] = frame[k].astype("float64")
-    frame["error"] = frame["error"].astype("str")
+    for k in ("warnings", "error"):
+        frame[k] = frame[k].astype("str")
     return frame
 
 
 def _empty_result() -> Any:
     cols: dict[str, Any] = {k: np.zeros(0) for k in RESULT_COLUMNS}
-    cols["error"] = np.zeros(0, dtype=object)
+    cols["error"] = cols["warnings"] = np.zeros(0, dtype=object)
     return _frame(cols)
 
 

@@ -203,14 +203,16 @@ def result_schema() -> Any:
     """The Arrow schema of the result table."""
     pa = _arrow()
     types = {"problem_id": pa.int64(), "num_points": pa.int64(), "num_inliers": pa.int64(),
-             "converged": pa.bool_(), "ambiguous": pa.bool_(), "error": pa.string()}
+             "converged": pa.bool_(), "ambiguous": pa.bool_(), "fit_ok": pa.bool_(), "trusted": pa.bool_(),
+             "warnings": pa.string(), "error": pa.string()}
     return pa.schema([(k, types.get(k, pa.float64())) for k in RESULT_COLUMNS])
 
 
 def _result_table(cols: Columns) -> Any:
     pa = _arrow()
     schema = result_schema()
-    arrays = [pa.array(list(cols[f.name]) if f.name == "error" else cols[f.name], type=f.type) for f in schema]
+    text = ("error", "warnings")
+    arrays = [pa.array(list(cols[f.name]) if f.name in text else cols[f.name], type=f.type) for f in schema]
     return pa.Table.from_arrays(arrays, schema=schema)
 
 

@@ -266,6 +266,9 @@ fn for_lanes(points: &[Vector3<f64>], mut step: impl FnMut([f64x4; 3], f64x4, us
     }
 }
 
+/// Rows of points or bearings, borrowed when no row is left out.
+pub(crate) type Rows<'b> = Cow<'b, [Vector3<f64>]>;
+
 impl Prepared<'_> {
     /// The bearings at unit length: the given ones when they are already.
     pub fn unit_bearings(&self) -> Cow<'_, [Vector3<f64>]> {
@@ -281,7 +284,7 @@ impl Prepared<'_> {
     pub fn solver_rows<'b>(
         &'b self,
         bearings: &'b [Vector3<f64>],
-    ) -> (Cow<'b, [Vector3<f64>]>, Cow<'b, [Vector3<f64>]>) {
+    ) -> (Rows<'b>, Rows<'b>) {
         match &self.distinct {
             None => (Cow::Borrowed(&self.normalized), Cow::Borrowed(bearings)),
             Some(rows) => (

@@ -11,6 +11,7 @@ use super::checks::{
 };
 use super::generalized::GpnpMethod;
 use super::precision::{precision_of_residuals, PosePrecision};
+use super::verdict::state_warnings;
 use crate::camera::{CameraModel, Rays};
 use crate::error::{not_finite, Error, Result};
 use crate::pose::Pose;
@@ -36,6 +37,11 @@ pub struct RobustSolution {
     pub rms: f64,
     /// Whether the confidence was reached before `max_iterations` and the final refinement converged.
     pub converged: bool,
+    /// Whether the consensus is more than chance: at least [`MIN_INLIERS`] inliers and [`MIN_INLIER_RATIO`] of
+    /// the correspondences.
+    pub fit_ok: bool,
+    /// One-line reasons not to trust the pose (a small consensus, no convergence); empty for a trusted one.
+    pub warnings: Vec<String>,
     /// The first-order precision of the pose on its inliers, with the a-posteriori variance factor (rescale
     /// with [`PosePrecision::with_sigma`] for a known noise).
     pub precision: Option<PosePrecision>,
@@ -117,14 +123,44 @@ fn finish<E: Estimator<Model = Pose>>(
         ))
     })?;
     let rms = inlier_rms(est, &r.model, &r.inliers);
+    let (fit_ok, mut warnings) = consensus_verdict(&r.inliers);
+    let why = (!r.converged).then_some(
+        "the confidence was not reached within max_iterations, or the final refit did not converge",
+    );
+    warnings.extend(state_warnings(why, false));
     Ok(RobustSolution {
         pose: r.model,
         inliers: r.inliers,
         stats: r.stats,
         rms,
         converged: r.converged,
+        fit_ok,
+        warnings,
         precision: None,
     })
+}
+
+/// The fewest inliers a consensus needs to be more than a chance one (a minimal sample's three always agree,
+/// and a few outliers fall near any pose).
+pub const MIN_INLIERS: usize = 6;
+
+/// The smallest inlier ratio a consensus needs.
+pub const MIN_INLIER_RATIO: f64 = 0.05;
+
+/// Whether a consensus is large enough ([`MIN_INLIERS`], [`MIN_INLIER_RATIO`]), with the warning when not.
+fn consensus_verdict(inliers: &[bool]) -> (bool, Vec<String>) {
+    let n = inliers.len();
+    let count = inliers.iter().filter(|&&b| b).count();
+    if count >= MIN_INLIERS && count as f64 >= MIN_INLIER_RATIO * n as f64 {
+        return (true, Vec::new());
+    }
+    let share = 100.0 * count as f64 / n.max(1) as f64;
+    let warning = format!(
+        "only {count} of {n} correspondences ({share:.1} %) are inliers: the consensus may be chance (at least \
+         {MIN_INLIERS} and {} % are needed); check the matches or the threshold",
+        100.0 * MIN_INLIER_RATIO
+    );
+    (false, vec![warning])
 }
 
 /// Robust central PnP: LO-RANSAC over P3P samples.

@@ -18,6 +18,96 @@ pub fn with_precision_stats(mut stats: Stats, precision: Option<&PosePrecision>)
     stats
 }
 
+/// A residual norm beyond this many sigma is not noise (a 2D Gaussian residual reaches it with probability
+/// exp(-50)): the fit verdict counts such residuals as outliers.
+pub const OUTLIER_SIGMAS: f64 = 10.0;
+
+/// The units a pose's residuals are in, for the fit verdict's words.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ResidualUnits {
+    /// Pixels of a central camera (the noise is `sigma_px`; the robust entry point `ransac_pnp`).
+    Pixels,
+    /// Tangent-plane units of bearings (the noise is `sigma_rad`; `ransac_pnp`).
+    Bearings,
+    /// Angles between rays and points of a generalized device (the noise is `sigma_rad`; `ransac_gpnp`).
+    Rays,
+}
+
+impl ResidualUnits {
+    fn words(self) -> (&'static str, &'static str, &'static str) {
+        match self {
+            ResidualUnits::Pixels => ("px", "sigma_px", "ransac_pnp"),
+            ResidualUnits::Bearings => ("rad", "sigma_rad", "ransac_pnp"),
+            ResidualUnits::Rays => ("rad", "sigma_rad", "ransac_gpnp"),
+        }
+    }
+}
+
+/// The fit verdict of a pose: whether its residuals are consistent with the noise `sigma`, and one-line reasons
+/// when they are not.
+///
+/// `norms` are the residual norms of every row (NaN for a point the camera cannot image). The fit is ok when
+/// every point is imaged, no residual exceeds [`OUTLIER_SIGMAS`] sigma, and the chi-square test of the sum of
+/// squares at [`FIT_SIGNIFICANCE`](crate::estimate::auto::FIT_SIGNIFICANCE) passes with `2 n - 6` degrees of
+/// freedom (`extra_dof` added: a prior's rows).
+pub fn fit_verdict(
+    norms: &[f64],
+    sigma: f64,
+    extra_dof: i64,
+    units: ResidualUnits,
+) -> (bool, Vec<String>) {
+    let (unit, sigma_name, robust) = units.words();
+    let n = norms.len();
+    let mut warnings = Vec::new();
+    let not_imaged = norms.iter().filter(|r| r.is_nan()).count();
+    if not_imaged > 0 {
+        warnings.push(format!(
+            "{not_imaged} of {n} points are behind the camera (or outside its valid domain) at this pose"
+        ));
+    }
+    let imaged = || norms.iter().copied().filter(|r| !r.is_nan());
+    let bound = OUTLIER_SIGMAS * sigma;
+    let outliers = imaged().filter(|&r| r > bound).count();
+    if outliers > 0 {
+        let worst = imaged().fold(0.0, f64::max);
+        warnings.push(format!(
+            "{outliers} residuals above {OUTLIER_SIGMAS} sigma (up to {worst:.4} {unit}, {sigma_name} = {sigma}): \
+             outliers? use {robust}"
+        ));
+    }
+    let sq: f64 = imaged().map(|r| r * r).sum();
+    let count = imaged().count();
+    let explained = is_explained_with_dof(
+        0.5 * sq,
+        2 * count as i64 - 6 + extra_dof,
+        sigma,
+        crate::estimate::auto::FIT_SIGNIFICANCE,
+    );
+    if !explained {
+        let rms = (sq / count.max(1) as f64).sqrt();
+        warnings.push(format!(
+            "residual rms {rms:.4} {unit} is more than {sigma_name} = {sigma} explains (chi-square at 0.1 %): \
+             outliers, a wrong minimum or camera, or give the real noise as {sigma_name}"
+        ));
+    }
+    (warnings.is_empty(), warnings)
+}
+
+/// The warnings of a pose beside its fit: a refinement that did not converge (with why), an ambiguous pose.
+pub fn state_warnings(not_converged_because: Option<&str>, ambiguous: bool) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if let Some(why) = not_converged_because {
+        warnings.push(format!("the refinement did not converge: {why}"));
+    }
+    if ambiguous {
+        warnings.push(
+            "ambiguous: another pose explains the data about as well, or the noise does not pin the attitude down"
+                .into(),
+        );
+    }
+    warnings
+}
+
 /// How many standard deviations of the attitude must stay within `ambiguity_angle_deg`.
 pub const AMBIGUITY_STD_FACTOR: f64 = 2.0;
 

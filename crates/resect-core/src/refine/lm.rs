@@ -65,9 +65,27 @@ pub enum Termination {
     NoProgress,
     /// The input was unusable: mismatched lengths, no points, or a non-finite cost at the start.
     InvalidInput,
+    /// No point is in front of the camera (or in its valid domain) at the pose: there is nothing to minimize
+    /// (a start on the wrong side of the points, or a camera -> world pose given as world -> camera).
+    NothingImaged,
 }
 
 impl Termination {
+    /// Why the refinement stopped, in words (for a warning on a pose that did not converge).
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::GradientTolerance => "the gradient vanished",
+            Self::StepTolerance => "the step became negligible",
+            Self::CostTolerance => "the cost stopped decreasing",
+            Self::MaxIterations => "it reached max_iterations before converging",
+            Self::NoProgress => "no step lowered the cost (a flat or ill-conditioned problem)",
+            Self::InvalidInput => "the input was unusable (no points, or a non-finite cost at the start)",
+            Self::NothingImaged => {
+                "no point is in front of the camera at the pose (a camera -> world pose given as world -> camera?)"
+            }
+        }
+    }
+
     /// Whether this termination means the refinement reached a minimum.
     pub fn is_converged(self) -> bool {
         matches!(

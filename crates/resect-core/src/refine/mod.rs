@@ -202,6 +202,33 @@ where
     }
 }
 
+/// Whether a residual norm is the constant of a point the camera cannot image ([`BEHIND_CAMERA_RESIDUAL_PX`],
+/// [`BEHIND_CAMERA_RESIDUAL_TANGENT`]): a penalty the refinement steers by, never a residual to report.
+pub fn is_not_imaged(norm: f64) -> bool {
+    norm == BEHIND_CAMERA_RESIDUAL_PX || norm == BEHIND_CAMERA_RESIDUAL_TANGENT
+}
+
+/// The residual norms as reported: NaN for a point the camera cannot image, the RMS over the imaged points (NaN
+/// when none is), and [`Termination::NothingImaged`] when no point is imaged (nothing was minimized).
+pub fn reported_residuals(
+    mut norms: Vec<f64>,
+    termination: Termination,
+) -> (Vec<f64>, f64, Termination) {
+    let (mut sq, mut imaged) = (0.0, 0usize);
+    for r in &mut norms {
+        if is_not_imaged(*r) {
+            *r = f64::NAN;
+        } else {
+            sq += *r * *r;
+            imaged += 1;
+        }
+    }
+    match imaged {
+        0 if !norms.is_empty() => (norms, f64::NAN, Termination::NothingImaged),
+        _ => (norms, (sq / imaged.max(1) as f64).sqrt(), termination),
+    }
+}
+
 /// The norms of `n` residuals.
 fn norms(n: usize, residual: impl Fn(usize) -> Vector2<f64>) -> Vec<f64> {
     (0..n).map(|i| residual(i).norm()).collect()
@@ -249,25 +276,25 @@ where
         corrected,
     } = found;
     // the residual norms, their sum of squares and the cost (with the prior's share) at a pose
-    let residuals_at = |pose: &Pose| -> (Vec<f64>, f64, f64) {
+    let residuals_at = |pose: &Pose| -> (Vec<f64>, f64) {
         let r = residual_norms(pose, xs);
         let sq = r.iter().map(|r| r * r).sum::<f64>();
         let cost = 0.5 * sq + prior.map_or(0.0, |(q, w)| q.cost(pose, w));
-        (r, sq, cost)
+        (r, cost)
     };
-    let (mut residuals, mut sq, mut cost) = residuals_at(&pose);
+    let (mut residuals, mut cost) = residuals_at(&pose);
     let mut linearized = pose;
     match corrected {
         // the last correction did not lower the cost beyond rounding: the pose before it stands
         Some(before) if cost.is_nan() || cost > at.cost * (1.0 + 1e-12) => {
             pose = before;
             linearized = before;
-            (residuals, sq, cost) = residuals_at(&pose);
+            (residuals, cost) = residuals_at(&pose);
         }
         Some(before) => linearized = before,
         None => {}
     }
-    let rms = (sq / n as f64).sqrt();
+    let (residuals, rms, termination) = reported_residuals(residuals, termination);
     let information = (at.complete && prior.is_none()).then(|| {
         normal_to_original(
             &at.normal,

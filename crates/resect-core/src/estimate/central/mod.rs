@@ -14,14 +14,19 @@ use super::auto::{AMBIGUITY_ANGLE_DEG, AMBIGUITY_SIGNIFICANCE};
 use super::checks::{prepare, Prepared};
 use super::precision::{information_matrix, PosePrecision};
 use super::rank::SAME_MINIMUM;
-use super::verdict::{attitude_pinned, is_explained_with_dof, with_precision_stats};
+use super::verdict::{
+    attitude_pinned, fit_verdict, is_explained_with_dof, state_warnings, with_precision_stats,
+    ResidualUnits,
+};
 use crate::camera::CameraModel;
 use crate::error::{Error, Result};
 use crate::pnp::wang_zhao::WangZhaoOptions;
 use crate::pose::distinct_by;
 use crate::pose::Pose;
 use crate::refine::prior::PosePrior;
-use crate::refine::{bearing_residual, reprojection_residual, LmOptions, LmResult, Termination};
+use crate::refine::{
+    bearing_residual, reported_residuals, reprojection_residual, LmOptions, LmResult, Termination,
+};
 use crate::refine::{refine_in_frame, Observations};
 use crate::report::{Stat, Stats};
 use nalgebra::{Vector2, Vector3};
@@ -88,8 +93,13 @@ pub struct Solution {
     pub converged: bool,
     /// The method that produced the pose.
     pub method: Method,
-    /// Whether another pose explains the data about as well (not detected by these methods yet: false).
+    /// Whether another pose explains the data about as well, or the noise does not pin the attitude down.
     pub ambiguous: bool,
+    /// Whether the residuals are consistent with the noise ([`fit_verdict`]: every point imaged, none beyond
+    /// 10 sigma, the chi-square test at 0.1 %).
+    pub fit_ok: bool,
+    /// One-line reasons not to trust the pose (a bad fit, no convergence, an ambiguity); empty for a trusted one.
+    pub warnings: Vec<String>,
     /// The unrefined solver outputs, best first.
     pub candidates: Vec<Pose>,
     /// What the method reports beside the pose (empty for most methods).
@@ -228,8 +238,8 @@ impl Problem<'_> {
     }
 }
 
-/// The refined starts as the method's distinct minima: poses that put every point in front of the camera first,
-/// then by cost; near-duplicates merged; each flagged `ambiguous` when another minimum in front passes the noise
+/// The refined starts as the method's distinct minima: poses that put every point in front of the camera first
+/// (only those, when there is one), then by cost; near-duplicates merged; each flagged `ambiguous` when another minimum in front passes the noise
 /// test or the attitude of the best is not pinned down (see [`SolveOptions`]).
 fn rank_minima(
     results: Vec<LmResult>,
@@ -254,9 +264,13 @@ fn rank_minima(
     // Poses that put every point in front of the camera first, then by cost.
     results.sort_by(|(fa, a), (fb, b)| fb.cmp(fa).then(a.cost.total_cmp(&b.cost)));
     let frame = &problem.prepared.frame;
-    let distinct = distinct_by(results, SAME_MINIMUM, |(_, r)| {
+    let mut distinct = distinct_by(results, SAME_MINIMUM, |(_, r)| {
         frame.pose_to_normalized(&r.pose)
     });
+    // a mirror pose with points behind the camera is no answer when a pose in front exists
+    if distinct.first().is_some_and(|(in_front, _)| *in_front) {
+        distinct.retain(|(in_front, _)| *in_front);
+    }
     if distinct.is_empty() {
         return Err(Error::NoPoseFound {
             method: method.name(),
@@ -294,10 +308,20 @@ fn rank_minima(
         distinct.iter().map(|(_, r)| precision_of(r)).collect();
     let flat = !attitude_pinned(precisions[0].as_ref(), sigma, options.ambiguity_angle_deg);
     let ambiguous = another_minimum || flat;
+    let units = match observations {
+        Observations::Pixels(..) => ResidualUnits::Pixels,
+        Observations::Bearings(_) => ResidualUnits::Bearings,
+    };
     Ok(distinct
         .into_iter()
         .zip(precisions)
-        .map(|((_, r), precision)| Solution {
+        .map(|((_, r), precision)| {
+            let (fit_ok, mut warnings) = fit_verdict(&r.residuals, sigma, prior_rows as i64, units);
+            let why = (!r.converged).then(|| r.termination.describe());
+            warnings.extend(state_warnings(why, ambiguous));
+            (r, precision, fit_ok, warnings)
+        })
+        .map(|(r, precision, fit_ok, warnings)| Solution {
             pose: r.pose,
             cost: r.cost,
             rms: r.rms,
@@ -306,6 +330,8 @@ fn rank_minima(
             converged: r.converged,
             method,
             ambiguous,
+            fit_ok,
+            warnings,
             candidates: candidates.clone(),
             stats: with_precision_stats(stats.clone(), precision.as_ref()),
             precision,
@@ -332,16 +358,19 @@ fn evaluate(
             .map(|(x, b)| bearing_residual(pose, x, b).0)
             .collect(),
     };
-    let n = residuals.len().max(1) as f64;
     let sq: f64 = residuals.iter().map(|r| r.norm_squared()).sum();
+    let (residuals, rms, termination) = reported_residuals(
+        residuals.iter().map(|r| r.norm()).collect(),
+        Termination::GradientTolerance,
+    );
     LmResult {
         pose: *pose,
         cost: 0.5 * sq,
-        rms: (sq / n).sqrt(),
-        residuals: residuals.iter().map(|r| r.norm()).collect(),
+        rms,
+        residuals,
         iterations: 0,
-        converged: true,
-        termination: Termination::GradientTolerance,
+        converged: termination.is_converged(),
+        termination,
         information: None,
     }
 }

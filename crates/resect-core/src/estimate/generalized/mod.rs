@@ -86,6 +86,12 @@ pub struct GpnpSolution {
     pub converged: bool,
     /// The method that produced the pose.
     pub method: GpnpMethod,
+    /// Whether the angular residuals are consistent with the noise (`noise_sigma`, else
+    /// [`DEFAULT_SIGMA_RAD`](crate::estimate::auto::DEFAULT_SIGMA_RAD); see
+    /// [`fit_verdict`](crate::estimate::verdict::fit_verdict)).
+    pub fit_ok: bool,
+    /// One-line reasons not to trust the pose (a bad fit, no convergence); empty for a trusted one.
+    pub warnings: Vec<String>,
     /// What the method reports beside the pose.
     pub stats: Stats,
     /// The first-order precision of the pose on the angular residuals, with the a-posteriori variance factor

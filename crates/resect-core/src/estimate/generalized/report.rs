@@ -4,9 +4,10 @@
 use super::{Found, GpnpMethod, GpnpOptions, GpnpSolution, NormalizedProblem};
 use crate::camera::Rays;
 use crate::error::{Error, Result};
+use crate::estimate::auto::DEFAULT_SIGMA_RAD;
 use crate::estimate::precision::{precision_of_residuals, PosePrecision};
 use crate::estimate::rank::SAME_MINIMUM;
-use crate::estimate::verdict::with_precision_stats;
+use crate::estimate::verdict::{fit_verdict, state_warnings, with_precision_stats, ResidualUnits};
 use crate::geometry::frame::Frame;
 use crate::gpnp::chen_chang_init::point_to_ray_error;
 use crate::metrics::point_to_ray_rms;
@@ -69,6 +70,15 @@ pub(crate) fn rank_and_report(
                     options.noise_sigma,
                 ),
             };
+            let sigma = options.noise_sigma.unwrap_or(DEFAULT_SIGMA_RAD);
+            let (fit_ok, mut warnings) = fit_verdict(
+                &angular_errors(&pose, object_points, rays),
+                sigma,
+                0,
+                ResidualUnits::Rays,
+            );
+            let why = (!f.converged).then_some("the iterative stage stopped before converging");
+            warnings.extend(state_warnings(why, false));
             GpnpSolution {
                 pose,
                 point_to_ray_rms: point_to_ray_rms(&pose, object_points, rays),
@@ -76,6 +86,8 @@ pub(crate) fn rank_and_report(
                 iterations: f.iterations,
                 converged: f.converged,
                 method,
+                fit_ok,
+                warnings,
                 stats: with_precision_stats(stats.clone(), precision.as_ref()),
                 precision,
             }
