@@ -281,10 +281,7 @@ impl Prepared<'_> {
     /// What the solvers are given: the normalized object points and `bearings` (one per row), at one row per
     /// distinct position (every row when none repeats). A minimal solver given two rows of one position would
     /// solve a degenerate sample; the refinement, on every row, gives the least-squares pose over all of them.
-    pub fn solver_rows<'b>(
-        &'b self,
-        bearings: &'b [Vector3<f64>],
-    ) -> (Rows<'b>, Rows<'b>) {
+    pub fn solver_rows<'b>(&'b self, bearings: &'b [Vector3<f64>]) -> (Rows<'b>, Rows<'b>) {
         match &self.distinct {
             None => (Cow::Borrowed(&self.normalized), Cow::Borrowed(bearings)),
             Some(rows) => (
