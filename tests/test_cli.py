@@ -20,8 +20,22 @@ def test_version(capsys):
 def test_solve_prints_every_convention_and_residuals(capsys):
     assert main(["solve", crane_file("coplanar")]) == 0
     out = capsys.readouterr().out
-    for word in ("alpha beta gamma", "omega phi kappa", "quaternion", "rvec", "residuals", "point      4"):
+    for word in ("alpha beta gamma", "omega phi kappa", "quaternion", "rvec", "residuals", "point      4",
+                 "verdict"):
         assert word in out
+
+
+def test_solve_prints_the_verdict_and_its_warnings(tmp_path, capsys):
+    problem = json.loads(open(crane_file()).read())
+    problem["image_points"][0] = [p + 400.0 for p in problem["image_points"][0]]
+    path = tmp_path / "outlier.json"
+    path.write_text(json.dumps(problem))
+    assert main(["solve", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "NOT trusted" in out and "warning:" in out
+    assert main(["solve", str(path), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["trusted"] is False and d["warnings"]
 
 
 def test_solve_json_matches_the_truth():

@@ -23,6 +23,10 @@ def _print_pose(pose: Pose, ids: Sequence[str], residuals_px: NDArray[np.float64
     c = pose.center
     print(f"method            {pose.method}  (iterations {pose.iterations}, converged {pose.converged})", file=out)
     print(f"rms reprojection  {pose.rms:.4f} px", file=out)
+    verdict = "trusted" if pose.trusted else "NOT trusted"
+    print(f"verdict           {verdict}  (fit_ok {pose.fit_ok}, ambiguous {pose.ambiguous})", file=out)
+    for w in pose.warnings:
+        print(f"  warning: {w}", file=out)
     print(f"camera centre     X {c[0]:.4f}  Y {c[1]:.4f}  Z {c[2]:.4f}", file=out)
     a = pose.euler_yxz_deg
     print(f"alpha beta gamma  {a[0]:.6f}  {a[1]:.6f}  {a[2]:.6f} deg  (crane paper, y-x-z)", file=out)
