@@ -223,3 +223,46 @@ fn the_generalized_fast_path_reports_the_precision_of_its_residuals() {
         assert!((got.sigma - expected.sigma).abs() <= 1e-9 * expected.sigma);
     }
 }
+
+#[test]
+fn the_fast_path_answers_what_the_full_search_answers() {
+    // the crane protocol's small scenes, where second minima live: the fast path's pose is the full search's
+    // minimum and its ambiguity verdict is the full search's
+    let full = SolveOptions {
+        fast_path: false,
+        ..SolveOptions::default()
+    };
+    for n in [4, 5, 6] {
+        for sigma in [0.5, 3.0] {
+            for k in 0..150u64 {
+                let s = wang_zhao_scene(n, sigma, false, None, 7_000_000 * n as u64 + k).unwrap();
+                let bearings = s.bearings();
+                let obs = Some((&s.camera as &dyn CameraModel, s.pixels.as_slice()));
+                let with = |o: &SolveOptions| SolveOptions {
+                    noise_sigma: Some(sigma),
+                    ..*o
+                };
+                let auto = solve_pnp(
+                    &s.object_points,
+                    &bearings,
+                    Method::Auto,
+                    &with(&SolveOptions::default()),
+                    obs,
+                );
+                let searched =
+                    solve_pnp(&s.object_points, &bearings, Method::Auto, &with(&full), obs);
+                let (auto, searched) = (auto.unwrap(), searched.unwrap());
+                assert_eq!(path(&searched.stats), "full");
+                let angle = rotation_angle(&auto.pose.rotation, &searched.pose.rotation);
+                assert!(
+                    angle < 1e-5,
+                    "n {n} sigma {sigma} scene {k}: {angle} rad from the full search's pose"
+                );
+                assert_eq!(
+                    auto.ambiguous, searched.ambiguous,
+                    "n {n} sigma {sigma} scene {k}"
+                );
+            }
+        }
+    }
+}

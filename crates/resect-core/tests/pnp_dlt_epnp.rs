@@ -366,7 +366,7 @@ fn too_few_points_name_the_method_and_counts() {
 }
 
 #[test]
-fn collinear_and_duplicate_points_are_rejected() {
+fn collinear_points_and_too_few_distinct_ones_are_rejected() {
     let pose = Pose::from_center(nalgebra::Matrix3::identity(), Vector3::new(0.0, 0.0, -10.0));
     let line: Vec<_> = (0..6)
         .map(|i| Vector3::new(i as f64, 0.5 * i as f64, 0.0))
@@ -382,22 +382,28 @@ fn collinear_and_duplicate_points_are_rejected() {
             "{err}"
         );
     }
+    // a repeated point is data, but six rows at five positions are too few for the DLT
     let s = good_scene();
-    let mut pts = s.points.clone();
-    pts[6] = pts[1];
+    let mut pts = s.points[..6].to_vec();
+    pts[5] = pts[1];
     let err = solve_pnp(
         &pts,
-        &s.bearings,
+        &s.bearings[..6],
         Method::Dlt,
         &SolveOptions::default(),
         None,
     )
     .unwrap_err();
     assert!(
-        err.kind() == ErrorKind::Input && {
-            let m = err.to_string();
-            m.contains("object_points[1]") && m.contains("object_points[6]")
-        },
+        matches!(
+            err,
+            Error::TooFewDistinctPoints {
+                required: 6,
+                distinct: 5,
+                total: 6,
+                ..
+            }
+        ),
         "{err}"
     );
 }

@@ -1,11 +1,12 @@
 //! The first-order precision of a `solve_pnp` pose (its covariance) against Monte Carlo: over 2000 noisy copies of a scene (the crane example of
 //! Wang & Zhao 2019 Section V.B, and their simulation protocol of Section V.A at n = 6 and n = 20), the predicted
 //! standard deviations of the centre and of the angles (alpha beta gamma, omega phi kappa) match the empirical
-//! ones within 10%, with the given sigma and with the a-posteriori variance factor.
+//! ones within 10%, with the given sigma and with the a-posteriori variance factor; and the 3-sigma interval of
+//! the centre holds the truth in at least 99 % of the poses at every n, with or without a given sigma.
 
 use nalgebra::{Vector2, Vector3};
 use resect_core::camera::{CameraModel, Photogrammetric};
-use resect_core::estimate::precision::SigmaSource;
+use resect_core::estimate::precision::{a_posteriori_widening, SigmaSource};
 use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::Pose;
 use resect_core::rng::Rng;
@@ -114,8 +115,11 @@ fn ratios(
                 given.push(row)
             }
             SigmaSource::APosteriori => {
+                // the variance factor's own spread is allowed for by a widening (Student's t); without it the
+                // predicted standard deviations are those of the noise estimated from the residuals
                 assert_eq!(p.redundancy, 2 * points.len() - 6);
-                posterior.push(row)
+                let w = a_posteriori_widening(p.redundancy);
+                posterior.push(row.map(|v| v / w))
             }
         }
     }
@@ -162,5 +166,51 @@ fn paper_protocol_covariance_matches_monte_carlo() {
             100 + seed,
         );
         assert_within(&name, r);
+    }
+}
+
+#[test]
+fn the_3_sigma_interval_of_the_centre_holds_the_truth_at_every_n() {
+    // without a sigma the noise is estimated from 2n - 6 residuals: at n = 4 from two, and the interval is
+    // widened for it (Student's t)
+    for n in [4, 5, 6, 10] {
+        for given in [false, true] {
+            let (mut outside, mut total) = (0, 0);
+            for k in 0..300u64 {
+                let noise = [0.5, 1.0, 3.0][k as usize % 3];
+                let s =
+                    wang_zhao_scene(n, noise, false, None, 90_000 + 100 * n as u64 + k).unwrap();
+                let options = SolveOptions {
+                    noise_sigma: given.then_some(noise),
+                    ..SolveOptions::default()
+                };
+                let obs = Some((&s.camera as &dyn CameraModel, s.pixels.as_slice()));
+                let Ok(sol) =
+                    solve_pnp(&s.object_points, &s.bearings(), Method::Auto, &options, obs)
+                else {
+                    continue;
+                };
+                let truth = s.pose_true.center();
+                if resect_core::pose::rotation_angle(&sol.pose.rotation, &s.pose_true.rotation)
+                    .to_degrees()
+                    > 5.0
+                {
+                    continue;
+                }
+                let Some(p) = sol.precision else { continue };
+                let std = p.std_center(&sol.pose);
+                let c = sol.pose.center();
+                for k in 0..3 {
+                    total += 1;
+                    outside += usize::from((c[k] - truth[k]).abs() > 3.0 * std[k]);
+                }
+            }
+            let share = outside as f64 / total as f64;
+            assert!(
+                share <= 0.01,
+                "n {n}, sigma given {given}: {:.2} % outside 3 sigma",
+                100.0 * share
+            );
+        }
     }
 }

@@ -8,7 +8,7 @@ pub const FAST_ALL_TRIPLES_UP_TO: usize = 5;
 /// The most points a start of the fast path is scored on.
 pub const SCORE_POINTS: usize = 24;
 /// Distinct starts the fast path refines up to [`FAST_ALL_TRIPLES_UP_TO`] points (per stage).
-pub const REFINED_SMALL: usize = 2;
+pub const REFINED_SMALL: usize = 16;
 /// Distinct starts the fast path refines above [`FAST_ALL_TRIPLES_UP_TO`] points (per stage).
 pub const REFINED_LARGE: usize = 1;
 /// Above [`FAST_ALL_TRIPLES_UP_TO`] points, a start whose score exceeds the best one's by this factor is not

@@ -63,8 +63,35 @@ where
 pub enum SigmaSource {
     /// The noise of the observations given by the caller.
     Given,
-    /// The a-posteriori variance factor `s0^2 = r^T r / redundancy`.
+    /// The a-posteriori variance factor `s0^2 = r^T r / redundancy`, widened for its own uncertainty at small
+    /// redundancy ([`a_posteriori_widening`]).
     APosteriori,
+}
+
+/// The one-sided 0.99865 quantiles of Student's t with 1 to 30 degrees of freedom (the 99.73 % two-sided interval
+/// that 3 sigma gives a known noise).
+const STUDENT_T_3_SIGMA: [f64; 30] = [
+    235.8015, 19.2067, 9.2189, 6.6202, 5.5071, 4.9041, 4.5300, 4.2766, 4.0943, 3.9569, 3.8499,
+    3.7643, 3.6942, 3.6358, 3.5864, 3.5441, 3.5075, 3.4755, 3.4472, 3.4222, 3.3997, 3.3796, 3.3613,
+    3.3448, 3.3296, 3.3158, 3.3030, 3.2913, 3.2804, 3.2703,
+];
+
+/// How much wider than `s0` the sigma of an a-posteriori precision is taken at `redundancy`: `t_r / 3`, with `t_r`
+/// the quantile of Student's t that matches 3 sigma of a known noise, so that the 3-sigma interval of a precision
+/// scaled by the noise estimated from `redundancy` residuals still holds the truth 99.73 % of the time (at 2, the
+/// redundancy of 4 points, it is 6.4; at 30, 1.09). Above 30, the Cornish-Fisher expansion of the quantile.
+pub fn a_posteriori_widening(redundancy: usize) -> f64 {
+    match redundancy {
+        0 => f64::NAN,
+        1..=30 => STUDENT_T_3_SIGMA[redundancy - 1] / 3.0,
+        r => {
+            let (z, r) = (3.0_f64, r as f64);
+            let t = z
+                + (z.powi(3) + z) / (4.0 * r)
+                + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * r * r);
+            t / 3.0
+        }
+    }
 }
 
 impl SigmaSource {
@@ -114,7 +141,10 @@ impl PosePrecision {
         };
         let (sigma, source) = match sigma {
             Some(s) => (s, SigmaSource::Given),
-            None if s0.is_finite() => (s0, SigmaSource::APosteriori),
+            None if s0.is_finite() => (
+                s0 * a_posteriori_widening(redundancy),
+                SigmaSource::APosteriori,
+            ),
             None => return None,
         };
         Some(Self {
@@ -236,6 +266,16 @@ pub fn max_rotation_std(covariance: &Matrix6<f64>) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_widening_is_students_t_over_3_and_falls_to_1() {
+        assert!((a_posteriori_widening(2) - 19.2067 / 3.0).abs() < 1e-9);
+        // the table meets the expansion at 30 and every step narrows
+        assert!((a_posteriori_widening(30) - a_posteriori_widening(31)).abs() < 2e-3);
+        let w: Vec<f64> = (1..200).map(a_posteriori_widening).collect();
+        assert!(w.windows(2).all(|p| p[1] < p[0]) && w[198] > 1.0 && w[198] < 1.01);
+        assert!(a_posteriori_widening(0).is_nan());
+    }
+
     use super::*;
     use crate::pose::matrix_from_euler_yxz;
 

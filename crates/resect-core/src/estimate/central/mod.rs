@@ -12,7 +12,7 @@ pub use super::methods::Method;
 
 use super::auto::{AMBIGUITY_ANGLE_DEG, AMBIGUITY_SIGNIFICANCE};
 use super::checks::{prepare, Prepared};
-use super::precision::{information_matrix, PosePrecision};
+use super::precision::{information_matrix, max_rotation_std, PosePrecision};
 use super::rank::SAME_MINIMUM;
 use super::verdict::{
     attitude_pinned, fit_verdict, is_explained_with_dof, state_warnings, with_precision_stats,
@@ -22,7 +22,7 @@ use crate::camera::CameraModel;
 use crate::error::{Error, Result};
 use crate::pnp::wang_zhao::WangZhaoOptions;
 use crate::pose::distinct_by;
-use crate::pose::Pose;
+use crate::pose::{rotation_angle, Pose};
 use crate::refine::prior::PosePrior;
 use crate::refine::{
     bearing_residual, reported_residuals, reprojection_residual, LmOptions, LmResult, Termination,
@@ -60,6 +60,9 @@ pub struct SolveOptions {
     /// total cost wins, so they select among the local minima. Their rows are weighted against the observations
     /// with `noise_sigma` (or its default). Default none.
     pub prior: Option<PosePrior>,
+    /// Let `auto` answer from its fast path where that path can stand (default true); false runs the full
+    /// multi-start on every problem.
+    pub fast_path: bool,
 }
 
 impl Default for SolveOptions {
@@ -72,6 +75,7 @@ impl Default for SolveOptions {
             ambiguity_angle_deg: AMBIGUITY_ANGLE_DEG,
             wang_zhao: WangZhaoOptions::default(),
             prior: None,
+            fast_path: true,
         }
     }
 }
@@ -160,7 +164,12 @@ pub fn solve_pnp_all(
             .unwrap_or(default_sigma(camera.is_some())),
     };
     // A prior changes the objective the fast path's test is about: with one, the full search runs.
-    if method == Method::Auto && options.refine && !prepared.coplanar && prior.is_none() {
+    if method == Method::Auto
+        && options.fast_path
+        && options.refine
+        && !prepared.coplanar
+        && prior.is_none()
+    {
         if let Some(found) = fast::solve(&problem) {
             return Ok(found);
         }
@@ -279,15 +288,6 @@ fn rank_minima(
         });
     }
     let prior_rows = prior.map_or(0, |p| p.dimension());
-    let another_minimum = distinct.iter().skip(1).any(|(in_front, r)| {
-        *in_front
-            && is_explained_with_dof(
-                r.cost,
-                (2 * object_points.len() + prior_rows) as i64 - 6,
-                sigma,
-                options.ambiguity_significance,
-            )
-    });
     let precision_of = |r: &LmResult| {
         // the refinement's last normal matrix when it has one (the same J^T J), else a pass over the points
         let mut info = match r.information {
@@ -306,6 +306,16 @@ fn rank_minima(
     };
     let precisions: Vec<Option<PosePrecision>> =
         distinct.iter().map(|(_, r)| precision_of(r)).collect();
+    let (distinct, precisions) = merged_within_precision(distinct, precisions, sigma);
+    let another_minimum = distinct.iter().skip(1).any(|(in_front, r)| {
+        *in_front
+            && is_explained_with_dof(
+                r.cost,
+                (2 * object_points.len() + prior_rows) as i64 - 6,
+                sigma,
+                options.ambiguity_significance,
+            )
+    });
     let flat = !attitude_pinned(precisions[0].as_ref(), sigma, options.ambiguity_angle_deg);
     let ambiguous = another_minimum || flat;
     let units = match observations {
@@ -337,6 +347,35 @@ fn rank_minima(
             precision,
         })
         .collect())
+}
+
+/// Minima closer to the best than this many standard deviations of its attitude are the best one: the
+/// refinement stopped in different places of one flat valley, not in two minima.
+pub const SAME_WITHIN_STD: f64 = 0.5;
+
+/// The minima (best first) without those within [`SAME_WITHIN_STD`] standard deviations (at noise `sigma`) of the
+/// best's attitude, with their precisions.
+fn merged_within_precision(
+    minima: Vec<(bool, LmResult)>,
+    precisions: Vec<Option<PosePrecision>>,
+    sigma: f64,
+) -> (Vec<(bool, LmResult)>, Vec<Option<PosePrecision>>) {
+    let Some(std) = precisions[0]
+        .as_ref()
+        .map(|p| max_rotation_std(&p.with_sigma(sigma).covariance_rotation_translation()))
+    else {
+        return (minima, precisions);
+    };
+    let best = minima[0].1.pose.rotation;
+    minima
+        .into_iter()
+        .zip(precisions)
+        .enumerate()
+        .filter(|(k, ((_, r), _))| {
+            *k == 0 || rotation_angle(&best, &r.pose.rotation) >= SAME_WITHIN_STD * std
+        })
+        .map(|(_, pair)| pair)
+        .unzip()
 }
 
 /// Residuals of an unrefined pose, in the units the refinement would use.
