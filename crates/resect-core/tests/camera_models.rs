@@ -8,8 +8,8 @@ mod bodies;
 
 use nalgebra::{Matrix2x3, Vector2, Vector3};
 use resect_core::camera::{
-    Camera, CameraModel, Fisheye, ImageSize, Model, OpenCv, Photogrammetric, Pinhole, Rig, Source,
-    UnprojectError, COLMAP_MODELS, MODELS,
+    checked_unproject, Camera, CameraModel, Fisheye, ImageSize, Model, OpenCv, Photogrammetric,
+    Pinhole, Rig, Source, UnprojectError, COLMAP_MODELS, MODELS,
 };
 use resect_core::pose::matrix_from_rvec;
 use resect_core::rng::Rng;
@@ -603,15 +603,16 @@ fn unproject_all_gives_every_pixel_its_bearing() {
         // one pixel so far out that a plain sum of squares would overflow
         pixels.push(Vector2::new(1e300, -1e300));
         let got = cam.unproject_all(&pixels);
+        // the model's per-point solver
         let want: Result<Vec<_>, _> = pixels
             .iter()
             .enumerate()
-            .map(|(i, p)| cam.unproject(p).map_err(|e| (i, e)))
+            .map(|(i, p)| checked_unproject(cam.model(), p).map_err(|e| (i, e)))
             .collect();
         match (got, want) {
             (Ok(got), Ok(want)) => {
                 for (g, w) in got.iter().zip(&want) {
-                    assert!((g - w).norm() <= 1e-15, "{name}: {g} vs {w}");
+                    assert!((g - w).norm() <= 1e-13, "{name}: {g} vs {w}");
                 }
             }
             (Err(g), Err(w)) => assert_eq!(g, w, "{name}"),

@@ -12,9 +12,22 @@
 //! x_d     = x radial + 2 p1 x y + p2 (r² + 2 x²) + s1 r² + s2 r⁴
 //! y_d     = y radial + p1 (r² + 2 y²) + 2 p2 x y + s3 r² + s4 r⁴
 //! ```
+//!
+//! Two inversions. [`BrownDistortion::undistort`] takes one point, with step halving and a sampled check of the
+//! branch it lands on. [`BrownDistortion::undistort_all`] takes many, eight at a time: from one step of the
+//! fixed-point iteration of OpenCV's `cv::undistortPoints` (OpenCV documentation, `calib3d`), a few Newton steps,
+//! and a point is accepted only inside the disc of [`BrownDistortion::invertible_radius`], computed once per
+//! camera, on which the symmetric part `S` of the Jacobian is positive definite. There every eigenvalue of the
+//! Jacobian has a positive real part (its real part lies between the extreme eigenvalues of `S`: I. Bendixson, "Sur
+//! les racines d'une équation fondamentale", Acta Mathematica 25, 1902), so its determinant and trace are
+//! positive, and for two points `a != b` of the (convex) disc `(a - b)·(D(a) - D(b)) > 0`, so the distortion is
+//! one to one there: the disc holds only preimages the per-point check accepts, and each pixel has at most one.
 
+use super::lanes::{self, Lanes, NEWTON_STEPS, NEWTON_TOLERANCE};
 use super::UnprojectError;
-use nalgebra::{Matrix2, Vector2};
+use crate::geometry::poly;
+use nalgebra::{Matrix2, Vector2, Vector3};
+use wide::f64x8;
 
 /// Maximum number of Newton iterations of [`BrownDistortion::undistort`].
 pub const MAX_UNDISTORT_ITERATIONS: usize = 50;
@@ -71,53 +84,81 @@ impl BrownDistortion {
 
     /// The distorted normalized coordinates and the 2 x 2 Jacobian of the distortion.
     pub fn distort_with_jacobian(&self, n: &Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)> {
-        let (x, y) = (n.x, n.y);
-        let r2 = x * x + y * y;
-        let r4 = r2 * r2;
-        let r6 = r4 * r2;
-        let num = 1.0 + self.k1 * r2 + self.k2 * r4 + self.k3 * r6;
-        let den = 1.0 + self.k4 * r2 + self.k5 * r4 + self.k6 * r6;
-        if den == 0.0 || !den.is_finite() {
+        let t = self.terms(n.x, n.y);
+        if t.den == 0.0 || !t.den.is_finite() {
             return None;
         }
-        let radial = num / den;
-        let dnum = self.k1 + 2.0 * self.k2 * r2 + 3.0 * self.k3 * r4;
-        let dden = self.k4 + 2.0 * self.k5 * r2 + 3.0 * self.k6 * r4;
-        // d radial / d r²
-        let dradial = (dnum * den - num * dden) / (den * den);
-        let prism_x = self.s1 + 2.0 * self.s2 * r2; // d(s1 r² + s2 r⁴) / d r²
-        let prism_y = self.s3 + 2.0 * self.s4 * r2;
-
-        let xd = x * radial
-            + 2.0 * self.p1 * x * y
-            + self.p2 * (r2 + 2.0 * x * x)
-            + self.s1 * r2
-            + self.s2 * r4;
-        let yd = y * radial
-            + self.p1 * (r2 + 2.0 * y * y)
-            + 2.0 * self.p2 * x * y
-            + self.s3 * r2
-            + self.s4 * r4;
-
-        let j00 = radial
-            + 2.0 * x * x * dradial
-            + 2.0 * self.p1 * y
-            + 6.0 * self.p2 * x
-            + 2.0 * x * prism_x;
-        let j01 = 2.0 * x * y * dradial + 2.0 * self.p1 * x + 2.0 * self.p2 * y + 2.0 * y * prism_x;
-        let j10 = 2.0 * x * y * dradial + 2.0 * self.p1 * x + 2.0 * self.p2 * y + 2.0 * x * prism_y;
-        let j11 = radial
-            + 2.0 * y * y * dradial
-            + 6.0 * self.p1 * y
-            + 2.0 * self.p2 * x
-            + 2.0 * y * prism_y;
-
-        let d = Vector2::new(xd, yd);
+        let d = Vector2::new(t.distorted[0], t.distorted[1]);
+        let [j00, j01, j10, j11] = t.jacobian;
         let j = Matrix2::new(j00, j01, j10, j11);
         if d.iter().chain(j.iter()).all(|v| v.is_finite()) {
             Some((d, j))
         } else {
             None
+        }
+    }
+
+    /// The radial factor at `r²`, its derivative in `r²` and the rational denominator, for one point or lanes of
+    /// points; the denominator is left out when its coefficients are zero.
+    #[inline(always)]
+    fn radial<T: Lanes>(&self, r2: T) -> (T, T, T) {
+        let num = ((r2 * self.k3 + self.k2) * r2 + self.k1) * r2 + 1.0;
+        // d num / d r²
+        let dnum = (r2 * (3.0 * self.k3) + 2.0 * self.k2) * r2 + self.k1;
+        if [self.k4, self.k5, self.k6] == [0.0; 3] {
+            return (num, dnum, T::from(1.0));
+        }
+        let den = ((r2 * self.k6 + self.k5) * r2 + self.k4) * r2 + 1.0;
+        let dden = (r2 * (3.0 * self.k6) + 2.0 * self.k5) * r2 + self.k4;
+        (num / den, (dnum * den - num * dden) / (den * den), den)
+    }
+
+    /// The distortion at `(x, y)`, for one point or lanes of points, unchecked (see [`Terms`]). The rational,
+    /// decentering and thin prism parts are left out when their coefficients are zero.
+    #[inline(always)]
+    fn terms<T: Lanes>(&self, x: T, y: T) -> Terms<T> {
+        let r2 = x * x + y * y;
+        let (radial, dradial, den) = self.radial(r2);
+        let (xx, xy, yy) = (x * x, x * y, y * y);
+        let two_dradial = dradial * 2.0;
+        let (mut xd, mut yd) = (x * radial, y * radial);
+        let mut j = [
+            radial + xx * two_dradial,
+            xy * two_dradial,
+            xy * two_dradial,
+            radial + yy * two_dradial,
+        ];
+        if self.p1 != 0.0 || self.p2 != 0.0 {
+            let (p1, p2) = (self.p1, self.p2);
+            xd = xd + xy * (2.0 * p1) + (r2 + xx * 2.0) * p2;
+            yd = yd + (r2 + yy * 2.0) * p1 + xy * (2.0 * p2);
+            let cross = x * (2.0 * p1) + y * (2.0 * p2);
+            j = [
+                j[0] + y * (2.0 * p1) + x * (6.0 * p2),
+                j[1] + cross,
+                j[2] + cross,
+                j[3] + y * (6.0 * p1) + x * (2.0 * p2),
+            ];
+        }
+        if [self.s1, self.s2, self.s3, self.s4] != [0.0; 4] {
+            let r4 = r2 * r2;
+            xd = xd + r2 * self.s1 + r4 * self.s2;
+            yd = yd + r2 * self.s3 + r4 * self.s4;
+            // d(s1 r² + s2 r⁴) / d r² and its y counterpart, times 2
+            let prism_x = (r2 * (2.0 * self.s2) + self.s1) * 2.0;
+            let prism_y = (r2 * (2.0 * self.s4) + self.s3) * 2.0;
+            j = [
+                j[0] + x * prism_x,
+                j[1] + y * prism_x,
+                j[2] + x * prism_y,
+                j[3] + y * prism_y,
+            ];
+        }
+        Terms {
+            distorted: [xd, yd],
+            jacobian: j,
+            radial,
+            den,
         }
     }
 
@@ -223,6 +264,177 @@ impl BrownDistortion {
         }
         true
     }
+
+    /// Whether every coefficient is zero (the distortion is the identity).
+    pub fn is_zero(&self) -> bool {
+        self.coefficients().iter().all(|&c| c == 0.0)
+    }
+
+    /// The radius of the disc of undistorted normalized coordinates on which the symmetric part of the Jacobian
+    /// is positive definite (infinite when the whole plane is such; `NaN` for non-finite coefficients): computed
+    /// once per camera, it stands for [`BrownDistortion::is_on_central_branch`] of every point of the disc, which
+    /// the distortion maps one to one onto its image.
+    ///
+    /// The radial part of the Jacobian is symmetric with eigenvalues `R` and `R + 2 r² dR/dr²` (= `d(r R)/dr`) at
+    /// `r = |n|`; the tangential and thin prism part has a norm of at most `r (α + β r²)`, with
+    /// `α = sqrt(48 (p1² + p2²)) + 2 (|s1| + |s3|)` and `β = 4 (|s2| + |s4|)` (Frobenius norm and Cauchy-Schwarz
+    /// on its entries). The disc ends at the first positive root of the rational denominator, of
+    /// `num - r (α + β r²) den` or of `num den + 2 r² (num' den - num den') - r (α + β r²) den²` (polynomials in
+    /// `r`, `'` the derivative in `r²`), whichever comes first, shrunk by a relative 1e-9 against rounding.
+    pub fn invertible_radius(&self) -> f64 {
+        if !self.is_finite() {
+            return f64::NAN;
+        }
+        let num = [1.0, self.k1, self.k2, self.k3];
+        let den = [1.0, self.k4, self.k5, self.k6];
+        let (dnum, dden) = (poly::derivative(&num), poly::derivative(&den));
+        // (R + 2 s dR/ds) den² with s = r²
+        let slope = poly::lin(
+            1.0,
+            &poly::mul(&num, &den),
+            2.0,
+            &poly::mul(
+                &[0.0, 1.0],
+                &poly::lin(1.0, &poly::mul(&dnum, &den), -1.0, &poly::mul(&num, &dden)),
+            ),
+        );
+        let alpha = (48.0 * (self.p1 * self.p1 + self.p2 * self.p2)).sqrt()
+            + 2.0 * (self.s1.abs() + self.s3.abs());
+        let beta = 4.0 * (self.s2.abs() + self.s4.abs());
+        let bound = [0.0, alpha, 0.0, beta];
+        let den_r = in_radius(&den);
+        let conditions = [
+            den_r.clone(),
+            poly::lin(1.0, &in_radius(&num), -1.0, &poly::mul(&bound, &den_r)),
+            poly::lin(
+                1.0,
+                &in_radius(&slope),
+                -1.0,
+                &poly::mul(&bound, &poly::mul(&den_r, &den_r)),
+            ),
+        ];
+        let first_root = conditions
+            .iter()
+            .flat_map(|c| poly::real_roots(c))
+            .filter(|&r| r > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        first_root * (1.0 - 1e-9)
+    }
+
+    /// The unit vectors along `(x, y, 1)` of the undistorted normalized coordinates `(x, y)` of many distorted
+    /// ones, eight at a time, where the batched iteration settles inside the disc of `radius`
+    /// ([`BrownDistortion::invertible_radius`]), and the indices of the points where it does not (increasing),
+    /// for the caller's per-point solver ([`BrownDistortion::undistort`]) to decide. Where it settles, the point
+    /// is the one [`BrownDistortion::undistort`] finds, to a residual below [`NEWTON_TOLERANCE`] (relative to
+    /// `max(1, |distorted|)`).
+    ///
+    /// Each point starts from one step of the fixed-point iteration of OpenCV's `undistortPoints`,
+    /// `x <- (x_d - tangential(x)) / radial(x)` from `x = x_d`, and takes Newton steps on the 2 x 2 Jacobian
+    /// (on the radius alone for a radial distortion) until its residual is below the tolerance, at most
+    /// [`NEWTON_STEPS`].
+    pub fn undistort_all(
+        &self,
+        radius: f64,
+        distorted: &[Vector2<f64>],
+    ) -> (Vec<Vector3<f64>>, Vec<usize>) {
+        let mut bearings = Vec::with_capacity(distorted.len());
+        let mut unsettled = Vec::new();
+        for (c, chunk) in distorted.chunks(8).enumerate() {
+            let (xd, yd) = lanes::load8(chunk);
+            let (x, y, settled) = self.undistort_lanes(radius, xd, yd);
+            let s = f64x8::ONE / (x * x + y * y + f64x8::ONE).sqrt();
+            let at = (8 * c, chunk.len());
+            lanes::push(
+                (x * s, y * s, s),
+                settled,
+                at,
+                &mut bearings,
+                &mut unsettled,
+            );
+        }
+        (bearings, unsettled)
+    }
+
+    /// [`BrownDistortion::undistort_all`] of eight points in lanes: the undistorted coordinates and the mask of
+    /// the lanes that settled inside the disc of `radius` (where `x² + y²` is finite).
+    fn undistort_lanes(&self, radius: f64, xd: f64x8, yd: f64x8) -> (f64x8, f64x8, f64x8) {
+        let tolerance = (xd * xd + yd * yd).max(f64x8::ONE) * (NEWTON_TOLERANCE * NEWTON_TOLERANCE);
+        let (x, y, settled) = if self.is_radial() {
+            self.radial_newton(xd, yd, tolerance)
+        } else {
+            self.newton(xd, yd, tolerance)
+        };
+        let inside = (x * x + y * y).simd_lt(f64x8::splat(radius * radius));
+        (x, y, settled & inside)
+    }
+
+    /// Whether the distortion is radial only (no decentering, no thin prism).
+    fn is_radial(&self) -> bool {
+        [self.p1, self.p2, self.s1, self.s2, self.s3, self.s4] == [0.0; 6]
+    }
+
+    /// Newton's method on the 2 x 2 Jacobian from one fixed-point step, until the squared residual is below
+    /// `tolerance` (per lane) or [`NEWTON_STEPS`] were taken: the coordinates and the lanes that settled.
+    #[inline(always)]
+    fn newton(&self, xd: f64x8, yd: f64x8, tolerance: f64x8) -> (f64x8, f64x8, f64x8) {
+        let start = self.terms(xd, yd);
+        // the tangential part at x_d is distorted(x_d) - x_d radial(x_d)
+        let mut x = (xd - (start.distorted[0] - xd * start.radial)) / start.radial;
+        let mut y = (yd - (start.distorted[1] - yd * start.radial)) / start.radial;
+        let mut settled = f64x8::ZERO;
+        for step in 0..=NEWTON_STEPS {
+            let t = self.terms(x, y);
+            let (ex, ey) = (t.distorted[0] - xd, t.distorted[1] - yd);
+            settled |= (ex * ex + ey * ey).simd_le(tolerance);
+            if settled.all() || step == NEWTON_STEPS {
+                break;
+            }
+            let [a, b, c, d] = t.jacobian;
+            let per_det = f64x8::ONE / (a * d - b * c);
+            x = settled.select(x, x - (d * ex - b * ey) * per_det);
+            y = settled.select(y, y - (a * ey - c * ex) * per_det);
+        }
+        (x, y, settled)
+    }
+
+    /// [`BrownDistortion::newton`] for a radial distortion, in one dimension: the point is `q x_d` with
+    /// `q R(q² |x_d|²) = 1`, whose derivative in `q` is `R + 2 r² dR/dr²` at `r² = q² |x_d|²`; the residual of
+    /// the 2-D problem is `|q R - 1| |x_d|`. The start `q = 1 / R(|x_d|²)` is the fixed-point step.
+    #[inline(always)]
+    fn radial_newton(&self, xd: f64x8, yd: f64x8, tolerance: f64x8) -> (f64x8, f64x8, f64x8) {
+        let sd = xd * xd + yd * yd;
+        let mut q = f64x8::ONE / self.radial(sd).0;
+        let mut settled = f64x8::ZERO;
+        for step in 0..=NEWTON_STEPS {
+            let s = q * q * sd;
+            let (radial, dradial, _) = self.radial(s);
+            let e = q * radial - f64x8::ONE;
+            settled |= (e * e * sd).simd_le(tolerance);
+            if settled.all() || step == NEWTON_STEPS {
+                break;
+            }
+            q = settled.select(q, q - e / (radial + s * dradial * 2.0));
+        }
+        (q * xd, q * yd, settled)
+    }
+}
+
+/// The distortion at a point (or at points in lanes), unchecked: the distorted coordinates, the Jacobian
+/// `[dx_d/dx, dx_d/dy, dy_d/dx, dy_d/dy]`, the radial factor and the rational denominator.
+struct Terms<T> {
+    distorted: [T; 2],
+    jacobian: [T; 4],
+    radial: T,
+    den: T,
+}
+
+/// A polynomial in `r²` (coefficients lowest degree first) as one in `r`.
+fn in_radius(p: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; 2 * p.len() - 1];
+    for (k, c) in p.iter().enumerate() {
+        out[2 * k] = *c;
+    }
+    out
 }
 
 #[cfg(test)]

@@ -17,12 +17,14 @@
 //! z > 0 this is exactly OpenCV's and COLMAP's model (they use `atan(r)` and cannot represent z <= 0). The skew
 //! `alpha` of `cv::fisheye` is not supported (it is 0 in COLMAP and in most calibrations).
 
+use super::lanes::{self, Lanes, NEWTON_STEPS, NEWTON_TOLERANCE};
 use super::pinhole::Pinhole;
 use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
-use super::{CameraModel, UnprojectError};
+use super::{none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
 
 use nalgebra::{Matrix2x3, Vector2, Vector3};
 use std::f64::consts::PI;
+use wide::f64x8;
 
 /// Maximum number of Newton iterations when inverting θ_d(θ).
 const MAX_ITERATIONS: usize = 50;
@@ -93,13 +95,35 @@ impl Fisheye {
         self.pinhole().is_valid() && self.k.iter().all(|v| v.is_finite()) && self.theta_max > 0.0
     }
 
-    /// θ_d(θ) and its derivative.
-    fn distorted_angle(&self, theta: f64) -> (f64, f64) {
+    /// θ_d(θ) and its derivative, for one angle or lanes of angles.
+    #[inline(always)]
+    fn distorted_angle<T: Lanes>(&self, theta: T) -> (T, T) {
         let [k1, k2, k3, k4] = self.k;
         let t2 = theta * theta;
-        let poly = 1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)));
-        let dpoly = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)));
+        let poly = t2 * (t2 * (t2 * (t2 * k4 + k3) + k2) + k1) + 1.0;
+        let dpoly = t2 * (t2 * (t2 * (t2 * 9.0 * k4 + 7.0 * k3) + 5.0 * k2) + 3.0 * k1) + 1.0;
         (theta * poly, dpoly)
+    }
+
+    /// The angles θ in `(0, θ_max)` of eight distorted angles θ_d at once, and the mask of the lanes that settled
+    /// there: Newton's method from one fixed-point step `θ = θ_d / poly(θ_d)`, until the residual is below
+    /// [`NEWTON_TOLERANCE`] (relative to `max(1, θ_d)`), at most [`NEWTON_STEPS`].
+    fn undistort_angle_lanes(&self, theta_d: f64x8) -> (f64x8, f64x8) {
+        let (start, _) = self.distorted_angle(theta_d);
+        let mut theta = theta_d * theta_d / start;
+        let tolerance = theta_d.max(f64x8::ONE) * NEWTON_TOLERANCE;
+        let mut settled = f64x8::ZERO;
+        for step in 0..=NEWTON_STEPS {
+            let (d, dd) = self.distorted_angle(theta);
+            let e = d - theta_d;
+            settled |= e.abs().simd_le(tolerance);
+            if settled.all() || step == NEWTON_STEPS {
+                break;
+            }
+            theta = settled.select(theta, theta - e / dd);
+        }
+        let inside = theta.simd_gt(f64x8::ZERO) & theta.simd_lt(f64x8::splat(self.theta_max));
+        (theta, settled & inside)
     }
 
     /// The angle θ in `[0, θ_max)` with θ_d(θ) = `theta_d`: Newton's method safeguarded by bisection on the
@@ -273,6 +297,40 @@ impl CameraModel for Fisheye {
         let theta = self.undistort_angle(theta_d)?;
         let (s, c) = theta.sin_cos();
         Ok(Vector3::new(s * m.x / theta_d, s * m.y / theta_d, c))
+    }
+}
+
+impl UnprojectAll for Fisheye {
+    /// Nothing: the monotone range θ_max is computed when the model is made.
+    type Prepared = ();
+
+    fn prepare(&self) {}
+
+    /// Eight pixels a step ([`Fisheye::undistort_angle_lanes`]); the per-point solver takes the pixels that do not
+    /// settle (and the principal point).
+    fn unproject_all(
+        &self,
+        _: &(),
+        pixels: &[Vector2<f64>],
+    ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+        if !self.is_valid() {
+            return with_fallback(self, pixels, none_settled(pixels.len()));
+        }
+        let (fx, fy) = (f64x8::splat(self.fx), f64x8::splat(self.fy));
+        let (cx, cy) = (f64x8::splat(self.cx), f64x8::splat(self.cy));
+        let mut bearings = Vec::with_capacity(pixels.len());
+        let mut unsettled = Vec::new();
+        for (c, chunk) in pixels.chunks(8).enumerate() {
+            let (u, v) = lanes::load8(chunk);
+            let (mx, my) = ((u - cx) / fx, (v - cy) / fy);
+            let theta_d = (mx * mx + my * my).sqrt();
+            let (theta, settled) = self.undistort_angle_lanes(theta_d);
+            let (sin, cos) = theta.sin_cos();
+            let scale = sin / theta_d;
+            let at = (8 * c, chunk.len());
+            lanes::push((mx * scale, my * scale, cos), settled, at, &mut bearings, &mut unsettled);
+        }
+        with_fallback(self, pixels, (bearings, unsettled))
     }
 }
 

@@ -15,7 +15,10 @@
 //!
 //! Unprojection through a distortion is iterative (Newton, [`BrownDistortion::undistort`]) and returns only the
 //! preimage on the branch of the distortion that contains the image centre; where there is none it reports
-//! [`UnprojectError::NoConvergence`] rather than a folded-over bearing.
+//! [`UnprojectError::NoConvergence`] rather than a folded-over bearing. A [`Camera`] unprojects its pixels in
+//! batches ([`UnprojectAll`]): what a model needs for that is computed once, when the camera is made (the disc on
+//! which a distortion is invertible, [`BrownDistortion::invertible_radius`]), a few Newton steps serve eight points
+//! at a time, and only a point that does not settle inside that disc goes to the per-point solver.
 
 use crate::error::{Error, Result};
 use nalgebra::{Matrix2x3, Vector2, Vector3};
@@ -23,6 +26,7 @@ use nalgebra::{Matrix2x3, Vector2, Vector3};
 pub mod catadioptric;
 pub mod distortion;
 pub mod generalized;
+mod lanes;
 pub mod raymap;
 pub mod registry;
 pub mod rig;
@@ -60,6 +64,57 @@ pub trait CameraModel {
     fn as_pinhole(&self) -> Option<Pinhole> {
         None
     }
+}
+
+/// The unprojection of many pixels of one camera ([`Camera::unproject_all`]), with what the model needs for it
+/// computed once per camera ([`UnprojectAll::prepare`], when the [`Camera`] is made).
+pub trait UnprojectAll: CameraModel {
+    /// What [`UnprojectAll::prepare`] computes (`()` when nothing).
+    type Prepared: Copy + std::fmt::Debug + PartialEq;
+
+    /// The part computed once per camera (e.g. the radius up to which a distortion is invertible).
+    fn prepare(&self) -> Self::Prepared;
+
+    /// The unit bearing of every pixel, or the index of the first that has none and why: for every pixel what
+    /// [`checked_unproject`] gives, to rounding.
+    fn unproject_all(
+        &self,
+        prepared: &Self::Prepared,
+        pixels: &[Vector2<f64>],
+    ) -> std::result::Result<Vec<Vector3<f64>>, (usize, UnprojectError)>;
+}
+
+/// [`CameraModel::unproject`] of one pixel, refused as `NotFinite` when the bearing is not a finite unit vector (a
+/// pixel so far out that its normalized coordinates overflow).
+pub fn checked_unproject<M: CameraModel + ?Sized>(
+    model: &M,
+    pixel: &Vector2<f64>,
+) -> std::result::Result<Vector3<f64>, UnprojectError> {
+    let bearing = model.unproject(pixel)?;
+    if bearing.iter().all(|v| v.is_finite()) && (bearing.norm() - 1.0).abs() < 1e-9 {
+        Ok(bearing)
+    } else {
+        Err(UnprojectError::NotFinite)
+    }
+}
+
+/// The bearings of `pixels` from a batched solver's: `fast` holds one per pixel, and `unsettled` the indices
+/// (increasing) of the pixels it left, whose bearings are taken from the model's [`checked_unproject`]; the first
+/// pixel with no bearing stops it.
+fn with_fallback<M: CameraModel>(
+    model: &M,
+    pixels: &[Vector2<f64>],
+    (mut fast, unsettled): (Vec<Vector3<f64>>, Vec<usize>),
+) -> std::result::Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+    for i in unsettled {
+        fast[i] = checked_unproject(model, &pixels[i]).map_err(|e| (i, e))?;
+    }
+    Ok(fast)
+}
+
+/// Every pixel left to the model's [`checked_unproject`] (for [`with_fallback`]).
+fn none_settled(n: usize) -> (Vec<Vector3<f64>>, Vec<usize>) {
+    (vec![Vector3::zeros(); n], (0..n).collect())
 }
 
 /// Image size in pixels.
@@ -130,6 +185,34 @@ macro_rules! models {
             ) -> std::result::Result<Vector3<f64>, UnprojectError> {
                 match self {
                     $(Model::$model(m) => m.unproject(pixel),)+
+                }
+            }
+        }
+
+        /// What each model's batched unprojection computed once ([`UnprojectAll::Prepared`]).
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        enum Prepared {
+            $($model(<$model as UnprojectAll>::Prepared),)+
+        }
+
+        impl Model {
+            /// [`UnprojectAll::prepare`].
+            fn prepare(&self) -> Prepared {
+                match self {
+                    $(Model::$model(m) => Prepared::$model(m.prepare()),)+
+                }
+            }
+
+            /// [`UnprojectAll::unproject_all`] with what [`Model::prepare`] computed for this model.
+            fn unproject_all(
+                &self,
+                prepared: &Prepared,
+                pixels: &[Vector2<f64>],
+            ) -> std::result::Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+                match (self, prepared) {
+                    $((Model::$model(m), Prepared::$model(p)) => m.unproject_all(p, pixels),)+
+                    // prepared for another model: prepared anew
+                    _ => self.unproject_all(&self.prepare(), pixels),
                 }
             }
         }
@@ -228,6 +311,8 @@ fn colmap_model(name: &str) -> Option<&'static Colmap> {
 pub struct Camera {
     model: Model,
     image_size: Option<ImageSize>,
+    /// The model's once-per-camera part of [`Camera::unproject_all`].
+    prepared: Prepared,
 }
 
 impl Camera {
@@ -250,7 +335,11 @@ impl Camera {
             }
             (None, given) => given,
         };
-        let camera = Self { model, image_size };
+        let camera = Self {
+            model,
+            image_size,
+            prepared: model.prepare(),
+        };
         camera.validate()?;
         Ok(camera)
     }
@@ -373,23 +462,14 @@ impl Camera {
         self.image_size
     }
 
-    /// The unit bearing of every pixel, or the index of the first that has none and why. A pinhole camera is
-    /// unprojected in one loop written out for it (the same bearings as [`CameraModel::unproject`] to rounding).
+    /// The unit bearing of every pixel, or the index of the first that has none and why: the model's batched
+    /// unprojection ([`UnprojectAll`]), the same bearings and errors as [`checked_unproject`] of each pixel (to
+    /// rounding). A model without distortion is unprojected as a pinhole.
     pub fn unproject_all(
         &self,
         pixels: &[Vector2<f64>],
     ) -> std::result::Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
-        if let Some(pin) = self.as_pinhole().filter(|p| p.is_valid()) {
-            // a pixel so far out that the sum of squares overflows takes the careful path below
-            if let Some(fast) = pinhole_bearings(&pin, pixels) {
-                return Ok(fast);
-            }
-        }
-        pixels
-            .iter()
-            .enumerate()
-            .map(|(i, p)| self.unproject(p).map_err(|e| (i, e)))
-            .collect()
+        self.model.unproject_all(&self.prepared, pixels)
     }
 
     /// The direction of every pixel's ray, for a solver that scales its bearings itself
@@ -497,42 +577,10 @@ impl CameraModel for Camera {
         self.model.project_with_jacobian(point)
     }
 
+    /// [`Camera::unproject_all`] of one pixel.
     fn unproject(&self, pixel: &Vector2<f64>) -> std::result::Result<Vector3<f64>, UnprojectError> {
-        let bearing = self.model.unproject(pixel)?;
-        // A pixel so far out that its normalized coordinates overflow has no usable bearing.
-        if bearing.iter().all(|v| v.is_finite()) && (bearing.norm() - 1.0).abs() < 1e-9 {
-            Ok(bearing)
-        } else {
-            Err(UnprojectError::NotFinite)
-        }
+        self.unproject_all(std::slice::from_ref(pixel))
+            .map(|b| b[0])
+            .map_err(|(_, e)| e)
     }
-}
-
-/// The unit bearings of a valid pinhole's pixels, four a step (one square root and one division serve four
-/// pixels); `None` when one of them is not finite.
-fn pinhole_bearings(pin: &Pinhole, pixels: &[Vector2<f64>]) -> Option<Vec<Vector3<f64>>> {
-    use wide::f64x4;
-    let (per_fx, per_fy) = (f64x4::splat(1.0 / pin.fx), f64x4::splat(1.0 / pin.fy));
-    let (cx, cy, skew) = (
-        f64x4::splat(pin.cx),
-        f64x4::splat(pin.cy),
-        f64x4::splat(pin.skew),
-    );
-    let mut out = Vec::with_capacity(pixels.len());
-    let mut finite = f64x4::splat(f64::from_bits(u64::MAX));
-    for chunk in pixels.chunks(4) {
-        // a short last step repeats its last pixel; the extra lanes are not kept
-        let at = |k: usize| chunk[k.min(chunk.len() - 1)];
-        let (p0, p1, p2, p3) = (at(0), at(1), at(2), at(3));
-        let u = f64x4::new([p0.x, p1.x, p2.x, p3.x]);
-        let v = f64x4::new([p0.y, p1.y, p2.y, p3.y]);
-        let y = (v - cy) * per_fy;
-        let x = (u - cx - skew * y) * per_fx;
-        let s = f64x4::ONE / (x * x + y * y + f64x4::ONE).sqrt();
-        let (bx, by) = (x * s, y * s);
-        finite &= bx.is_finite() & by.is_finite() & s.is_finite() & s.simd_gt(f64x4::ZERO);
-        let (bx, by, bz) = (bx.to_array(), by.to_array(), s.to_array());
-        out.extend((0..chunk.len()).map(|k| Vector3::new(bx[k], by[k], bz[k])));
-    }
-    finite.all().then_some(out)
 }

@@ -18,7 +18,7 @@
 use super::distortion::BrownDistortion;
 use super::pinhole::{bearing_from_normalized, normalize_with_jacobian, Pinhole};
 use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
-use super::{CameraModel, UnprojectError};
+use super::{none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
 
 use nalgebra::{Matrix2x3, Vector2, Vector3};
 
@@ -247,6 +247,11 @@ impl ModelSpec for OpenCv {
 }
 
 impl CameraModel for OpenCv {
+    /// The pinhole part when every distortion coefficient is zero.
+    fn as_pinhole(&self) -> Option<Pinhole> {
+        self.distortion().is_zero().then(|| self.pinhole())
+    }
+
     fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
         let (n, _) = normalize_with_jacobian(point)?;
         self.pixel_from_normalized(&n)
@@ -268,6 +273,35 @@ impl CameraModel for OpenCv {
     fn unproject(&self, pixel: &Vector2<f64>) -> Result<Vector3<f64>, UnprojectError> {
         self.normalized_from_pixel(pixel)
             .map(|n| bearing_from_normalized(&n))
+    }
+}
+
+impl UnprojectAll for OpenCv {
+    /// [`BrownDistortion::invertible_radius`].
+    type Prepared = f64;
+
+    fn prepare(&self) -> f64 {
+        self.distortion().invertible_radius()
+    }
+
+    /// Without distortion as the pinhole; else [`BrownDistortion::undistort_all`] with the per-point solver for
+    /// the points it leaves.
+    fn unproject_all(
+        &self,
+        radius: &f64,
+        pixels: &[Vector2<f64>],
+    ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+        if let Some(pinhole) = self.as_pinhole() {
+            return pinhole.unproject_all(&(), pixels);
+        }
+        if !self.is_valid() {
+            return with_fallback(self, pixels, none_settled(pixels.len()));
+        }
+        let k = self.pinhole();
+        let distorted: Vec<Vector2<f64>> =
+            pixels.iter().map(|p| k.normalized_from_pixel(p)).collect();
+        let bearings = self.distortion().undistort_all(*radius, &distorted);
+        with_fallback(self, pixels, bearings)
     }
 }
 

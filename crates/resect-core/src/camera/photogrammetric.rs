@@ -22,9 +22,9 @@
 //! The distortion is the [`BrownDistortion`] with `p1 = q1, p2 = q2, s1 = s1, s3 = s2` applied to `(x_n, y_n)`.
 
 use super::distortion::BrownDistortion;
-use super::pinhole::normalize_with_jacobian;
+use super::pinhole::{normalize_with_jacobian, Pinhole};
 use super::registry::{wrong_count, ModelSpec, Positive};
-use super::{CameraModel, ImageSize, UnprojectError};
+use super::{none_settled, with_fallback, CameraModel, ImageSize, UnprojectAll, UnprojectError};
 use crate::error::Error;
 use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 
@@ -206,11 +206,21 @@ impl Photogrammetric {
         if !image_mm.iter().all(|v| v.is_finite()) || !self.is_valid() {
             return Err(UnprojectError::NotFinite);
         }
-        let distorted = Vector2::new(
+        self.distortion()
+            .undistort(&self.distorted_from_image_mm(image_mm))
+    }
+
+    /// Distorted photogrammetric normalized coordinates of image coordinates (mm, y up).
+    fn distorted_from_image_mm(&self, image_mm: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(
             (image_mm.x - self.dx_mm) / self.focal_mm,
             (image_mm.y - self.dy_mm) / self.focal_mm,
-        );
-        self.distortion().undistort(&distorted)
+        )
+    }
+
+    /// The unit bearing in our camera frame of undistorted photogrammetric normalized coordinates.
+    fn bearing_from_normalized(n: &Vector2<f64>) -> Vector3<f64> {
+        Vector3::new(n.x, -n.y, 1.0).normalize()
     }
 
     /// Image coordinates (mm from the image centre, x right, y up) of a point of our camera frame.
@@ -226,7 +236,7 @@ impl Photogrammetric {
         image_mm: &Vector2<f64>,
     ) -> Result<Vector3<f64>, UnprojectError> {
         let n = self.normalized_from_image_mm(image_mm)?;
-        Ok(Vector3::new(n.x, -n.y, 1.0).normalize())
+        Ok(Self::bearing_from_normalized(&n))
     }
 }
 
@@ -320,6 +330,20 @@ impl ModelSpec for Photogrammetric {
 }
 
 impl CameraModel for Photogrammetric {
+    /// Without distortion the model is a pinhole: `fx = f / pixel_x`, `fy = f / pixel_y`, the principal point
+    /// offset by `(dx / pixel_x, -dy / pixel_y)` from the image centre.
+    fn as_pinhole(&self) -> Option<Pinhole> {
+        let centre = self.image_centre_pixel();
+        self.distortion().is_zero().then(|| {
+            Pinhole::new(
+                self.focal_mm / self.pixel_x_mm,
+                self.focal_mm / self.pixel_y_mm,
+                centre.x + self.dx_mm / self.pixel_x_mm,
+                centre.y - self.dy_mm / self.pixel_y_mm,
+            )
+        })
+    }
+
     fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
         self.project_image_mm(point)
             .map(|m| self.pixel_from_image_mm(&m))
@@ -341,6 +365,38 @@ impl CameraModel for Photogrammetric {
             return Err(UnprojectError::NotFinite);
         }
         self.unproject_image_mm(&self.image_mm_from_pixel(pixel))
+    }
+}
+
+impl UnprojectAll for Photogrammetric {
+    /// [`BrownDistortion::invertible_radius`].
+    type Prepared = f64;
+
+    fn prepare(&self) -> f64 {
+        self.distortion().invertible_radius()
+    }
+
+    /// Without distortion as the pinhole; else [`BrownDistortion::undistort_all`] with the per-point solver for
+    /// the points it leaves.
+    fn unproject_all(
+        &self,
+        radius: &f64,
+        pixels: &[Vector2<f64>],
+    ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+        if let Some(pinhole) = self.as_pinhole() {
+            return pinhole.unproject_all(&(), pixels);
+        }
+        if !self.is_valid() {
+            return with_fallback(self, pixels, none_settled(pixels.len()));
+        }
+        let distorted: Vec<Vector2<f64>> = pixels
+            .iter()
+            .map(|p| self.distorted_from_image_mm(&self.image_mm_from_pixel(p)))
+            .collect();
+        let (mut bearings, unsettled) = self.distortion().undistort_all(*radius, &distorted);
+        // our camera frame has y down
+        bearings.iter_mut().for_each(|b| b.y = -b.y);
+        with_fallback(self, pixels, (bearings, unsettled))
     }
 }
 

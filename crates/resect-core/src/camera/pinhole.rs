@@ -1,9 +1,11 @@
 //! The pinhole camera: `u = fx x/z + skew y/z + cx`, `v = fy y/z + cy`.
 
+use super::lanes;
 use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
-use super::{CameraModel, UnprojectError};
+use super::{checked_unproject, CameraModel, UnprojectAll, UnprojectError};
 
 use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
+use wide::f64x4;
 
 /// Pinhole intrinsics in pixels.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,4 +158,52 @@ impl CameraModel for Pinhole {
         }
         Ok(bearing_from_normalized(&self.normalized_from_pixel(pixel)))
     }
+}
+
+impl UnprojectAll for Pinhole {
+    type Prepared = ();
+
+    fn prepare(&self) {}
+
+    /// Four pixels a step (one square root and one division serve four); when one of them has no finite bearing
+    /// (or the camera is not valid), every pixel by [`checked_unproject`].
+    fn unproject_all(
+        &self,
+        _: &(),
+        pixels: &[Vector2<f64>],
+    ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+        if let Some(fast) = self.is_valid().then(|| bearings(self, pixels)).flatten() {
+            return Ok(fast);
+        }
+        pixels
+            .iter()
+            .enumerate()
+            .map(|(i, p)| checked_unproject(self, p).map_err(|e| (i, e)))
+            .collect()
+    }
+}
+
+/// The unit bearings of a valid pinhole's pixels, four a step; `None` when one of them is not finite (a pixel so
+/// far out that the sum of squares overflows).
+fn bearings(pin: &Pinhole, pixels: &[Vector2<f64>]) -> Option<Vec<Vector3<f64>>> {
+    let (per_fx, per_fy) = (f64x4::splat(1.0 / pin.fx), f64x4::splat(1.0 / pin.fy));
+    let (cx, cy, skew) = (
+        f64x4::splat(pin.cx),
+        f64x4::splat(pin.cy),
+        f64x4::splat(pin.skew),
+    );
+    let mut out = Vec::with_capacity(pixels.len());
+    let mut finite = f64x4::splat(f64::from_bits(u64::MAX));
+    for chunk in pixels.chunks(4) {
+        // the extra lanes of a short last step are not kept
+        let (u, v) = lanes::load4(chunk);
+        let y = (v - cy) * per_fy;
+        let x = (u - cx - skew * y) * per_fx;
+        let s = f64x4::ONE / (x * x + y * y + f64x4::ONE).sqrt();
+        let (bx, by) = (x * s, y * s);
+        finite &= bx.is_finite() & by.is_finite() & s.is_finite() & s.simd_gt(f64x4::ZERO);
+        let (bx, by, bz) = (bx.to_array(), by.to_array(), s.to_array());
+        out.extend((0..chunk.len()).map(|k| Vector3::new(bx[k], by[k], bz[k])));
+    }
+    finite.all().then_some(out)
 }
