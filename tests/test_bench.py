@@ -118,3 +118,26 @@ def test_bench_speed_smoke(tmp_path):
     assert "solve_pnp auto" in text and "ransac" in text and "target" in text
     args = build_parser().parse_args(["bench", "speed", "--quick", "--out", str(tmp_path)])
     assert args.quick and args.func.__name__ == "_cmd_bench_speed"
+
+
+def test_bench_unproject_smoke(tmp_path):
+    pytest.importorskip("cv2")
+    from resect.bench import speed
+    from resect.cli import build_parser
+
+    report = speed.run_unproject(out_dir=tmp_path, progress=False, smoke=True)
+    saved = json.loads((tmp_path / "unproject.json").read_text())
+    cameras = {"opencv-5", "opencv-8", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "OPENCV_FISHEYE"}
+    assert {row["camera"] for row in saved["unproject"]} == cameras
+    for row in saved["unproject"]:
+        assert row["n"] in speed.UNPROJECT_NS and set(row["ratio"]) == {"opencv-default", "opencv-accurate"}
+        # ours and OpenCV's at its accurate criteria round-trip to well below a pixel's 1e-9
+        assert row["round_trip_px"]["resect"]["max"] < 1e-10, row
+        assert row["round_trip_px"]["opencv-accurate"]["max"] < 1e-9, row
+    for row in saved["pnp_distorted"]:
+        att = row["mean_att_deg"]
+        assert row["ratio"] > 0 and abs(att["resect-auto"] - att["opencv-sqpnp+lm"]) < 1e-3, row
+    text = speed.unproject_table(report)
+    assert "SIMPLE_RADIAL" in text and "target" in text
+    args = build_parser().parse_args(["bench", "unproject", "--quick", "--out", str(tmp_path)])
+    assert args.quick and args.func.__name__ == "_cmd_bench_unproject"

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_array, as_finite_float
+from ._validate import as_array, as_finite_float, as_points
 
 
 def _size(width: Any, height: Any) -> tuple[int | None, int | None]:
@@ -193,7 +193,8 @@ class Camera:
     def unproject(self, pixels: ArrayLike) -> NDArray[np.float64]:
         """Unit bearings (N, 3) of pixels (N, 2); raises InputError naming the first pixel whose undistortion
         does not converge."""
-        return self._core.unproject(as_array(pixels, "pixels", columns=2))
+        # the compiled module checks the values (and names the first NaN or inf)
+        return self._core.unproject(as_points(pixels, "pixels", 2))
 
     def __repr__(self) -> str:
         p = ", ".join(f"{v:.6g}" for v in self.params)

@@ -6,7 +6,7 @@ or fails). Peers are available only when their package is installed (``pip insta
 
 from __future__ import annotations
 
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,37 +21,53 @@ Peer = Callable[[_F64, _F64, _F64], PeerResult]
 GeneralizedPeer = Callable[[_F64, _F64, _F64], PeerResult]
 
 
+def _opencv_solver(flag: int, refine_lm: bool = False, dist: Sequence[float] | None = None) -> Peer:
+    """``cv2.solvePnP`` with ``flag`` (OpenCV must be installed), then ``solvePnPRefineLM`` when ``refine_lm``, both
+    given the distortion coefficients ``dist`` (OpenCV's order; none by default)."""
+    import cv2
+
+    d = None if dist is None else np.asarray(dist, dtype=np.float64)
+
+    def run(obj: _F64, img: _F64, K: _F64) -> PeerResult:
+        try:
+            ok, rvec, tvec = cv2.solvePnP(obj, img, K, d, flags=flag)
+            if not ok:
+                return None
+            if refine_lm:
+                rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, d, rvec, tvec)
+        except cv2.error:
+            return None
+        R = np.asarray(cv2.Rodrigues(rvec)[0], dtype=np.float64)
+        t = np.ravel(np.asarray(tvec, dtype=np.float64))
+        if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
+            return None
+        return R, t
+
+    return run
+
+
 def _opencv_peers() -> dict[str, Peer]:
     try:
         import cv2
     except ImportError:
         return {}
-
-    def solve(flag: int, refine_lm: bool = False) -> Peer:
-        def run(obj: _F64, img: _F64, K: _F64) -> PeerResult:
-            try:
-                ok, rvec, tvec = cv2.solvePnP(obj, img, K, None, flags=flag)
-                if not ok:
-                    return None
-                if refine_lm:
-                    rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, None, rvec, tvec)
-            except cv2.error:
-                return None
-            R = np.asarray(cv2.Rodrigues(rvec)[0], dtype=np.float64)
-            t = np.ravel(np.asarray(tvec, dtype=np.float64))
-            if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
-                return None
-            return R, t
-
-        return run
-
     return {
-        "opencv-iterative": solve(cv2.SOLVEPNP_ITERATIVE),
-        "opencv-epnp": solve(cv2.SOLVEPNP_EPNP),
-        "opencv-sqpnp": solve(cv2.SOLVEPNP_SQPNP),
-        "opencv-sqpnp+lm": solve(cv2.SOLVEPNP_SQPNP, refine_lm=True),
-        "opencv-ippe": solve(cv2.SOLVEPNP_IPPE),
+        "opencv-iterative": _opencv_solver(cv2.SOLVEPNP_ITERATIVE),
+        "opencv-epnp": _opencv_solver(cv2.SOLVEPNP_EPNP),
+        "opencv-sqpnp": _opencv_solver(cv2.SOLVEPNP_SQPNP),
+        "opencv-sqpnp+lm": _opencv_solver(cv2.SOLVEPNP_SQPNP, refine_lm=True),
+        "opencv-ippe": _opencv_solver(cv2.SOLVEPNP_IPPE),
     }
+
+
+def opencv_sqpnp_lm(dist: Sequence[float]) -> Peer | None:
+    """OpenCV's SQPnP followed by ``solvePnPRefineLM``, both given the distortion coefficients ``dist`` (OpenCV's
+    order); None when OpenCV is not installed."""
+    try:
+        import cv2
+    except ImportError:
+        return None
+    return _opencv_solver(cv2.SOLVEPNP_SQPNP, refine_lm=True, dist=dist)
 
 
 def _poselib_peers(threshold_px: float) -> dict[str, Peer]:

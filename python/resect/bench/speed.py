@@ -18,11 +18,23 @@ Parts:
 - ``scaling``: ``rs.solve_pnp(method="auto")`` time per point from n = 10 to 100,000 (10,000 with ``quick``),
   and the time per added point between consecutive n (free of the fixed cost per call); OpenCV's SQPNP and EPNP
   beside.
+
+``resect bench unproject`` (:func:`run_unproject`, written to ``unproject.json`` beside the above) times the
+distortion models:
+- ``unproject``: ``Camera.unproject`` against ``cv2.undistortPoints`` (OpenCV with 5 and 8 coefficients, COLMAP's
+  SIMPLE_RADIAL, RADIAL and OPENCV) and ``cv2.fisheye.undistortPoints`` (OPENCV_FISHEYE) on n = 1000 and 2000
+  pixels uniform over the image, OpenCV with its default criteria (5 iterations; 10 and 1e-8 for the fisheye) and
+  with ``COUNT + EPS, 100, 1e-12 px`` (a round-trip error like ours), with the round-trip error of each (pixels
+  of the undistorted points projected back by the same library).
+- ``pnp_distorted``: ``rs.solve_pnp(method="auto")`` through a SIMPLE_RADIAL camera (k = -0.2) against OpenCV
+  ``solvePnP(SQPNP)`` + ``solvePnPRefineLM`` given the same distortion, on the crane scenes with n = 1000 and 2000
+  (the points projected through the distorted camera, sigma 1 px), with the mean attitude error of each.
 """
 
 from __future__ import annotations
 
 import json
+import platform
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -43,7 +55,12 @@ from . import peers as peer_lib
 
 PNP_NS = (4, 10, 50, 200)
 #: The targets of the issue, as the largest allowed ratio of our time to the peer's.
-TARGETS = {"pnp": 0.5, "p3p": 1.0, "ransac": 0.5, "gpnp": 0.1, "scaling": 2.0}
+TARGETS = {"pnp": 0.5, "p3p": 1.0, "ransac": 0.5, "gpnp": 0.1, "scaling": 2.0, "unproject": 1.0,
+           "pnp_distorted": 0.5}
+UNPROJECT_NS = (1000, 2000)
+#: OpenCV's termination criteria for a round-trip error like ours: COUNT + EPS, 100 iterations, 1e-12 (px for
+#: ``undistortPoints``, the change of the angle for the fisheye).
+ACCURATE_CRITERIA = (3, 100, 1e-12)
 
 
 def _median_us(call: Callable[[Any], object], scenes: list[Any], reps: int) -> float:
@@ -332,6 +349,186 @@ def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progre
     except ImportError:
         say("matplotlib is not installed: figure skipped (pip install resect[plot])")
     return report
+
+
+def _unproject_cameras() -> dict[str, tuple[Camera, dict[str, Any]]]:
+    """The cameras of the ``unproject`` part, each with what OpenCV needs for it: ``K``, ``dist`` and whether it is
+    a fisheye. A 1280 x 960 image; the fisheye's field stays within 90 deg of the axis, which OpenCV's model
+    represents."""
+    w, h = 1280, 960
+    opencv = {
+        "opencv-5": [-0.25, 0.08, 1e-3, -5e-4, 0.01],
+        "opencv-8": [0.9, -0.1, 4e-4, -3e-4, 0.002, 1.2, 0.05, 0.001],
+    }
+    cameras: dict[str, Camera] = {name: Camera.opencv(np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]]),
+                                                      dist, w, h) for name, dist in opencv.items()}
+    colmap = {
+        "SIMPLE_RADIAL": [1000.0, 640.0, 480.0, -0.1],
+        "RADIAL": [1000.0, 640.0, 480.0, -0.12, 0.03],
+        "OPENCV": [1000.0, 1002.0, 640.0, 480.0, -0.2, 0.05, 1e-3, -5e-4],
+        "OPENCV_FISHEYE": [600.0, 601.0, 640.0, 480.0, 0.05, -0.01, 0.002, -0.0005],
+    }
+    cameras.update({name: Camera.colmap(name, params, w, h) for name, params in colmap.items()})
+    # how many of OpenCV's coefficients (k1 k2 p1 p2 k3 k4 k5 k6) each non-fisheye model has
+    counts = {"opencv-5": 5, "opencv-8": 8, "SIMPLE_RADIAL": 4, "RADIAL": 4, "OPENCV": 4}
+    out: dict[str, tuple[Camera, dict[str, Any]]] = {}
+    for name, cam in cameras.items():
+        p = cam.params
+        K = np.array([[p[0], 0.0, p[2]], [0.0, p[1], p[3]], [0.0, 0.0, 1.0]])
+        fisheye = cam.model == "fisheye"
+        dist = p[4:8] if fisheye else p[5:5 + counts[name]]
+        out[name] = (cam, {"K": K, "dist": np.asarray(dist, dtype=np.float64), "fisheye": fisheye})
+    return out
+
+
+def _opencv_undistort(cv: dict[str, Any], criteria: tuple[int, int, float] | None) -> Callable[[Any], Any]:
+    """``cv2.undistortPoints`` (or its fisheye counterpart) of (N, 2) pixels as (N, 2) normalized coordinates."""
+    import cv2
+
+    undistort: Callable[..., Any] = cv2.fisheye.undistortPoints if cv["fisheye"] else cv2.undistortPoints
+    if criteria is None:
+        return lambda px: undistort(px.reshape(-1, 1, 2), cv["K"], cv["dist"])
+    return lambda px: undistort(px.reshape(-1, 1, 2), cv["K"], cv["dist"], criteria=criteria)
+
+
+def _opencv_round_trip(cv: dict[str, Any], px: NDArray[np.float64], undistorted: Any) -> NDArray[np.float64]:
+    """The distance (px) from each pixel to OpenCV's projection of its undistorted point."""
+    import cv2
+
+    n = np.asarray(undistorted, dtype=np.float64).reshape(-1, 2)
+    points = np.c_[n, np.ones(len(n))].reshape(-1, 1, 3)
+    project = cv2.fisheye.projectPoints if cv["fisheye"] else cv2.projectPoints
+    back, _ = project(points, np.zeros(3), np.zeros(3), cv["K"], cv["dist"])
+    return np.asarray(np.linalg.norm(np.asarray(back).reshape(-1, 2) - px, axis=1), dtype=np.float64)
+
+
+def bench_unproject(pixel_sets: int, reps: int) -> list[dict[str, Any]]:
+    """``Camera.unproject`` against OpenCV's undistortion (default and accurate criteria) for every camera of
+    :func:`_unproject_cameras` at every n of :data:`UNPROJECT_NS`: median ns per point, ratios, round-trip errors."""
+    try:
+        import cv2  # noqa: F401
+
+        have_opencv = True
+    except ImportError:
+        have_opencv = False
+    rows = []
+    for name, (cam, cv) in _unproject_cameras().items():
+        assert cam.width is not None and cam.height is not None
+        corner = np.array([cam.width - 0.5, cam.height - 0.5])
+        for n in UNPROJECT_NS:
+            sets = [np.random.default_rng(7000 + 100 * n + k).uniform(-0.5, corner, size=(n, 2))
+                    for k in range(pixel_sets)]
+            calls: dict[str, Callable[[Any], object]] = {"resect": cam.unproject}
+            if have_opencv:
+                calls["opencv-default"] = _opencv_undistort(cv, None)
+                calls["opencv-accurate"] = _opencv_undistort(cv, ACCURATE_CRITERIA)
+            ns_per_point = {k: t * 1e3 / n for k, t in _medians_us(calls, sets, reps).items()}
+            round_trip = {"resect": np.concatenate([np.linalg.norm(cam.project(cam.unproject(px)) - px, axis=1)
+                                                    for px in sets])}
+            for k in calls:
+                if k != "resect":
+                    round_trip[k] = np.concatenate([_opencv_round_trip(cv, px, calls[k](px)) for px in sets])
+            ours = ns_per_point["resect"]
+            rows.append({
+                "camera": name, "n": n, "ns_per_point": ns_per_point,
+                "round_trip_px": {k: {"max": float(np.max(e)), "median": float(np.median(e))}
+                                  for k, e in round_trip.items()},
+                "ratio": {k: ours / t for k, t in ns_per_point.items() if k != "resect"},
+            })
+    return rows
+
+
+def _distorted_scene(n: int, k: float, seed: int) -> tuple[Scene, Camera, NDArray[np.float64]]:
+    """A crane scene seen through a SIMPLE_RADIAL camera with the scene camera's intrinsics and ``k``: the scene,
+    the camera and the pixels (the scene's noise added to the distorted projections)."""
+    s = wang_zhao_scene(n=n, noise_px=1.0, seed=seed)
+    pin = _camera(s)
+    p = pin.params
+    assert pin.width is not None and pin.height is not None
+    cam = Camera.colmap("SIMPLE_RADIAL", [p[0], p[2] + 0.5, p[3] + 0.5, k], pin.width, pin.height)
+    noise = s.image_points - np.asarray(s.observations_true)
+    return s, cam, cam.project(s.pose_true.transform(s.object_points)) + noise
+
+
+def bench_pnp_distorted(scenes_per_n: int, reps: int, k: float = -0.2) -> list[dict[str, Any]]:
+    """``auto`` through a SIMPLE_RADIAL camera against OpenCV SQPNP + ``solvePnPRefineLM`` with its distortion."""
+    rows = []
+    peer = peer_lib.opencv_sqpnp_lm([k, 0.0, 0.0, 0.0])
+    for n in UNPROJECT_NS:
+        problems = [_distorted_scene(n, k, seed=4000 + 10 * n + j) for j in range(scenes_per_n)]
+        K = np.array([[problems[0][1].params[0], 0.0, problems[0][1].params[2]],
+                      [0.0, problems[0][1].params[1], problems[0][1].params[3]], [0.0, 0.0, 1.0]])
+        calls: dict[str, Callable[[Any], object]] = {"resect-auto": lambda q: solve_pnp(q[0].object_points, q[2], q[1])}
+        if peer is not None:
+            calls["opencv-sqpnp+lm"] = lambda q: peer(q[0].object_points, q[2], K)
+        times = _medians_us(calls, problems, reps)
+        att = {"resect-auto": [attitude_error_deg(s.pose_true.R, solve_pnp(s.object_points, img, cam).R)
+                               for s, cam, img in problems]}
+        if peer is not None:
+            found = [peer(s.object_points, img, K) for s, _, img in problems]
+            att["opencv-sqpnp+lm"] = [attitude_error_deg(s.pose_true.R, r[0]) if r is not None else float("inf")
+                                      for (s, _, _), r in zip(problems, found)]
+        rows.append({
+            "n": n, "k": k, "times_us": times,
+            "mean_att_deg": {name: float(np.mean(v)) for name, v in att.items()},
+            "ratio": times["resect-auto"] / times["opencv-sqpnp+lm"] if peer is not None else None,
+        })
+    return rows
+
+
+def cpu() -> dict[str, Any]:
+    """The processor and the instruction sets that matter here (from ``/proc/cpuinfo`` where there is one)."""
+    flags: set[str] = set()
+    name = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "model name":
+                name = value.strip()
+            elif key.strip() == "flags":
+                flags = set(value.split())
+    except OSError:
+        pass
+    return {"model": name, **{f: f in flags for f in ("sse2", "avx2", "fma", "avx512f")}}
+
+
+def run_unproject(quick: bool = False, out_dir: str | Path = "bench/results/speed", progress: bool = True,
+                  smoke: bool = False) -> dict[str, Any]:
+    """The ``unproject`` and ``pnp_distorted`` parts; writes ``unproject.json`` to ``out_dir``. ``smoke``: one
+    pixel set or scene and one call per measurement (for the tests; the numbers mean nothing)."""
+    scale = 1 if quick else 5
+    say = print if progress else (lambda *a, **k: None)
+    report: dict[str, Any] = {"quick": quick, "smoke": smoke, "peers": peer_lib.versions(), "cpu": cpu(),
+                              "targets": {k: TARGETS[k] for k in ("unproject", "pnp_distorted")},
+                              "opencv_accurate_criteria": ACCURATE_CRITERIA}
+    say("unproject ...", flush=True)
+    report["unproject"] = bench_unproject(1, 1) if smoke else bench_unproject(3, 20 * scale)
+    say("pnp_distorted ...", flush=True)
+    report["pnp_distorted"] = bench_pnp_distorted(1, 1) if smoke else bench_pnp_distorted(2 * scale, 5 * scale)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "unproject.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    return report
+
+
+def unproject_table(report: dict[str, Any]) -> str:
+    """The ``unproject`` and ``pnp_distorted`` parts: times, ratios of ours to OpenCV's, round-trip errors."""
+    c = report["cpu"]
+    lines = [f"cpu: {c['model']} (AVX2 {c['avx2']}, FMA {c['fma']}, AVX-512 {c['avx512f']})", "",
+             "unproject, median ns per point (round-trip error px: max / median); ratio = resect / OpenCV"]
+    for row in report["unproject"]:
+        cells = "  ".join(f"{k} {_fmt(v)} ({_fmt(row['round_trip_px'][k]['max'])} / "
+                          f"{_fmt(row['round_trip_px'][k]['median'])})" for k, v in row["ns_per_point"].items())
+        ratios = ", ".join(f"{k} {_fmt(v)}" for k, v in row["ratio"].items())
+        lines.append(f"  {row['camera']:<15}{row['n']:>6}  {cells}  ratio: {ratios}")
+    lines.append(f"target: ratio <= {TARGETS['unproject']} against OpenCV at a like accuracy")
+    lines.append("")
+    lines.append("solve_pnp auto through SIMPLE_RADIAL, median us per call (mean attitude error deg)")
+    for row in report["pnp_distorted"]:
+        cells = "  ".join(f"{k} {_fmt(v)} ({_fmt(row['mean_att_deg'][k])})" for k, v in row["times_us"].items())
+        lines.append(f"  n = {row['n']:<6}{cells}  ratio {_fmt(row['ratio'])}")
+    lines.append(f"target: ratio <= {TARGETS['pnp_distorted']}")
+    return "\n".join(lines)
 
 
 def _fmt(v: float | None) -> str:

@@ -79,6 +79,11 @@ def build_parser() -> argparse.ArgumentParser:
     speed.add_argument("--quick", action="store_true", help="fewer scenes and repetitions, n up to 10,000")
     speed.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
     speed.set_defaults(func=commands._cmd_bench_speed)
+    unproject = bench_sub.add_parser("unproject", help="time unprojection through the distortion models and "
+                                     "solve_pnp through a distorted camera against OpenCV")
+    unproject.add_argument("--quick", action="store_true", help="fewer repetitions")
+    unproject.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
+    unproject.set_defaults(func=commands._cmd_bench_unproject)
     return parser
 
 

@@ -179,3 +179,13 @@ def _cmd_bench_speed(args: argparse.Namespace) -> int:
     print(f"wrote {out}/results.json and speed.png\n")
     print(speed.table(report))
     return 0
+
+
+def _cmd_bench_unproject(args: argparse.Namespace) -> int:
+    from ..bench import speed
+
+    out = args.out or "bench/results/speed"
+    report = speed.run_unproject(quick=args.quick, out_dir=out)
+    print(f"wrote {out}/unproject.json\n")
+    print(speed.unproject_table(report))
+    return 0
