@@ -1,7 +1,8 @@
 //! Timing of `Camera::unproject_all` (`cargo run --release --example unproject_timing -- N REPS`, defaults 1000,
 //! 2000): the median nanoseconds per pixel over REPS calls on N pixels spread uniformly over the image, for one
-//! camera of each distortion model, and the same through the per-point solver of the model. The machine may be
-//! shared: compare two builds by running them in turns, several times each.
+//! camera of each distortion model, the same through the per-point solver of the model, and the time to make the
+//! camera (which computes the invertible disc of its distortion). The machine may be shared: compare two builds by
+//! running them in turns, several times each.
 
 use nalgebra::Vector2;
 use resect_core::camera::{checked_unproject, Camera};
@@ -92,6 +93,12 @@ fn main() {
                 black_box(checked_unproject(cam.model(), black_box(p))).expect("a bearing");
             }
         });
-        println!("{name:>16}: {batched:7.1} ns per pixel batched, {per_point:7.1} per point");
+        let made = median_ns_per_pixel(1, reps, || {
+            black_box(Camera::new(*cam.model(), cam.image_size())).expect("a camera");
+        });
+        println!(
+            "{name:>16}: {batched:7.1} ns per pixel batched, {per_point:7.1} per point; made in {:.2} us",
+            made * 1e-3
+        );
     }
 }

@@ -4,6 +4,7 @@
 //! image; the invertible disc of a distortion; distortion-free cameras unprojected as pinholes.
 
 use nalgebra::{Matrix2, Vector2};
+use resect_core::camera::distortion::MAX_INVERTIBLE_RADIUS;
 use resect_core::camera::{
     checked_unproject, BrownDistortion, Camera, CameraModel, ImageSize, Model, Photogrammetric,
     UnprojectAll,
@@ -307,6 +308,13 @@ fn the_invertible_disc_of_a_radial_distortion_ends_at_its_fold() {
         .expect("a fold");
     let radius = d.invertible_radius();
     assert!((radius - scanned).abs() < 1e-5, "{radius} vs {scanned}");
+    // a distortion with decentering terms is served up to MAX_INVERTIBLE_RADIUS at most
+    let decentering = BrownDistortion {
+        p1: 1e-3,
+        ..Default::default()
+    };
+    let radius = decentering.invertible_radius();
+    assert!(radius < MAX_INVERTIBLE_RADIUS && radius > MAX_INVERTIBLE_RADIUS * (1.0 - 1e-8));
     // a rational denominator that vanishes ends the disc too
     let pole = BrownDistortion {
         k1: 0.1,

@@ -32,6 +32,11 @@ use wide::f64x8;
 /// Maximum number of Newton iterations of [`BrownDistortion::undistort`].
 pub const MAX_UNDISTORT_ITERATIONS: usize = 50;
 
+/// The largest radius of the invertible disc of a distortion with decentering or thin prism terms
+/// ([`BrownDistortion::invertible_radius`]), whose bound on those terms is taken at the disc's edge: 76 deg off
+/// the axis, beyond the field of any rectilinear lens. Farther points are left to the per-point solver.
+pub const MAX_INVERTIBLE_RADIUS: f64 = 4.0;
+
 /// Brown-Conrady distortion coefficients in OpenCV's order and meaning (all dimensionless: they act on
 /// normalized image coordinates).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -270,17 +275,18 @@ impl BrownDistortion {
         self.coefficients().iter().all(|&c| c == 0.0)
     }
 
-    /// The radius of the disc of undistorted normalized coordinates on which the symmetric part of the Jacobian
-    /// is positive definite (infinite when the whole plane is such; `NaN` for non-finite coefficients): computed
-    /// once per camera, it stands for [`BrownDistortion::is_on_central_branch`] of every point of the disc, which
-    /// the distortion maps one to one onto its image.
+    /// The radius of a disc of undistorted normalized coordinates on which the symmetric part of the Jacobian is
+    /// positive definite (infinite when the whole plane is such; `NaN` for non-finite coefficients): computed once
+    /// per camera, it stands for [`BrownDistortion::is_on_central_branch`] of every point of the disc, which the
+    /// distortion maps one to one onto its image.
     ///
-    /// The radial part of the Jacobian is symmetric with eigenvalues `R` and `R + 2 r² dR/dr²` (= `d(r R)/dr`) at
-    /// `r = |n|`; the tangential and thin prism part has a norm of at most `r (α + β r²)`, with
+    /// The radial part of the Jacobian is symmetric with eigenvalues `R` and `R + 2 s dR/ds` (= `d(r R)/dr`) at
+    /// `s = r²`; for a radial distortion the disc ends where the first of them or the rational denominator reaches
+    /// zero (the fold). The tangential and thin prism part has a norm of at most `r (α + β r²)`, with
     /// `α = sqrt(48 (p1² + p2²)) + 2 (|s1| + |s3|)` and `β = 4 (|s2| + |s4|)` (Frobenius norm and Cauchy-Schwarz
-    /// on its entries). The disc ends at the first positive root of the rational denominator, of
-    /// `num - r (α + β r²) den` or of `num den + 2 r² (num' den - num den') - r (α + β r²) den²` (polynomials in
-    /// `r`, `'` the derivative in `r²`), whichever comes first, shrunk by a relative 1e-9 against rounding.
+    /// on its entries), which is at most `c`, its value at `min(fold, MAX_INVERTIBLE_RADIUS)`, on the disc up to
+    /// there: the disc then ends where the radial eigenvalues come down to `c`, the roots of `num - c den` and
+    /// `(R + 2 s dR/ds) den² - c den²`, polynomials in `s`. It is shrunk by a relative 1e-9 against rounding.
     pub fn invertible_radius(&self) -> f64 {
         if !self.is_finite() {
             return f64::NAN;
@@ -288,7 +294,7 @@ impl BrownDistortion {
         let num = [1.0, self.k1, self.k2, self.k3];
         let den = [1.0, self.k4, self.k5, self.k6];
         let (dnum, dden) = (poly::derivative(&num), poly::derivative(&den));
-        // (R + 2 s dR/ds) den² with s = r²
+        // (R + 2 s dR/ds) den²
         let slope = poly::lin(
             1.0,
             &poly::mul(&num, &den),
@@ -298,27 +304,32 @@ impl BrownDistortion {
                 &poly::lin(1.0, &poly::mul(&dnum, &den), -1.0, &poly::mul(&num, &dden)),
             ),
         );
+        let den2 = poly::mul(&den, &den);
+        // the first radius where the radial eigenvalues come down to `c`
+        let reach_of = |c: f64| {
+            let conditions = [
+                den.to_vec(),
+                poly::lin(1.0, &num, -c, &den),
+                poly::lin(1.0, &slope, -c, &den2),
+            ];
+            let s = conditions
+                .iter()
+                .flat_map(|p| poly::real_roots(p))
+                .filter(|&s| s > 0.0)
+                .fold(f64::INFINITY, f64::min);
+            s.sqrt()
+        };
+        let fold = reach_of(0.0);
         let alpha = (48.0 * (self.p1 * self.p1 + self.p2 * self.p2)).sqrt()
             + 2.0 * (self.s1.abs() + self.s3.abs());
         let beta = 4.0 * (self.s2.abs() + self.s4.abs());
-        let bound = [0.0, alpha, 0.0, beta];
-        let den_r = in_radius(&den);
-        let conditions = [
-            den_r.clone(),
-            poly::lin(1.0, &in_radius(&num), -1.0, &poly::mul(&bound, &den_r)),
-            poly::lin(
-                1.0,
-                &in_radius(&slope),
-                -1.0,
-                &poly::mul(&bound, &poly::mul(&den_r, &den_r)),
-            ),
-        ];
-        let first_root = conditions
-            .iter()
-            .flat_map(|c| poly::real_roots(c))
-            .filter(|&r| r > 0.0)
-            .fold(f64::INFINITY, f64::min);
-        first_root * (1.0 - 1e-9)
+        let radius = if alpha == 0.0 && beta == 0.0 {
+            fold
+        } else {
+            let edge = fold.min(MAX_INVERTIBLE_RADIUS);
+            edge.min(reach_of(edge * (alpha + beta * edge * edge)))
+        };
+        radius * (1.0 - 1e-9)
     }
 
     /// The unit vectors along `(x, y, 1)` of the undistorted normalized coordinates `(x, y)` of many distorted
@@ -426,15 +437,6 @@ struct Terms<T> {
     jacobian: [T; 4],
     radial: T,
     den: T,
-}
-
-/// A polynomial in `r²` (coefficients lowest degree first) as one in `r`.
-fn in_radius(p: &[f64]) -> Vec<f64> {
-    let mut out = vec![0.0; 2 * p.len() - 1];
-    for (k, c) in p.iter().enumerate() {
-        out[2 * k] = *c;
-    }
-    out
 }
 
 #[cfg(test)]

@@ -1,7 +1,8 @@
 //! What a camera model says about itself, so that everything model-independent is derived from it.
 //!
 //! A model is one file (`camera/pinhole.rs`, ...) that implements [`CameraModel`] (projection, its Jacobian,
-//! unprojection) and [`ModelSpec`]: its name, its parameters in order with the ones that must be positive, a
+//! unprojection), [`UnprojectAll`](super::UnprojectAll) (its batched unprojection and what that computes once
+//! per camera) and [`ModelSpec`]: its name, its parameters in order with the ones that must be positive, a
 //! plausible calibration, its construction from and export to that flat parameter list, and the COLMAP models it
 //! stands for with their parameter mapping ([`Colmap`]). One line in the `models!` list of `camera/mod.rs`
 //! registers it: the [`Model`](super::Model) enum and its static dispatch, [`MODELS`](super::MODELS),
