@@ -357,28 +357,40 @@ fn inside_the_invertible_disc_the_symmetric_part_of_the_jacobian_is_positive_def
     for d in distortions {
         let radius = d.invertible_radius();
         assert!(radius.is_finite() && radius > 0.3, "{d:?}: {radius}");
-        // not beyond the fold of the radial part alone
-        let radial = BrownDistortion {
-            p1: 0.0,
-            p2: 0.0,
-            s1: 0.0,
-            s2: 0.0,
-            s3: 0.0,
-            s4: 0.0,
-            ..d
-        };
-        assert!(radius <= radial.invertible_radius(), "{d:?}");
-        for i in 1..=200 {
-            for a in 0..72 {
-                let angle = f64::from(a) * 5f64.to_radians();
-                let r = radius * f64::from(i) / 200.0;
-                let n = Vector2::new(r * angle.cos(), r * angle.sin());
-                assert!(
-                    symmetric_part_min_eigenvalue(&d, n) > 0.0,
-                    "{d:?}: at {n:?} inside {radius}"
-                );
-                assert!(d.is_on_central_branch(&n), "{d:?}: {n:?}");
-            }
+        assert_positive_definite_inside(&d, radius);
+    }
+    // decentering so strong that its bound at the edge exceeds the radial eigenvalues at the centre: no disc
+    let strong = BrownDistortion {
+        p1: 0.03,
+        p2: -0.03,
+        ..Default::default()
+    };
+    assert_eq!(strong.invertible_radius(), 0.0);
+}
+
+/// At points spread over the disc of `radius`, the symmetric part of the Jacobian is positive definite and the
+/// per-point branch check holds; `radius` is no larger than the radial part's own disc.
+fn assert_positive_definite_inside(d: &BrownDistortion, radius: f64) {
+    let radial = BrownDistortion {
+        p1: 0.0,
+        p2: 0.0,
+        s1: 0.0,
+        s2: 0.0,
+        s3: 0.0,
+        s4: 0.0,
+        ..*d
+    };
+    assert!(radius <= radial.invertible_radius(), "{d:?}");
+    for i in 1..=200 {
+        for a in 0..72 {
+            let angle = f64::from(a) * 5f64.to_radians();
+            let r = radius * f64::from(i) / 200.0;
+            let n = Vector2::new(r * angle.cos(), r * angle.sin());
+            assert!(
+                symmetric_part_min_eigenvalue(d, n) > 0.0,
+                "{d:?}: at {n:?} inside {radius}"
+            );
+            assert!(d.is_on_central_branch(&n), "{d:?}: {n:?}");
         }
     }
 }

@@ -285,8 +285,9 @@ impl BrownDistortion {
     /// zero (the fold). The tangential and thin prism part has a norm of at most `r (α + β r²)`, with
     /// `α = sqrt(48 (p1² + p2²)) + 2 (|s1| + |s3|)` and `β = 4 (|s2| + |s4|)` (Frobenius norm and Cauchy-Schwarz
     /// on its entries), which is at most `c`, its value at `min(fold, MAX_INVERTIBLE_RADIUS)`, on the disc up to
-    /// there: the disc then ends where the radial eigenvalues come down to `c`, the roots of `num - c den` and
-    /// `(R + 2 s dR/ds) den² - c den²`, polynomials in `s`. It is shrunk by a relative 1e-9 against rounding.
+    /// there: the disc then ends where the radial eigenvalues (1 at the centre) come down to `c`, the roots of
+    /// `num - c den` and `(R + 2 s dR/ds) den² - c den²`, polynomials in `s`, and there is none for `c >= 1`. It
+    /// is shrunk by a relative 1e-9 against rounding.
     pub fn invertible_radius(&self) -> f64 {
         if !self.is_finite() {
             return f64::NAN;
@@ -327,7 +328,13 @@ impl BrownDistortion {
             fold
         } else {
             let edge = fold.min(MAX_INVERTIBLE_RADIUS);
-            edge.min(reach_of(edge * (alpha + beta * edge * edge)))
+            let c = edge * (alpha + beta * edge * edge);
+            // the radial eigenvalues are 1 at the centre: a bound of 1 or more leaves no disc
+            if c < 1.0 {
+                edge.min(reach_of(c))
+            } else {
+                0.0
+            }
         };
         radius * (1.0 - 1e-9)
     }

@@ -218,11 +218,6 @@ impl Photogrammetric {
         )
     }
 
-    /// The unit bearing in our camera frame of undistorted photogrammetric normalized coordinates.
-    fn bearing_from_normalized(n: &Vector2<f64>) -> Vector3<f64> {
-        Vector3::new(n.x, -n.y, 1.0).normalize()
-    }
-
     /// Image coordinates (mm from the image centre, x right, y up) of a point of our camera frame.
     pub fn project_image_mm(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
         let (n, _) = normalize_with_jacobian(point)?;
@@ -236,7 +231,7 @@ impl Photogrammetric {
         image_mm: &Vector2<f64>,
     ) -> Result<Vector3<f64>, UnprojectError> {
         let n = self.normalized_from_image_mm(image_mm)?;
-        Ok(Self::bearing_from_normalized(&n))
+        Ok(Vector3::new(n.x, -n.y, 1.0).normalize())
     }
 }
 
