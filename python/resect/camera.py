@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
 from ._colmap_models import colmap_model_params
-from ._validate import as_array, as_finite_float, input_error
+from ._validate import as_array, as_finite_float, as_points, input_error
 
 #: Where a COLMAP camera's principal point has its origin (``Camera.colmap``): ``"corner"`` of the top-left pixel
 #: (COLMAP's convention) or its ``"center"`` (resect's).
@@ -241,7 +241,8 @@ class Camera:
     def unproject(self, pixels: ArrayLike) -> NDArray[np.float64]:
         """Unit bearings (N, 3) of pixels (N, 2); raises InputError naming the first pixel whose undistortion
         does not converge."""
-        return self._core.unproject(as_array(pixels, "pixels", columns=2))
+        # the compiled module checks the values (and names the first NaN or inf)
+        return self._core.unproject(as_points(pixels, "pixels", 2))
 
     def __repr__(self) -> str:
         p = ", ".join(f"{v:.6g}" for v in self.params)

@@ -10,7 +10,7 @@ coefficients too, :func:`poselib_absolute` a COLMAP camera dict, and :func:`open
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Callable, Optional, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Optional, Protocol, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -166,6 +166,18 @@ def _opencv_peers() -> dict[str, Peer]:
         "opencv-sqpnp+lm": solve(cv2.SOLVEPNP_SQPNP, refine_lm=True),
         "opencv-ippe": solve(cv2.SOLVEPNP_IPPE),
     }
+
+
+def opencv_sqpnp_lm(dist: Sequence[float]) -> Peer | None:
+    """OpenCV's SQPnP followed by ``solvePnPRefineLM``, both given the distortion coefficients ``dist`` (OpenCV's
+    order), as a :data:`Peer`; None when OpenCV is not installed."""
+    try:
+        import cv2
+    except ImportError:
+        return None
+    run = opencv_pnp(cv2.SOLVEPNP_SQPNP, refine_lm=True)
+    d = np.asarray(dist, dtype=np.float64)
+    return lambda obj, img, K: run(obj, img, K, d)
 
 
 def _poselib_peers(threshold_px: float) -> dict[str, Peer]:

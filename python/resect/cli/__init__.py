@@ -91,6 +91,11 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--images", type=int, default=None, help="only the first N images by id (default: all)")
     real.add_argument("--quiet", action="store_true", help="no progress bar")
     real.set_defaults(func=commands._cmd_bench_real)
+    unproject = bench_sub.add_parser("unproject", help="time unprojection through the distortion models and "
+                                     "solve_pnp through a distorted camera against OpenCV")
+    unproject.add_argument("--quick", action="store_true", help="fewer repetitions")
+    unproject.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
+    unproject.set_defaults(func=commands._cmd_bench_unproject)
     return parser
 
 

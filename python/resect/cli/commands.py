@@ -197,3 +197,13 @@ def _cmd_bench_real(args: argparse.Namespace) -> int:
     print(real.tables(report))
     print(f"\nwrote {report['out']}/results.json and tables.md")
     return 0
+
+
+def _cmd_bench_unproject(args: argparse.Namespace) -> int:
+    from ..bench import speed
+
+    out = args.out or "bench/results/speed"
+    report = speed.run_unproject(quick=args.quick, out_dir=out)
+    print(f"wrote {out}/unproject.json\n")
+    print(speed.unproject_table(report))
+    return 0
