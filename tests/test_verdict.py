@@ -102,3 +102,21 @@ def test_generalized_poses_carry_the_verdict() -> None:
     device = rs.sim.chen_chang_scene(n_rays=20, seed=2)
     pose = rs.solve_gpnp(device.object_points, device.rays)
     assert pose.fit_ok and pose.trusted, pose.warnings
+
+
+def test_pixels_of_an_implausible_spread_are_named(scene) -> None:
+    # normalized coordinates passed as pixels
+    fx, _, cx, cy, _ = scene.camera.params
+    normalized = (scene.image_points - [cx, cy]) / fx
+    pose = rs.solve_pnp(scene.object_points, normalized, scene.camera)
+    assert any("normalized coordinates" in w for w in pose.warnings), pose.warnings
+    assert not pose.trusted
+    # pixels of an image four times the camera's size
+    big = rs.Camera.pinhole(fx, fx, cx, cy, 160, 120)
+    pose = rs.solve_pnp(scene.object_points, scene.image_points, big)
+    assert any("outside the 160 x 120 image" in w for w in pose.warnings), pose.warnings
+    pose = rs.ransac_pnp(scene.object_points, scene.image_points, big, seed=1)
+    assert any("outside the 160 x 120 image" in w for w in pose.warnings), pose.warnings
+    # a good scene says nothing of its pixels
+    pose = rs.solve_pnp(scene.object_points, scene.image_points, scene.camera, sigma_px=0.5)
+    assert pose.warnings == ()

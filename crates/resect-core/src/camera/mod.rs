@@ -64,6 +64,12 @@ pub trait CameraModel {
     fn as_pinhole(&self) -> Option<Pinhole> {
         None
     }
+
+    /// The image's size when the model knows it (the verdict on pixels far outside the image reads it); `None`
+    /// by default.
+    fn image_size(&self) -> Option<ImageSize> {
+        None
+    }
 }
 
 /// The unprojection of many pixels of one camera ([`Camera::unproject_all`]), with what the model needs for it
@@ -564,6 +570,10 @@ impl Camera {
 impl CameraModel for Camera {
     fn as_pinhole(&self) -> Option<Pinhole> {
         self.model.as_pinhole()
+    }
+
+    fn image_size(&self) -> Option<ImageSize> {
+        self.image_size
     }
 
     fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {

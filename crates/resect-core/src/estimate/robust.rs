@@ -11,7 +11,7 @@ use super::checks::{
 };
 use super::generalized::GpnpMethod;
 use super::precision::{precision_of_residuals, PosePrecision};
-use super::verdict::state_warnings;
+use super::verdict::{pixel_warnings, state_warnings};
 use crate::camera::{CameraModel, Rays};
 use crate::error::{not_finite, Error, Result};
 use crate::pose::Pose;
@@ -202,6 +202,9 @@ pub fn ransac_pnp(
     };
     let est = CentralPose::new(object_points, &unit, residual);
     let mut found = finish(&est, options, "ransac_pnp")?;
+    if let Some((model, pixels)) = camera {
+        found.warnings.extend(pixel_warnings(pixels, model.image_size()));
+    }
     let inliers = (0..n).filter(|&i| found.inliers[i]);
     let pose = found.pose;
     found.precision = match camera {

@@ -4,7 +4,9 @@
 
 use super::precision::{max_rotation_std, PosePrecision};
 use crate::report::{Stat, Stats};
+use crate::camera::ImageSize;
 use crate::stats::chi_square_cdf;
+use nalgebra::Vector2;
 
 /// The stats of a pose with the source of its precision: `sigma_source` ("given" or "a-posteriori"), `sigma`,
 /// `sigma_a_posteriori` and `redundancy`.
@@ -91,6 +93,48 @@ pub fn fit_verdict(
         ));
     }
     (warnings.is_empty(), warnings)
+}
+
+/// Image points that span less than this (px) cannot be pixels of a real image: normalized coordinates, or
+/// millimetres on the sensor, passed as pixels.
+pub const SMALLEST_PIXEL_SPAN: f64 = 4.0;
+
+/// The share of image points that may lie outside the image (by more than a tenth of its size) before the input
+/// is suspect.
+pub const OUTSIDE_SHARE: f64 = 0.5;
+
+/// Warnings on pixels whose spread is implausible for the camera: all within [`SMALLEST_PIXEL_SPAN`] px of each
+/// other (at 4 points or more), or more than [`OUTSIDE_SHARE`] of them well outside an image of known size.
+pub fn pixel_warnings(pixels: &[Vector2<f64>], image_size: Option<ImageSize>) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let (low, high) = pixels.iter().fold(
+        (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    );
+    let span = (high - low).norm();
+    if pixels.len() >= 4 && span < SMALLEST_PIXEL_SPAN {
+        warnings.push(format!(
+            "the {} image points span only {span:.3} px: normalized coordinates (or sensor millimetres) passed \
+             as pixels? give pixels, or a camera with fx = fy = 1, cx = cy = 0",
+            pixels.len()
+        ));
+    }
+    if let Some(ImageSize { width, height }) = image_size {
+        let (w, h) = (f64::from(width), f64::from(height));
+        let (mx, my) = (0.1 * w, 0.1 * h);
+        let outside = pixels
+            .iter()
+            .filter(|p| p.x < -mx || p.x > w + mx || p.y < -my || p.y > h + my)
+            .count();
+        if outside as f64 > OUTSIDE_SHARE * pixels.len() as f64 {
+            warnings.push(format!(
+                "{outside} of {} image points lie outside the {width} x {height} image: the wrong camera, pixels \
+                 of another image size, or x and y swapped?",
+                pixels.len()
+            ));
+        }
+    }
+    warnings
 }
 
 /// The warnings of a pose beside its fit: a refinement that did not converge (with why), an ambiguous pose.

@@ -15,7 +15,7 @@ use super::checks::{prepare, Prepared};
 use super::precision::{information_matrix, max_rotation_std, PosePrecision};
 use super::rank::SAME_MINIMUM;
 use super::verdict::{
-    attitude_pinned, fit_verdict, is_explained_with_dof, state_warnings, with_precision_stats,
+    attitude_pinned, fit_verdict, is_explained_with_dof, pixel_warnings, state_warnings, with_precision_stats,
     ResidualUnits,
 };
 use crate::camera::CameraModel;
@@ -322,6 +322,9 @@ fn rank_minima(
         Observations::Pixels(..) => ResidualUnits::Pixels,
         Observations::Bearings(_) => ResidualUnits::Bearings,
     };
+    let input_warnings = problem
+        .camera
+        .map_or_else(Vec::new, |(model, pixels)| pixel_warnings(pixels, model.image_size()));
     Ok(distinct
         .into_iter()
         .zip(precisions)
@@ -329,6 +332,7 @@ fn rank_minima(
             let (fit_ok, mut warnings) = fit_verdict(&r.residuals, sigma, prior_rows as i64, units);
             let why = (!r.converged).then(|| r.termination.describe());
             warnings.extend(state_warnings(why, ambiguous));
+            warnings.extend(input_warnings.iter().cloned());
             (r, precision, fit_ok, warnings)
         })
         .map(|(r, precision, fit_ok, warnings)| Solution {
