@@ -307,7 +307,7 @@ fn degenerate_input_gives_clean_errors() {
 
 #[test]
 fn sqpnp_handles_three_points() {
-    // Three points: up to four exact poses (P3P); the true one must be among SQPnP's minima.
+    // Three points: up to four exact poses (P3P); every one of them is among SQPnP's minima, the true one too.
     let mut found = 0;
     for k in 0..50u64 {
         let s = scene(3, 0.0, false, None, 30_000 + k);
@@ -325,10 +325,16 @@ fn sqpnp_handles_three_points() {
         }) {
             found += 1;
         }
+        let p = [s.object_points[0], s.object_points[1], s.object_points[2]];
+        let b = s.bearings();
+        let unit = [b[0].normalize(), b[1].normalize(), b[2].normalize()];
+        for exact in resect_core::pnp::p3p::p3p(&p, &unit).iter() {
+            assert!(
+                sols.iter().any(|sol| rotation_and_centre_error(exact, &sol.pose).0 < 1e-7),
+                "scene {k}: a P3P pose is missing"
+            );
+        }
     }
     println!("sqpnp n=3: true pose among the minima in {found}/50 scenes");
-    assert!(
-        found >= 45,
-        "true pose found in {found}/50 three-point scenes"
-    );
+    assert_eq!(found, 50, "true pose found in {found}/50 three-point scenes");
 }

@@ -446,9 +446,9 @@ fn epnp_needs_bearings_in_front_but_dlt_does_not() {
 }
 
 #[test]
-fn nearly_coplanar_points_take_the_planar_route_and_refine_to_exact() {
-    // A relative thickness of 1e-4 is below the coplanarity threshold (1e-3): the DLT uses the homography, which
-    // is only approximate here, and the refinement makes it exact.
+fn nearly_coplanar_points_are_exact_with_six_points_and_flagged_below() {
+    // A relative thickness of 1e-4 is below the coplanarity threshold (1e-3): the homography is only approximate
+    // here, the 3x4 projection of six points or more is exact (and kept), and the refinement is exact either way.
     let mut rng = Rng::new(77);
     let mut s = scene(&mut rng, 12, true, 0.0, 1.0, Vector3::zeros());
     for (k, x) in s.points.iter_mut().enumerate() {
@@ -461,8 +461,9 @@ fn nearly_coplanar_points_take_the_planar_route_and_refine_to_exact() {
         .map(|x| s.pose.transform(x).normalize())
         .collect();
     let raw = solve_pnp(&s.points, &s.bearings, Method::Dlt, &unrefined(), None).unwrap();
-    let (er, _) = rotation_and_centre_error(&s.pose, &raw.pose);
-    assert!(er < 1e-2, "planar route: {er:e}");
+    let (er, ec) = rotation_and_centre_error(&s.pose, &raw.pose);
+    assert!(er < 1e-8 && ec < 1e-8, "raw DLT on 12 nearly coplanar points: {er:e} {ec:e}");
+
     let refined = solve_pnp(
         &s.points,
         &s.bearings,

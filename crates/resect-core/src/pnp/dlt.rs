@@ -17,8 +17,13 @@
 //!   `H ~ [r1 r2 t]` (calibrated: `K^-1 H`, here bearings) is found the same way; then `r3 = r1 x r2`, the nearest
 //!   rotation of `[r1 r2 r3]` and the cheirality sign.
 //!
+//! - Nearly coplanar points (within the coplanarity threshold but not on one plane), 6 or more: both routes, and
+//!   the pose with the lower angular cost (the homography is only approximate there, the 3x4 projection exact on
+//!   noise-free data).
+//!
 //! The solver never fails: it returns no pose for degenerate input and at most one pose otherwise.
 
+use crate::geometry::angular::bearing_cost;
 use crate::geometry::frame::Frame;
 use crate::geometry::shape::{is_coplanar, principal_axes};
 use crate::geometry::tangent::{rotation_to_z, tangent_basis};
@@ -30,10 +35,15 @@ pub fn dlt(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose> {
     if points.len() != bearings.len() || points.len() < 4 {
         return Vec::new();
     }
-    if is_coplanar(points) {
-        dlt_planar(points, bearings)
-    } else {
-        dlt_general(points, bearings)
+    if !is_coplanar(points) {
+        return dlt_general(points, bearings);
+    }
+    let planar = dlt_planar(points, bearings);
+    let cost = |p: &Pose| bearing_cost(p, points, bearings);
+    match (planar.first(), dlt_general(points, bearings).first()) {
+        (Some(h), Some(g)) if cost(g) < cost(h) => vec![*g],
+        (None, Some(g)) => vec![*g],
+        _ => planar,
     }
 }
 

@@ -3,7 +3,7 @@
 use super::full::auto_starts;
 use super::SolveOptions;
 use crate::estimate::methods::Method;
-use crate::pnp::{ansar, dlt, epnp, ippe, oi, p3p_many, posit, rpp, sqpnp, wang_zhao};
+use crate::pnp::{ansar, dlt, epnp, ippe, oi, p3p, p3p_many, posit, rpp, sqpnp, wang_zhao};
 use crate::pose::Pose;
 use crate::report::{Stat, Stats};
 use nalgebra::Vector3;
@@ -19,7 +19,7 @@ impl Method {
             Method::Rpp => rpp::rpp(object_points, bearings),
             Method::Posit => posit::posit(object_points, bearings),
             Method::Ansar => ansar::ansar(object_points, bearings),
-            Method::Sqpnp => sqpnp::sqpnp(object_points, bearings),
+            Method::Sqpnp => sqpnp_all(object_points, bearings),
             Method::WangZhao => {
                 wang_zhao::wang_zhao(object_points, bearings, &Default::default()).0
             }
@@ -53,4 +53,15 @@ impl Method {
             _ => (self.solve(object_points, bearings), Vec::new()),
         }
     }
+}
+
+/// SQPnP's minima, and on exactly three points also every P3P pose: three points have up to four exact poses,
+/// and SQPnP's search over the rotations can miss one of them.
+fn sqpnp_all(object_points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose> {
+    let mut poses = sqpnp::sqpnp(object_points, bearings);
+    if let ([a, b, c], [u, v, w]) = (object_points, bearings) {
+        let unit = [u.normalize(), v.normalize(), w.normalize()];
+        poses.extend(p3p::p3p(&[*a, *b, *c], &unit).iter().copied());
+    }
+    poses
 }
