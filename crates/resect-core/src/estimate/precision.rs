@@ -269,8 +269,9 @@ mod tests {
     #[test]
     fn the_widening_is_students_t_over_3_and_falls_to_1() {
         assert!((a_posteriori_widening(2) - 19.2067 / 3.0).abs() < 1e-9);
-        // the table meets the expansion at 30 and every step narrows
-        assert!((a_posteriori_widening(30) - a_posteriori_widening(31)).abs() < 2e-3);
+        // the expansion beyond the table against quantiles computed by integrating the density
+        assert!((a_posteriori_widening(40) - 3.1988 / 3.0).abs() < 5e-4);
+        assert!((a_posteriori_widening(60) - 3.1299 / 3.0).abs() < 5e-4);
         let w: Vec<f64> = (1..200).map(a_posteriori_widening).collect();
         assert!(w.windows(2).all(|p| p[1] < p[0]) && w[198] > 1.0 && w[198] < 1.01);
         assert!(a_posteriori_widening(0).is_nan());
