@@ -330,11 +330,15 @@ fn sqpnp_handles_three_points() {
         let unit = [b[0].normalize(), b[1].normalize(), b[2].normalize()];
         for exact in resect_core::pnp::p3p::p3p(&p, &unit).iter() {
             assert!(
-                sols.iter().any(|sol| rotation_and_centre_error(exact, &sol.pose).0 < 1e-7),
+                sols.iter()
+                    .any(|sol| rotation_and_centre_error(exact, &sol.pose).0 < 1e-7),
                 "scene {k}: a P3P pose is missing"
             );
         }
     }
     println!("sqpnp n=3: true pose among the minima in {found}/50 scenes");
-    assert_eq!(found, 50, "true pose found in {found}/50 three-point scenes");
+    assert_eq!(
+        found, 50,
+        "true pose found in {found}/50 three-point scenes"
+    );
 }

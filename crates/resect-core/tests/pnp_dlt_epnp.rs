@@ -462,7 +462,10 @@ fn nearly_coplanar_points_are_exact_with_six_points_and_flagged_below() {
         .collect();
     let raw = solve_pnp(&s.points, &s.bearings, Method::Dlt, &unrefined(), None).unwrap();
     let (er, ec) = rotation_and_centre_error(&s.pose, &raw.pose);
-    assert!(er < 1e-8 && ec < 1e-8, "raw DLT on 12 nearly coplanar points: {er:e} {ec:e}");
+    assert!(
+        er < 1e-8 && ec < 1e-8,
+        "raw DLT on 12 nearly coplanar points: {er:e} {ec:e}"
+    );
 
     let refined = solve_pnp(
         &s.points,

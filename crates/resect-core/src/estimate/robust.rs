@@ -203,7 +203,9 @@ pub fn ransac_pnp(
     let est = CentralPose::new(object_points, &unit, residual);
     let mut found = finish(&est, options, "ransac_pnp")?;
     if let Some((model, pixels)) = camera {
-        found.warnings.extend(pixel_warnings(pixels, model.image_size()));
+        found
+            .warnings
+            .extend(pixel_warnings(pixels, model.image_size()));
     }
     let inliers = (0..n).filter(|&i| found.inliers[i]);
     let pose = found.pose;

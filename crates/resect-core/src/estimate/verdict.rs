@@ -3,8 +3,8 @@
 //! attitude down, and the stats that say where the precision's sigma came from.
 
 use super::precision::{max_rotation_std, PosePrecision};
-use crate::report::{Stat, Stats};
 use crate::camera::ImageSize;
+use crate::report::{Stat, Stats};
 use crate::stats::chi_square_cdf;
 use nalgebra::Vector2;
 
@@ -108,7 +108,10 @@ pub const OUTSIDE_SHARE: f64 = 0.5;
 pub fn pixel_warnings(pixels: &[Vector2<f64>], image_size: Option<ImageSize>) -> Vec<String> {
     let mut warnings = Vec::new();
     let (low, high) = pixels.iter().fold(
-        (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY)),
+        (
+            Vector2::repeat(f64::INFINITY),
+            Vector2::repeat(f64::NEG_INFINITY),
+        ),
         |(lo, hi), p| (lo.inf(p), hi.sup(p)),
     );
     let span = (high - low).norm();

@@ -15,8 +15,8 @@ use super::checks::{prepare, Prepared};
 use super::precision::{information_matrix, max_rotation_std, PosePrecision};
 use super::rank::SAME_MINIMUM;
 use super::verdict::{
-    attitude_pinned, fit_verdict, is_explained_with_dof, pixel_warnings, state_warnings, with_precision_stats,
-    ResidualUnits,
+    attitude_pinned, fit_verdict, is_explained_with_dof, pixel_warnings, state_warnings,
+    with_precision_stats, ResidualUnits,
 };
 use crate::camera::CameraModel;
 use crate::error::{Error, Result};
@@ -322,9 +322,9 @@ fn rank_minima(
         Observations::Pixels(..) => ResidualUnits::Pixels,
         Observations::Bearings(_) => ResidualUnits::Bearings,
     };
-    let input_warnings = problem
-        .camera
-        .map_or_else(Vec::new, |(model, pixels)| pixel_warnings(pixels, model.image_size()));
+    let input_warnings = problem.camera.map_or_else(Vec::new, |(model, pixels)| {
+        pixel_warnings(pixels, model.image_size())
+    });
     Ok(distinct
         .into_iter()
         .zip(precisions)
