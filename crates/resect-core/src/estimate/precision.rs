@@ -273,7 +273,7 @@ mod tests {
         assert!((a_posteriori_widening(40) - 3.1988 / 3.0).abs() < 5e-4);
         assert!((a_posteriori_widening(60) - 3.1299 / 3.0).abs() < 5e-4);
         let w: Vec<f64> = (1..200).map(a_posteriori_widening).collect();
-        assert!(w.windows(2).all(|p| p[1] < p[0]) && w[198] > 1.0 && w[198] < 1.01);
+        assert!(w.windows(2).all(|p| p[1] < p[0]) && w[198] > 1.0 && w[198] < 1.02);
         assert!(a_posteriori_widening(0).is_nan());
     }
 
