@@ -1,7 +1,7 @@
 //! A multi-camera rig: several central cameras fixed to one body, seen together as one generalized device
 //! whose observations are rays in the rig frame (Chen & Chang 2004, IEEE TPAMI 26(7), Section 2).
 
-use super::{Camera, CameraModel, Rays, UnprojectError};
+use super::{Camera, Rays, UnprojectError};
 use crate::error::{Error, Result};
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Vector2};
@@ -94,24 +94,18 @@ impl Rig {
                 )))
             }
         };
-        let centre = pose.center();
+        let bearings = camera.unproject_all(pixels).map_err(|(i, e)| {
+            let why = match e {
+                UnprojectError::NotFinite => "it is not finite",
+                UnprojectError::NoConvergence => "the distortion cannot be inverted there",
+            };
+            Error::InvalidInput(format!(
+                "pixel {i} ({}, {}) of rig camera {camera_index} cannot be unprojected: {why}",
+                pixels[i].x, pixels[i].y
+            ))
+        })?;
         let rig_from_camera = pose.rotation.transpose();
-        let mut origins = Vec::with_capacity(pixels.len());
-        let mut directions = Vec::with_capacity(pixels.len());
-        for (i, pixel) in pixels.iter().enumerate() {
-            let bearing = camera.unproject(pixel).map_err(|e| {
-                let why = match e {
-                    UnprojectError::NotFinite => "it is not finite",
-                    UnprojectError::NoConvergence => "the distortion cannot be inverted there",
-                };
-                Error::InvalidInput(format!(
-                    "pixel {i} ({}, {}) of rig camera {camera_index} cannot be unprojected: {why}",
-                    pixel.x, pixel.y
-                ))
-            })?;
-            origins.push(centre);
-            directions.push(rig_from_camera * bearing);
-        }
-        Rays::new(origins, directions)
+        let directions = bearings.iter().map(|b| rig_from_camera * b).collect();
+        Rays::new(vec![pose.center(); pixels.len()], directions)
     }
 }
