@@ -368,7 +368,7 @@ def _unproject_cameras() -> dict[str, tuple[Camera, dict[str, Any]]]:
         "OPENCV": [1000.0, 1002.0, 640.0, 480.0, -0.2, 0.05, 1e-3, -5e-4],
         "OPENCV_FISHEYE": [600.0, 601.0, 640.0, 480.0, 0.05, -0.01, 0.002, -0.0005],
     }
-    cameras.update({name: Camera.colmap(name, params, w, h) for name, params in colmap.items()})
+    cameras.update({name: Camera.colmap(name, params, w, h, pixel_origin="corner") for name, params in colmap.items()})
     # how many of OpenCV's coefficients (k1 k2 p1 p2 k3 k4 k5 k6) each non-fisheye model has
     counts = {"opencv-5": 5, "opencv-8": 8, "SIMPLE_RADIAL": 4, "RADIAL": 4, "OPENCV": 4}
     out: dict[str, tuple[Camera, dict[str, Any]]] = {}
@@ -445,7 +445,7 @@ def _distorted_scene(n: int, k: float, seed: int) -> tuple[Scene, Camera, NDArra
     pin = _camera(s)
     p = pin.params
     assert pin.width is not None and pin.height is not None
-    cam = Camera.colmap("SIMPLE_RADIAL", [p[0], p[2] + 0.5, p[3] + 0.5, k], pin.width, pin.height)
+    cam = Camera.colmap("SIMPLE_RADIAL", [p[0], p[2], p[3], k], pin.width, pin.height, pixel_origin="center")
     noise = s.image_points - np.asarray(s.observations_true)
     return s, cam, cam.project(s.pose_true.transform(s.object_points)) + noise
 
