@@ -45,3 +45,22 @@ def test_the_batch_takes_every_image(images) -> None:
     assert result.ok.all(), result.error
     for i, im in enumerate(images):
         assert rs.metrics.rotation_angle_deg(result.pose(i).R, im.pose.R) < 0.005
+
+
+@pytest.mark.parametrize("n", [4, 5, 6])
+def test_the_fast_path_answers_what_the_full_search_answers(images, n) -> None:
+    # seeded subsets of distinct 3D points: auto's answer and its ambiguity verdict are those of its full search
+    rng = np.random.default_rng(n)
+    for im in images:
+        _, first = np.unique(im.object_points, axis=0, return_index=True)
+        for _ in range(12):
+            rows = rng.choice(first, n, replace=False)
+            obj, px = im.object_points[rows], im.image_points[rows]
+            try:
+                auto = rs.solve_pnp(obj, px, im.camera)
+            except rs.ResectError:
+                continue
+            full = rs.solve_pnp(obj, px, im.camera, fast_path=False)
+            assert full.stats["path"] == "full"
+            assert rs.metrics.rotation_angle_deg(auto.R, full.R) < 1e-3, (im.name, rows)
+            assert auto.ambiguous == full.ambiguous, (im.name, rows)

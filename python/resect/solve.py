@@ -103,7 +103,7 @@ def _method(method: str) -> str:
 def _solve(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: str, refine: bool,
            max_iterations: int, sigma_px: float | None, ambiguity_significance: float,
            wang_zhao: WangZhaoOptions | None, first_only: bool,
-           prior: _resect.PosePrior | None = None) -> list[Pose]:
+           prior: _resect.PosePrior | None = None, fast_path: bool = True) -> list[Pose]:
     """The core's solutions, the arguments checked."""
     if not isinstance(camera, Camera):
         raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
@@ -127,13 +127,13 @@ def _solve(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, me
     core = camera._core
     try:  # float64 arrays go straight to the core, which checks their shapes and values
         found = _resect.solve_pnp(object_points, image_points, core, name, refine, max_iterations, sigma, alpha, wz,
-                                  prior, first_only)
+                                  prior, first_only, bool(fast_path))
     except (TypeError, _resect.InputError):
         # anything else is converted (or refused with the argument's name) first; the core's own error on
         # arrays that needed no conversion comes back from the second call
         obj, img = _inputs(object_points, image_points, camera)
         found = _resect.solve_pnp(obj, img, core, name, refine, max_iterations, sigma, alpha, wz, prior,
-                                  first_only)
+                                  first_only, bool(fast_path))
     return found
 
 
@@ -143,23 +143,24 @@ _METHOD_SET = frozenset(PNP_METHODS)
 def solve_pnp_all(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: PnpMethod = "auto", *,
                   refine: bool = True, max_iterations: int = 100, sigma_px: float | None = None,
                   ambiguity_significance: float = 0.05, wang_zhao: WangZhaoOptions | None = None,
-                  prior: _resect.PosePrior | None = None) -> list[Pose]:
+                  prior: _resect.PosePrior | None = None, fast_path: bool = True) -> list[Pose]:
     """Every distinct pose the method finds (each refined by Levenberg-Marquardt on the reprojection error when
     ``refine``), poses with every point in front of the camera first, then by cost."""
     return _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
-                  ambiguity_significance, wang_zhao, False, prior)
+                  ambiguity_significance, wang_zhao, False, prior, fast_path)
 
 
 def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: PnpMethod = "auto", *,
               refine: bool = True, max_iterations: int = 100, sigma_px: float | None = None,
               ambiguity_significance: float = 0.05, wang_zhao: WangZhaoOptions | None = None,
-              prior: _resect.PosePrior | None = None) -> Pose:
+              prior: _resect.PosePrior | None = None, fast_path: bool = True) -> Pose:
     """The pose world -> camera from object points (N, 3) and their pixels (N, 2).
 
     ``method``: one of :data:`PNP_METHODS`. ``auto`` first tries a fast path (P3P starts on a few triples, the
     best refined) and keeps it when the answer is unambiguous and its residuals fit the noise; otherwise, and for
     coplanar points, it refines the starts of every applicable solver and ranks the minima (``pose.stats["path"]``
-    says which ran). ``refine``: polish with Levenberg-Marquardt on the reprojection error
+    says which ran; ``fast_path=False`` runs the full search on every problem, and gives the same answer where
+    the fast path stands). ``refine``: polish with Levenberg-Marquardt on the reprojection error
     through the full camera model. ``sigma_px`` (default 1 px) and ``ambiguity_significance`` set the test behind
     ``pose.ambiguous``: another local minimum whose residuals pass the chi-square test
     ``sum r^2 / sigma^2 <= chi2_{1 - significance}(2n - 6)`` makes the pose ambiguous (``solve_pnp_all`` lists
@@ -178,7 +179,7 @@ def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera,
     scene) or NoSolutionError.
     """
     return _solve(object_points, image_points, camera, method, refine, max_iterations, sigma_px,
-                  ambiguity_significance, wang_zhao, True, prior)[0]
+                  ambiguity_significance, wang_zhao, True, prior, fast_path)[0]
 
 
 def refine_pose(pose: Pose, object_points: ArrayLike, image_points: ArrayLike, camera: Camera, *,

@@ -83,7 +83,7 @@ fn solution_result(py: Python<'_>, s: &Solution) -> PyResult<Py<PyAny>> {
 /// Every pose the method finds (only the best with `first_only`), refined, best first.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None, prior=None, first_only=false))]
+#[pyo3(signature = (object_points, image_points, camera, method, refine, max_iterations, noise_sigma_px, ambiguity_significance, wang_zhao=None, prior=None, first_only=false, fast_path=true))]
 pub fn solve_pnp<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -97,6 +97,7 @@ pub fn solve_pnp<'py>(
     wang_zhao: Option<WangZhaoArgs>,
     prior: Option<PyRef<'py, crate::precision::PyPosePrior>>,
     first_only: bool,
+    fast_path: bool,
 ) -> PyResult<Vec<Py<PyAny>>> {
     crate::errors::guard(|| {
         // read unchecked: the core checks every value; an error is then blamed on the first non-finite value, if
@@ -123,6 +124,7 @@ pub fn solve_pnp<'py>(
             ambiguity_significance,
             wang_zhao: wang_zhao.map(wang_zhao_options).unwrap_or_default(),
             prior: prior.map(|p| p.inner),
+            fast_path,
             ..SolveOptions::default()
         };
         let cam = camera.inner;
