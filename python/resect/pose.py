@@ -46,7 +46,7 @@ class Pose:
     camera frame with ``R_true = exp([w]x) R`` (a left increment, the refinement's parametrization), then the camera
     centre ``C`` (input units). ``std_center``, ``std_angles_deg`` (alpha beta gamma) and ``std_opk_deg`` (omega
     phi kappa) derive from it; ``stats["sigma_source"]`` says whether its sigma was given or is the a-posteriori
-    variance factor, with ``stats["redundancy"]``.
+    variance factor (widened by Student's t at small redundancy), with ``stats["redundancy"]``.
     """
 
     # The pose and its method in slots; what a solver reports in the instance's dict, the class's values (those of

@@ -172,8 +172,9 @@ def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera,
     default 1 px) and the lowest total cost wins; ``pose.cost`` then includes the prior's share.
 
     ``pose.covariance`` (6x6, rotation increment then centre; see :class:`Pose`) uses ``sigma_px`` when given,
-    else the a-posteriori variance factor (``stats["sigma_source"]``, ``stats["redundancy"] = 2n - 6`` plus the
-    prior's rows); it is ``None`` without redundancy and without ``sigma_px``.
+    else the a-posteriori variance factor, widened by Student's t at small redundancy so that 3 sigma stays the
+    99.73 % interval (``stats["sigma_source"]``, ``stats["sigma"]`` the sigma used, ``stats["sigma_a_posteriori"]``
+    the factor itself, ``stats["redundancy"] = 2n - 6`` plus the prior's rows); it is ``None`` without redundancy and without ``sigma_px``.
 
     Raises InputError (shapes, NaN, counts), DegenerateError (collinear points, a method given the wrong kind of
     scene) or NoSolutionError.

@@ -49,7 +49,7 @@ pub(crate) fn prepare<'a>(
     let distinct = distinct_positions(object_points, &scan);
     let n_distinct = distinct.as_ref().map_or(n, Vec::len);
     check_count(
-        method,
+        method.name(),
         (n, n_distinct),
         method.min_points(true).min(method.min_points(false)),
     )?;
@@ -71,7 +71,7 @@ pub(crate) fn prepare<'a>(
         });
     }
     let required = method.min_points(coplanar);
-    check_count(method, (n, n_distinct), required)?;
+    check_count(method.name(), (n, n_distinct), required)?;
     if method.needs_positive_z() && in_front < required {
         return Err(Error::BehindImagePlane {
             method: method.name(),
@@ -106,17 +106,21 @@ pub fn check_length(argument: &'static str, actual: usize, expected: usize) -> R
 }
 
 /// `method` needs at least `required` distinct points and has `n` rows holding `n_distinct` distinct positions.
-fn check_count(method: Method, (n, n_distinct): (usize, usize), required: usize) -> Result<()> {
+fn check_count(
+    method: &'static str,
+    (n, n_distinct): (usize, usize),
+    required: usize,
+) -> Result<()> {
     if n < required {
         return Err(Error::TooFewPoints {
-            method: method.name(),
+            method,
             required,
             actual: n,
         });
     }
     if n_distinct < required {
         return Err(Error::TooFewDistinctPoints {
-            method: method.name(),
+            method,
             required,
             distinct: n_distinct,
             total: n,
@@ -409,23 +413,13 @@ pub fn check_distinct(
     required: usize,
 ) -> Result<()> {
     let n = points.len();
-    if n < required {
-        return Err(Error::TooFewPoints {
-            method,
-            required,
-            actual: n,
-        });
-    }
-    let distinct = distinct_count(points);
-    if distinct < required {
-        return Err(Error::TooFewDistinctPoints {
-            method,
-            required,
-            distinct,
-            total: n,
-        });
-    }
-    Ok(())
+    // the positions are counted only where there are rows enough
+    let distinct = if n < required {
+        n
+    } else {
+        distinct_count(points)
+    };
+    check_count(method, (n, distinct), required)
 }
 
 /// The covariance of centred points.

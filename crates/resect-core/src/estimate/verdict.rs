@@ -61,24 +61,30 @@ pub fn fit_verdict(
     let (unit, sigma_name, robust) = units.words();
     let n = norms.len();
     let mut warnings = Vec::new();
-    let not_imaged = norms.iter().filter(|r| r.is_nan()).count();
+    // one pass: the points not imaged, those beyond the outlier bound, the largest residual and the sum of squares
+    let bound = OUTLIER_SIGMAS * sigma;
+    let (mut not_imaged, mut outliers, mut worst, mut sq) = (0usize, 0usize, 0.0_f64, 0.0);
+    for &r in norms {
+        if r.is_nan() {
+            not_imaged += 1;
+            continue;
+        }
+        outliers += usize::from(r > bound);
+        worst = worst.max(r);
+        sq += r * r;
+    }
+    let count = n - not_imaged;
     if not_imaged > 0 {
         warnings.push(format!(
             "{not_imaged} of {n} points are behind the camera (or outside its valid domain) at this pose"
         ));
     }
-    let imaged = || norms.iter().copied().filter(|r| !r.is_nan());
-    let bound = OUTLIER_SIGMAS * sigma;
-    let outliers = imaged().filter(|&r| r > bound).count();
     if outliers > 0 {
-        let worst = imaged().fold(0.0, f64::max);
         warnings.push(format!(
             "{outliers} residuals above {OUTLIER_SIGMAS} sigma (up to {worst:.4} {unit}, {sigma_name} = {sigma}): \
              outliers? use {robust}"
         ));
     }
-    let sq: f64 = imaged().map(|r| r * r).sum();
-    let count = imaged().count();
     let explained = is_explained_with_dof(
         0.5 * sq,
         2 * count as i64 - 6 + extra_dof,
