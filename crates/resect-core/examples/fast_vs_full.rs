@@ -1,5 +1,5 @@
 //! How often `auto`'s fast path and its full search disagree (pose, ambiguity), and what each costs, over the
-//! crane protocol's small scenes: `cargo run --release --example fast_vs_full -- SCENES`.
+//! crane protocol's small scenes, coplanar and not: `cargo run --release --example fast_vs_full -- SCENES [4,5,6]`.
 
 use resect_core::camera::CameraModel;
 use resect_core::estimate::{solve_pnp, Method, SolveOptions};
@@ -16,14 +16,19 @@ fn main() {
         fast_path: false,
         ..SolveOptions::default()
     };
-    for n in [4, 5, 6, 8, 12] {
+    let sizes: Vec<usize> = std::env::args()
+        .nth(2)
+        .map(|a| a.split(',').filter_map(|v| v.parse().ok()).collect())
+        .unwrap_or_else(|| vec![4, 5, 6, 8, 12]);
+    for (n, coplanar) in sizes.into_iter().flat_map(|n| [(n, false), (n, true)]) {
         for sigma in [0.5, 1.0, 2.0, 3.0] {
             let (mut pose_differs, mut verdict_differs, mut fast_taken) = (0, 0, 0);
             let (mut other_minimum, mut full_only_ambiguous) = (0, 0);
             let mut max_rot: f64 = 0.0;
             let (mut t_auto, mut t_full) = (0.0, 0.0);
             for k in 0..scenes {
-                let s = wang_zhao_scene(n, sigma, false, None, 1_000_000 * n as u64 + k).unwrap();
+                let s =
+                    wang_zhao_scene(n, sigma, coplanar, None, 1_000_000 * n as u64 + k).unwrap();
                 let bearings = s.bearings();
                 let obs = Some((&s.camera as &dyn CameraModel, s.pixels.as_slice()));
                 let options = SolveOptions {
@@ -97,9 +102,10 @@ fn main() {
                 }
             }
             println!(
-                "n {n:2} sigma {sigma:.1}: fast taken {fast_taken:5}, pose differs {pose_differs:4} \
+                "n {n:2} {} sigma {sigma:.1}: fast taken {fast_taken:5}, pose differs {pose_differs:4} \
                  (another minimum {other_minimum:4}), ambiguous differs {verdict_differs:4} (full only \
                  {full_only_ambiguous:4}), auto {:.1} us, full {:.1} us, max rot diff {max_rot:.1e}",
+                if coplanar { "coplanar" } else { "3d      " },
                 1e6 * t_auto / scenes as f64,
                 1e6 * t_full / scenes as f64
             );

@@ -338,16 +338,11 @@ where
         let relative = predicted / cost;
         let next = relative * (relative / previous_predicted);
         previous_predicted = relative;
-        if lambda < LIGHT_DAMPING {
-            if final_step && next <= options.relative_cost_tolerance {
-                let newton = Ldlt::new(&a).map_or(step, |c| c.solve(&(-g)));
-                corrected = Some(pose);
-                pose = apply_step(&pose, &newton);
-                break Termination::CostTolerance;
-            }
-            if predicted <= options.relative_cost_tolerance * cost {
-                break Termination::CostTolerance;
-            }
+        if lambda < LIGHT_DAMPING
+            && ((final_step && next <= options.relative_cost_tolerance)
+                || predicted <= options.relative_cost_tolerance * cost)
+        {
+            break Termination::CostTolerance;
         }
         // The trial is linearized at once (one pass over the points instead of a cost pass and, on success, a
         // linearization pass); a rejected trial's normal matrix is dropped.
@@ -369,6 +364,18 @@ where
             }
         }
     };
+    // The last correction from the linearization at hand, unverified: the pose is then the minimum to rounding
+    // wherever the tolerances stopped the iteration, so starts that reach one minimum give one pose.
+    let stopped_near = matches!(
+        termination,
+        Termination::GradientTolerance | Termination::CostTolerance
+    );
+    if final_step && stopped_near && lambda < LIGHT_DAMPING && at.cost > 0.0 {
+        if let Some(next) = newton_corrected(&pose, &at) {
+            corrected = Some(pose);
+            pose = next;
+        }
+    }
     Minimum {
         pose,
         iterations,
@@ -376,6 +383,60 @@ where
         at,
         corrected,
     }
+}
+
+/// Up to `steps` Newton steps from `start` without damping or a line search, each kept while the cost stays
+/// within rounding of the one before: a converged pose taken on to its minimum, where a test on the cost can no
+/// longer tell a step from rounding. `None` when the cost at the start is not finite. The linearization returned
+/// is the one at the pose before the last step ([`Minimum::corrected`]).
+pub(crate) fn newton_polish<L>(start: Pose, steps: usize, linearize: L) -> Option<Minimum>
+where
+    L: Fn(&Pose) -> Linearization,
+{
+    let mut at = linearize(&start);
+    if !at.cost.is_finite() {
+        return None;
+    }
+    let (mut pose, mut iterations) = (start, 0);
+    let mut corrected = None;
+    while iterations < steps && at.cost > 0.0 {
+        let Some(step) = newton_step(&at) else {
+            break;
+        };
+        if step.norm() <= 1e-14 * (1.0 + pose.translation.norm()) {
+            break;
+        }
+        let next = apply_step(&pose, &step);
+        iterations += 1;
+        if iterations == steps {
+            corrected = Some(pose);
+            pose = next;
+            break;
+        }
+        let next_at = linearize(&next);
+        if !(next_at.cost <= at.cost * (1.0 + 1e-12)) {
+            break;
+        }
+        (pose, at) = (next, next_at);
+    }
+    Some(Minimum {
+        pose,
+        iterations,
+        termination: Termination::StepTolerance,
+        at,
+        corrected,
+    })
+}
+
+/// `pose` moved by the undamped Gauss-Newton step of the linearization `at` there; `None` when its normal matrix
+/// does not factor.
+fn newton_corrected(pose: &Pose, at: &Linearization) -> Option<Pose> {
+    newton_step(at).map(|step| apply_step(pose, &step))
+}
+
+/// The undamped Gauss-Newton step of the linearization `at`; `None` when its normal matrix does not factor.
+fn newton_step(at: &Linearization) -> Option<Vector6<f64>> {
+    Ldlt::new(&at.normal).map(|c| c.solve(&(-at.gradient)))
 }
 
 /// `a` with `ridge` times its diagonal (each entry floored at 1e-12 of the largest, `max_diag`) added to the

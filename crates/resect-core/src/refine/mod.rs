@@ -23,7 +23,7 @@ use crate::camera::CameraModel;
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
 use crate::pose::Pose;
 use frame_change::normal_to_original;
-use lm::{minimize_pose, Linearization, Minimum, NormalSums};
+use lm::{minimize_pose, newton_polish, Linearization, Minimum, NormalSums};
 use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector3};
 use pinhole::{linearize_pinhole, pinhole_residual_norms};
 use prior::PosePrior;
@@ -130,6 +130,41 @@ pub(crate) fn refine_in_frame(
     observations: Observations<'_>,
     prior: Option<(&PosePrior, f64)>,
     options: &LmOptions,
+) -> LmResult {
+    minimize_in_frame(pose, (sim, xs), observations, prior, Minimizer::Lm(options))
+}
+
+/// A converged `pose` (original frame) taken on to the minimum to rounding by [`newton_polish`], on the scene of
+/// [`refine_in_frame`]: refinements stopped by their tolerances at different places near one minimum (about
+/// 1e-6 of a standard deviation from it) give one pose.
+pub(crate) fn polish_in_frame(
+    pose: &Pose,
+    sim: &Frame,
+    xs: &[Vector3<f64>],
+    observations: Observations<'_>,
+    prior: Option<(&PosePrior, f64)>,
+) -> LmResult {
+    minimize_in_frame(pose, (sim, xs), observations, prior, Minimizer::Polish)
+}
+
+/// How [`run`] minimizes: Levenberg-Marquardt with its options, or the Newton steps of [`newton_polish`].
+#[derive(Clone, Copy)]
+enum Minimizer<'o> {
+    Lm(&'o LmOptions),
+    Polish,
+}
+
+/// The most Newton steps of a polish: from a converged refinement one or two reach rounding, a few more where
+/// large residuals slow Gauss-Newton down.
+const POLISH_STEPS: usize = 6;
+
+/// [`refine_in_frame`] and [`polish_in_frame`]: the loop of the observations' kind.
+fn minimize_in_frame(
+    pose: &Pose,
+    (sim, xs): (&Frame, &[Vector3<f64>]),
+    observations: Observations<'_>,
+    prior: Option<(&PosePrior, f64)>,
+    options: Minimizer<'_>,
 ) -> LmResult {
     let n = xs.len();
     if n == 0 {
@@ -239,7 +274,7 @@ fn norms(n: usize, residual: impl Fn(usize) -> Vector2<f64>) -> Vec<f64> {
 fn run<L, E>(
     start: &Pose,
     (sim, xs): (&Frame, &[Vector3<f64>]),
-    options: &LmOptions,
+    options: Minimizer<'_>,
     prior: Option<(&PosePrior, f64)>,
     linearize_all: L,
     residual_norms: E,
@@ -251,21 +286,27 @@ where
     let n = xs.len();
     // The prior's rows are added to the observations' (the prior's centre moves with the normalization).
     let prior = prior.map(|(p, weight)| (p.normalized(sim), weight));
-    let Some(found) = minimize_pose(
-        sim.pose_to_normalized(start),
-        options,
-        true,
-        true,
-        |p| {
-            let mut at = linearize_all(p, xs);
-            if let Some((prior, weight)) = &prior {
-                prior.accumulate(p, *weight, &mut at.cost, &mut at.normal, &mut at.gradient);
-            }
-            at
-        },
-        // the damped iteration takes the cost from the linearization of each trial
-        |p| linearize_all(p, xs).cost + prior.map_or(0.0, |(q, w)| q.cost(p, w)),
-    ) else {
+    let linearized_at = |p: &Pose| {
+        let mut at = linearize_all(p, xs);
+        if let Some((prior, weight)) = &prior {
+            prior.accumulate(p, *weight, &mut at.cost, &mut at.normal, &mut at.gradient);
+        }
+        at
+    };
+    let normalized_start = sim.pose_to_normalized(start);
+    let found = match options {
+        Minimizer::Lm(options) => minimize_pose(
+            normalized_start,
+            options,
+            true,
+            true,
+            linearized_at,
+            // the damped iteration takes the cost from the linearization of each trial
+            |p| linearize_all(p, xs).cost + prior.map_or(0.0, |(q, w)| q.cost(p, w)),
+        ),
+        Minimizer::Polish => newton_polish(normalized_start, POLISH_STEPS, linearized_at),
+    };
+    let Some(found) = found else {
         return LmResult::invalid(start, n);
     };
     let Minimum {

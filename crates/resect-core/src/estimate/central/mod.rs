@@ -27,7 +27,7 @@ use crate::refine::prior::PosePrior;
 use crate::refine::{
     bearing_residual, reported_residuals, reprojection_residual, LmOptions, LmResult, Termination,
 };
-use crate::refine::{refine_in_frame, Observations};
+use crate::refine::{polish_in_frame, refine_in_frame, Observations};
 use crate::report::{Stat, Stats};
 use nalgebra::{Vector2, Vector3};
 use std::borrow::Cow;
@@ -241,6 +241,31 @@ impl Problem<'_> {
         rank_minima(results, candidates, stats, self)
     }
 
+    /// The best minimum `found` taken on to rounding ([`polish_in_frame`]): the tolerances of a refinement stop
+    /// it up to about 1e-6 of a standard deviation from the minimum, at a place that depends on the start;
+    /// polished, every start that reaches the minimum gives the same pose. The steps taken are added to
+    /// `found`'s; a polish that raises the cost leaves `found` as it is.
+    fn polished(&self, found: LmResult) -> LmResult {
+        let prepared = self.prepared;
+        let prior_rows = self.prior.map(|p| (p, self.sigma));
+        let polish = polish_in_frame(
+            &found.pose,
+            &prepared.frame,
+            &prepared.normalized,
+            self.observations,
+            prior_rows,
+        );
+        if !(polish.cost <= found.cost * (1.0 + 1e-12)) {
+            return found;
+        }
+        LmResult {
+            iterations: found.iterations + polish.iterations,
+            converged: found.converged,
+            termination: found.termination,
+            ..polish
+        }
+    }
+
     /// Whether every object point is in front of the camera under `pose`.
     fn in_front(&self, pose: &Pose) -> bool {
         self.object_points.iter().all(|x| pose.transform(x).z > 0.0)
@@ -280,12 +305,25 @@ fn rank_minima(
     if distinct.first().is_some_and(|(in_front, _)| *in_front) {
         distinct.retain(|(in_front, _)| *in_front);
     }
+    // a refinement stopped short (the iteration limit, no progress) is no second minimum; the best stands
+    // whatever it is, with its `converged`
+    let mut k = 0;
+    distinct.retain(|(_, r)| {
+        k += 1;
+        k == 1 || r.converged
+    });
     if distinct.is_empty() {
         return Err(Error::NoPoseFound {
             method: method.name(),
             count: object_points.len(),
             what: "points",
         });
+    }
+    if options.refine {
+        distinct[0].1 = problem.polished(std::mem::replace(
+            &mut distinct[0].1,
+            LmResult::invalid(&Pose::identity(), 0),
+        ));
     }
     let prior_rows = prior.map_or(0, |p| p.dimension());
     let precision_of = |r: &LmResult| {
