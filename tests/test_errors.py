@@ -208,7 +208,7 @@ def test_errors_known_by_their_message_only(device) -> None:
 def test_checks_before_conversion_name_the_argument(scene) -> None:
     err = raised(rs.InputError, lambda: rs.solve_pnp(scene.object_points[:, :2], scene.image_points, scene.camera))
     assert attributes(err) == {"argument": "object_points"} and err.reason is None
-    assert str(err) == "object_points has shape (8, 2); expected (N, 3)"
+    assert str(err) == "object_points has shape (8, 2); expected (N, 3), (N, 1, 3) or (1, N, 3)"
     err = raised(rs.InputError, lambda: rs.solve_pnp([["a", "b", "c"]] * 8, scene.image_points, scene.camera))
     assert attributes(err) == {"argument": "object_points"}
     assert str(err) == "object_points has dtype <U1; expected numbers"

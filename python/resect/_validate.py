@@ -23,9 +23,12 @@ def as_array(value: Any, name: str, *, columns: int | None = None,
              shape: tuple[int, ...] | None = None, finite: bool = True) -> NDArray[np.float64]:
     """``value`` as a C-contiguous float64 array; ``columns`` asks for shape (N, columns), ``shape`` for an exact shape.
 
-    Integer and Fortran-ordered input is accepted and converted; anything that is not numeric, or has the wrong
-    shape, or holds NaN or inf (unless ``finite`` is false: for the arguments whose values the core checks),
-    raises :class:`InputError`.
+    OpenCV's array habits are accepted: rows given as (N, 1, columns) or (1, N, columns) (what ``cv2.projectPoints``
+    and the detectors return) become (N, columns), one row (columns,) becomes (1, columns), and a vector asked for
+    as ``shape=(n,)`` may come as (n, 1) or (1, n) (``cv2.solvePnP``'s rvec and tvec). Integer, float32 and
+    Fortran-ordered input is accepted and converted; anything that is not numeric, or has the wrong shape (the
+    message lists the accepted ones), or holds NaN or inf (unless ``finite`` is false: for the arguments whose
+    values the core checks), raises :class:`InputError`.
     """
     try:
         array = np.asarray(value)
@@ -37,18 +40,53 @@ def as_array(value: Any, name: str, *, columns: int | None = None,
         raise input_error(f"{name} is complex; expected real numbers", argument=name)
     array = np.ascontiguousarray(array, dtype=np.float64)
     if columns is not None:
-        if array.ndim == 1 and array.size == columns:
-            array = array.reshape(1, columns)
-        if array.ndim != 2 or array.shape[1] != columns:
-            raise input_error(f"{name} has shape {array.shape}; expected (N, {columns})", argument=name)
-    if shape is not None and array.shape != shape:
-        raise input_error(f"{name} has shape {array.shape}; expected {shape}", argument=name)
+        array = _rows(array, name, columns)
+    if shape is not None:
+        array = _shaped(array, name, shape)
     if finite and not np.all(np.isfinite(array)):
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
         row = array[bad[0]] if array.ndim > 0 else array
         raise input_error(f"{name} holds a non-finite value (NaN or inf) at index {bad}", reason="not_finite",
                           argument=name, index=bad[0] if bad else 0, value=[float(v) for v in np.ravel(row)])
     return array
+
+
+def _rows(array: NDArray[np.float64], name: str, columns: int) -> NDArray[np.float64]:
+    """``array`` as (N, columns): (N, columns) as it is; (columns,), (N, 1, columns) and (1, N, columns)
+    reshaped (a (1, 1, columns) array is one row)."""
+    if array.ndim == 1 and array.size == columns:
+        return array.reshape(1, columns)
+    if array.ndim == 3 and array.shape[2] == columns and 1 in array.shape[:2]:
+        return array.reshape(-1, columns)
+    if array.ndim != 2 or array.shape[1] != columns:
+        raise input_error(f"{name} has shape {array.shape}; expected (N, {columns}), (N, 1, {columns}) or "
+                          f"(1, N, {columns})", argument=name)
+    return array
+
+
+def _shaped(array: NDArray[np.float64], name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """``array`` of exactly ``shape``; a vector (n,) may also come as a column (n, 1) or a row (1, n)."""
+    if array.shape == shape:
+        return array
+    if len(shape) == 1 and array.shape in ((shape[0], 1), (1, shape[0])):
+        return array.reshape(shape)
+    expected = f"({shape[0]},), ({shape[0]}, 1) or (1, {shape[0]})" if len(shape) == 1 else str(shape)
+    raise input_error(f"{name} has shape {array.shape}; expected {expected}", argument=name)
+
+
+def as_coefficients(value: Any, name: str) -> NDArray[np.float64]:
+    """A flat float64 vector of coefficients (a camera's distortion): ``None`` and empty input (``[]``, shape (0,),
+    (1, 0), ...) give an empty vector; a list, (n,), (1, n) or (n, 1) (as ``cv2.calibrateCamera`` returns them) give
+    (n,)."""
+    if value is None:
+        return np.zeros(0)
+    array = as_array(value, name)
+    if array.size == 0:
+        return np.zeros(0)
+    if array.ndim > 2 or (array.ndim == 2 and 1 not in array.shape):
+        raise input_error(f"{name} has shape {array.shape}; expected None, an empty array, a list, (n,), (1, n) "
+                          f"or (n, 1)", argument=name)
+    return array.reshape(-1)
 
 
 def as_points(value: Any, name: str, columns: int) -> NDArray[np.float64]:

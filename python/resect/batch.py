@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from . import _resect
-from ._validate import as_finite_float
+from ._validate import as_array, as_finite_float
 from .camera import Camera
 from .pose import Pose
 from .solve import WangZhaoOptions, _method
@@ -110,11 +110,9 @@ class BatchResult:
 
 
 def _float_rows(value: ArrayLike, name: str, columns: int) -> NDArray[np.float64]:
-    """(N, columns) float64, C-contiguous; non-finite values are left to each problem's own validation."""
-    a = np.ascontiguousarray(value, dtype=np.float64)
-    if a.ndim != 2 or a.shape[1] != columns:
-        raise _resect.InputError(f"{name} has shape {a.shape}; expected (N, {columns})")
-    return a
+    """(N, columns) float64, C-contiguous (also from OpenCV's (N, 1, columns) and (1, N, columns)); non-finite
+    values are left to each problem's own validation."""
+    return as_array(value, name, columns=columns, finite=False)
 
 
 def _int_vector(value: ArrayLike, name: str, length: int | None = None,
@@ -194,8 +192,8 @@ def pack_problems(problems: Iterable[tuple[ArrayLike, ArrayLike, Camera]]) -> di
     index: list[int] = []
     seen: dict[int, int] = {}
     for object_points, image_points, cam in problems:
-        obj = _float_rows(np.reshape(object_points, (-1, 3)), "object_points", 3)
-        img = _float_rows(np.reshape(image_points, (-1, 2)), "image_points", 2)
+        obj = _float_rows(object_points, "object_points", 3)
+        img = _float_rows(image_points, "image_points", 2)
         if len(obj) != len(img):
             raise _resect.InputError(f"a problem has {len(obj)} object points but {len(img)} image points")
         if id(cam) not in seen:

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
 from ._colmap_models import colmap_model_params
-from ._validate import as_array, as_finite_float, as_points, input_error
+from ._validate import as_array, as_coefficients, as_finite_float, as_points, input_error
 
 #: Where a COLMAP camera's principal point has its origin (``Camera.colmap``): ``"corner"`` of the top-left pixel
 #: (COLMAP's convention) or its ``"center"`` (resect's).
@@ -101,26 +101,41 @@ class Camera:
         return cls(_resect.Camera.from_params("pinhole", vals, w, h))
 
     @classmethod
-    def opencv(cls, K: ArrayLike, dist: Sequence[float] = (), width: int | None = None, height: int | None = None) -> "Camera":
-        """OpenCV's model: calibration matrix K and distortion k1 k2 p1 p2 [k3 [k4 k5 k6]] as cv2 uses them."""
+    def opencv(cls, K: ArrayLike, dist: ArrayLike | None = (), width: int | None = None,
+               height: int | None = None) -> "Camera":
+        """OpenCV's model: calibration matrix K and distortion k1 k2 p1 p2 [k3 [k4 k5 k6]] as cv2 uses them.
+
+        ``dist`` as OpenCV takes and returns it: ``None`` or an empty array for no distortion, else 4, 5 or 8
+        coefficients as a list or an array (n,), (1, n) or (n, 1) (``cv2.calibrateCamera`` returns (1, 5), or
+        (1, 8) with ``CALIB_RATIONAL_MODEL``).
+        """
         K = as_array(K, "K", shape=(3, 3))
         if abs(K[2, 0]) > 0 or abs(K[2, 1]) > 0 or K[2, 2] != 1.0 or K[1, 0] != 0.0:
             raise _resect.InputError(f"K must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]], got {K.tolist()}")
-        d = as_array(np.ravel(dist) if np.size(dist) else np.zeros(0), "dist")
+        d = as_coefficients(dist, "dist")
         if d.size not in (0, 4, 5, 8):
-            raise _resect.InputError(f"dist has {d.size} coefficients; expected 4, 5 or 8 (k1 k2 p1 p2 [k3 [k4 k5 k6]])")
+            raise input_error(f"dist has {d.size} coefficients; expected none, 4, 5 or 8 "
+                              f"(k1 k2 p1 p2 [k3 [k4 k5 k6]])", argument="dist")
         coeffs = np.zeros(8)
         coeffs[: d.size] = d
         params = [K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1], *coeffs.tolist()]
         return cls(_resect.Camera.from_params("opencv", params, *_size(width, height)))
 
     @classmethod
-    def fisheye(cls, K: ArrayLike, dist: Sequence[float], width: int | None = None, height: int | None = None) -> "Camera":
-        """OpenCV's fisheye model (Kannala-Brandt, k1 k2 k3 k4), as cv2.fisheye uses it."""
+    def fisheye(cls, K: ArrayLike, dist: ArrayLike | None, width: int | None = None,
+                height: int | None = None) -> "Camera":
+        """OpenCV's fisheye model (Kannala-Brandt, k1 k2 k3 k4), as cv2.fisheye uses it.
+
+        ``dist``: the 4 coefficients as a list or an array (4,), (4, 1) (``cv2.fisheye.calibrate``'s D) or (1, 4);
+        ``None`` or an empty array for none (the equidistant projection).
+        """
         K = as_array(K, "K", shape=(3, 3))
-        d = as_array(np.ravel(dist), "dist")
+        d = as_coefficients(dist, "dist")
+        if d.size == 0:
+            d = np.zeros(4)
         if d.size != 4:
-            raise _resect.InputError(f"fisheye dist has {d.size} coefficients; expected 4 (k1 k2 k3 k4)")
+            raise input_error(f"fisheye dist has {d.size} coefficients; expected none or 4 (k1 k2 k3 k4)",
+                              argument="dist")
         params = [K[0, 0], K[1, 1], K[0, 2], K[1, 2], *d.tolist()]
         return cls(_resect.Camera.from_params("fisheye", params, *_size(width, height)))
 

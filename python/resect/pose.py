@@ -74,7 +74,7 @@ class Pose:
                  ambiguous: bool = False, method: str | None = None, inliers: ArrayLike | None = None,
                  stats: dict[str, Any] | None = None, covariance: ArrayLike | None = None) -> None:
         self.R = _rotation(R)
-        self.t = as_array(t, "t", shape=(3,)) if np.shape(t) == (3,) else as_array(np.ravel(t), "t", shape=(3,))
+        self.t = as_array(t, "t", shape=(3,))
         self.cost = cost
         self.rms = rms
         self.residuals = None if residuals is None else np.asarray(residuals, dtype=np.float64)
@@ -100,8 +100,8 @@ class Pose:
 
     @classmethod
     def from_rvec(cls, rvec: ArrayLike, tvec: ArrayLike) -> Pose:
-        """A pose from OpenCV's rvec and tvec."""
-        return cls(_resect.matrix_from_rvec(as_array(np.ravel(rvec), "rvec", shape=(3,))), np.ravel(tvec))
+        """A pose from OpenCV's rvec and tvec, each (3,), (3, 1) (as ``cv2.solvePnP`` returns them) or (1, 3)."""
+        return cls(_resect.matrix_from_rvec(as_array(rvec, "rvec", shape=(3,))), as_array(tvec, "tvec", shape=(3,)))
 
     @classmethod
     def from_photogrammetric(cls, R_photo: ArrayLike, center: ArrayLike) -> Pose:
