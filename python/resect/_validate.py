@@ -116,7 +116,8 @@ def as_finite_float(value: Any, name: str) -> float:
 
 
 def as_seed(value: Any, name: str = "seed") -> int:
-    """A seed in [0, 2^64); ``None`` draws one from the operating system's entropy."""
+    """A seed in [0, 2^64). Every seed of resect defaults to 0 (the same answer on every call); ``None``, given
+    explicitly, draws one from the operating system's entropy."""
     if value is None:
         return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0])
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):

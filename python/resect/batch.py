@@ -145,7 +145,8 @@ def solve_pnp_batch(object_points: ArrayLike, image_points: ArrayLike, offsets: 
     (P,) picks each problem's camera (default 0). ``method``: one of :data:`BATCH_METHODS`; every PnP method runs
     as :func:`resect.solve_pnp` with the same options (``refine``, ``max_iterations``, ``sigma_px``,
     ``ambiguity_significance``, ``wang_zhao``), ``ransac`` as :func:`resect.ransac_pnp` with ``ransac`` options
-    and the per-problem ``seeds`` (default ``0, 1, ..., P - 1``). ``threads``: the number of threads (default all
+    and the per-problem ``seeds`` (default ``0, 1, ..., P - 1``: the default seed 0 plus the problem's position,
+    as :func:`seeds_from_ids` gives them for ids ``0 .. P - 1``). ``threads``: the number of threads (default all
     cores). Use :func:`pack_problems` to turn a list of problems into these arrays.
     """
     obj = _float_rows(object_points, "object_points", 3)

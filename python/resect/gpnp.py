@@ -68,7 +68,7 @@ def solve_gpnp(object_points: ArrayLike, rays: Rays, method: GpnpMethod = "auto"
     ``chen-chang-init`` (Algorithm 1, ``triples`` = K), ``icp``, ``chen-chang`` (Algorithm 1 + multi-start
     Algorithm 2, ``max_starts`` restarts, 0 = all), ``gauss-newton``, ``levenberg-marquardt`` (the paper's
     baselines on the point-to-ray objective). ``refine``: finish a non-auto method with the angular-error
-    refinement. ``sigma_rad``: the noise of the ray directions (radians per component); ``auto``'s fast path tests
+    refinement. ``seed`` (default 0, as every seed of resect) draws the random triples. ``sigma_rad``: the noise of the ray directions (radians per component); ``auto``'s fast path tests
     its answer against it (0.01 when not given: noisier data takes the full search). ``pose.rms`` is the RMS
     angular error (rad); ``pose.stats`` has both objectives. ``pose.covariance`` (rotation increment, device origin
     in the world; see :class:`Pose`) is first order on the angular residuals, with ``sigma_rad`` when given, else

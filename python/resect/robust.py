@@ -41,10 +41,12 @@ def _sigma(value: float | None, name: str) -> float | None:
 
 def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, threshold_px: float = 3.5,
                confidence: float = 0.9999, max_iterations: int = 10000, min_iterations: int = 20,
-               scores: ArrayLike | None = None, seed: int | None = None, sigma_px: float | None = None) -> Pose:
+               scores: ArrayLike | None = None, seed: int | None = 0, sigma_px: float | None = None) -> Pose:
     """The pose of a central camera from matches with outliers. ``threshold_px``: inlier bound on the
     reprojection error (px; 3.5 keeps 99.8 % of inliers under 1 px Gaussian noise). ``scores``: match qualities
-    (higher is better) for PROSAC ordering. ``seed=None`` draws a fresh seed; the same seed gives the same answer.
+    (higher is better) for PROSAC ordering. ``seed`` (default 0, as every seed of resect): the same seed gives the
+    same answer, bit for bit; pass a different seed for different samples (``None`` draws one from the operating
+    system's entropy).
     The pose carries ``inliers`` (bool mask), ``rms`` over the inliers and ``stats`` (iterations, inliers,
     refinements, best_score, time_seconds). ``pose.covariance`` is computed on the inliers, with ``sigma_px`` when
     given, else the a-posteriori variance factor (see :class:`Pose`)."""
@@ -58,8 +60,9 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
 
 def ransac_gpnp(object_points: ArrayLike, rays: Rays, threshold: float = 0.01, confidence: float = 0.9999,
                 max_iterations: int = 10000, min_iterations: int = 20, scores: ArrayLike | None = None,
-                seed: int | None = None, sigma_rad: float | None = None) -> Pose:
+                seed: int | None = 0, sigma_rad: float | None = None) -> Pose:
     """The pose of a generalized device from point-ray matches with outliers (NP3P samples, angular LM).
+    ``seed``: default 0, as for :func:`ransac_pnp`.
     ``threshold``: inlier bound on the angle between a ray and its point (radians). ``pose.covariance`` on the
     inliers' angular residuals, with ``sigma_rad`` when given, else the a-posteriori variance factor."""
     if not isinstance(rays, Rays):
