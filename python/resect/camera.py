@@ -166,6 +166,40 @@ class Camera:
         return cls(core)
 
     @classmethod
+    def from_pycolmap(cls, camera: Any, *, pixel_origin: PixelOrigin | None = None) -> "Camera":
+        """A camera from a ``pycolmap.Camera``, read through its attributes ``model`` (a ``CameraModelId``, whose
+        ``name`` is COLMAP's model name, or the name itself), ``params``, ``width`` and ``height``; pycolmap itself
+        is not imported. pycolmap keeps COLMAP's pixel convention: ``pixel_origin`` as for :meth:`colmap`
+        (``"corner"``, and the keypoints moved by -0.5 px; or ``"center"`` with pycolmap's keypoints unchanged)."""
+        try:
+            model, params, width, height = camera.model, camera.params, camera.width, camera.height
+        except AttributeError:
+            raise input_error(f"camera must be a pycolmap.Camera (with model, params, width and height), got "
+                              f"{type(camera).__name__}", argument="camera") from None
+        return cls.colmap(str(getattr(model, "name", model)), params, width, height, pixel_origin=pixel_origin)
+
+    @classmethod
+    def from_poselib(cls, camera: Any, *, pixel_origin: PixelOrigin | None = None) -> "Camera":
+        """A camera from PoseLib: a camera dict (``{"model": "SIMPLE_RADIAL", "width": ..., "height": ...,
+        "params": [...]}``, COLMAP's model names and parameter order) or a ``poselib.Camera`` (its
+        ``model_name()``, ``params``, ``width``, ``height``). PoseLib applies the parameters as they are, so they
+        carry whatever pixel origin your keypoints have: ``pixel_origin`` as for :meth:`colmap` (``"center"`` when
+        you give PoseLib and resect the same keypoints; ``"corner"`` for COLMAP's calibration with COLMAP's
+        keypoints moved by -0.5 px)."""
+        if isinstance(camera, dict):
+            missing = [k for k in ("model", "width", "height", "params") if k not in camera]
+            if missing:
+                raise input_error(f"the PoseLib camera dict lacks {', '.join(missing)}", argument="camera")
+            model, params, width, height = camera["model"], camera["params"], camera["width"], camera["height"]
+        else:
+            try:
+                model, params, width, height = camera.model_name(), camera.params, camera.width, camera.height
+            except AttributeError:
+                raise input_error(f"camera must be a PoseLib camera dict or a poselib.Camera, got "
+                                  f"{type(camera).__name__}", argument="camera") from None
+        return cls.colmap(str(model), params, width, height, pixel_origin=pixel_origin)
+
+    @classmethod
     def photogrammetric(cls, f_mm: float, pixel_mm: float, width: int, height: int, dx_mm: float = 0.0,
                         dy_mm: float = 0.0, k1: float = 0.0, k2: float = 0.0, q1: float = 0.0, q2: float = 0.0,
                         s1: float = 0.0, s2: float = 0.0) -> "Camera":

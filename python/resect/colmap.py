@@ -221,7 +221,7 @@ def _image(record: _ImageRecord, cameras: dict[int, Camera], cameras_file: str, 
         raise _error(f"{record.points_where}: image {record.image_id} ({record.name}) refers to 3D point "
                      f"{int(missing[0])}{more}, which is not in {points.file}")
     try:
-        pose = Pose.from_quaternion(record.q, record.t)
+        pose = Pose.from_colmap(record.q, record.t)
     except ResectError as exc:
         raise _error(f"{record.where}: the pose of image {record.image_id} ({record.name}): {exc}") from None
     return ColmapImage(

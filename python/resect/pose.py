@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_array
+from ._validate import as_array, input_error
 
 
 _F64 = NDArray[np.float64]
@@ -95,8 +95,40 @@ class Pose:
 
     @classmethod
     def from_quaternion(cls, q: ArrayLike, t: ArrayLike) -> Pose:
-        """A pose from a quaternion (w, x, y, z) and a translation."""
+        """A pose from a unit quaternion (w, x, y, z: scalar first, as COLMAP's ``images.txt`` and PoseLib's
+        ``CameraPose.q``) and a translation. pycolmap's ``Rotation3d.quat`` (Eigen's coefficients) is (x, y, z, w),
+        scalar last: use :meth:`from_pycolmap`, or reorder it as ``q[[3, 0, 1, 2]]``."""
         return cls(_resect.matrix_from_quaternion(as_array(q, "q", shape=(4,))), t)
+
+    @classmethod
+    def from_colmap(cls, qvec: ArrayLike, tvec: ArrayLike) -> Pose:
+        """A pose from COLMAP's ``QW QX QY QZ`` and ``TX TY TZ`` (``images.txt``, ``images.bin``): world -> camera,
+        the quaternion scalar first; the conversion :func:`resect.io.read_colmap` uses."""
+        return cls.from_quaternion(as_array(qvec, "qvec", shape=(4,)), as_array(tvec, "tvec", shape=(3,)))
+
+    @classmethod
+    def from_pycolmap(cls, rigid3d: Any) -> Pose:
+        """A pose from a pycolmap ``Rigid3d`` (``image.cam_from_world``, a method since pycolmap 3.12): read through
+        its attributes ``rotation.quat`` (x, y, z, w, scalar last) and ``translation`` (3,); pycolmap itself is
+        not imported."""
+        try:
+            xyzw, translation = rigid3d.rotation.quat, rigid3d.translation
+        except AttributeError:
+            raise input_error(f"rigid3d must be a pycolmap.Rigid3d (with rotation.quat and translation), got "
+                              f"{type(rigid3d).__name__}", argument="rigid3d") from None
+        q = as_array(xyzw, "rigid3d.rotation.quat", shape=(4,))
+        return cls.from_quaternion(q[[3, 0, 1, 2]], as_array(translation, "rigid3d.translation", shape=(3,)))
+
+    @classmethod
+    def from_poselib(cls, camera_pose: Any) -> Pose:
+        """A pose from a PoseLib ``CameraPose`` (world -> camera, ``q`` as w, x, y, z, ``t``), read through those
+        two attributes."""
+        try:
+            q, t = camera_pose.q, camera_pose.t
+        except AttributeError:
+            raise input_error(f"camera_pose must be a poselib.CameraPose (with q and t), got "
+                              f"{type(camera_pose).__name__}", argument="camera_pose") from None
+        return cls.from_quaternion(as_array(q, "camera_pose.q", shape=(4,)), as_array(t, "camera_pose.t", shape=(3,)))
 
     @classmethod
     def from_rvec(cls, rvec: ArrayLike, tvec: ArrayLike) -> Pose:
@@ -177,6 +209,25 @@ class Pose:
         """Standard deviations (deg) of omega, phi, kappa, from ``covariance``."""
         s = self._angle_std()
         return None if s is None else s[1]
+
+    def to_colmap(self) -> tuple[_F64, _F64]:
+        """COLMAP's ``(qvec, tvec)`` of this pose: the quaternion (w, x, y, z; w >= 0) and the translation, world ->
+        camera, as ``images.txt`` writes them (:meth:`from_colmap` reads them back)."""
+        return self.quaternion, self.t.copy()
+
+    def to_pycolmap(self) -> Any:
+        """This pose as a ``pycolmap.Rigid3d`` (cam_from_world; imports pycolmap)."""
+        import pycolmap  # an optional dependency, imported when asked for
+
+        return pycolmap.Rigid3d(pycolmap.Rotation3d(self.quaternion[[1, 2, 3, 0]]), self.t.copy())
+
+    def to_poselib(self) -> Any:
+        """This pose as a ``poselib.CameraPose`` (imports poselib)."""
+        import poselib  # an optional dependency, imported when asked for
+
+        pose = poselib.CameraPose()
+        pose.q, pose.t = self.quaternion, self.t.copy()
+        return pose
 
     # --- algebra ------------------------------------------------------------------------------------------------
     def inverse(self) -> Pose:
