@@ -114,7 +114,9 @@ class Row:
 CENTRAL_ROWS: dict[str, Row] = {
     "shape-columns": Row(lambda p: replace(p, points=np.hstack([p.points, p.points[:, :1]])), "input", "shape"),
     "shape-1d": Row(lambda p: replace(p, pixels=np.ravel(p.pixels)), "input", "shape"),
-    "shape-3d": Row(lambda p: replace(p, points=np.asarray(p.points)[None]), "input", "shape"),
+    "shape-3d": Row(lambda p: replace(p, points=np.asarray(p.points)[:, :, None]), "input", "shape"),
+    "opencv-layouts": Row(lambda p: replace(p, points=np.asarray(p.points)[None],
+                                            pixels=np.asarray(p.pixels)[:, None, :]), "correct"),
     "dtype-string": Row(lambda p: replace(p, points=np.asarray(p.points).astype(str)), "input", "dtype"),
     "dtype-object": Row(lambda p: replace(p, points=[[1.0, 2.0], [3.0]]), "input", "object_points"),
     "dtype-complex": Row(lambda p: replace(p, points=np.asarray(p.points) + 0j), "input", "complex"),
