@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
 from ._colmap_models import colmap_model_params
-from ._validate import as_array, as_finite_float, as_points, input_error
+from ._validate import as_array, as_coefficients, as_finite_float, as_points, input_error
 
 #: Where a COLMAP camera's principal point has its origin (``Camera.colmap``): ``"corner"`` of the top-left pixel
 #: (COLMAP's convention) or its ``"center"`` (resect's).
@@ -101,26 +101,41 @@ class Camera:
         return cls(_resect.Camera.from_params("pinhole", vals, w, h))
 
     @classmethod
-    def opencv(cls, K: ArrayLike, dist: Sequence[float] = (), width: int | None = None, height: int | None = None) -> "Camera":
-        """OpenCV's model: calibration matrix K and distortion k1 k2 p1 p2 [k3 [k4 k5 k6]] as cv2 uses them."""
+    def opencv(cls, K: ArrayLike, dist: ArrayLike | None = (), width: int | None = None,
+               height: int | None = None) -> "Camera":
+        """OpenCV's model: calibration matrix K and distortion k1 k2 p1 p2 [k3 [k4 k5 k6]] as cv2 uses them.
+
+        ``dist`` as OpenCV takes and returns it: ``None`` or an empty array for no distortion, else 4, 5 or 8
+        coefficients as a list or an array (n,), (1, n) or (n, 1) (``cv2.calibrateCamera`` returns (1, 5), or
+        (1, 8) with ``CALIB_RATIONAL_MODEL``).
+        """
         K = as_array(K, "K", shape=(3, 3))
         if abs(K[2, 0]) > 0 or abs(K[2, 1]) > 0 or K[2, 2] != 1.0 or K[1, 0] != 0.0:
             raise _resect.InputError(f"K must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]], got {K.tolist()}")
-        d = as_array(np.ravel(dist) if np.size(dist) else np.zeros(0), "dist")
+        d = as_coefficients(dist, "dist")
         if d.size not in (0, 4, 5, 8):
-            raise _resect.InputError(f"dist has {d.size} coefficients; expected 4, 5 or 8 (k1 k2 p1 p2 [k3 [k4 k5 k6]])")
+            raise input_error(f"dist has {d.size} coefficients; expected none, 4, 5 or 8 "
+                              f"(k1 k2 p1 p2 [k3 [k4 k5 k6]])", argument="dist")
         coeffs = np.zeros(8)
         coeffs[: d.size] = d
         params = [K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1], *coeffs.tolist()]
         return cls(_resect.Camera.from_params("opencv", params, *_size(width, height)))
 
     @classmethod
-    def fisheye(cls, K: ArrayLike, dist: Sequence[float], width: int | None = None, height: int | None = None) -> "Camera":
-        """OpenCV's fisheye model (Kannala-Brandt, k1 k2 k3 k4), as cv2.fisheye uses it."""
+    def fisheye(cls, K: ArrayLike, dist: ArrayLike | None, width: int | None = None,
+                height: int | None = None) -> "Camera":
+        """OpenCV's fisheye model (Kannala-Brandt, k1 k2 k3 k4), as cv2.fisheye uses it.
+
+        ``dist``: the 4 coefficients as a list or an array (4,), (4, 1) (``cv2.fisheye.calibrate``'s D) or (1, 4);
+        ``None`` or an empty array for none (the equidistant projection).
+        """
         K = as_array(K, "K", shape=(3, 3))
-        d = as_array(np.ravel(dist), "dist")
+        d = as_coefficients(dist, "dist")
+        if d.size == 0:
+            d = np.zeros(4)
         if d.size != 4:
-            raise _resect.InputError(f"fisheye dist has {d.size} coefficients; expected 4 (k1 k2 k3 k4)")
+            raise input_error(f"fisheye dist has {d.size} coefficients; expected none or 4 (k1 k2 k3 k4)",
+                              argument="dist")
         params = [K[0, 0], K[1, 1], K[0, 2], K[1, 2], *d.tolist()]
         return cls(_resect.Camera.from_params("fisheye", params, *_size(width, height)))
 
@@ -149,6 +164,40 @@ class Camera:
         if origin == "center":
             core = _unshifted(core, str(model), p.tolist(), w, h)
         return cls(core)
+
+    @classmethod
+    def from_pycolmap(cls, camera: Any, *, pixel_origin: PixelOrigin | None = None) -> "Camera":
+        """A camera from a ``pycolmap.Camera``, read through its attributes ``model`` (a ``CameraModelId``, whose
+        ``name`` is COLMAP's model name, or the name itself), ``params``, ``width`` and ``height``; pycolmap itself
+        is not imported. pycolmap keeps COLMAP's pixel convention: ``pixel_origin`` as for :meth:`colmap`
+        (``"corner"``, and the keypoints moved by -0.5 px; or ``"center"`` with pycolmap's keypoints unchanged)."""
+        try:
+            model, params, width, height = camera.model, camera.params, camera.width, camera.height
+        except AttributeError:
+            raise input_error(f"camera must be a pycolmap.Camera (with model, params, width and height), got "
+                              f"{type(camera).__name__}", argument="camera") from None
+        return cls.colmap(str(getattr(model, "name", model)), params, width, height, pixel_origin=pixel_origin)
+
+    @classmethod
+    def from_poselib(cls, camera: Any, *, pixel_origin: PixelOrigin | None = None) -> "Camera":
+        """A camera from PoseLib: a camera dict (``{"model": "SIMPLE_RADIAL", "width": ..., "height": ...,
+        "params": [...]}``, COLMAP's model names and parameter order) or a ``poselib.Camera`` (its
+        ``model_name()``, ``params``, ``width``, ``height``). PoseLib applies the parameters as they are, so they
+        carry whatever pixel origin your keypoints have: ``pixel_origin`` as for :meth:`colmap` (``"center"`` when
+        you give PoseLib and resect the same keypoints; ``"corner"`` for COLMAP's calibration with COLMAP's
+        keypoints moved by -0.5 px)."""
+        if isinstance(camera, dict):
+            missing = [k for k in ("model", "width", "height", "params") if k not in camera]
+            if missing:
+                raise input_error(f"the PoseLib camera dict lacks {', '.join(missing)}", argument="camera")
+            model, params, width, height = camera["model"], camera["params"], camera["width"], camera["height"]
+        else:
+            try:
+                model, params, width, height = camera.model_name(), camera.params, camera.width, camera.height
+            except AttributeError:
+                raise input_error(f"camera must be a PoseLib camera dict or a poselib.Camera, got "
+                                  f"{type(camera).__name__}", argument="camera") from None
+        return cls.colmap(str(model), params, width, height, pixel_origin=pixel_origin)
 
     @classmethod
     def photogrammetric(cls, f_mm: float, pixel_mm: float, width: int, height: int, dx_mm: float = 0.0,
