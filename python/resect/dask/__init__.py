@@ -14,6 +14,7 @@ import numpy as np
 from .. import _resect
 from ..batch import RESULT_COLUMNS
 from ..dataset import CAMERA_COLUMNS, OBSERVATION_COLUMNS, CameraTable, read_cameras, solve_table
+from ..dataset.tables import check_problem_ids
 
 
 def _camera_records(cameras: Any) -> list[dict[str, Any]]:
@@ -60,7 +61,7 @@ def solve_partition(frame: Any, records: list[dict[str, Any]], method: str = "au
     if not len(frame):
         return _empty_result()
     frame = frame.sort_values("problem_id", kind="stable")
-    cols: dict[str, Any] = {"problem_id": frame["problem_id"].to_numpy(dtype=np.int64),
+    cols: dict[str, Any] = {"problem_id": check_problem_ids(frame["problem_id"].to_numpy()),
             "camera_id": frame["camera_id"].to_numpy()}
     for c in ("X", "Y", "Z", "u", "v"):
         cols[c] = frame[c].to_numpy(dtype=np.float64)

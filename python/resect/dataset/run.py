@@ -16,8 +16,10 @@ from numpy.typing import NDArray
 
 from .. import _resect
 from ..batch import RESULT_COLUMNS, seeds_from_ids, solve_pnp_batch
+from .lock import OutputLock
 from .tables import (CameraTable, Columns, Layout, PathLike, _arrow, _columns_of, _ids, _nan_for_null,
-                     _result_table, file_format, iter_chunks, read_cameras, result_schema, scan)
+                     _result_table, check_problem_ids, file_format, iter_chunks, read_cameras, read_parquet,
+                     result_schema, scan, write_parquet)
 
 
 def _complete_problems(batches: Iterable[Any]) -> Iterator[Any]:
@@ -82,7 +84,7 @@ def _spilled_problems(path: PathLike, chunk_rows: int, layout: Layout, workdir: 
 def solve_table(cols: Columns, cameras: CameraTable, method: str = "auto", threads: int | None = None, seed: int = 0,
                 **options: Any) -> Columns:
     """Solve the problems of a table sorted (or grouped) by problem id; returns the result columns."""
-    pid = cols["problem_id"]
+    pid = check_problem_ids(cols["problem_id"])
     starts = np.flatnonzero(np.r_[True, pid[1:] != pid[:-1]]) if len(pid) else np.zeros(0, dtype=np.int64)
     offsets = np.r_[starts, len(pid)].astype(np.int64)
     row_cam = cameras.index_of(cols["camera_id"])
@@ -135,12 +137,11 @@ class ResultParts:
             self.out.unlink()
 
     def write(self, table: Any) -> None:
-        pa = _arrow()
         existing = self.parts()
         seq = int(existing[-1].stem.split("-")[1]) + 1 if existing else 0
         final = self.dir / f"part-{seq:08d}.parquet"
         tmp = self.dir / f".tmp-{seq:08d}.parquet"
-        pa.parquet.write_table(table, tmp)
+        write_parquet(table, tmp)
         os.replace(tmp, final)
 
     def finish(self) -> None:
@@ -149,10 +150,11 @@ class ResultParts:
         fmt = file_format(self.out)
         tmp = self.out.with_name(self.out.name + ".tmp")
         schema = result_schema()
-        writer = pa.parquet.ParquetWriter(tmp, schema) if fmt == "parquet" else pa.csv.CSVWriter(str(tmp), schema)
+        writer = (pa.parquet.ParquetWriter(tmp, schema, write_page_checksum=True) if fmt == "parquet"
+                  else pa.csv.CSVWriter(str(tmp), schema))
         with writer:
             for p in self.parts():
-                writer.write_table(pa.parquet.read_table(p).cast(schema))
+                writer.write_table(read_parquet(p).cast(schema))
         os.replace(tmp, self.out)
         shutil.rmtree(self.dir)
 
@@ -176,19 +178,51 @@ def run_batch(input_path: PathLike, cameras_path: PathLike, out: PathLike, *, me
     """Solve every problem of ``input_path`` (observations) with the cameras of ``cameras_path`` and write one
     result row per problem to ``out`` (Parquet or CSV by extension). ``max_problems`` stops after that many
     problems of this run (the output is then left in ``out.parts`` for a rerun to resume). ``options`` go to
-    :func:`resect.solve_pnp_batch`."""
-    from .._progress import Progress
+    :func:`resect.solve_pnp_batch`.
 
+    One run at a time writes ``out``: a second run on the same ``out`` while the first runs raises
+    :class:`InputError` naming the first (:mod:`resect.dataset.lock`)."""
     file_format(out)
     if chunk_rows < 1:
         raise _resect.InputError(f"chunk_rows must be >= 1, got {chunk_rows}")
+    check_output_path(out, {"input": input_path, "camera table": cameras_path})
+    parts = ResultParts(out)
+    lock = OutputLock(parts.dir, parts.out)
+    lock.acquire()
+    try:
+        return _run_locked(input_path, cameras_path, parts, method=method, threads=threads, chunk_rows=chunk_rows,
+                           max_problems=max_problems, progress=progress, seed=seed, **options)
+    finally:
+        lock.release()
+
+
+def check_output_path(out: PathLike, inputs: dict[str, PathLike]) -> None:
+    """Refuse an output that is one of the input files (after following symlinks), or whose work folder
+    ``OUTPUT.parts`` (removed when the run finishes) holds one."""
+    target = Path(out).resolve()
+    folder = Path(str(out) + ".parts").resolve()
+    for what, path in inputs.items():
+        given = Path(path).resolve()
+        if given == target or given.is_relative_to(target):
+            raise _resect.InputError(f"--out {out} is the {what} file {path}; write the results to another file")
+        if given.is_relative_to(folder):
+            raise _resect.InputError(f"the {what} file {path} is inside the work folder {folder} of --out {out}, "
+                                     "which the run removes; move it or choose another --out")
+
+
+def _run_locked(input_path: PathLike, cameras_path: PathLike, parts: ResultParts, *, method: str,
+                threads: int | None, chunk_rows: int, max_problems: int | None, progress: bool, seed: int,
+                **options: Any) -> BatchSummary:
+    """:func:`run_batch` once the output's lock is held."""
+    from .._progress import Progress
+
     cams = read_cameras(cameras_path)
     layout = scan(input_path, chunk_rows)
-    parts = ResultParts(out)
     done = parts.done_ids()
     remaining = layout.problems - int(np.isin(layout.ids, done).sum())
     started = time.perf_counter()
     if remaining == 0 and not parts.parts() and parts.out.exists():
+        shutil.rmtree(parts.dir, ignore_errors=True)  # only the lock (and a killed run's spill) is in it
         return BatchSummary(problems=layout.problems, solved_now=0, failed_now=0, skipped=len(done), seconds=0.0,
                             finished=True, contiguous=layout.contiguous)
     parts.start()

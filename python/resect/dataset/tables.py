@@ -4,9 +4,10 @@ the first pass over ``problem_id``; the schema of the result table."""
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Union
+from typing import Any, Callable, Iterable, Iterator, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,10 +57,158 @@ def _check_columns(names: Iterable[str], wanted: Iterable[str], path: PathLike) 
         raise _resect.InputError(f"{path} lacks the columns {', '.join(missing)}; it needs {', '.join(wanted)}")
 
 
-def _params(value: str | Iterable[float]) -> list[float]:
-    if isinstance(value, str):  # CSV: whitespace-separated numbers
-        return [float(v) for v in value.split()]
-    return [float(v) for v in value]
+def _params(value: str | Iterable[float], where: str) -> list[float]:
+    """A camera's parameters: a list of numbers, or (CSV) the numbers of one field separated by spaces."""
+    try:
+        if isinstance(value, str):
+            return [float(v) for v in value.split()]
+        return [float(v) for v in value]
+    except (TypeError, ValueError):
+        raise _resect.InputError(f"{where}: column params is not a list of numbers") from None
+
+
+@contextmanager
+def reading(path: PathLike) -> Iterator[None]:
+    """Errors of pyarrow reading ``path`` (a corrupt page, a file that is not Parquet, an I/O error) as an
+    :class:`InputError` naming the file, in one line."""
+    pa = _arrow()
+    try:
+        yield
+    except (pa.ArrowException, OSError) as exc:
+        text = str(exc).strip().splitlines()
+        raise _resect.InputError(f"{path}: cannot be read: {text[0] if text else type(exc).__name__}") from None
+
+
+def open_parquet(path: PathLike, **options: Any) -> Any:
+    """A ``pyarrow.parquet.ParquetFile`` that verifies the page checksums (of files written with them)."""
+    pa = _arrow()
+    with reading(path):
+        return pa.parquet.ParquetFile(path, page_checksum_verification=True, **options)
+
+
+def read_parquet(path: PathLike, columns: Iterable[str] | None = None) -> Any:
+    """A whole Parquet file as a table, its page checksums verified."""
+    pa = _arrow()
+    with reading(path):
+        return pa.parquet.read_table(path, columns=None if columns is None else list(columns),
+                                     page_checksum_verification=True)
+
+
+def write_parquet(table: Any, path: PathLike) -> None:
+    """Write a table as Parquet with a checksum on every page."""
+    pa = _arrow()
+    pa.parquet.write_table(table, path, write_page_checksum=True)
+
+
+#: What the values of a column must be: ``integer`` (any integer type, within int64), ``number`` (integers or
+#: floats; empty values read as NaN), ``id`` (integers or text).
+COLUMN_KINDS: dict[str, str] = {"problem_id": "integer", "camera_id": "id", "X": "number", "Y": "number",
+                                "Z": "number", "u": "number", "v": "number", "width": "integer",
+                                "height": "integer", "model": "text"}
+_KIND_TEXT = {"integer": "integers", "number": "numbers", "id": "integers or text", "text": "text"}
+_INT64_MAX = 2**63 - 1
+
+
+def _type_fits(kind: str, t: Any) -> bool:
+    pa = _arrow()
+    if kind == "integer":
+        return bool(pa.types.is_integer(t))
+    if kind == "number":
+        return bool(pa.types.is_integer(t) or pa.types.is_floating(t))
+    if kind == "id":
+        return bool(pa.types.is_integer(t) or pa.types.is_string(t) or pa.types.is_large_string(t))
+    return bool(pa.types.is_string(t) or pa.types.is_large_string(t))
+
+
+def _first_failing(values: Any, to: Any) -> int:
+    """The first position of an array of text whose value does not cast to ``to`` (the whole array does not)."""
+    lo, hi = 0, len(values)
+    while hi - lo > 1:  # the first failing value is in [lo, hi)
+        mid = (lo + hi) // 2
+        try:
+            values.slice(lo, mid - lo).cast(to)
+            lo = mid
+        except _arrow().ArrowException:
+            hi = mid
+    return lo
+
+
+def _parse_text(values: Any, to: Any, where: Callable[[int], str]) -> Any:
+    """A column read as text (CSV), parsed as ``to``; the first value that is not one names its row."""
+    pa = _arrow()
+    try:
+        return values.cast(to)
+    except (pa.ArrowException, OverflowError):
+        row = _first_failing(values, to)
+        what = "an integer within the int64 range" if pa.types.is_integer(to) else "a number"
+        raise _resect.InputError(f"{where(row)}: not {what}") from None
+
+
+def check_column(values: Any, name: str, kind: str, where: Callable[[int], str], nulls: bool = False) -> Any:
+    """``values`` (an Arrow array of column ``name``) checked against its kind: its type (a float problem id, a
+    bool coordinate, text width are refused, never converted), no empty values unless ``nulls``, integers within
+    int64. ``where(row)`` words the place of a row for the message. Integers are returned as int64."""
+    pa = _arrow()
+    import pyarrow.compute as pc
+
+    if not _type_fits(kind, values.type):
+        raise _resect.InputError(f"{where(0)}: a {values.type} value, expected {_KIND_TEXT[kind]} (the column's "
+                                 "type is not converted)")
+    if values.null_count and not nulls:
+        row = int(np.argmax(np.asarray(values.is_null().to_numpy(zero_copy_only=False))))
+        raise _resect.InputError(f"{where(row)}: empty; every row needs a value")
+    if pa.types.is_integer(values.type) and values.type.bit_width == 64 and not pa.types.is_signed_integer(
+            values.type):
+        big = np.asarray(pc.greater(values, pa.scalar(_INT64_MAX, pa.uint64())).fill_null(False)
+                         .to_numpy(zero_copy_only=False))
+        if big.any():
+            raise _resect.InputError(f"{where(int(np.argmax(big)))}: above the int64 range")
+    if pa.types.is_integer(values.type) and values.type != pa.int64():
+        values = values.cast(pa.int64())
+    return values
+
+
+def check_problem_ids(values: ArrayLike, where: str = "problem_id") -> NDArray[np.int64]:
+    """Problem ids given as an array (the Python API, a Dask partition): integers of any integer dtype, within
+    int64, as int64. Floats (even 0.0), NaN, bools, text and mixed values are refused with the first bad row
+    (1 = the first), never truncated."""
+    a = np.asarray(values)
+    if a.dtype == object:
+        bad = [k for k, v in enumerate(a.ravel()) if isinstance(v, (bool, np.bool_))
+               or not isinstance(v, (int, np.integer)) or not -2**63 <= int(v) <= _INT64_MAX]
+        if bad:
+            raise _resect.InputError(f"{where}, row {bad[0] + 1}: not an integer within the int64 range; problem "
+                                     "ids are integers")
+        return np.asarray(a.tolist(), dtype=np.int64).reshape(a.shape)
+    if not np.issubdtype(a.dtype, np.integer):
+        if a.size == 0:
+            return a.astype(np.int64)
+        raise _resect.InputError(f"{where}, row 1: a {a.dtype} value; problem ids are integers (not converted)")
+    if a.dtype == np.uint64 and a.size and (a > _INT64_MAX).any():
+        row = int(np.argmax(a > _INT64_MAX))
+        raise _resect.InputError(f"{where}, row {row + 1}: above the int64 range")
+    return a.astype(np.int64, copy=False)
+
+
+def _row_place(path: PathLike, name: str, start: int) -> Callable[[int], str]:
+    """The words of a place in a table: ``FILE: row K`` (K = 1 for the first data row) of column ``name``."""
+    return lambda row: f"{path}: column {name}, row {start + row + 1}"
+
+
+def checked_batch(batch: Any, path: PathLike, start: int, text_kinds: dict[str, Any] | None = None) -> Any:
+    """A batch of a table with every column of :data:`COLUMN_KINDS` checked (``start``: its first row's
+    position in the file). ``text_kinds`` (CSV, read as text): column -> the Arrow type to parse it as."""
+    pa = _arrow()
+    arrays = []
+    for name, column in zip(batch.schema.names, batch.columns):
+        kind = COLUMN_KINDS.get(name)
+        where = _row_place(path, name, start)
+        if kind is not None and text_kinds and name in text_kinds and text_kinds[name] != pa.string():
+            column = _parse_text(column, text_kinds[name], where)
+        if kind is not None:
+            column = check_column(column, name, kind, where, nulls=kind == "number")
+        arrays.append(column)
+    return pa.RecordBatch.from_arrays(arrays, names=batch.schema.names)
 
 
 @dataclass
@@ -76,9 +225,12 @@ class CameraTable:
         ids: list[Any] = []
         cams: list[Camera] = []
         rows: list[dict[str, Any]] = []
-        for r in records:
-            row = {k: r[k] for k in CAMERA_COLUMNS}
-            row["params"] = _params(row["params"])
+        for k, r in enumerate(records):
+            row = {c: r[c] for c in CAMERA_COLUMNS}
+            row["params"] = _params(row["params"], f"the camera table, row {k + 1}")
+            for c in ("width", "height"):
+                if isinstance(row[c], (bool, np.bool_)) or not isinstance(row[c], (int, np.integer)):
+                    raise _resect.InputError(f"the camera table, row {k + 1}: column {c} is not an integer")
             if row["camera_id"] in ids:
                 raise _resect.InputError(f"camera_id {row['camera_id']!r} appears twice in the camera table")
             try:
@@ -109,16 +261,39 @@ class CameraTable:
 
 
 def read_cameras(path: PathLike) -> CameraTable:
-    """The camera table of docs/formats.md from Parquet (``params`` a list of floats) or CSV (``params`` a
-    whitespace-separated string)."""
+    """The camera table of docs/formats.md from Parquet (``params`` a list of numbers) or CSV (``params`` a
+    whitespace-separated string). ``camera_id`` is integers or text, ``width`` and ``height`` integers (640.5 and,
+    in Parquet, text are refused), ``params`` numbers; a message names the column and the row at fault."""
     pa = _arrow()
     if file_format(path) == "parquet":
-        table = pa.parquet.read_table(path)
+        table = read_parquet(path)
+        _check_columns(table.column_names, CAMERA_COLUMNS, path)
+        table = table.select(list(CAMERA_COLUMNS)).combine_chunks()
+        params = table.schema.field("params").type
+        if not (pa.types.is_list(params) or pa.types.is_large_list(params)) or not _type_fits(
+                "number", params.value_type):
+            raise _resect.InputError(f"{path}: column params holds {params} values; expected lists of numbers")
+        text: dict[str, Any] | None = None
     else:
-        table = pa.csv.read_csv(path, convert_options=pa.csv.ConvertOptions(
-            column_types={"params": pa.string(), "model": pa.string()}))
-    _check_columns(table.column_names, CAMERA_COLUMNS, path)
-    return CameraTable.from_records(table.select(list(CAMERA_COLUMNS)).to_pylist())
+        with reading(path):
+            table = pa.csv.read_csv(path, convert_options=pa.csv.ConvertOptions(
+                column_types={c: pa.string() for c in CAMERA_COLUMNS}, strings_can_be_null=True,
+                null_values=[""]))
+        _check_columns(table.column_names, CAMERA_COLUMNS, path)
+        table = table.select(list(CAMERA_COLUMNS)).combine_chunks()
+        ids = table.column("camera_id")
+        try:  # text ids that are all integers are integer ids
+            ids.cast(pa.int64())
+            id_type = pa.int64()
+        except pa.ArrowException:
+            id_type = pa.string()
+        text = {"camera_id": id_type, "width": pa.int64(), "height": pa.int64(), "model": pa.string()}
+    batches = table.to_batches()
+    batch = checked_batch(batches[0] if batches else pa.RecordBatch.from_pylist([], schema=table.schema), path, 0,
+                          text)
+    if batch.column(batch.schema.names.index("params")).null_count:
+        raise _resect.InputError(f"{path}: column params is empty in a row; every camera needs its parameters")
+    return CameraTable.from_records(batch.to_pylist())
 
 
 def _observation_types(id_type: Any) -> dict[str, Any]:
@@ -130,30 +305,38 @@ def _observation_types(id_type: Any) -> dict[str, Any]:
 
 def iter_chunks(path: PathLike, chunk_rows: int, columns: Iterable[str] = OBSERVATION_COLUMNS,
                 id_type: Any = None) -> Iterator[Any]:
-    """Record batches of about ``chunk_rows`` rows of the chosen columns."""
+    """Record batches of about ``chunk_rows`` rows of the chosen columns, each column of :data:`COLUMN_KINDS`
+    checked (:func:`checked_batch`); Parquet pages are verified against their checksums."""
     pa = _arrow()
     names = list(columns)
+    start = 0
     if file_format(path) == "parquet":
         # no pre-buffering: it keeps every column chunk read so far, and memory would grow with the file
-        f = pa.parquet.ParquetFile(path, pre_buffer=False, buffer_size=1 << 22)
+        f = open_parquet(path, pre_buffer=False, buffer_size=1 << 22)
         _check_columns(f.schema_arrow.names, names, path)
-        yield from f.iter_batches(batch_size=chunk_rows, columns=names)
+        with reading(path):
+            for batch in f.iter_batches(batch_size=chunk_rows, columns=names):
+                yield checked_batch(batch, path, start)
+                start += batch.num_rows
         return
     types = _observation_types(id_type or pa.int64())
-    header = pa.csv.open_csv(path, read_options=pa.csv.ReadOptions(block_size=1 << 16)).schema.names
-    _check_columns(header, names, path)
-    reader = pa.csv.open_csv(
-        path, read_options=pa.csv.ReadOptions(block_size=max(1 << 16, 48 * chunk_rows)),
-        convert_options=pa.csv.ConvertOptions(include_columns=names,
-                                              column_types={c: types[c] for c in names if c in types}))
-    yield from reader
+    text = {c: types[c] for c in names if c in types}
+    with reading(path):
+        header = pa.csv.open_csv(path, read_options=pa.csv.ReadOptions(block_size=1 << 16)).schema.names
+        _check_columns(header, names, path)
+        reader = pa.csv.open_csv(
+            path, read_options=pa.csv.ReadOptions(block_size=max(1 << 16, 48 * chunk_rows)),
+            convert_options=pa.csv.ConvertOptions(include_columns=names, strings_can_be_null=True,
+                                                  null_values=[""],
+                                                  column_types={c: pa.string() for c in text}))
+        for batch in reader:
+            yield checked_batch(batch, path, start, text)
+            start += batch.num_rows
 
 
 def _ids(batch: Any) -> NDArray[np.int64]:
-    col = batch.column(0)
-    if col.null_count:
-        raise _resect.InputError("problem_id has empty values; every row needs its problem's id")
-    return np.asarray(col.to_numpy(zero_copy_only=False), dtype=np.int64)
+    """The problem ids of a checked batch (its first column) as int64."""
+    return np.asarray(batch.column(0).to_numpy(zero_copy_only=False), dtype=np.int64)
 
 
 @dataclass
@@ -191,8 +374,6 @@ def _columns_of(batch: Any) -> Columns:  # a record batch or a table
     """The observation columns as numpy arrays (camera ids int64, or object for text ids)."""
     out: Columns = {"problem_id": _ids(batch.select(["problem_id"]))}
     cam = batch.column("camera_id")
-    if cam.null_count:
-        raise _resect.InputError("camera_id has empty values; every row needs its camera's id")
     out["camera_id"] = cam.to_numpy(zero_copy_only=False)
     for c in ("X", "Y", "Z", "u", "v"):
         out[c] = np.asarray(batch.column(c).to_numpy(zero_copy_only=False), dtype=np.float64)
