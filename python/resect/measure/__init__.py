@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Hashable, Mapping, NoReturn, cast
@@ -29,6 +30,7 @@ from ..camera import Camera
 from ..intersect import IntersectedPoint, intersect
 from ..pose import Pose
 from ..solve import solve_pnp
+from .files import csv_rows, project_file, read_text
 
 FORMAT = "resect-measure-1"
 
@@ -72,89 +74,99 @@ def _fail(msg: str) -> NoReturn:
     raise _resect.InputError(msg)
 
 
-def _read_points_csv(path: Path) -> dict[str, NDArray[np.float64]]:
+def _number(text: str, column: str, where: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        _fail(f"{where}: column {column} is not a number")
+
+
+def _read_table(path: Path, columns: tuple[str, ...], what: str, shown: Path) -> dict[str, NDArray[np.float64]]:
+    """Rows of an id column and number columns (:func:`files.csv_rows`), the numbers finite, each id once."""
+    table: dict[str, NDArray[np.float64]] = {}
+    lines: dict[str, int] = {}
+    for line, (pid, *values) in csv_rows(path, columns, shown):
+        where = f"{shown}:{line}"
+        pid = pid.strip()
+        if not pid:
+            _fail(f"{where}: column id is empty")
+        numbers = np.array([_number(v, c, where) for v, c in zip(values, columns[1:])])
+        if not np.all(np.isfinite(numbers)):
+            _fail(f"{where}: the {what} is not finite")
+        if pid in table:
+            _fail(f"{where}: the id of line {lines[pid]} again; each point is listed once")
+        table[pid], lines[pid] = numbers, line
+    return table
+
+
+def _read_points_csv(path: Path, shown: Path | None = None) -> dict[str, NDArray[np.float64]]:
     """``id,x,y,z`` rows (a header line naming them); extra columns are ignored."""
-    points: dict[str, NDArray[np.float64]] = {}
-    try:
-        with path.open(newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as exc:
-        _fail(f"cannot read {path}: {exc.strerror}")
-    for k, row in enumerate(rows, start=2):
-        try:
-            pid = row["id"].strip()
-            xyz = np.array([float(row["x"]), float(row["y"]), float(row["z"])])
-        except (KeyError, TypeError, ValueError, AttributeError):
-            _fail(f"{path}:{k}: expected columns id,x,y,z with numbers, got {row}")
-        if not np.all(np.isfinite(xyz)):
-            _fail(f"{path}:{k}: coordinates of {pid} are not finite")
-        if pid in points:
-            _fail(f"{path}:{k}: point {pid} is listed twice")
-        points[pid] = xyz
-    return points
+    return _read_table(path, ("id", "x", "y", "z"), "point", shown or path)
 
 
-def _read_observations_csv(path: Path) -> dict[str, NDArray[np.float64]]:
+def _read_observations_csv(path: Path, shown: Path | None = None) -> dict[str, NDArray[np.float64]]:
     """``id,u,v`` rows: the pixel of each point in one image."""
-    obs: dict[str, NDArray[np.float64]] = {}
-    try:
-        with path.open(newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as exc:
-        _fail(f"cannot read {path}: {exc.strerror}")
-    for k, row in enumerate(rows, start=2):
-        try:
-            pid = row["id"].strip()
-            uv = np.array([float(row["u"]), float(row["v"])])
-        except (KeyError, TypeError, ValueError, AttributeError):
-            _fail(f"{path}:{k}: expected columns id,u,v with numbers, got {row}")
-        if not np.all(np.isfinite(uv)):
-            _fail(f"{path}:{k}: the pixel of {pid} is not finite")
-        if pid in obs:
-            _fail(f"{path}:{k}: point {pid} is observed twice")
-        obs[pid] = uv
-    return obs
+    return _read_table(path, ("id", "u", "v"), "pixel", shown or path)
+
+
+def _entry(d: Any, key: str, where: str) -> Any:
+    if not isinstance(d, dict) or key not in d:
+        _fail(f"{where} has no {key!r} entry; see docs/formats.md")
+    return d[key]
 
 
 def read_project(root: str | Path) -> Project:
-    """Read and check a project folder."""
+    """Read and check a project folder. Every file it names is read under the rules of
+    :mod:`resect.measure.files` (inside the folder, a regular file, at most 64 MiB, UTF-8)."""
     root = Path(root)
     path = root / "project.json"
+    if not os.path.lexists(path):
+        _fail(f"cannot read {path}: no such file; a project folder holds project.json (docs/formats.md)")
     try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        _fail(f"cannot read {path}: {exc.strerror}; a project folder holds project.json (docs/formats.md)")
+        d = json.loads(read_text(project_file(root, "project.json", "project.json"), path))
     except json.JSONDecodeError as exc:
         _fail(f"{path} is not valid JSON: {exc}")
-    if d.get("format") != FORMAT:
-        _fail(f"{path}: format must be {FORMAT!r}, got {d.get('format')!r}")
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        _fail(f"{path}: format must be {FORMAT!r}")
     for key in ("cameras", "control_points", "target_points", "epochs", "reference_epoch"):
-        if key not in d:
-            _fail(f"{path} has no {key!r} entry; see docs/formats.md")
+        _entry(d, key, str(path))
+    if not isinstance(d["cameras"], dict) or not isinstance(d["epochs"], list):
+        _fail(f"{path}: cameras must be an object and epochs a list; see docs/formats.md")
+
+    def table(value: object, what: str, read: Any) -> dict[str, NDArray[np.float64]]:
+        result: dict[str, NDArray[np.float64]] = read(project_file(root, value, what), root / str(value))
+        return result
+
     cameras = {str(k): Camera.from_dict(v) for k, v in d["cameras"].items()}
     epochs = []
     for e in d["epochs"]:
         images = []
+        ename = str(_entry(e, "name", f"{path}: an epoch"))
         for im in e.get("images", []):
+            name = str(_entry(im, "name", f"{path}: an image of epoch {ename!r}"))
             cam = str(im.get("camera", ""))
             if cam not in cameras:
-                _fail(f"image {im.get('name')!r} of epoch {e.get('name')!r} uses camera {cam!r}, not among "
+                _fail(f"image {name!r} of epoch {ename!r} uses camera {cam!r}, not among "
                       f"{sorted(cameras)}")
-            images.append(Image(str(im["name"]), cam, _read_observations_csv(root / im["observations"])))
-        epochs.append(Epoch(str(e["name"]), images))
+            obs = table(im.get("observations"), f"the observations of image {name!r}", _read_observations_csv)
+            images.append(Image(name, cam, obs))
+        epochs.append(Epoch(ename, images))
     names = [e.name for e in epochs]
     if len(set(names)) != len(names):
         _fail(f"{path}: epoch names must be unique, got {names}")
     if d["reference_epoch"] not in names:
         _fail(f"{path}: reference_epoch {d['reference_epoch']!r} is not one of the epochs {names}")
-    sigma = float(d.get("sigma_px", 1.0))
-    alpha = float(d.get("significance", 0.05))
+    try:
+        sigma = float(d.get("sigma_px", 1.0))
+        alpha = float(d.get("significance", 0.05))
+    except (TypeError, ValueError):
+        _fail(f"{path}: sigma_px and significance must be numbers")
     if not (math.isfinite(sigma) and sigma > 0):
         _fail(f"{path}: sigma_px must be > 0, got {sigma}")
     if not 0 < alpha < 1:
         _fail(f"{path}: significance must be in (0, 1), got {alpha}")
-    control = _read_points_csv(root / d["control_points"])
-    targets = _read_points_csv(root / d["target_points"])
+    control = table(d["control_points"], "control_points", _read_points_csv)
+    targets = table(d["target_points"], "target_points", _read_points_csv)
     shared = set(control) & set(targets)
     if shared:
         _fail(f"{path}: ids {sorted(shared)} are both control and target points")
