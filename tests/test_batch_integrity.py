@@ -200,6 +200,7 @@ def test_parquet_problem_ids_must_be_integers(tmp_path, capsys, name, ids, row):
     code, err = _run(capsys, obs, tmp_path / "cams.parquet", tmp_path / "r.parquet")
     assert code == 2
     _one_line_error(err, str(obs), f"column problem_id, row {row}:")
+    assert not (tmp_path / "r.parquet.parts").exists()  # a refused run leaves no work folder behind
 
 
 BAD_CSV_IDS = [  # (the id of each row as text, the row named)

@@ -193,6 +193,8 @@ def run_batch(input_path: PathLike, cameras_path: PathLike, out: PathLike, *, me
         return _run_locked(input_path, cameras_path, parts, method=method, threads=threads, chunk_rows=chunk_rows,
                            max_problems=max_problems, progress=progress, seed=seed, **options)
     finally:
+        if parts.dir.is_dir() and os.listdir(parts.dir) == ["lock"]:  # nothing written (an error, an early stop)
+            shutil.rmtree(parts.dir, ignore_errors=True)
         lock.release()
 
 
