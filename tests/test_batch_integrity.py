@@ -3,6 +3,7 @@ every Parquet file it writes and verified on every one it reads, problem ids tha
 every input column's type checked with its file, column and row, and an output that is never an input."""
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -110,6 +111,30 @@ def test_a_killed_run_leaves_no_lock_that_blocks(files, capsys):
     subprocess.run([sys.executable, "-c", code], check=True, env=ENV)
     assert (parts / "lock").read_text().startswith("pid ")  # the file stays, the lock went with the process
     assert _run(capsys, tmp / "obs.parquet", tmp / "cams.parquet", out)[0] == 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["INT", "TERM", "KILL"])
+def test_a_stopped_run_resumes_under_the_lock(tmp_path, sig):
+    cols = synthetic_problems(1500, 6, seed=5)
+    pq.write_table(pa.table(cols), tmp_path / "obs.parquet")
+    write_cameras(tmp_path / "cams.parquet")
+    out = tmp_path / "out.parquet"
+    cmd = _cli(tmp_path / "obs.parquet", "--cameras", tmp_path / "cams.parquet", "--out", out, "--chunk-rows", "60",
+               "--threads", "1", "--quiet")
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
+    parts = tmp_path / "out.parquet.parts"
+    deadline = time.time() + 60
+    while time.time() < deadline and len(list(parts.glob("part-*"))) < 3 and proc.poll() is None:
+        time.sleep(0.01)
+    os.kill(proc.pid, sig)
+    proc.wait(timeout=60)
+    if proc.returncode == 0:
+        pytest.skip("the run ended before it could be stopped")
+    assert not out.exists() and (parts / "lock").exists()
+    rerun = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    ids = pq.read_table(out).column("problem_id").to_numpy()
+    assert len(ids) == 1500 and np.array_equal(np.sort(ids), np.unique(cols["problem_id"]))
 
 
 # -- page checksums -------------------------------------------------------------------------------------------------
