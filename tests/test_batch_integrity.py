@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import resect as rs
+from resect.batch import id_numbers, seeds_from_ids
 from resect.bench.batch import synthetic_problems, write_cameras
 from resect.cli import main
 
@@ -212,7 +213,7 @@ BAD_PARQUET_IDS = [  # (id column of 8 rows, the row named)
     ("float-quarter", pa.array([0.25] * 4 + [0.5] * 4), 1),
     ("nan", pa.array([np.nan] * 8), 1),
     ("bool", pa.array([False] * 4 + [True] * 4), 1),
-    ("text", pa.array(["a"] * 4 + ["b"] * 4), 1),
+    ("blank-text", pa.array(["a"] * 4 + [" "] * 4), 5),
     ("empty", pa.array([1, 1, 1, 1, 2, None, 2, 2], pa.int64()), 6),
     ("above-int64", pa.array([1] * 4 + [2**63] * 4, pa.uint64()), 5),
 ]
@@ -234,6 +235,8 @@ BAD_CSV_IDS = [  # (the id of each row as text, the row named)
     ("nan", ["1"] * 4 + ["nan"] * 4, 5),
     ("bool", ["true"] * 8, 1),
     ("mixed", ["1"] * 4 + ["b"] * 4, 5),
+    ("mixed-text-first", ["a"] * 4 + ["2"] * 4, 5),
+    ("float-among-text", ["a"] * 4 + ["b", "b", "1e3", "b"], 7),
     ("empty", ["1"] * 4 + ["2", "", "2", "2"], 6),
     ("above-int64", ["1"] * 4 + [str(2**63)] * 4, 5),
 ]
@@ -267,6 +270,9 @@ def test_problem_ids_of_any_integer_type_are_kept(tmp_path, capsys, dtype):
     (np.array([1, 1, 2.5], dtype=object), 3),
     (np.array([1, "2"], dtype=object), 2),
     (np.array([1, True], dtype=object), 2),
+    (np.array(["a", 3], dtype=object), 2),
+    (np.array(["a", " "], dtype=object), 2),
+    (np.array(["a", None], dtype=object), 2),
     (np.array([1, 2**63], dtype=object), 2),
     (np.array([1, 2**63], dtype=np.uint64), 2),
 ])
@@ -275,11 +281,108 @@ def test_python_problem_ids_must_be_integers(ids, row):
         check_problem_ids(ids)
 
 
-def test_python_problem_ids_of_integer_types_pass():
+def test_python_problem_ids_of_integer_types_or_text_pass():
     for ids in (np.array([3, 3, 5], dtype=np.int8), np.array([2**63 - 1], dtype=np.uint64),
                 np.array([1, np.int32(2)], dtype=object)):
         got = check_problem_ids(ids)
         assert got.dtype == np.int64 and got.tolist() == [int(i) for i in ids]
+    for ids in (np.array(["a", "b"]), np.array(["a", "0.5"], dtype=object)):
+        got = check_problem_ids(ids)
+        assert got.dtype == object and got.tolist() == list(ids)
+
+
+TEXT_IDS = ["img-%03d" % i for i in range(30)]
+
+
+def _text_id_files(tmp):
+    cols = synthetic_problems(30, 8, seed=6, outliers=0.2)
+    cols["problem_id"] = np.array([TEXT_IDS[i] for i in cols["problem_id"]], dtype=object)
+    table = pa.table(cols)
+    pq.write_table(table, tmp / "obs.parquet")
+    pa.csv.write_csv(table, tmp / "obs.csv")
+    order = np.arange(30 * 8).reshape(30, 8).T.ravel()
+    pq.write_table(table.take(pa.array(order)), tmp / "interleaved.parquet", row_group_size=40)
+    write_cameras(tmp / "cams.parquet")
+    return cols
+
+
+def _sorted_results(path):
+    table = pq.read_table(path) if path.suffix == ".parquet" else pa.csv.read_csv(
+        path, convert_options=pa.csv.ConvertOptions(column_types={"warnings": pa.string(), "error": pa.string()}))
+    return table.to_pandas().sort_values("problem_id").reset_index(drop=True)
+
+
+def test_text_problem_ids_in_every_layout(tmp_path):
+    cols = _text_id_files(tmp_path)
+    runs = [("obs.parquet", "a.parquet", 50), ("obs.csv", "b.csv", 70), ("interleaved.parquet", "c.parquet", 90)]
+    got = []
+    for obs, out, chunk in runs:
+        s = dataset.run_batch(tmp_path / obs, tmp_path / "cams.parquet", tmp_path / out, method="ransac", seed=3,
+                              chunk_rows=chunk, progress=False)
+        assert s.finished and s.solved_now == 30
+        got.append(_sorted_results(tmp_path / out))
+    assert got[0].problem_id.tolist() == TEXT_IDS
+    assert pq.read_table(tmp_path / "a.parquet").schema.field("problem_id").type == pa.string()
+    for other in got[1:]:
+        assert other.problem_id.tolist() == TEXT_IDS
+        np.testing.assert_array_equal(other[["qw", "qx", "qy", "qz", "tx", "ty", "tz"]].to_numpy(),
+                                      got[0][["qw", "qx", "qy", "qz", "tx", "ty", "tz"]].to_numpy())
+    # each problem's RANSAC seed is seed + the id's number (BLAKE2b of its text)
+    k = 7
+    rows = cols["problem_id"] == TEXT_IDS[k]
+    obj = np.column_stack([cols["X"], cols["Y"], cols["Z"]])[rows]
+    img = np.column_stack([cols["u"], cols["v"]])[rows]
+    cam = dataset.read_cameras(tmp_path / "cams.parquet").cameras[0]
+    pose = rs.ransac_pnp(obj, img, cam, seed=int(seeds_from_ids([TEXT_IDS[k]], 3)[0]))
+    np.testing.assert_array_equal(got[0].loc[k, ["qw", "qx", "qy", "qz"]].to_numpy(dtype=float), pose.quaternion)
+
+
+def test_id_numbers_of_text_ids_are_blake2b():
+    import hashlib
+
+    want = int.from_bytes(hashlib.blake2b(b"img-001", digest_size=8).digest(), "little")
+    assert id_numbers(np.array(["img-001", "x", "img-001"], dtype=object)).tolist() == [
+        want, id_numbers(["x"])[0], want]
+    assert seeds_from_ids(["img-001"], 5)[0] == (want + 5) % 2**64
+
+
+def test_text_problem_ids_resume(tmp_path):
+    _text_id_files(tmp_path)
+    for out in ("r.parquet", "r.csv"):
+        out = tmp_path / out
+        first = dataset.run_batch(tmp_path / "obs.csv", tmp_path / "cams.parquet", out, chunk_rows=40,
+                                  max_problems=11, progress=False)
+        assert not first.finished
+        second = dataset.run_batch(tmp_path / "obs.csv", tmp_path / "cams.parquet", out, progress=False)
+        assert second.finished and second.skipped == 11
+        assert _sorted_results(out).problem_id.tolist() == TEXT_IDS
+
+
+def test_parts_and_input_of_different_id_kinds_are_refused(tmp_path, capsys):
+    _text_id_files(tmp_path)
+    out = tmp_path / "r.parquet"
+    dataset.run_batch(tmp_path / "obs.parquet", tmp_path / "cams.parquet", out, max_problems=5, progress=False)
+    pq.write_table(pa.table(synthetic_problems(4, 6, seed=2)), tmp_path / "ints.parquet")
+    code, err = _run(capsys, tmp_path / "ints.parquet", tmp_path / "cams.parquet", out)
+    assert code == 2
+    _one_line_error(err, "text problem ids, the input integer ones")
+
+
+def test_dask_partition_keeps_text_ids():
+    pytest.importorskip("pandas")
+    import pandas as pd
+
+    from resect import dask as rdask
+    from resect.bench.batch import CAMERA
+
+    cols = synthetic_problems(5, 6, seed=1)
+    cols["problem_id"] = np.array(["p%d" % i for i in cols["problem_id"]], dtype=object)
+    got = rdask.solve_partition(pd.DataFrame(cols), [CAMERA])
+    assert got.problem_id.tolist() == ["p0", "p1", "p2", "p3", "p4"] and (got.error == "").all()
+    cols["problem_id"] = cols["problem_id"].astype(object)
+    cols["problem_id"][7] = 3
+    with pytest.raises(rs.InputError, match="row"):
+        rdask.solve_partition(pd.DataFrame(cols), [CAMERA])
 
 
 # -- every column's type --------------------------------------------------------------------------------------------

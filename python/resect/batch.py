@@ -9,6 +9,7 @@ Dask dataframes (:mod:`resect.dask`): RANSAC seeds derive from the problem id, n
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from typing import Any, Iterable, Sequence
 
@@ -127,11 +128,23 @@ def _int_vector(value: ArrayLike, name: str, length: int | None = None,
     return np.ascontiguousarray(a.astype(dtype, copy=False))
 
 
+def id_numbers(problem_ids: ArrayLike) -> NDArray[np.uint64]:
+    """Each problem id as a number modulo 2^64: an integer id itself; a text id the first 8 bytes (little-endian)
+    of the BLAKE2b hash of its UTF-8 text."""
+    a = np.asarray(problem_ids)
+    if a.dtype.kind in "OUS" and a.size:
+        unique, inverse = np.unique(a.astype(object), return_inverse=True)
+        hashed = np.array([int.from_bytes(hashlib.blake2b(str(v).encode(), digest_size=8).digest(), "little")
+                           for v in unique], dtype=np.uint64)
+        return hashed[inverse.reshape(-1)]
+    return np.asarray(a, dtype=np.int64).view(np.uint64)
+
+
 def seeds_from_ids(problem_ids: ArrayLike, seed: int = 0) -> NDArray[np.uint64]:
-    """The RANSAC seed of each problem: ``seed + problem_id`` modulo 2^64 (independent of batching)."""
-    ids = np.asarray(problem_ids, dtype=np.int64).view(np.uint64)
+    """The RANSAC seed of each problem: ``seed + problem_id`` modulo 2^64 (independent of batching; a text id
+    counts as :func:`id_numbers` says)."""
     with np.errstate(over="ignore"):
-        return (ids + np.uint64(int(seed) % 2**64)).astype(np.uint64)
+        return (id_numbers(problem_ids) + np.uint64(int(seed) % 2**64)).astype(np.uint64)
 
 
 def solve_pnp_batch(object_points: ArrayLike, image_points: ArrayLike, offsets: ArrayLike,

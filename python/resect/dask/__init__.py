@@ -37,7 +37,8 @@ def _frame(cols: dict[str, Any]) -> Any:
 
     frame = pd.DataFrame({k: cols[k] for k in RESULT_COLUMNS})
     for k in ("problem_id", "num_points", "num_inliers"):
-        frame[k] = frame[k].astype("int64")
+        if np.asarray(cols[k]).dtype != object:  # text problem ids stay text
+            frame[k] = frame[k].astype("int64")
     for k in ("converged", "ambiguous", "fit_ok", "trusted"):
         frame[k] = frame[k].astype(bool)
     for k in RESULT_COLUMNS[1:13]:
@@ -60,6 +61,7 @@ def solve_partition(frame: Any, records: list[dict[str, Any]], method: str = "au
         frame = frame.reset_index()
     if not len(frame):
         return _empty_result()
+    check_problem_ids(frame["problem_id"].to_numpy())  # before sorting: mixed kinds do not sort
     frame = frame.sort_values("problem_id", kind="stable")
     cols: dict[str, Any] = {"problem_id": check_problem_ids(frame["problem_id"].to_numpy()),
             "camera_id": frame["camera_id"].to_numpy()}

@@ -4,7 +4,7 @@ read in chunks, every problem solved by :func:`resect.solve_pnp_batch`, one resu
 Bounded memory whatever the input size:
 
 - A first pass reads only ``problem_id`` and finds whether the rows of each problem are contiguous (and how many
-  problems and rows there are, for the progress bar). Memory: 8 bytes per problem.
+  problems and rows there are, for the progress bar). Memory: 8 bytes per problem (integer ids).
 - Contiguous input is streamed chunk by chunk; the last problem of a chunk is carried into the next.
 - Otherwise the rows are spilled by a hash of ``problem_id`` into bucket files of about ``chunk_rows`` rows each
   (Arrow IPC, in the output's work folder); each bucket is then read whole, sorted by ``problem_id`` and solved.

@@ -15,10 +15,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _resect
-from ..batch import RESULT_COLUMNS, seeds_from_ids, solve_pnp_batch
+from ..batch import RESULT_COLUMNS, id_numbers, seeds_from_ids, solve_pnp_batch
 from .lock import OutputLock
 from .tables import (CameraTable, Columns, Layout, PathLike, _arrow, _columns_of, _ids, _nan_for_null,
-                     _result_table, check_problem_ids, file_format, iter_chunks, read_cameras, read_parquet,
+                     _result_table, check_problem_ids, file_format, iter_chunks, open_parquet, read_cameras,
+                     read_parquet,
                      result_schema, scan, write_parquet)
 
 
@@ -40,15 +41,15 @@ def _complete_problems(batches: Iterable[Any]) -> Iterator[Any]:
         yield carry
 
 
-def _bucket_of(ids: NDArray[np.int64], buckets: int) -> NDArray[np.int64]:
-    """A well-mixed bucket of each id (Fibonacci hashing)."""
+def _bucket_of(ids: NDArray[Any], buckets: int) -> NDArray[np.int64]:
+    """A well-mixed bucket of each id (Fibonacci hashing of :func:`resect.batch.id_numbers`)."""
     with np.errstate(over="ignore"):
-        h = ids.view(np.uint64) * np.uint64(0x9E3779B97F4A7C15)
+        h = id_numbers(ids) * np.uint64(0x9E3779B97F4A7C15)
     return ((h >> np.uint64(32)) % np.uint64(buckets)).astype(np.int64)
 
 
 def _spilled_problems(path: PathLike, chunk_rows: int, layout: Layout, workdir: Path, id_type: Any,
-                      done: NDArray[np.int64]) -> Iterator[Any]:
+                      done: NDArray[Any]) -> Iterator[Any]:
     """Input whose problems are not contiguous: rows spilled into buckets by problem id, each bucket sorted."""
     pa = _arrow()
     buckets = int(min(512, max(1, -(-layout.rows // chunk_rows))))
@@ -120,7 +121,7 @@ class ResultParts:
     def parts(self) -> list[Path]:
         return sorted(self.dir.glob("part-*.parquet")) if self.dir.is_dir() else []
 
-    def done_ids(self) -> NDArray[np.int64]:
+    def done_ids(self) -> NDArray[Any]:
         """The problem ids already solved, from the parts (or the finished output)."""
         sources = self.parts() or ([self.out] if self.out.exists() else [])
         ids = [_ids(b) for p in sources for b in iter_chunks(p, 1 << 20, columns=("problem_id",))]
@@ -133,7 +134,8 @@ class ResultParts:
         if self.out.exists() and not self.parts():
             batches = [b for b in iter_chunks(self.out, 1 << 20, columns=RESULT_COLUMNS)]
             if batches:
-                self.write(_nan_for_null(pa.Table.from_batches(batches).cast(result_schema())))
+                table = pa.Table.from_batches(batches)
+                self.write(_nan_for_null(table.cast(result_schema(table.schema.field("problem_id").type))))
             self.out.unlink()
 
     def write(self, table: Any) -> None:
@@ -149,11 +151,12 @@ class ResultParts:
         pa = _arrow()
         fmt = file_format(self.out)
         tmp = self.out.with_name(self.out.name + ".tmp")
-        schema = result_schema()
+        parts = self.parts()
+        schema = open_parquet(parts[0]).schema_arrow if parts else result_schema()
         writer = (pa.parquet.ParquetWriter(tmp, schema, write_page_checksum=True) if fmt == "parquet"
                   else pa.csv.CSVWriter(str(tmp), schema))
         with writer:
-            for p in self.parts():
+            for p in parts:
                 writer.write_table(read_parquet(p).cast(schema))
         os.replace(tmp, self.out)
         shutil.rmtree(self.dir)
@@ -221,6 +224,10 @@ def _run_locked(input_path: PathLike, cameras_path: PathLike, parts: ResultParts
     cams = read_cameras(cameras_path)
     layout = scan(input_path, chunk_rows)
     done = parts.done_ids()
+    if len(done) and len(layout.ids) and (done.dtype == object) != (layout.ids.dtype == object):
+        kinds = ("text", "integer") if done.dtype == object else ("integer", "text")
+        raise _resect.InputError(f"the results in {parts.dir} (or {parts.out}) have {kinds[0]} problem ids, "
+                                 f"the input {kinds[1]} ones; choose another --out")
     remaining = layout.problems - int(np.isin(layout.ids, done).sum())
     started = time.perf_counter()
     if remaining == 0 and not parts.parts() and parts.out.exists():

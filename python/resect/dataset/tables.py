@@ -102,11 +102,13 @@ def write_parquet(table: Any, path: PathLike) -> None:
 
 #: What the values of a column must be: ``integer`` (any integer type, within int64), ``number`` (integers or
 #: floats; empty values read as NaN), ``id`` (integers or text).
-COLUMN_KINDS: dict[str, str] = {"problem_id": "integer", "camera_id": "id", "X": "number", "Y": "number",
+COLUMN_KINDS: dict[str, str] = {"problem_id": "id", "camera_id": "id", "X": "number", "Y": "number",
                                 "Z": "number", "u": "number", "v": "number", "width": "integer",
                                 "height": "integer", "model": "text"}
 _KIND_TEXT = {"integer": "integers", "number": "numbers", "id": "integers or text", "text": "text"}
 _INT64_MAX = 2**63 - 1
+#: CSV text that reads as a number or a bool: not a text id (a CSV id column is integers, or text that is neither).
+_NUMBER_OR_BOOL = r"^\s*([+-]?(([0-9]+\.?[0-9]*|\.[0-9]+)(e[+-]?[0-9]+)?|nan|inf|infinity)|true|false)\s*$"
 
 
 def _type_fits(kind: str, t: Any) -> bool:
@@ -157,6 +159,11 @@ def check_column(values: Any, name: str, kind: str, where: Callable[[int], str],
     if values.null_count and not nulls:
         row = int(np.argmax(np.asarray(values.is_null().to_numpy(zero_copy_only=False))))
         raise _resect.InputError(f"{where(row)}: empty; every row needs a value")
+    if kind == "id" and not pa.types.is_integer(values.type) and len(values):
+        blank = np.asarray(pc.equal(pc.utf8_trim_whitespace(values), "").fill_null(False)
+                           .to_numpy(zero_copy_only=False))
+        if blank.any():
+            raise _resect.InputError(f"{where(int(np.argmax(blank)))}: empty; every row needs a value")
     if pa.types.is_integer(values.type) and values.type.bit_width == 64 and not pa.types.is_signed_integer(
             values.type):
         big = np.asarray(pc.greater(values, pa.scalar(_INT64_MAX, pa.uint64())).fill_null(False)
@@ -168,26 +175,62 @@ def check_column(values: Any, name: str, kind: str, where: Callable[[int], str],
     return values
 
 
-def check_problem_ids(values: ArrayLike, where: str = "problem_id") -> NDArray[np.int64]:
+def _is_integer(v: Any) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and -2**63 <= int(v) <= _INT64_MAX
+
+
+def _is_text(v: Any) -> bool:
+    return isinstance(v, str) and v.strip() != ""
+
+
+def check_problem_ids(values: ArrayLike, where: str = "problem_id") -> NDArray[Any]:
     """Problem ids given as an array (the Python API, a Dask partition): integers of any integer dtype, within
-    int64, as int64. Floats (even 0.0), NaN, bools, text and mixed values are refused with the first bad row
-    (1 = the first), never truncated."""
+    int64 (returned as int64), or text, not empty (returned as an object array of str), one kind for every row.
+    Floats (even 0.0), NaN, bools and mixed values are refused with the first bad row (1 = the first), never
+    truncated."""
     a = np.asarray(values)
+    if a.dtype.kind == "U":
+        a = a.astype(object)
     if a.dtype == object:
-        bad = [k for k, v in enumerate(a.ravel()) if isinstance(v, (bool, np.bool_))
-               or not isinstance(v, (int, np.integer)) or not -2**63 <= int(v) <= _INT64_MAX]
+        if not a.size:
+            return a.astype(np.int64)
+        test = _is_text if isinstance(a.flat[0], str) else _is_integer
+        bad = [k for k, v in enumerate(a.ravel()) if not test(v)]
         if bad:
-            raise _resect.InputError(f"{where}, row {bad[0] + 1}: not an integer within the int64 range; problem "
-                                     "ids are integers")
-        return np.asarray(a.tolist(), dtype=np.int64).reshape(a.shape)
+            kind = "non-empty text, as row 1" if test is _is_text else "an integer within the int64 range"
+            raise _resect.InputError(f"{where}, row {bad[0] + 1}: not {kind}; problem ids are integers or text, "
+                                     "one kind for every row")
+        return a if test is _is_text else np.asarray(a.tolist(), dtype=np.int64).reshape(a.shape)
     if not np.issubdtype(a.dtype, np.integer):
         if a.size == 0:
             return a.astype(np.int64)
-        raise _resect.InputError(f"{where}, row 1: a {a.dtype} value; problem ids are integers (not converted)")
+        raise _resect.InputError(f"{where}, row 1: a {a.dtype} value; problem ids are integers or text (not "
+                                 "converted)")
     if a.dtype == np.uint64 and a.size and (a > _INT64_MAX).any():
         row = int(np.argmax(a > _INT64_MAX))
         raise _resect.InputError(f"{where}, row {row + 1}: above the int64 range")
     return a.astype(np.int64, copy=False)
+
+
+def _no_numbers(values: Any, where: Callable[[int], str]) -> None:
+    """CSV text ids hold no number or bool (a float id, even 0.0, is refused, not taken as text)."""
+    import pyarrow.compute as pc
+
+    hit = np.asarray(pc.match_substring_regex(values, _NUMBER_OR_BOOL, ignore_case=True).fill_null(False)
+                     .to_numpy(zero_copy_only=False))
+    if hit.any():
+        raise _resect.InputError(f"{where(int(np.argmax(hit)))}: a number or a bool where the ids are text (not an "
+                                 "integer: problem ids are integers or text, one kind for every row)")
+
+
+def csv_id_type(first: str | None) -> Any:
+    """The type of a CSV file's problem ids, from its first value: integers when it is one, else text."""
+    pa = _arrow()
+    try:
+        pa.array([first], pa.string()).cast(pa.int64())
+        return pa.int64()
+    except pa.ArrowException:
+        return pa.string()
 
 
 def _row_place(path: PathLike, name: str, start: int) -> Callable[[int], str]:
@@ -205,6 +248,8 @@ def checked_batch(batch: Any, path: PathLike, start: int, text_kinds: dict[str, 
         where = _row_place(path, name, start)
         if kind is not None and text_kinds and name in text_kinds and text_kinds[name] != pa.string():
             column = _parse_text(column, text_kinds[name], where)
+        elif name == "problem_id" and text_kinds and name in text_kinds:
+            _no_numbers(column, where)
         if kind is not None:
             column = check_column(column, name, kind, where, nulls=kind == "number")
         arrays.append(column)
@@ -330,13 +375,19 @@ def iter_chunks(path: PathLike, chunk_rows: int, columns: Iterable[str] = OBSERV
                                                   null_values=[""],
                                                   column_types={c: pa.string() for c in text}))
         for batch in reader:
+            if "problem_id" in text and start == 0 and batch.num_rows:
+                text["problem_id"] = csv_id_type(batch.column(names.index("problem_id"))[0].as_py())
             yield checked_batch(batch, path, start, text)
             start += batch.num_rows
 
 
-def _ids(batch: Any) -> NDArray[np.int64]:
-    """The problem ids of a checked batch (its first column) as int64."""
-    return np.asarray(batch.column(0).to_numpy(zero_copy_only=False), dtype=np.int64)
+def _ids(batch: Any) -> NDArray[Any]:
+    """The problem ids of a checked batch (its first column): int64, or an object array of str."""
+    pa = _arrow()
+    col = batch.column(0)
+    if pa.types.is_integer(col.type):
+        return np.asarray(col.to_numpy(zero_copy_only=False), dtype=np.int64)
+    return np.asarray(col.to_numpy(zero_copy_only=False), dtype=object)
 
 
 @dataclass
@@ -346,12 +397,12 @@ class Layout:
     rows: int
     problems: int
     contiguous: bool
-    ids: NDArray[np.int64]
+    ids: NDArray[Any]
 
 
 def scan(path: PathLike, chunk_rows: int) -> Layout:
-    """One pass over ``problem_id`` only (8 bytes of memory per problem)."""
-    runs: list[NDArray[np.int64]] = []
+    """One pass over ``problem_id`` only (8 bytes of memory per problem with integer ids)."""
+    runs: list[NDArray[Any]] = []
     rows = 0
     last: np.int64 | None = None
     for batch in iter_chunks(path, chunk_rows, columns=("problem_id",)):
@@ -380,10 +431,10 @@ def _columns_of(batch: Any) -> Columns:  # a record batch or a table
     return out
 
 
-def result_schema() -> Any:
-    """The Arrow schema of the result table."""
+def result_schema(id_type: Any = None) -> Any:
+    """The Arrow schema of the result table (``problem_id`` int64, or ``id_type``: string for text ids)."""
     pa = _arrow()
-    types = {"problem_id": pa.int64(), "num_points": pa.int64(), "num_inliers": pa.int64(),
+    types = {"problem_id": id_type or pa.int64(), "num_points": pa.int64(), "num_inliers": pa.int64(),
              "converged": pa.bool_(), "ambiguous": pa.bool_(), "fit_ok": pa.bool_(), "trusted": pa.bool_(),
              "warnings": pa.string(), "error": pa.string()}
     return pa.schema([(k, types.get(k, pa.float64())) for k in RESULT_COLUMNS])
@@ -391,7 +442,7 @@ def result_schema() -> Any:
 
 def _result_table(cols: Columns) -> Any:
     pa = _arrow()
-    schema = result_schema()
+    schema = result_schema(pa.string() if np.asarray(cols["problem_id"]).dtype == object else None)
     text = ("error", "warnings")
     arrays = [pa.array(list(cols[f.name]) if f.name in text else cols[f.name], type=f.type) for f in schema]
     return pa.Table.from_arrays(arrays, schema=schema)
