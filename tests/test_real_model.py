@@ -62,5 +62,30 @@ def test_the_fast_path_answers_what_the_full_search_answers(images, n) -> None:
                 continue
             full = rs.solve_pnp(obj, px, im.camera, fast_path=False)
             assert full.stats["path"] == "full"
-            assert rs.metrics.rotation_angle_deg(auto.R, full.R) < 1e-3, (im.name, rows)
+            assert np.radians(rs.metrics.rotation_angle_deg(auto.R, full.R)) < 1e-9, (im.name, rows)
+            # the translation to 1e-8 of its length: at 4 points its weakest direction is the least well determined
+            # part of the pose (differences about 1e-7 of its standard deviation, the rounding of the gradient there)
+            assert np.linalg.norm(auto.t - full.t) < 1e-8 * np.linalg.norm(full.t), (im.name, rows)
             assert auto.ambiguous == full.ambiguous, (im.name, rows)
+
+
+def test_four_point_poses_that_are_off_are_not_trusted(images) -> None:
+    # seeded 4-point subsets of distinct points, no sigma given: a pose more than 5 deg or 10 % of the viewing depth
+    # from COLMAP's is bad; most bad poses must say so (not trusted), few good ones may
+    rng = np.random.default_rng(4)
+    bad_flags, good_flags = [], []
+    for im in images:
+        _, first = np.unique(im.object_points, axis=0, return_index=True)
+        depth = float(np.median(im.pose.transform(im.object_points)[:, 2]))
+        for _ in range(50):
+            rows = rng.choice(first, 4, replace=False)
+            try:
+                pose = rs.solve_pnp(im.object_points[rows], im.image_points[rows], im.camera)
+            except rs.ResectError:
+                continue
+            off = (rs.metrics.rotation_angle_deg(pose.R, im.pose.R) > 5.0
+                   or np.linalg.norm(pose.center - im.pose.center) > 0.1 * depth)
+            (bad_flags if off else good_flags).append(not pose.trusted)
+    assert len(bad_flags) >= 10
+    assert np.mean(bad_flags) >= 0.8, (np.mean(bad_flags), len(bad_flags))
+    assert np.mean(good_flags) <= 0.2, np.mean(good_flags)

@@ -254,9 +254,11 @@ fn the_fast_path_answers_what_the_full_search_answers() {
                 let (auto, searched) = (auto.unwrap(), searched.unwrap());
                 assert_eq!(path(&searched.stats), "full");
                 let angle = rotation_angle(&auto.pose.rotation, &searched.pose.rotation);
+                let shift = (auto.pose.translation - searched.pose.translation).norm()
+                    / searched.pose.translation.norm();
                 assert!(
-                    angle < 1e-5,
-                    "n {n} sigma {sigma} scene {k}: {angle} rad from the full search's pose"
+                    angle < 1e-9 && shift < 1e-9,
+                    "n {n} sigma {sigma} scene {k}: {angle} rad, {shift} from the full search's pose"
                 );
                 assert_eq!(
                     auto.ambiguous, searched.ambiguous,

@@ -4,7 +4,7 @@
 //! path the value is for.
 
 /// Up to this many points the fast path solves the minimal problem (P3P, NP3P) on every triple (C(5, 3) = 10).
-pub const FAST_ALL_TRIPLES_UP_TO: usize = 5;
+pub const FAST_ALL_TRIPLES_UP_TO: usize = 6;
 /// The most points a start of the fast path is scored on.
 pub const SCORE_POINTS: usize = 24;
 /// Distinct starts the fast path refines up to [`FAST_ALL_TRIPLES_UP_TO`] points (per stage).

@@ -76,20 +76,39 @@ const STUDENT_T_3_SIGMA: [f64; 30] = [
     3.3448, 3.3296, 3.3158, 3.3030, 3.2913, 3.2804, 3.2703,
 ];
 
+/// The one-sided 0.97725 quantiles of Student's t with 1 to 30 degrees of freedom (the 95.45 % two-sided interval
+/// that 2 sigma gives a known noise).
+const STUDENT_T_2_SIGMA: [f64; 30] = [
+    13.9677, 4.5265, 3.3068, 2.8693, 2.6486, 2.5165, 2.4288, 2.3664, 2.3198, 2.2837, 2.2549,
+    2.2313, 2.2118, 2.1953, 2.1812, 2.1689, 2.1583, 2.1488, 2.1405, 2.1330, 2.1263, 2.1202, 2.1147,
+    2.1097, 2.1051, 2.1009, 2.0969, 2.0933, 2.0900, 2.0868,
+];
+
 /// How much wider than `s0` the sigma of an a-posteriori precision is taken at `redundancy`: `t_r / 3`, with `t_r`
 /// the quantile of Student's t that matches 3 sigma of a known noise, so that the 3-sigma interval of a precision
 /// scaled by the noise estimated from `redundancy` residuals still holds the truth 99.73 % of the time (at 2, the
 /// redundancy of 4 points, it is 6.4; at 30, 1.09). Above 30, the Cornish-Fisher expansion of the quantile.
 pub fn a_posteriori_widening(redundancy: usize) -> f64 {
+    student_t_widening(redundancy, 3.0, &STUDENT_T_3_SIGMA)
+}
+
+/// [`a_posteriori_widening`] for a 2-sigma interval (95.45 %): `t_r / 2` (2.26 at a redundancy of 2, 1.04 at 30).
+pub fn a_posteriori_widening_2_sigma(redundancy: usize) -> f64 {
+    student_t_widening(redundancy, 2.0, &STUDENT_T_2_SIGMA)
+}
+
+/// `t_r / z` for the quantile `t_r` of Student's t at `redundancy` degrees of freedom that matches `z` sigma of a
+/// normal: from `table` (1 to 30 degrees of freedom), above by the Cornish-Fisher expansion.
+fn student_t_widening(redundancy: usize, z: f64, table: &[f64; 30]) -> f64 {
     match redundancy {
         0 => f64::NAN,
-        1..=30 => STUDENT_T_3_SIGMA[redundancy - 1] / 3.0,
+        1..=30 => table[redundancy - 1] / z,
         r => {
-            let (z, r) = (3.0_f64, r as f64);
+            let r = r as f64;
             let t = z
                 + (z.powi(3) + z) / (4.0 * r)
                 + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * r * r);
-            t / 3.0
+            t / z
         }
     }
 }
@@ -275,6 +294,21 @@ mod tests {
         let w: Vec<f64> = (1..200).map(a_posteriori_widening).collect();
         assert!(w.windows(2).all(|p| p[1] < p[0]) && w[198] > 1.0 && w[198] < 1.02);
         assert!(a_posteriori_widening(0).is_nan());
+    }
+
+    #[test]
+    fn the_2_sigma_widening_is_students_t_over_2() {
+        // the closed forms of the quantile at one and two degrees of freedom: tan(pi (p - 1/2)) and
+        // (2p - 1) / sqrt(2 p (1 - p)), at p = Phi(2)
+        let p = 0.977_249_868_051_820_8;
+        let one = (std::f64::consts::PI * (p - 0.5)).tan();
+        let two = (2.0 * p - 1.0) / (2.0 * p * (1.0 - p)).sqrt();
+        assert!((a_posteriori_widening_2_sigma(1) - one / 2.0).abs() < 1e-4);
+        assert!((a_posteriori_widening_2_sigma(2) - two / 2.0).abs() < 1e-4);
+        // the expansion takes over from the table without a jump, and the widening falls to 1
+        let w: Vec<f64> = (1..200).map(a_posteriori_widening_2_sigma).collect();
+        assert!(w.windows(2).all(|p| p[1] < p[0]) && w[198] > 1.0 && w[198] < 1.01);
+        assert!((w[29] - w[30]) < 2e-3);
     }
 
     use super::*;

@@ -2,7 +2,9 @@
 //! minimum's cost (its fit, and whether a second minimum makes the problem ambiguous), whether the noise pins the
 //! attitude down, and the stats that say where the precision's sigma came from.
 
-use super::precision::{max_rotation_std, PosePrecision};
+use super::precision::{
+    a_posteriori_widening_2_sigma, max_rotation_std, PosePrecision, SigmaSource,
+};
 use crate::camera::ImageSize;
 use crate::report::{Stat, Stats};
 use crate::stats::chi_square_cdf;
@@ -197,12 +199,19 @@ const MEAN_PASSES_UP_TO: f64 = 0.3;
 /// (`1 - F(1 + sqrt 2; 1) = 0.120`, rounded down).
 const ONE_SIGMA_PASSES_UP_TO: f64 = 0.1;
 
-/// Whether the noise `sigma` pins the attitude down: [`AMBIGUITY_STD_FACTOR`] standard deviations of the rotation
-/// within `angle_deg` (false without a precision: a cost valley too flat to invert).
+/// Whether the noise pins the attitude down: [`AMBIGUITY_STD_FACTOR`] (2) standard deviations of the rotation
+/// within `angle_deg`, both at the noise `sigma` the verdicts assume and, when `precision` estimated its noise,
+/// at the a-posteriori `s0` widened for its own uncertainty at a 2-sigma level
+/// ([`a_posteriori_widening_2_sigma`]), so that no pose reports a precision its verdict contradicts. False
+/// without a precision: a cost valley too flat to invert.
 pub fn attitude_pinned(precision: Option<&PosePrecision>, sigma: f64, angle_deg: f64) -> bool {
     precision.is_some_and(|p| {
-        let c = p.with_sigma(sigma).covariance_rotation_translation();
-        AMBIGUITY_STD_FACTOR * max_rotation_std(&c) <= angle_deg.to_radians()
+        let estimated = (p.source == SigmaSource::APosteriori)
+            .then(|| p.sigma_a_posteriori * a_posteriori_widening_2_sigma(p.redundancy));
+        std::iter::once(sigma).chain(estimated).all(|s| {
+            let c = p.with_sigma(s).covariance_rotation_translation();
+            AMBIGUITY_STD_FACTOR * max_rotation_std(&c) <= angle_deg.to_radians()
+        })
     })
 }
 

@@ -431,6 +431,55 @@ mod tests {
     }
 
     #[test]
+    fn the_polish_takes_refinements_from_different_starts_to_one_pose() {
+        // noisy pixels: the tolerances stop each refinement near the minimum at a place that depends on its
+        // start; the polish reaches the minimum itself, so both starts give one pose
+        let mut rng = Rng::new(34);
+        let cam = Pinhole::new(800.0, 800.0, 320.0, 240.0);
+        let (pose, pts) = scene(&mut rng, 6, 1.0);
+        let pixels: Vec<_> = pts
+            .iter()
+            .map(|x| {
+                let noise = Vector2::new(rng.uniform_in(-2.0, 2.0), rng.uniform_in(-2.0, 2.0));
+                cam.project(&pose.transform(x)).unwrap() + noise
+            })
+            .collect();
+        let sim = Frame::normalizing(&pts, MEAN_DISTANCE).unwrap();
+        let xs = sim.apply_all(&pts);
+        let observations = Observations::Pixels(&pixels, &cam);
+        let refined_from = |w: Vector3<f64>, dt: Vector3<f64>| {
+            let start = Pose::new(matrix_from_rvec(&w) * pose.rotation, pose.translation + dt);
+            refine_in_frame(&start, &sim, &xs, observations, None, &LmOptions::default())
+        };
+        let a = refined_from(
+            Vector3::new(0.05, -0.04, 0.03),
+            Vector3::new(0.2, -0.1, 0.3),
+        );
+        let b = refined_from(
+            Vector3::new(-0.03, 0.06, -0.02),
+            Vector3::new(-0.3, 0.2, -0.1),
+        );
+        let (pa, pb) = (
+            polish_in_frame(&a.pose, &sim, &xs, observations, None),
+            polish_in_frame(&b.pose, &sim, &xs, observations, None),
+        );
+        let apart = |p: &Pose, q: &Pose| {
+            rotation_angle(&p.rotation, &q.rotation)
+                + (p.translation - q.translation).norm() / q.translation.norm()
+        };
+        assert!(
+            apart(&a.pose, &b.pose) > 1e-11,
+            "the test needs starts that stop apart"
+        );
+        assert!(
+            apart(&pa.pose, &pb.pose) < 1e-12,
+            "{:e}",
+            apart(&pa.pose, &pb.pose)
+        );
+        assert!(pa.cost <= a.cost * (1.0 + 1e-12) && pb.cost <= b.cost * (1.0 + 1e-12));
+    }
+
+    #[test]
     fn the_refinement_gives_the_information_matrix_of_its_pose() {
         let mut rng = Rng::new(33);
         let cam = Pinhole {

@@ -24,7 +24,6 @@ use crate::geometry::angular::bearing_cost_until;
 use crate::geometry::frame::Frame;
 use crate::geometry::shape::widest_triple;
 use crate::pnp::p3p::p3p;
-use crate::pnp::{epnp, sqpnp};
 use crate::pose::{rotation_angle, Pose};
 use crate::refine::{refine_in_frame, LmOptions, Observations};
 use crate::report::Stat;
@@ -37,10 +36,7 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
     let normalized = &prepared.normalized;
     // the fast starts, on one row per distinct position, scale the few bearings they read
     let (points, bearings) = prepared.solver_rows(prepared.bearings);
-    let mut starts = fast_starts(&points, &bearings, refined_starts(points.len()));
-    if points.len() <= FAST_ALL_TRIPLES_UP_TO {
-        starts.extend(global_starts(&points, &bearings));
-    }
+    let starts = fast_starts(&points, &bearings, refined_starts(points.len()));
     let candidates: Vec<Pose> = starts
         .iter()
         .map(|p| prepared.frame.pose_to_original(p))
@@ -60,15 +56,6 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
         .refine_and_rank(&polished, candidates, stats, no_bearings)
         .ok()?;
     is_easy(&found[0], problem).then_some(found)
-}
-
-/// Up to [`FAST_ALL_TRIPLES_UP_TO`] points, beside every P3P start: SQPnP's and EPnP's, whose whole-set views
-/// reach minima of the few points that no triple's pose leads to (unit `bearings`).
-fn global_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>]) -> Vec<Pose> {
-    let unit: Vec<Vector3<f64>> = bearings.iter().map(|b| b.normalize()).collect();
-    let mut starts = sqpnp::sqpnp(points, &unit);
-    starts.extend(epnp::epnp(points, &unit));
-    starts
 }
 
 /// Whether the fast answer of `auto` can stand: unambiguous, every point in front, and a cost the noise explains
