@@ -48,24 +48,130 @@ def test_solve_json_matches_the_truth():
     assert len(d["residuals_px"]) == 4 and d["point_ids"] == ["1", "3", "5", "6"]
 
 
-@pytest.mark.parametrize("content,message", [
-    ("{not json", "not valid JSON"),
-    ('{"camera": {"model": "PINHOLE", "params": [800, 320, 240, 1], "width": 640, "height": 480}}', "object_points"),
-    ('{"camera": {"model": "PINHOLE", "params": [800, 800, 320, 240], "width": 640, "height": 480},'
-     ' "object_points": [[0, 0], [1, 1]], "image_points": [[0, 0], [1, 1]]}', r"shape \(2, 2\)"),
-    ('{"camera": {"model": "PINHOLE", "params": [800, 800, 320, 240], "width": 640, "height": 480},'
-     ' "object_points": [[0, 0, 5], [1, 0, 5], [0, 1, 5], [1, 1, 5.5]], "image_points": [[0, 0], [1, 1], [2, 2]]}',
-     "image points per object point|has 3"),
-])
-def test_bad_input_exits_2_with_a_message_and_no_traceback(tmp_path, content, message):
-    path = tmp_path / "p.json"
-    path.write_text(content)
-    result = subprocess.run([sys.executable, "-m", "resect", "solve", str(path)], capture_output=True, text=True)
-    assert result.returncode == 2
-    assert "Traceback" not in result.stderr
+PINHOLE = {"model": "PINHOLE", "params": [800, 800, 320, 240], "width": 640, "height": 480}
+FOUR = {"object_points": [[0, 0, 5], [1, 0, 5], [0, 1, 5], [1, 1, 5.5]],
+        "image_points": [[320, 240], [480, 240], [320, 400], [465, 385]]}
+
+
+def _with(path, value):
+    """The valid problem FOUR with PINHOLE, its field at ``path`` (keys and indices) set to ``value`` (or deleted
+    when ``value`` is ``DELETE``)."""
+    import copy
+
+    d = copy.deepcopy({"camera": PINHOLE, **FOUR})
+    *parents, last = path
+    node = d
+    for key in parents:
+        node = node[key]
+    if value is DELETE:
+        del node[last]
+    else:
+        node[last] = value
+    return json.dumps(d, allow_nan=True).encode()
+
+
+DELETE = object()
+
+# (file content, the message's text after "resect: error: FILE: ", or a regex for the whole line)
+MALFORMED = [
+    (b"{not json", "not valid JSON"),
+    (b"\xff\xfe{}", r"not UTF-8 text \(byte 0xff at offset 0\)"),
+    (b'{"name": "caf\xe9"}', r"not UTF-8 text \(byte 0xe9 at offset 13\)"),
+    (b"[" * 100_000 + b"]" * 100_000, "not valid JSON: nested too deeply"),
+    (b"[1, 2, 3]", "the problem: expected an object, got a list of 3"),
+    (b"null", "the problem: expected an object, got null"),
+    (_with(["object_points"], DELETE), r"object_points: missing \(required by a problem\)"),
+    (_with(["camera"], DELETE), r"camera: missing \(required by a problem\)"),
+    (_with(["camera"], "pinhole"), 'camera: expected an object, got "pinhole"'),
+    (_with(["camera"], None), r"camera: missing \(required by a problem\)"),
+    (_with(["camera"], [800, 800, 320, 240]), "camera: expected an object, got a list of 4"),
+    (_with(["camera", "model"], DELETE), "camera.model: missing"),
+    (_with(["camera", "model"], 7), "camera.model: expected a string, got 7"),
+    (_with(["camera", "model"], "bogus"), 'camera.model: expected one of pinhole, .*OPENCV_FISHEYE, got "bogus"'),
+    (_with(["camera", "params"], [800, 320, 240]), "camera.params: expected 4 numbers, got 3"),
+    (_with(["camera", "params"], "800 800 320 240"), 'camera.params: expected a list of 4 numbers, got "800 800'),
+    (_with(["camera", "params", 1], "abc"), r'camera.params\[1\]: expected a number, got "abc"'),
+    (_with(["camera", "params", 1], None), r"camera.params\[1\]: expected a number, got null"),
+    (_with(["camera", "params", 1], True), r"camera.params\[1\]: expected a number, got true"),
+    (_with(["camera", "params", 0], float("nan")), r"camera.params\[0\]: expected a finite number, got NaN"),
+    (_with(["camera", "params", 0], float("inf")), r"camera.params\[0\]: expected a finite number, got Infinity"),
+    (_with(["camera", "width"], DELETE), r"camera.width: missing \(required by COLMAP's PINHOLE form\)"),
+    (_with(["camera", "width"], 640.5), "camera.width: expected a positive integer, got 640.5"),
+    (_with(["camera", "height"], -480), "camera.height: expected a positive integer, got -480"),
+    (_with(["camera", "fx"], 800), "camera.fx: not a field of COLMAP's PINHOLE form; its fields are model, params"),
+    (_with(["camera"], {"model": "pinhole", "fx": 800, "cx": 320, "cy": 240}),
+     r"camera.fy: missing \(required by the pinhole form\)"),
+    (_with(["camera"], {"model": "pinhole", "fx": "abc", "fy": 800, "cx": 320, "cy": 240}),
+     'camera.fx: expected a number, got "abc"'),
+    (_with(["camera"], {"model": "pinhole", "params": [800, 800, 320, 240]}),
+     "camera.params: expected 5 numbers, got 4"),
+    (_with(["camera"], {"model": "pinhole", "fx": -800, "fy": 800, "cx": 320, "cy": 240}),
+     "camera: camera focal length fx of the pinhole model is -800"),
+    (_with(["camera"], {"model": "opencv", "K": [[800, 0, 320], [0, 800, 240]], "dist": []}),
+     r"camera.K: expected a 3 x 3 matrix \(a list of 3 rows of 3 numbers\), got a list of 2"),
+    (_with(["camera"], {"model": "opencv", "K": [[800, 0, 320], [0, 800, 240], [0, 0, 1]], "dist": [0.1, 0.2, 0]}),
+     "camera.dist: expected 0, 4, 5 or 8 numbers, got 3"),
+    (_with(["camera"], {"model": "photogrammetric", "f_mm": 57.5, "pixel_mm": 0.004, "width": 8688}),
+     r"camera.height: missing \(required by the photogrammetric form\)"),
+    (_with(["camera", "pixel_origin"], "middle"), "camera: pixel_origin must be 'corner' or 'center', got 'middle'"),
+    (_with(["object_points"], "abc"), 'object_points: expected a list of rows of 3 numbers, got "abc"'),
+    (_with(["object_points"], []), "object_points: expected a list of rows of 3 numbers, got a list of 0"),
+    (_with(["object_points", 2], [0, 1]), r"object_points\[2\]: expected 3 numbers, got 2"),
+    (_with(["object_points", 2], [[0, 1, 5]]), r"object_points\[2\]: expected 3 numbers, got 1"),
+    (_with(["object_points", 3, 2], [[[[5.5]]]]), r"object_points\[3\]\[2\]: expected a number, got a list of 1"),
+    (_with(["object_points", 1, 0], float("nan")), r"object_points\[1\]\[0\]: expected a finite number, got NaN"),
+    (_with(["image_points"], [[0, 0], [1, 1], [2, 2]]),
+     r"image_points: expected 4 rows \(one per object point\), got 3"),
+    (_with(["image_points", 0], {"u": 1, "v": 2}), r"image_points\[0\]: expected a list of 2 numbers, got an object"),
+    (_with(["point_ids"], ["a", "b"]), r"point_ids: expected 4 ids \(one per object point\), got 2"),
+    (_with(["point_ids"], ["a", "b", None, "d"]), r"point_ids\[2\]: expected a string or an integer, got null"),
+    (_with(["name"], 5), "name: expected a string, got 5"),
+    (_with(["comment"], "x"), "comment: not a field of a problem; its fields are name, description, camera"),
+    (_with(["pose_true"], {"center": [0, 0, 0]}),
+     "pose_true: expected R and t, or center with euler_yxz_deg or with R, got center"),
+    (_with(["pose_true"], {"R": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "t": [0, 0]}),
+     "pose_true.t: expected 3 numbers, got 2"),
+    (_with(["pose_true"], [1, 2]), "pose_true: expected an object, got a list of 2"),
+]
+
+
+@pytest.mark.parametrize("content,message", MALFORMED, ids=[f"m{i}" for i in range(len(MALFORMED))])
+def test_malformed_problem_exits_2_with_one_line_naming_the_field(tmp_path, content, message):
     import re
 
-    assert re.search(message, result.stderr), result.stderr
+    path = tmp_path / "p.json"
+    path.write_bytes(content)
+    result = subprocess.run([sys.executable, "-m", "resect", "solve", str(path)], capture_output=True, text=True)
+    assert result.returncode == 2, result.stderr
+    assert result.stdout == ""
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    assert re.fullmatch(f"resect: error: {re.escape(str(path))}:? {message}.*", lines[0]), lines[0]
+
+
+def test_the_malformed_table_starts_from_a_valid_problem(tmp_path):
+    path = tmp_path / "p.json"
+    path.write_bytes(_with(["name"], "valid"))
+    result = subprocess.run([sys.executable, "-m", "resect", "solve", str(path)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+
+
+def test_problem_to_dict_is_read_by_resect_solve(tmp_path):
+    for name in ("coplanar", "noncoplanar"):
+        problem = rs.crane.load(name)
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps(rs.io.problem_to_dict(problem)))
+        back = rs.io.read_problem(path)
+        assert np.array_equal(back.camera.params, problem.camera.params) and back.camera.model == "photogrammetric"
+        assert np.array_equal(back.object_points, problem.object_points)
+        assert np.array_equal(back.image_points, problem.image_points) and back.point_ids == problem.point_ids
+        assert np.array_equal(back.pose_true.R, problem.pose_true.R)
+        result = subprocess.run([sys.executable, "-m", "resect", "solve", str(path), "--json"],
+                                capture_output=True, text=True)
+        assert result.returncode == 0, result.stderr
+        d = json.loads(result.stdout)
+        expected = rs.solve_pnp(problem.object_points, problem.image_points, problem.camera)
+        assert d["rms"] == pytest.approx(expected.rms, rel=1e-9)
 
 
 def test_missing_file_exits_2(tmp_path):

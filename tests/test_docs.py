@@ -55,3 +55,50 @@ def test_site_builds_without_warnings(tmp_path: Path) -> None:
                          capture_output=True, text=True, env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"})
     assert run.returncode == 0, run.stdout + run.stderr
     assert (tmp_path / "site" / "api" / "python" / "index.html").read_text().count("solve_pnp") > 3
+
+
+def _json_block_after(page: Path, heading: str) -> dict:
+    """The first ```json block after ``heading`` on ``page``, parsed."""
+    import json
+
+    text = page.read_text(encoding="utf-8")
+    block = re.search(r"```json\n(.*?)```", text[text.index(heading):], re.S)
+    assert block, heading
+    return json.loads(block.group(1))
+
+
+def _resect(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "resect", *args], capture_output=True, text=True)
+
+
+def test_the_formats_problem_example_solves_to_its_pose(tmp_path: Path) -> None:
+    import json
+
+    import numpy as np
+
+    problem = _json_block_after(DOCS / "formats.md", "## Problem (JSON)")
+    path = tmp_path / "problem.json"
+    path.write_text(json.dumps(problem))
+    run = _resect("solve", str(path), "--json")
+    assert run.returncode == 0, run.stderr
+    d = json.loads(run.stdout)
+    said = re.search(r"with an rms of ([0-9.]+) px", (DOCS / "formats.md").read_text()).group(1)
+    assert f"{d['rms']:.{len(said.split('.')[1])}f}" == said
+    assert d["trusted"] and np.allclose(d["center"], problem["pose_true"]["center"], atol=1e-3)
+    assert np.allclose(d["euler_yxz_deg"], problem["pose_true"]["euler_yxz_deg"], atol=0.01)
+    assert _resect("solve", str(path)).returncode == 0
+
+
+def test_the_formats_project_example_measures(tmp_path: Path) -> None:
+    import json
+    import shutil
+
+    project = _json_block_after(DOCS / "formats.md", "## Measurement project (folder)")
+    folder = tmp_path / "project"
+    shutil.copytree(ROOT / "examples" / "crane-monitoring", folder)
+    (folder / "project.json").write_text(json.dumps(project))
+    run = _resect("measure", str(folder), "--out", str(tmp_path / "results"))
+    assert run.returncode == 0, run.stderr
+    assert "6 images" in run.stdout
+    results = json.loads((tmp_path / "results" / "results.json").read_text())
+    assert {i["epoch"] for i in results["images"]} == {"E0", "E1"}

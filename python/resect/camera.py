@@ -16,8 +16,9 @@ from typing import Any, Literal, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _resect
+from . import _resect, _schema
 from ._colmap_models import colmap_model_params
+from ._schema import Field
 from ._validate import as_array, as_coefficients, as_finite_float, as_points, input_error
 
 #: Where a COLMAP camera's principal point has its origin (``Camera.colmap``): ``"corner"`` of the top-left pixel
@@ -221,35 +222,46 @@ class Camera:
         return cls.photogrammetric(57.516, 0.00414, 8688, 5792, dx_mm=0.2898, dy_mm=-1.7181, k1=-0.1259, k2=-0.1309)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "Camera":
-        """A camera from the JSON form of ``docs/formats.md``, or from ``to_dict``'s (a registered model's name
-        with its ``params``)."""
-        model = str(d.get("model", "")).lower()
-        size = (d.get("width"), d.get("height"))
-        if model == "pinhole" and "fx" in d:
-            return cls.pinhole(d["fx"], d["fy"], d["cx"], d["cy"], *size, skew=d.get("skew", 0.0))
-        if model == "opencv" and "K" in d:
-            return cls.opencv(d["K"], d.get("dist", ()), *size)
-        if model == "fisheye" and "K" in d:
-            return cls.fisheye(d["K"], d["dist"], *size)
-        if model == "photogrammetric" and "f_mm" in d:
-            keys = ("dx_mm", "dy_mm", "k1", "k2", "q1", "q2", "s1", "s2")
-            return cls.photogrammetric(d["f_mm"], d["pixel_mm"], d["width"], d["height"],
-                                       **{k: d[k] for k in keys if k in d})
-        if "params" in d:
-            # a registered model's own parameters (to_dict), else COLMAP's (whose names PINHOLE and OPENCV are
-            # those of two registered models, with fewer parameters)
-            if model in cls.MODELS and (np.size(d["params"]) == len(cls.model_params(model))
-                                        or model.upper() not in cls.COLMAP_MODELS):
-                return cls.from_params(model, d["params"], *size)
-            return cls.colmap(d["model"], d["params"], d["width"], d["height"],
-                              pixel_origin=d.get("pixel_origin", "corner"))
-        raise _resect.InputError(f"camera {d!r} is not a known form; see docs/formats.md")
+    def from_dict(cls, d: Any, path: str = "camera") -> "Camera":
+        """A camera from one of its JSON forms (``docs/formats.md``; the tables :data:`PARAMS_FORMS`,
+        :data:`NAMED_FORMS` and :data:`COLMAP_FORMS`), as ``to_dict`` writes it or as a user does. A malformed
+        form raises InputError naming the field's path under ``path`` (``camera.params: expected 5 numbers, got
+        4``)."""
+        d = _schema.obj(d, path)
+        model = _schema.text(d["model"], f"{path}.model") if "model" in d else None
+        if model is None:
+            raise input_error(f"{path}.model: missing", argument=f"{path}.model")
+        form, fields = camera_form(model, "params" in d, path)
+        v = _schema.read_fields(d, path, fields, form)
+        try:
+            return cls._from_fields(model, v)
+        except _resect.InputError as exc:
+            raise input_error(f"{path}: {exc}", argument=path) from None
+
+    @classmethod
+    def _from_fields(cls, model: str, v: dict[str, Any]) -> "Camera":
+        size = (v.get("width"), v.get("height"))
+        if model in PARAMS_FORMS and "params" in v:
+            return cls.from_params(model, v["params"], *size)
+        if model == "pinhole":
+            return cls.pinhole(v["fx"], v["fy"], v["cx"], v["cy"], *size, skew=v.get("skew", 0.0))
+        if model == "opencv":
+            return cls.opencv(v["K"], v.get("dist", ()), *size)
+        if model == "fisheye":
+            return cls.fisheye(v["K"], v["dist"], *size)
+        if model == "photogrammetric":
+            return cls.photogrammetric(v["f_mm"], v["pixel_mm"], v["width"], v["height"],
+                                       **{k: v[k] for k in _PHOTOGRAMMETRIC_OPTIONAL if k in v})
+        return cls.colmap(model.upper(), v["params"], v["width"], v["height"],
+                          pixel_origin=v.get("pixel_origin", "corner"))
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON form of this camera (its model's name and parameters, image size), which ``from_dict`` reads
-        back."""
-        return {"model": self.model, "params": list(self.params), "width": self.width, "height": self.height}
+        """The JSON form of this camera: its model's name and parameters (:data:`PARAMS_FORMS`), and the image
+        size when it is known. ``Camera.from_dict(cam.to_dict())`` is ``cam``, bit for bit."""
+        d: dict[str, Any] = {"model": self.model, "params": self.params.tolist()}
+        if self.width is not None:
+            d["width"], d["height"] = self.width, self.height
+        return d
 
     def to_colmap(self) -> tuple[str, list[float]] | None:
         """COLMAP's model name and parameters of this camera (COLMAP's pixel convention: the principal point moved
@@ -296,3 +308,53 @@ class Camera:
     def __repr__(self) -> str:
         p = ", ".join(f"{v:.6g}" for v in self.params)
         return f"Camera({self.model}, [{p}], size={self.width}x{self.height})"
+
+
+# The JSON forms of a camera (docs/formats.md), one table per model: the fields each form takes.
+_MODEL = Field("model", "text")
+_SIZE = (Field("width", "size"), Field("height", "size"))
+_SIZE_OPTIONAL = (Field("width", "size", required=False), Field("height", "size", required=False))
+_PHOTOGRAMMETRIC_OPTIONAL = ("dx_mm", "dy_mm", "k1", "k2", "q1", "q2", "s1", "s2")
+
+#: resect's own form of every registered model (what ``to_dict`` writes): ``params`` in the order of
+#: ``Camera.model_params(model)``, in resect's pixel convention; the image size if known.
+PARAMS_FORMS: dict[str, tuple[Field, ...]] = {
+    m: (_MODEL, Field("params", "numbers", (len(_resect.Camera.model_params(m)),)), *_SIZE_OPTIONAL)
+    for m in _resect.CAMERA_MODELS
+}
+
+#: The named forms of the registered models: the fields of ``Camera.pinhole``, ``opencv``, ``fisheye`` and
+#: ``photogrammetric``.
+NAMED_FORMS: dict[str, tuple[Field, ...]] = {
+    "pinhole": (_MODEL, *(Field(n, "number") for n in ("fx", "fy", "cx", "cy")),
+                Field("skew", "number", required=False), *_SIZE_OPTIONAL),
+    "opencv": (_MODEL, Field("K", "matrix"), Field("dist", "numbers", (0, 4, 5, 8), required=False),
+               *_SIZE_OPTIONAL),
+    "fisheye": (_MODEL, Field("K", "matrix"), Field("dist", "numbers", (0, 4)), *_SIZE_OPTIONAL),
+    "photogrammetric": (_MODEL, Field("f_mm", "number"), Field("pixel_mm", "number"), *_SIZE,
+                        *(Field(n, "number", required=False) for n in _PHOTOGRAMMETRIC_OPTIONAL)),
+}
+
+#: COLMAP's form of every COLMAP model ``Camera.colmap`` accepts (the name in capitals): ``params`` in COLMAP's
+#: order, the image size, and where the principal point has its origin (``"corner"``, the default, or
+#: ``"center"``).
+COLMAP_FORMS: dict[str, tuple[Field, ...]] = {
+    m: (_MODEL, Field("params", "numbers", (len(colmap_model_params(m) or ()),)), *_SIZE,
+        Field("pixel_origin", "text", required=False))
+    for m in _resect.COLMAP_MODELS
+}
+
+
+def camera_form(model: str, has_params: bool, path: str = "camera") -> tuple[str, tuple[Field, ...]]:
+    """The name and the fields of the camera form that ``model`` (and whether the object has ``params``) selects:
+    a registered model's name (lower case) with ``params`` is its own form, without them its named form; any other
+    name is COLMAP's (in any case)."""
+    if model in PARAMS_FORMS and has_params:
+        return f"the {model} model's params form", PARAMS_FORMS[model]
+    if model in NAMED_FORMS:
+        return f"the {model} form", NAMED_FORMS[model]
+    if model.upper() in COLMAP_FORMS:
+        return f"COLMAP's {model.upper()} form", COLMAP_FORMS[model.upper()]
+    known = ", ".join([*PARAMS_FORMS, *COLMAP_FORMS])
+    raise input_error(f"{path}.model: expected one of {known}, got {_schema.describe(model)}",
+                      argument=f"{path}.model")
