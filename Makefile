@@ -3,21 +3,40 @@ VENV    := .venv
 PY      := $(VENV)/bin/python
 PIP     := $(VENV)/bin/pip
 STAMP   := $(VENV)/.deps-installed
+DEMO_STAMP := $(VENV)/.demo-deps-installed
 CARGO   ?= cargo
 
-.PHONY: demo test develop lint rust-test py-test docs wheel fuzz fmt clean
+.PHONY: demo test develop develop-demo lint rust-test py-test docs wheel fuzz fmt clean
 
-$(STAMP): requirements-dev.txt
+$(PY):
 	python3 -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
+
+# The demo's set: maturin, numpy, matplotlib (requirements-demo.txt).
+$(DEMO_STAMP): requirements-demo.txt | $(PY)
+	$(PIP) install --quiet -r requirements-demo.txt
+	touch $(DEMO_STAMP)
+
+# The full dev stack for the tests and the docs (requirements-dev.txt, which includes the demo's set).
+$(STAMP): requirements-dev.txt requirements-demo.txt | $(PY)
 	$(PIP) install --quiet -r requirements-dev.txt
-	touch $(STAMP)
+	touch $(STAMP) $(DEMO_STAMP)
 
-# Build the extension in release mode and install the package into .venv.
+# Build the extension in release mode and install the package into .venv. maturin develop hands every
+# Requires-Dist of the package to pip, the extras' ones too (marked `extra == "test"` and so on), and pip logs
+# "Ignoring ...: markers 'extra == ...' don't match your environment" for each of them; PIP_QUIET=1 leaves pip's
+# warnings and errors only.
+MATURIN_DEVELOP = VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH PIP_QUIET=1 \
+	$(VENV)/bin/maturin develop --release --quiet --features test-panic
+
 develop: $(STAMP)
-	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin develop --release --quiet --features test-panic
+	$(MATURIN_DEVELOP)
 
-demo: develop
+# The same build with the demo's set only.
+develop-demo: $(DEMO_STAMP)
+	$(MATURIN_DEVELOP)
+
+demo: develop-demo
 	$(VENV)/bin/resect demo
 	$(VENV)/bin/resect report examples/crane-monitoring
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import resect as rs
-from common import crane_file
+from common import ROOT, crane_file
 from resect.cli import main
 
 
@@ -185,3 +185,137 @@ def test_demo_prints_both_point_sets():
     assert "coplanar control points 1, 2, 3, 4" in result.stdout
     assert "noncoplanar control points 1, 3, 5, 6" in result.stdout
     assert "LM from truth" in result.stdout
+
+
+def _resect(*args):
+    return subprocess.run([sys.executable, "-m", "resect", *args], capture_output=True, text=True)
+
+
+def test_solve_prints_the_standard_deviations_of_the_pose(capsys):
+    problem = rs.io.read_problem(crane_file())
+    assert main(["solve", crane_file(), "--sigma-px", "0.5"]) == 0
+    out = capsys.readouterr().out
+    pose = rs.solve_pnp(problem.object_points, problem.image_points, problem.camera, sigma_px=0.5)
+    c, a = pose.std_center, pose.std_angles_deg
+    assert f"std centre        X {c[0]:.4f}  Y {c[1]:.4f}  Z {c[2]:.4f}  (sigma 0.5 px, given)" in out
+    assert f"std abg           {a[0]:.6f}  {a[1]:.6f}  {a[2]:.6f} deg" in out
+    assert "std opk" in out
+    assert main(["solve", crane_file()]) == 0
+    assert "a-posteriori" in capsys.readouterr().out  # without --sigma-px, the a-posteriori sigma
+    assert main(["solve", crane_file(), "--sigma-px", "0.5", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["std_center"] == pytest.approx(c.tolist()) and d["stats"]["sigma_source"] == "given"
+
+
+def test_solve_without_redundancy_says_there_is_no_precision(tmp_path, capsys):
+    problem = rs.crane.load("noncoplanar")
+    d = rs.io.problem_to_dict(problem)
+    d["object_points"], d["image_points"], d["point_ids"] = (d["object_points"][:3], d["image_points"][:3],
+                                                              d["point_ids"][:3])
+    path = tmp_path / "three.json"
+    path.write_text(json.dumps(d))
+    assert main(["solve", str(path), "--method", "p3p"]) == 0
+    assert "precision         none: no redundancy" in capsys.readouterr().out
+
+
+def test_solve_ransac_finds_the_outlier_and_marks_it(tmp_path, capsys):
+    rng = np.random.default_rng(3)
+    cam = rs.Camera.pinhole(800, 800, 319.5, 239.5, 640, 480)
+    pose = rs.Pose.from_euler_yxz_deg(3.0, -2.0, 5.0, [2.0, 1.5, 12.0])
+    obj = np.column_stack([rng.uniform(-4, 6, 30), rng.uniform(-3, 5, 30), rng.uniform(0, 2, 30)])
+    img = cam.project(pose.transform(obj)) + rng.normal(0, 0.3, (30, 2))
+    img[7] += [60.0, -45.0]
+    problem = rs.io.Problem(cam, obj, img, [str(i) for i in range(30)])
+    path = tmp_path / "outlier.json"
+    path.write_text(json.dumps(rs.io.problem_to_dict(problem)))
+    assert main(["solve", str(path), "--ransac", "--threshold-px", "2", "--sigma-px", "0.3"]) == 0
+    out = capsys.readouterr().out
+    assert "method            ransac" in out and "inliers           29 of 30" in out
+    outliers = [line for line in out.splitlines() if line.endswith("outlier")]
+    assert len(outliers) == 1 and outliers[0].startswith("  point      7")
+    assert "verdict           trusted" in out
+    assert main(["solve", str(path), "--ransac", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["method"] == "ransac" and d["inliers"].count(False) == 1 and not d["inliers"][7]
+    # without RANSAC the outlier spoils the fit
+    assert main(["solve", str(path), "--sigma-px", "0.3"]) == 0
+    assert "NOT trusted" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--threshold-px", "2"], "--threshold-px needs --ransac"),
+    (["--ransac", "--method", "epnp"], "--ransac and --method epnp exclude each other"),
+    (["--ransac", "--threshold-px", "-1"], "threshold_px must be finite and > 0"),
+    (["--sigma-px", "0"], "sigma_px must be > 0"),
+])
+def test_solve_refuses_contradictory_options(args, message):
+    run = _resect("solve", crane_file(), *args)
+    assert run.returncode == 2 and run.stdout == ""
+    assert run.stderr.splitlines() == [run.stderr.strip()] and message in run.stderr, run.stderr
+
+
+@pytest.mark.parametrize("flag", [["-v", "solve"], ["--debug", "solve"], ["solve", "-v"], ["solve", "--debug"]])
+def test_debug_logs_which_path_auto_took(flag):
+    for name, path in (("coplanar", "full"), ("noncoplanar", "fast")):
+        run = _resect(*flag, crane_file(name), "--json")
+        assert run.returncode == 0, run.stderr
+        assert f"resect: debug: resect.solve: auto took the {path} path" in run.stderr
+        assert json.loads(run.stdout)["stats"]["path"] == path
+    assert _resect("solve", crane_file()).stderr == ""  # no log without the flag
+
+
+def test_a_closed_pipe_ends_quietly():
+    run = subprocess.run(f"'{sys.executable}' -m resect solve '{crane_file()}' | head -1", shell=True,
+                         capture_output=True, text=True)
+    assert run.stdout.startswith("method") and run.stderr == ""
+
+
+def test_demo_marks_the_expected_baseline_failures():
+    run = _resect("demo")
+    assert run.returncode == 0
+    oi = [line for line in run.stdout.splitlines() if line.startswith("  oi ")]
+    assert oi[0].endswith("expected [1]") and not oi[1].endswith("expected [1]")
+    assert "UNEXPECTED" not in run.stdout
+    assert "[1] OI (Lu, Hager & Mjolsness 2000)" in run.stdout
+    assert run.stdout.count("not applicable (expected)") == 3
+    d = json.loads(_resect("demo", "--json").stdout)
+    notes = {(name, row["method"]): row["note"] for name, s in d["point_sets"].items() for row in s["methods"]}
+    assert notes[("coplanar", "oi")] == "expected" and notes[("coplanar", "auto")] == ""
+    assert notes[("noncoplanar", "dlt")] == "expected"
+    assert set(notes.values()) <= {"", "expected"}
+
+
+def test_demo_note_flags_a_failure_nobody_expects():
+    row = {"method": "epnp", "delta_o_mm": 9e4, "delta_phi_deg": 150.0, "rms_px": 90.0}
+    assert rs.crane.note("coplanar", row) == "UNEXPECTED"
+    assert rs.crane.note("coplanar", {**row, "method": "oi"}) == "expected"
+    assert rs.crane.note("coplanar", {**row, "delta_phi_deg": 0.02}) == ""
+
+
+def test_bench_prior_and_report_print_json(tmp_path):
+    run = _resect("bench", "prior", "--trials", "3", "--out", str(tmp_path / "prior"), "--json")
+    assert run.returncode == 0, run.stderr
+    d = json.loads(run.stdout)
+    assert d == json.loads((tmp_path / "prior" / "results.json").read_text())
+    run = _resect("report", str(ROOT / "examples" / "crane-monitoring"), "--out", str(tmp_path / "report"), "--json")
+    assert run.returncode == 0, run.stderr
+    d = json.loads(run.stdout)
+    assert d["report"].startswith(str(tmp_path / "report")) and d["images"] == 9
+
+
+def test_report_without_matplotlib_says_which_extra_to_install(tmp_path):
+    import os
+
+    (tmp_path / "matplotlib.py").write_text("raise ImportError('No module named matplotlib')\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    run = subprocess.run([sys.executable, "-m", "resect", "report", str(ROOT / "examples" / "crane-monitoring"),
+                          "--out", str(tmp_path / "r")], capture_output=True, text=True, env=env)
+    assert run.returncode == 2 and run.stdout == ""
+    assert run.stderr == ("resect: error: resect report needs matplotlib, which is not installed: "
+                          "pip install 'resect[plot]' (or pip install matplotlib)\n")
+
+
+def test_bench_paper_wang_zhao_refuses_the_chen_chang_options():
+    run = _resect("bench", "paper", "wang-zhao", "--quick", "--trials", "1")
+    assert run.returncode == 2 and "unrecognized arguments: --quick" in run.stderr
+    assert "--quick" in _resect("bench", "paper", "chen-chang", "--help").stdout

@@ -102,3 +102,41 @@ def test_the_formats_project_example_measures(tmp_path: Path) -> None:
     assert "6 images" in run.stdout
     results = json.loads((tmp_path / "results" / "results.json").read_text())
     assert {i["epoch"] for i in results["images"]} == {"E0", "E1"}
+
+
+def test_robust_md_gives_ransac_pnps_real_signature() -> None:
+    import inspect
+
+    import resect as rs
+
+    params = inspect.signature(rs.ransac_pnp).parameters.values()
+    real = ", ".join(p.name if p.default is p.empty else f"{p.name}={p.default!r}" for p in params)
+    written = re.search(r"`rs\.ransac_pnp\((.*?)\)`", (DOCS / "robust.md").read_text(), re.S)
+    assert written and " ".join(written.group(1).split()) == real
+
+
+def _command_lines(page: Path) -> list[str]:
+    """The ``resect ...`` lines of the command-line listings (indented blocks) of ``page``."""
+    return [line.split("#")[0].strip() for line in page.read_text().splitlines()
+            if line.startswith("    resect ")]
+
+
+@pytest.mark.parametrize("page", [ROOT / "README.md", DOCS / "index.md"], ids=lambda p: p.name)
+def test_command_listings_offer_only_options_the_commands_have(page: Path) -> None:
+    import argparse
+
+    from resect.cli import build_parser
+
+    lines = _command_lines(page)
+    assert len(lines) >= 3
+    for line in lines:
+        parsers = [build_parser()]  # the command's parser; several for ``a|b``
+        for word in line.split()[1:]:
+            subs = [a for a in parsers[0]._actions if isinstance(a, argparse._SubParsersAction)]
+            if not subs or not all(name in subs[0].choices for name in word.split("|")):
+                break
+            parsers = [subs[0].choices[name] for name in word.split("|")]
+        for parser in parsers:
+            options = {s for a in parser._actions for s in a.option_strings}
+            for option in re.findall(r"(?<![\w-])--?[a-z][\w-]*", line):
+                assert option in options, f"{page.name}: {line!r} offers {option}, which {parser.prog} lacks"

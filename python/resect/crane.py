@@ -117,22 +117,65 @@ def evaluate(name: str) -> list[dict[str, object]]:
     return rows
 
 
+#: The baseline failures the demo expects, and why: (point set, method) -> the reason. Rows whose method does not
+#: apply (too few points, a planar-only method on non-coplanar points) are expected too: the message says why.
+EXPECTED_FAILURES: dict[tuple[str, str], str] = {
+    ("coplanar", "oi"): "OI (Lu, Hager & Mjolsness 2000), from its weak-perspective start on four coplanar points, "
+                        "settles in a far-off minimum of its object-space error: a known weakness of OI on planar "
+                        "targets (Schweighofer & Pinz 2006, the reason RPP exists); rpp, ippe and auto find the pose",
+}
+#: A method fails the demo when its attitude is this far from the truth (deg) or it does not apply.
+FAILED_DELTA_PHI_DEG = 1.0
+
+
+def note(name: str, row: dict[str, object]) -> str:
+    """``""`` for a pose near the truth; ``"expected"`` for a failure :data:`EXPECTED_FAILURES` (or the method's
+    own requirement) explains; ``"UNEXPECTED"`` for any other failure."""
+    if "error" in row:
+        return "expected"
+    delta = row["delta_phi_deg"]
+    assert isinstance(delta, float)
+    if delta < FAILED_DELTA_PHI_DEG:
+        return ""
+    return "expected" if (name, row["method"]) in EXPECTED_FAILURES else "UNEXPECTED"
+
+
+def demo_report() -> dict[str, Any]:
+    """What the demo prints, as JSON-ready data: the truth and, per point set, every method's row with its note."""
+    truth = aimed_pose()
+    sets = {}
+    for name, ids in POINT_SETS.items():
+        rows = [{**row, "note": note(name, row), "why": EXPECTED_FAILURES.get((name, str(row["method"])), "")}
+                for row in evaluate(name)]
+        sets[name] = {"control_points": list(ids), "methods": rows}
+    return {"truth": {"center": truth.center.tolist(), "euler_yxz_deg": truth.euler_yxz_deg.tolist()},
+            "noise_px": NOISE_PX, "point_sets": sets}
+
+
 def run_demo() -> None:
     """Print the crane example's table (the demo of ``make demo`` and ``resect demo``)."""
-    truth = aimed_pose()
-    a = truth.euler_yxz_deg
-    c = truth.center
+    report = demo_report()
+    a, c = report["truth"]["euler_yxz_deg"], report["truth"]["center"]
     print("Crane example (Wang & Zhao 2019, Section V.B): Canon EOS 5DS, f = 57.516 mm, 8688 x 5792 px")
     print(f"true camera centre (Table 4)  X {c[0]:.1f}  Y {c[1]:.1f}  Z {c[2]:.1f} mm")
     print(f"true attitude (aimed at the crane)  alpha {a[0]:.3f}  beta {a[1]:.3f}  gamma {a[2]:.3f} deg")
     print(f"image points: synthesized through the calibrated model, {NOISE_PX} px noise\n")
-    for name, ids in POINT_SETS.items():
-        print(f"{name} control points {', '.join(map(str, ids))}")
-        print(f"  {'method':<16}{'Delta-O (mm)':>14}{'Delta-phi (deg)':>17}{'rms (px)':>11}")
-        for row in evaluate(name):
+    footnotes: list[str] = []
+    for name, entry in report["point_sets"].items():
+        print(f"{name} control points {', '.join(map(str, entry['control_points']))}")
+        print(f"  {'method':<16}{'Delta-O (mm)':>14}{'Delta-phi (deg)':>17}{'rms (px)':>11}  note")
+        for row in entry["methods"]:
+            mark = row["note"]
+            if row["why"]:
+                footnotes.append(row["why"])
+                mark += f" [{len(footnotes)}]"
             if "error" in row:
-                print(f"  {row['method']:<16}  not applicable: {row['error']}")
+                print(f"  {row['method']:<16}  not applicable ({mark}): {row['error']}")
             else:
                 print(f"  {row['method']:<16}{row['delta_o_mm']:>14.2f}{row['delta_phi_deg']:>17.4f}"
-                      f"{row['rms_px']:>11.3f}")
+                      f"{row['rms_px']:>11.3f}  {mark}".rstrip())
         print()
+    print(f"A method fails here when its attitude is {FAILED_DELTA_PHI_DEG:g} deg or more from the truth or it does "
+          "not apply; 'expected' marks the failures that are known limits of those baselines, not faults of resect.")
+    for i, text in enumerate(footnotes, 1):
+        print(f"[{i}] {text}")

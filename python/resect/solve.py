@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Literal, cast
 
@@ -134,10 +135,16 @@ def _solve(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, me
         obj, img = _inputs(object_points, image_points, camera)
         found = _resect.solve_pnp(obj, img, core, name, refine, max_iterations, sigma, alpha, wz, prior,
                                   first_only, bool(fast_path))
+    if name == "auto" and found and _log.isEnabledFor(logging.DEBUG):
+        stats = found[0].stats or {}
+        _log.debug("auto took the %s path (%s starts refined; %s)", stats.get("path"), stats.get("starts"),
+                   "the fast P3P path stood" if stats.get("path") == "fast" else
+                   "coplanar points, an ambiguous or poor fast answer, or fast_path=False")
     return found
 
 
 _METHOD_SET = frozenset(PNP_METHODS)
+_log = logging.getLogger(__name__)
 
 
 def solve_pnp_all(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, method: PnpMethod = "auto", *,

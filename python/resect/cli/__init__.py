@@ -1,12 +1,15 @@
 """The ``resect`` command line: ``resect solve INPUT.json``, ``resect batch INPUT``, ``resect measure PROJECT``,
 ``resect report PROJECT``, ``resect demo``, ``resect bench ...``, ``resect --version``.
 
-Exit codes: 0 success, 2 bad input (message on stderr, no traceback), 1 no pose found.
+Exit codes: 0 success, 2 bad input (one line on stderr, no traceback), 1 no pose found, 141 the output pipe closed
+(``resect solve x.json | head``). ``-v``/``--debug`` logs resect's debug records on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
+import os
 import sys
 
 from .. import __version__, _resect
@@ -14,13 +17,29 @@ from ..solve import PNP_METHODS
 from . import commands
 
 
+def _common() -> argparse.ArgumentParser:
+    """The options of ``resect`` itself, which ``resect solve`` also takes after its name."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", "--debug", dest="debug", action="store_true", default=argparse.SUPPRESS,
+                        help="debug log on stderr (e.g. which path auto took)")
+    return common
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).")
+    parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).",
+                                     parents=[_common()])
     parser.add_argument("--version", action="version", version=f"resect {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    solve = sub.add_parser("solve", help="solve the pose of one image from a JSON problem (docs/formats.md)")
+    solve = sub.add_parser("solve", parents=[_common()],
+                           help="solve the pose of one image from a JSON problem (docs/formats.md)")
     solve.add_argument("input", help="problem file (JSON)")
     solve.add_argument("--method", default="auto", choices=PNP_METHODS, help="solver (default: auto)")
+    solve.add_argument("--ransac", action="store_true", help="robust: RANSAC against outliers (resect.ransac_pnp)")
+    solve.add_argument("--threshold-px", type=float, default=None,
+                       help="with --ransac: the inlier bound on the reprojection error (px, default 3.5)")
+    solve.add_argument("--sigma-px", type=float, default=None,
+                       help="the pixel noise (px) behind the verdict and the standard deviations "
+                            "(default: 1 px for the verdict, the a-posteriori sigma for the precision)")
     solve.add_argument("--json", action="store_true", help="print the result as JSON")
     solve.set_defaults(func=commands._cmd_solve)
     batch = sub.add_parser("batch", help="solve every problem of an observation table (Parquet or CSV, "
@@ -37,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument("--quiet", action="store_true", help="no progress bar")
     batch.set_defaults(func=commands._cmd_batch)
     demo = sub.add_parser("demo", help="the crane example of Wang & Zhao 2019: every method against the truth")
+    demo.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     demo.set_defaults(func=commands._cmd_demo)
     meas = sub.add_parser("measure", help="poses, intersections and displacements of a measurement project "
                                           "(docs/formats.md)")
@@ -46,25 +66,30 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="the HTML report of a measurement project")
     rep.add_argument("project", help="project folder (holding project.json)")
     rep.add_argument("--out", default=None, help="report folder (default PROJECT/report)")
+    rep.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     rep.set_defaults(func=commands._cmd_report)
     bench = sub.add_parser("bench", help="reproducible benchmarks against the peers")
     bench_sub = bench.add_subparsers(dest="bench", required=True)
     paper = bench_sub.add_parser("paper", help="reproduce a paper's simulated experiments")
-    paper.add_argument("paper", choices=["wang-zhao", "chen-chang"], help="which paper")
-    paper.add_argument("--trials", type=int, default=None,
-                       help="scenes per figure point (default 1000 for wang-zhao, 500 for chen-chang)")
-    paper.add_argument("--out", default=None, help="output folder (default bench/results/PAPER)")
-    paper.add_argument("--methods", default=None, help="comma-separated methods of ours (default: all)")
-    paper.add_argument("--no-peers", action="store_true", help="leave OpenCV and PoseLib out")
-    paper.add_argument("--quick", action="store_true",
-                       help="chen-chang: reduced size for CI (2 devices per cell, 4 stereo noise draws)")
-    paper.add_argument("--stages", default=None,
-                       help="chen-chang: comma-separated stages among rotation,k,noise,stereo (default: all)")
-    paper.set_defaults(func=commands._cmd_bench_paper)
+    papers = paper.add_subparsers(dest="paper", required=True, metavar="{wang-zhao,chen-chang}")
+    wz = papers.add_parser("wang-zhao", help="the crane paper's simulations (Wang & Zhao 2019)")
+    cc = papers.add_parser("chen-chang", help="the generalized devices' simulations (Chen & Chang)")
+    for one, trials in ((wz, 1000), (cc, 500)):
+        one.add_argument("--trials", type=int, default=None, help=f"scenes per figure point (default {trials})")
+        one.add_argument("--out", default=None, help="output folder (default bench/results/PAPER)")
+        one.add_argument("--no-peers", action="store_true", help="leave OpenCV and PoseLib out")
+        one.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
+        one.set_defaults(func=commands._cmd_bench_paper)
+    wz.add_argument("--methods", default=None, help="comma-separated methods of ours (default: all)")
+    cc.add_argument("--quick", action="store_true", help="reduced size for CI (2 devices per cell, 4 stereo noise "
+                                                         "draws)")
+    cc.add_argument("--stages", default=None,
+                    help="comma-separated stages among rotation,k,noise,stereo (default: all)")
     prior = bench_sub.add_parser("prior", help="pose priors on the coplanar n = 4, sigma = 3 px protocol")
     prior.add_argument("--trials", type=int, default=1000, help="scenes (default 1000)")
     prior.add_argument("--seed", type=int, default=0, help="seed of the scenes and the priors' noise")
     prior.add_argument("--out", default=None, help="output folder (default bench/results/prior)")
+    prior.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     prior.set_defaults(func=commands._cmd_bench_prior)
     bbatch = bench_sub.add_parser("batch", help="batch throughput (1 and 2 threads, LocalCluster) and a large run")
     bbatch.add_argument("--problems", type=int, default=None, help="problems per throughput case "
@@ -74,10 +99,12 @@ def build_parser() -> argparse.ArgumentParser:
     bbatch.add_argument("--n", type=int, default=50, help="points per problem of the large run")
     bbatch.add_argument("--no-cluster", action="store_true", help="leave the Dask LocalCluster out")
     bbatch.add_argument("--out", default="bench/results/batch", help="output folder")
+    bbatch.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     bbatch.set_defaults(func=commands._cmd_bench_batch)
     speed = bench_sub.add_parser("speed", help="time auto, p3p, RANSAC and generalized PnP against the peers")
     speed.add_argument("--quick", action="store_true", help="fewer scenes and repetitions, n up to 10,000")
     speed.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
+    speed.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     speed.set_defaults(func=commands._cmd_bench_speed)
     real = bench_sub.add_parser("real", help="a real COLMAP model: every image against COLMAP's pose, subsets, "
                                              "injected outliers and timing, against OpenCV and PoseLib")
@@ -90,21 +117,39 @@ def build_parser() -> argparse.ArgumentParser:
                       help="random subsets per image and n (default 200, 20 with --quick)")
     real.add_argument("--images", type=int, default=None, help="only the first N images by id (default: all)")
     real.add_argument("--quiet", action="store_true", help="no progress bar")
+    real.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     real.set_defaults(func=commands._cmd_bench_real)
     unproject = bench_sub.add_parser("unproject", help="time unprojection through the distortion models and "
                                      "solve_pnp through a distorted camera against OpenCV")
     unproject.add_argument("--quick", action="store_true", help="fewer repetitions")
     unproject.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
+    unproject.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     unproject.set_defaults(func=commands._cmd_bench_unproject)
     return parser
+
+
+def _debug_log() -> None:
+    """resect's debug records (the ``resect`` loggers only) on stderr, once however often ``main`` runs."""
+    log = logging.getLogger("resect")
+    log.setLevel(logging.DEBUG)
+    if not any(getattr(h, "resect_cli", False) for h in log.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("resect: debug: %(name)s: %(message)s"))
+        handler.resect_cli = True  # type: ignore[attr-defined]
+        log.addHandler(handler)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if getattr(args, "debug", False):
+        _debug_log()
     try:
         code: int = args.func(args)
         return code
+    except BrokenPipeError:  # the reader went away (`resect solve x.json | head`): end quietly, as `yes | head` does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except _resect.InputError as exc:
         print(f"resect: error: {exc}", file=sys.stderr)
         return 2

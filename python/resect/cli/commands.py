@@ -4,6 +4,7 @@ exit code."""
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
@@ -13,15 +14,47 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _resect
-from ..io import read_problem
+from ..io import Problem, read_problem
 from ..pose import Pose
+from ..robust import ransac_pnp
 from ..solve import PNP_METHODS, solve_pnp
+
+
+def _plain(value: object) -> object:
+    """numpy scalars and arrays and paths as JSON values (the ``default`` of ``_print_json``)."""
+    if isinstance(value, np.ndarray | np.generic):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"{type(value).__name__} is not JSON data")
+
+
+def _print_json(data: object, out: TextIO | None = None) -> None:
+    """``data`` as indented JSON on stdout (every command's ``--json``)."""
+    out = sys.stdout if out is None else out
+    json.dump(data, out, indent=2, default=_plain)
+    print(file=out)
+
+
+def _precision_lines(pose: Pose) -> list[str]:
+    """The standard deviations of the pose (centre, alpha beta gamma, omega phi kappa), or why there are none."""
+    if pose.covariance is None:
+        return ["precision         none: no redundancy (4 or fewer points); give --sigma-px for a first-order one"]
+    c, a, o = pose.std_center, pose.std_angles_deg, pose.std_opk_deg
+    assert c is not None and a is not None and o is not None
+    stats = pose.stats or {}
+    sigma = f"  (sigma {stats['sigma']:.4g} px, {stats.get('sigma_source', '')})" if "sigma" in stats else ""
+    return [f"std centre        X {c[0]:.4f}  Y {c[1]:.4f}  Z {c[2]:.4f}{sigma}",
+            f"std abg           {a[0]:.6f}  {a[1]:.6f}  {a[2]:.6f} deg  (alpha beta gamma)",
+            f"std opk           {o[0]:.6f}  {o[1]:.6f}  {o[2]:.6f} deg  (omega phi kappa)"]
 
 
 def _print_pose(pose: Pose, ids: Sequence[str], residuals_px: NDArray[np.float64], out: TextIO | None = None) -> None:
     out = sys.stdout if out is None else out
     c = pose.center
     print(f"method            {pose.method}  (iterations {pose.iterations}, converged {pose.converged})", file=out)
+    if pose.inliers is not None:
+        print(f"inliers           {int(np.sum(pose.inliers))} of {len(pose.inliers)}", file=out)
     print(f"rms reprojection  {pose.rms:.4f} px", file=out)
     verdict = "trusted" if pose.trusted else "NOT trusted"
     print(f"verdict           {verdict}  (fit_ok {pose.fit_ok}, ambiguous {pose.ambiguous})", file=out)
@@ -32,6 +65,8 @@ def _print_pose(pose: Pose, ids: Sequence[str], residuals_px: NDArray[np.float64
     print(f"alpha beta gamma  {a[0]:.6f}  {a[1]:.6f}  {a[2]:.6f} deg  (crane paper, y-x-z)", file=out)
     o = pose.omega_phi_kappa_deg
     print(f"omega phi kappa   {o[0]:.6f}  {o[1]:.6f}  {o[2]:.6f} deg", file=out)
+    for line in _precision_lines(pose):
+        print(line, file=out)
     q = pose.quaternion
     print(f"quaternion wxyz   {q[0]:.9f}  {q[1]:.9f}  {q[2]:.9f}  {q[3]:.9f}", file=out)
     r = pose.rvec
@@ -42,21 +77,36 @@ def _print_pose(pose: Pose, ids: Sequence[str], residuals_px: NDArray[np.float64
     for row in pose.R:
         print("  " + "  ".join(f"{v: .9f}" for v in row), file=out)
     print("residuals (px)", file=out)
-    for i, e in zip(ids, residuals_px):
-        print(f"  point {i:>6}  du {e[0]: .4f}  dv {e[1]: .4f}  |e| {np.hypot(*e):.4f}", file=out)
+    inliers = pose.inliers if pose.inliers is not None else np.ones(len(ids), dtype=bool)
+    for i, e, inlier in zip(ids, residuals_px, inliers):
+        mark = "" if inlier else "  outlier"
+        print(f"  point {i:>6}  du {e[0]: .4f}  dv {e[1]: .4f}  |e| {np.hypot(*e):.4f}{mark}", file=out)
+
+
+def _solve_problem(args: argparse.Namespace, problem: Problem) -> Pose:
+    """The pose of ``resect solve``: ``--ransac`` (with ``--threshold-px``) or ``--method``, with ``--sigma-px``."""
+    if not args.ransac and args.threshold_px is not None:
+        raise _resect.InputError("--threshold-px needs --ransac")
+    if args.ransac and args.method != "auto":
+        raise _resect.InputError(f"--ransac and --method {args.method} exclude each other")
+    if args.ransac:
+        threshold = 3.5 if args.threshold_px is None else args.threshold_px
+        return ransac_pnp(problem.object_points, problem.image_points, problem.camera, threshold_px=threshold,
+                          sigma_px=args.sigma_px)
+    return solve_pnp(problem.object_points, problem.image_points, problem.camera, method=args.method,
+                     sigma_px=args.sigma_px)
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     problem = read_problem(args.input)
-    pose = solve_pnp(problem.object_points, problem.image_points, problem.camera, method=args.method)
+    pose = _solve_problem(args, problem)
     projected = problem.camera.project(pose.transform(problem.object_points))
     residuals = projected - problem.image_points
     if args.json:
         d = pose.to_dict()
         d["point_ids"] = problem.point_ids
-        d["residuals_px"] = residuals.tolist()
-        json.dump(d, sys.stdout, indent=2)
-        print()
+        d["residuals_px"] = [[None if np.isnan(v) else v for v in row] for row in residuals.tolist()]
+        _print_json(d)
     else:
         _print_pose(pose, problem.point_ids, residuals)
     return 0
@@ -65,7 +115,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from .. import crane
 
-    crane.run_demo()
+    if args.json:
+        _print_json(crane.demo_report())
+    else:
+        crane.run_demo()
     return 0
 
 
@@ -81,6 +134,9 @@ def _cmd_bench_paper(args: argparse.Namespace) -> int:
         stereo_trials = chen_chang.QUICK_STEREO_TRIALS if args.quick else 100
         report = chen_chang.run(trials=trials, out_dir=out, with_peers=not args.no_peers, stages=stages,
                                 stereo_trials=stereo_trials)
+        if args.json:
+            _print_json(report)
+            return 0
         print(f"wrote {out}/tables.md, the JSON results and figures")
         if report.get("cells") and any(c["experiment"] == "noise" for c in report["cells"]):
             print("\nsuccess rate (rotation error < 1 deg), W = 50 deg, against S (deg)")
@@ -98,6 +154,9 @@ def _cmd_bench_paper(args: argparse.Namespace) -> int:
         if m not in PNP_METHODS:
             raise _resect.InputError(f"unknown method {m!r}; choose from {', '.join(PNP_METHODS)}")
     report = wang_zhao.run(trials=args.trials or 1000, out_dir=out, methods=methods, with_peers=not args.no_peers)
+    if args.json:
+        _print_json(report)
+        return 0
     print(f"wrote {out}/results.json and figures")
     print("\nbad poses (e_att >= 10 deg), n = 4..15, sigma = 3 px, non-coplanar")
     print(wang_zhao.table(report, "points", False, "bad_rate"))
@@ -115,6 +174,9 @@ def _cmd_bench_prior(args: argparse.Namespace) -> int:
         raise _resect.InputError(f"--trials must be >= 1, got {args.trials}")
     out = args.out or "bench/results/prior"
     report = prior.run(trials=args.trials, out_dir=out, seed=args.seed)
+    if args.json:
+        _print_json(report)
+        return 0
     print(f"wrote {out}/results.json")
     print(f"\n{report['protocol']}: bad poses (e_att >= 10 deg)")
     print(prior.table(report))
@@ -137,13 +199,27 @@ def _cmd_measure(args: argparse.Namespace) -> int:
     return 0
 
 
+def _require(module: str, extra: str, command: str) -> None:
+    """Refuse ``command`` in one line when the optional ``module`` (the extra ``resect[extra]``) is missing."""
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise _resect.InputError(f"{command} needs {module}, which is not installed: "
+                                 f"pip install 'resect[{extra}]' (or pip install {module})") from None
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
+    _require("matplotlib", "plot", "resect report")
     from .. import measure, report
 
     result = measure.measure(measure.read_project(args.project))
     measure.write_results(result, None if args.out is None else Path(args.out) / "results")
     path = report.write_report(result, args.out or Path(args.project) / "report")
-    print(f"wrote {path}")
+    if args.json:
+        _print_json({"report": str(path), "images": len(result.images),
+                     "significant": sum(1 for d in result.displacements if d.significant)})
+    else:
+        print(f"wrote {path}")
     return 0
 
 
@@ -170,6 +246,9 @@ def _cmd_bench_batch(args: argparse.Namespace) -> int:
 
     report = bench_batch.run(out_dir=args.out, problems=args.problems, repeats=args.repeats,
                              large_rows=args.rows, large_n=args.n, with_cluster=not args.no_cluster)
+    if args.json:
+        _print_json(report)
+        return 0
     print(bench_batch.table(report))
     print(f"wrote {args.out}/results.json")
     return 0
@@ -180,6 +259,9 @@ def _cmd_bench_speed(args: argparse.Namespace) -> int:
 
     out = args.out or "bench/results/speed"
     report = speed.run(quick=args.quick, out_dir=out)
+    if args.json:
+        _print_json(report)
+        return 0
     print(f"wrote {out}/results.json and speed.png\n")
     print(speed.table(report))
     return 0
@@ -194,6 +276,9 @@ def _cmd_bench_real(args: argparse.Namespace) -> int:
         raise _resect.InputError(f"--images must be >= 1, got {args.images}")
     settings = real.settings_for(quick=args.quick, subsets=args.subsets, seed=args.seed, max_images=args.images)
     report = real.run(args.dir, out_dir=args.out, settings=settings, progress=not args.quiet)
+    if args.json:
+        _print_json(report)
+        return 0
     print(real.tables(report))
     print(f"\nwrote {report['out']}/results.json and tables.md")
     return 0
@@ -204,6 +289,9 @@ def _cmd_bench_unproject(args: argparse.Namespace) -> int:
 
     out = args.out or "bench/results/speed"
     report = speed.run_unproject(quick=args.quick, out_dir=out)
+    if args.json:
+        _print_json(report)
+        return 0
     print(f"wrote {out}/unproject.json\n")
     print(speed.unproject_table(report))
     return 0
