@@ -319,3 +319,16 @@ def test_bench_paper_wang_zhao_refuses_the_chen_chang_options():
     run = _resect("bench", "paper", "wang-zhao", "--quick", "--trials", "1")
     assert run.returncode == 2 and "unrecognized arguments: --quick" in run.stderr
     assert "--quick" in _resect("bench", "paper", "chen-chang", "--help").stdout
+
+
+@pytest.mark.parametrize("args,message", [
+    ([], "resect: error: the following arguments are required: command (see resect --help)"),
+    (["solve"], "resect solve: error: the following arguments are required: input (see resect solve --help)"),
+    (["solve", "p.json", "--sigma-px", "abc"], "resect solve: error: argument --sigma-px: invalid float value: 'abc'"),
+    (["solve", "p.json", "--method", "nope"], "resect solve: error: argument --method: invalid choice: 'nope'"),
+    (["bogus"], "resect: error: argument command: invalid choice: 'bogus'"),
+])
+def test_a_bad_option_is_one_line_and_exit_2(args, message):
+    run = _resect(*args)
+    assert run.returncode == 2 and run.stdout == ""
+    assert len(run.stderr.splitlines()) == 1 and run.stderr.startswith(message), run.stderr

@@ -9,6 +9,9 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
+import numpy as np
+from numpy.typing import NDArray
+
 from ._resect import InputError
 from ._validate import input_error
 
@@ -98,17 +101,27 @@ def numbers(value: Any, path: str, counts: tuple[int, ...]) -> list[float]:
     return [number(v, f"{path}[{i}]") for i, v in enumerate(value)]
 
 
-def rows(value: Any, path: str, columns: int, count: int | None = None) -> list[list[float]]:
-    """A non-empty list of rows of ``columns`` numbers each (``count`` of them when given)."""
+def rows(value: Any, path: str, columns: int, count: int | None = None) -> NDArray[np.float64]:
+    """A non-empty list of rows of ``columns`` numbers each (``count`` of them when given), as an (N, columns)
+    array. Well-formed rows take one pass over the types; anything else is read number by number, so that the
+    error names the first wrong one."""
     if not isinstance(value, list) or not value:
         raise wrong(path, f"a list of rows of {_plural(columns, 'number')}", value)
     if count is not None and len(value) != count:
         raise input_error(f"{path}: expected {_plural(count, 'row')} (one per object point), got {len(value)}",
                           argument=path)
-    return [numbers(row, f"{path}[{i}]", (columns,)) for i, row in enumerate(value)]
+    if all(type(row) is list and len(row) == columns for row in value) and \
+            {type(v) for row in value for v in row} <= {float, int}:
+        try:
+            array = np.array(value, dtype=np.float64)
+        except OverflowError:  # an integer beyond float64: the slow path names it
+            array = None
+        if array is not None and np.isfinite(array).all():
+            return array
+    return np.array([numbers(row, f"{path}[{i}]", (columns,)) for i, row in enumerate(value)], dtype=np.float64)
 
 
-def matrix(value: Any, path: str) -> list[list[float]]:
+def matrix(value: Any, path: str) -> NDArray[np.float64]:
     """A 3 x 3 matrix as a list of 3 rows."""
     if not isinstance(value, list) or len(value) != 3:
         raise wrong(path, "a 3 x 3 matrix (a list of 3 rows of 3 numbers)", value)

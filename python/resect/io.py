@@ -84,8 +84,7 @@ def problem_from_dict(d: Any, name: str = "") -> Problem:
     ids = _schema.ids(v["point_ids"], "point_ids", len(obj)) if "point_ids" in v else \
         [str(i) for i in range(1, len(obj) + 1)]
     truth = _pose_from_json(v["pose_true"]) if "pose_true" in v else None
-    return Problem(camera, np.array(obj, dtype=np.float64), np.array(img, dtype=np.float64), ids, truth,
-                   v.get("name", name))
+    return Problem(camera, obj, img, ids, truth, v.get("name", name))
 
 
 def read_problem(path: str | Path) -> Problem:

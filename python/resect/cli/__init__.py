@@ -1,8 +1,8 @@
 """The ``resect`` command line: ``resect solve INPUT.json``, ``resect batch INPUT``, ``resect measure PROJECT``,
 ``resect report PROJECT``, ``resect demo``, ``resect bench ...``, ``resect --version``.
 
-Exit codes: 0 success, 2 bad input (one line on stderr, no traceback), 1 no pose found, 141 the output pipe closed
-(``resect solve x.json | head``). ``-v``/``--debug`` logs resect's debug records on stderr.
+Exit codes: 0 success, 2 bad input or a bad option (one line on stderr, no traceback), 1 no pose found, 130
+interrupted (Ctrl-C), 141 the output pipe closed (``resect solve x.json | head``). ``-v``/``--debug`` logs resect's debug records on stderr.
 """
 
 from __future__ import annotations
@@ -11,23 +11,31 @@ import argparse
 import logging
 import os
 import sys
+from typing import NoReturn
 
 from .. import __version__, _resect
 from ..solve import PNP_METHODS
 from . import commands
 
 
-def _common() -> argparse.ArgumentParser:
+class _Parser(argparse.ArgumentParser):
+    """argparse with a usage error on one line (``resect solve: error: ... (see resect solve --help)``), exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _common() -> _Parser:
     """The options of ``resect`` itself, which ``resect solve`` also takes after its name."""
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     common.add_argument("-v", "--verbose", "--debug", dest="debug", action="store_true", default=argparse.SUPPRESS,
                         help="debug log on stderr (e.g. which path auto took)")
     return common
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="resect", description="Camera pose estimation (space resection, PnP).",
-                                     parents=[_common()])
+    parser = _Parser(prog="resect", description="Camera pose estimation (space resection, PnP).",
+                     parents=[_common()])
     parser.add_argument("--version", action="version", version=f"resect {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     solve = sub.add_parser("solve", parents=[_common()],
@@ -147,6 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code: int = args.func(args)
         return code
+    except KeyboardInterrupt:
+        print("resect: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # the reader went away (`resect solve x.json | head`): end quietly, as `yes | head` does
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
