@@ -36,6 +36,15 @@ def _print_json(data: object, out: TextIO | None = None) -> None:
     print(file=out)
 
 
+def _require(module: str, extra: str, command: str) -> None:
+    """Refuse ``command`` in one line when the optional ``module`` (the extra ``resect[extra]``) is missing."""
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise _resect.InputError(f"{command} needs {module}, which is not installed: "
+                                 f"pip install 'resect[{extra}]' (or pip install {module})") from None
+
+
 def _precision_lines(pose: Pose) -> list[str]:
     """The standard deviations of the pose (centre, alpha beta gamma, omega phi kappa), or why there are none."""
     if pose.covariance is None:
@@ -197,15 +206,6 @@ def _cmd_measure(args: argparse.Namespace) -> int:
         print(f"  {d.epoch} {d.target:<6} d = ({v[0]:.2f}, {v[1]:.2f}, {v[2]:.2f}) +- ({s[0]:.2f}, {s[1]:.2f}, "
               f"{s[2]:.2f})  T = {d.statistic:.1f}")
     return 0
-
-
-def _require(module: str, extra: str, command: str) -> None:
-    """Refuse ``command`` in one line when the optional ``module`` (the extra ``resect[extra]``) is missing."""
-    try:
-        importlib.import_module(module)
-    except ImportError:
-        raise _resect.InputError(f"{command} needs {module}, which is not installed: "
-                                 f"pip install 'resect[{extra}]' (or pip install {module})") from None
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
