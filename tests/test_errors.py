@@ -108,15 +108,15 @@ def test_wrong_count(device) -> None:
 def test_unknown_name(scene, device) -> None:
     err = raised(rs.InputError, lambda: rs.solve_pnp(scene.object_points, scene.image_points, scene.camera,
                                                      method="nope"))
-    assert attributes(err) == {"reason": "unknown_name", "what": "PnP method", "name": "nope",
+    assert attributes(err) == {"reason": "unknown_name", "argument": "method", "what": "PnP method", "name": "nope",
                                "choices": list(rs.PNP_METHODS)}
     assert str(err) == f"unknown method 'nope'; choose one of {', '.join(rs.PNP_METHODS)}"
     err = raised(rs.InputError, lambda: rs.solve_gpnp(device.object_points, device.rays, method="nope"))
-    assert (err.reason, err.what, err.name, err.choices) == ("unknown_name", "generalized PnP method", "nope",
-                                                             list(rs.GPNP_METHODS))
+    assert (err.reason, err.argument, err.what, err.name, err.choices) == (
+        "unknown_name", "method", "generalized PnP method", "nope", list(rs.GPNP_METHODS))
     three = rs.Rays(device.rays.origins[:3], device.rays.directions[:3])
     err = raised(rs.InputError, lambda: rs.np3p(device.object_points[:3], three, case="bogus"))
-    assert attributes(err) == {"reason": "unknown_name", "what": "NP3P case", "name": "bogus",
+    assert attributes(err) == {"reason": "unknown_name", "argument": "case", "what": "NP3P case", "name": "bogus",
                                "choices": list(rs.NP3P_CASES)}
     assert str(err) == f'unknown NP3P case "bogus"; choose one of: {", ".join(rs.NP3P_CASES)}'
 

@@ -4,7 +4,9 @@ Conventions: pose world -> camera, ``X_c = R X_w + t``; the camera looks along +
 origin at the centre of the top-left pixel. See ``docs/conventions.md``.
 """
 
-from ._resect import DegenerateError, InputError, NoSolutionError, PosePrior, ResectError, __version__
+from ._resect import DegenerateError, InputError, NoSolutionError, ResectError, __version__
+from ._validate import InputTypeError
+from .prior import PosePrior
 from . import colmap, crane, io, metrics, sim
 from .batch import BatchResult, pack_problems, solve_pnp_batch
 from .camera import Camera
@@ -24,5 +26,5 @@ __all__ = [
     "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp", "p3p",
     "solve_pnp_batch", "pack_problems", "BatchResult",
-    "intersect", "IntersectedPoint", "ResectError", "InputError", "DegenerateError", "NoSolutionError", "colmap", "crane", "io", "metrics", "sim", "__version__",
+    "intersect", "IntersectedPoint", "ResectError", "InputError", "InputTypeError", "DegenerateError", "NoSolutionError", "colmap", "crane", "io", "metrics", "sim", "__version__",
 ]

@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ._resect import InputError
+
+
+class InputTypeError(InputError, TypeError):
+    """An :class:`InputError` for a value of the wrong type (a text, ``None``, a list, a complex number or a bool
+    where a number is expected; an object that is not a :class:`Pose`, a :class:`Camera`, ...): also a
+    ``TypeError``, as every :class:`InputError` is a ``ValueError``."""
 
 
 def input_error(message: str, **attributes: object) -> InputError:
@@ -17,6 +24,28 @@ def input_error(message: str, **attributes: object) -> InputError:
     for name, value in attributes.items():
         setattr(error, name, value)
     return error
+
+
+def type_error(message: str, **attributes: object) -> InputTypeError:
+    """An :class:`InputTypeError` (an InputError that is also a TypeError) with ``message`` and ``attributes``."""
+    error = InputTypeError(message)
+    for name, value in attributes.items():
+        setattr(error, name, value)
+    return error
+
+
+def range_error(name: str, value: object, requirement: str) -> InputError:
+    """The InputError of a value out of its range (reason ``out_of_range``)."""
+    return input_error(f"{name} must be {requirement}, got {value!r}", reason="out_of_range", argument=name,
+                       parameter=name, value=value, requirement=requirement)
+
+
+def instance_of(value: Any, cls: type, name: str, what: str) -> Any:
+    """``value`` when it is a ``cls``, else an :class:`InputTypeError` naming ``name`` (``what``: the type as the
+    message says it, ``resect.Camera``)."""
+    if not isinstance(value, cls):
+        raise type_error(f"{name} must be a {what}, got {type(value).__name__}", argument=name)
+    return value
 
 
 def as_array(value: Any, name: str, *, columns: int | None = None,
@@ -30,14 +59,16 @@ def as_array(value: Any, name: str, *, columns: int | None = None,
     message lists the accepted ones), or holds NaN or inf (unless ``finite`` is false: for the arguments whose
     values the core checks), raises :class:`InputError`.
     """
+    if value is None or isinstance(value, (str, bytes, dict)):
+        raise type_error(f"{name} must be an array of numbers, got {type(value).__name__}", argument=name)
     try:
         array = np.asarray(value)
     except Exception as exc:  # ragged lists and the like
         raise input_error(f"{name} could not be read as an array: {exc}", argument=name) from None
     if array.dtype == object or not (np.issubdtype(array.dtype, np.number) or array.dtype == bool):
-        raise input_error(f"{name} has dtype {array.dtype}; expected numbers", argument=name)
+        raise type_error(f"{name} has dtype {array.dtype}; expected numbers", argument=name)
     if np.issubdtype(array.dtype, np.complexfloating):
-        raise input_error(f"{name} is complex; expected real numbers", argument=name)
+        raise type_error(f"{name} is complex; expected real numbers", argument=name)
     array = np.ascontiguousarray(array, dtype=np.float64)
     if columns is not None:
         array = _rows(array, name, columns)
@@ -99,12 +130,23 @@ def as_points(value: Any, name: str, columns: int) -> NDArray[np.float64]:
     return as_array(value, name, columns=columns)
 
 
+_NOT_A_NUMBER = (str, bytes, bool, np.bool_, complex, np.complexfloating, list, tuple, dict, set, np.ndarray)
+
+
 def as_float(value: Any, name: str) -> float:
-    """A scalar as a float (any value: for the parameters whose range the core checks)."""
+    """A real scalar as a float (any value, NaN and inf included: for the parameters whose range the core
+    checks). Texts (also numeric ones), ``None``, bools, complex numbers, lists and arrays raise
+    :class:`InputTypeError`; an integer too large for a float raises :class:`InputError`."""
+    if value.__class__ is float:
+        return value  # type: ignore[no-any-return]
+    if value is None or isinstance(value, _NOT_A_NUMBER):
+        raise type_error(f"{name} must be a real number, got {value!r}", argument=name)
     try:
         return float(value)
+    except OverflowError:
+        raise range_error(name, value, "a finite number") from None
     except (TypeError, ValueError):
-        raise input_error(f"{name} must be a number, got {value!r}", argument=name) from None
+        raise type_error(f"{name} must be a real number, got {value!r}", argument=name) from None
 
 
 def as_finite_float(value: Any, name: str) -> float:
@@ -115,13 +157,75 @@ def as_finite_float(value: Any, name: str) -> float:
     return x
 
 
+def as_positive_float(value: Any, name: str) -> float:
+    """A finite scalar > 0 (a sigma, a tolerance)."""
+    x = as_float(value, name)
+    if not (np.isfinite(x) and x > 0):
+        raise range_error(name, x, "finite and > 0")
+    return x
+
+
+def as_open_unit(value: Any, name: str) -> float:
+    """A scalar in the open interval (0, 1) (a significance level, a confidence)."""
+    x = as_float(value, name)
+    if not 0 < x < 1:
+        raise range_error(name, x, "in (0, 1)")
+    return x
+
+
+def as_count(value: Any, name: str, low: int, high: int) -> int:
+    """An integer in [low, high] (a count, a size, an index: the limits of docs/reliability.md, checked before
+    anything is allocated). Integers and numpy integers pass, and floats with an integral value (100.0); NaN, inf
+    and fractions raise :class:`InputError`, texts, ``None``, bools, complex numbers and containers
+    :class:`InputTypeError`."""
+    if value.__class__ is int:
+        if low <= value <= high:
+            return value  # type: ignore[no-any-return]
+        raise range_error(name, value, f"an integer in [{low}, {high}]")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer, float, np.floating)):
+        raise type_error(f"{name} must be an integer in [{low}, {high}], got {value!r}", argument=name)
+    if isinstance(value, (float, np.floating)) and not (np.isfinite(value) and float(value).is_integer()):
+        raise range_error(name, float(value), f"an integer in [{low}, {high}]")
+    n = int(value)
+    if not low <= n <= high:
+        raise range_error(name, n, f"an integer in [{low}, {high}]")
+    return n
+
+
+def as_flag(value: Any, name: str) -> bool:
+    """A bool (``True``, ``False`` or a numpy bool); anything else raises :class:`InputTypeError` (a text such as
+    ``"no"`` would otherwise count as true)."""
+    if value is True or value is False:
+        return value  # type: ignore[no-any-return]
+    if isinstance(value, np.bool_):
+        return bool(value)
+    raise type_error(f"{name} must be True or False, got {value!r}", argument=name)
+
+
+#: The limits of the counts and sizes of the API (docs/reliability.md, "Limits").
+MAX_ITERATIONS = 10**6
+MAX_POINTS = 10**6          # the points of a simulated scene
+MAX_TRIPLES = 10**5         # solve_gpnp's random triples (each gives up to 8 candidate poses)
+MAX_TRIPLE_WORK = 10**9     # triples x points: the point-to-ray errors of Algorithm 1
+MAX_STARTS = 10**5
+MAX_GRID_MARKS = 10**6      # rows x cols of CatadioptricDevice.ray_map
+MAX_GRID_SIDE = 10**5
+MAX_CURVE_SAMPLES = 10**4   # matching_curve: each sample is a search over the ray map
+MAX_IMAGE_SIDE = 2**31 - 1  # a camera's width and height (pixels)
+
+
+def max_threads() -> int:
+    """The most threads a batch may ask for: 256, or the machine's cores when it has more."""
+    return max(256, os.cpu_count() or 1)
+
+
 def as_seed(value: Any, name: str = "seed") -> int:
     """A seed in [0, 2^64). Every seed of resect defaults to 0 (the same answer on every call); ``None``, given
     explicitly, draws one from the operating system's entropy."""
     if value is None:
         return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0])
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise input_error(f"{name} must be an integer in [0, 2^64) or None, got {value!r}", argument=name)
+        raise type_error(f"{name} must be an integer in [0, 2^64) or None, got {value!r}", argument=name)
     s = int(value)
     if not 0 <= s < 2**64:
         raise input_error(f"{name} must be an integer in [0, 2^64), got {value!r}", argument=name)

@@ -17,7 +17,8 @@ import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from . import _resect
-from ._validate import as_array, as_finite_float
+from ._validate import (MAX_ITERATIONS, as_array, as_count, as_finite_float, as_flag, as_open_unit,
+                        as_positive_float, as_seed, input_error, instance_of, max_threads, type_error)
 from .camera import Camera
 from .pose import Pose
 from .solve import WangZhaoOptions, _method
@@ -41,14 +42,11 @@ class RansacOptions:
     min_iterations: int = 20
 
     def _checked(self) -> RansacOptions:
-        """The options checked, as the types the core reads (by name)."""
-        thr = as_finite_float(self.threshold_px, "threshold_px")
-        conf = as_finite_float(self.confidence, "confidence")
-        if thr <= 0 or not 0 < conf < 1:
-            raise _resect.InputError(f"RANSAC needs threshold_px > 0 and confidence in (0, 1), got {thr}, {conf}")
-        if int(self.max_iterations) < 1 or int(self.min_iterations) < 0:
-            raise _resect.InputError("RANSAC needs max_iterations >= 1 and min_iterations >= 0")
-        return RansacOptions(thr, conf, int(self.max_iterations), int(self.min_iterations))
+        """The options checked, as the types the core reads (by name); an error names the field."""
+        return RansacOptions(as_positive_float(self.threshold_px, "threshold_px"),
+                             as_open_unit(self.confidence, "confidence"),
+                             as_count(self.max_iterations, "max_iterations", 1, MAX_ITERATIONS),
+                             as_count(self.min_iterations, "min_iterations", 0, MAX_ITERATIONS))
 
 
 @dataclass
@@ -87,6 +85,7 @@ class BatchResult:
 
     def pose(self, i: int) -> Pose:
         """The pose of problem ``i`` (raises the problem's error when it failed)."""
+        i = as_count(i, "i", -len(self.error), len(self.error) - 1)
         if self.error[i]:
             kind, _, message = self.error[i].partition(": ")
             raise getattr(_resect, kind, _resect.ResectError)(message)
@@ -118,11 +117,20 @@ def _float_rows(value: ArrayLike, name: str, columns: int) -> NDArray[np.float64
 
 def _int_vector(value: ArrayLike, name: str, length: int | None = None,
                 dtype: DTypeLike = np.int64) -> NDArray[Any]:
-    a = np.asarray(value)
+    if value is None or isinstance(value, (str, bytes, dict)):
+        raise type_error(f"{name} must be a 1-D integer array, got {type(value).__name__}", argument=name)
+    try:
+        a = np.asarray(value)
+    except Exception as exc:  # ragged lists and the like
+        raise input_error(f"{name} could not be read as an array: {exc}", argument=name) from None
     if a.ndim != 1 or not (np.issubdtype(a.dtype, np.integer) or a.size == 0):
-        raise _resect.InputError(f"{name} must be a 1-D integer array, got dtype {a.dtype} and shape {a.shape}")
+        raise type_error(f"{name} must be a 1-D integer array, got dtype {a.dtype} and shape {a.shape}",
+                         argument=name)
     if length is not None and len(a) != length:
-        raise _resect.InputError(f"{name} has {len(a)} entries; expected {length} (one per problem)")
+        raise input_error(f"{name} has {len(a)} entries; expected {length} (one per problem)", argument=name,
+                          reason="length_mismatch", actual=len(a), expected=length)
+    if np.dtype(dtype) == np.uint64 and a.size and a.dtype.kind == "i" and a.min() < 0:
+        raise input_error(f"{name} holds a negative value; expected integers in [0, 2^64)", argument=name)
     return np.ascontiguousarray(a.astype(dtype, copy=False))
 
 
@@ -141,8 +149,19 @@ def id_numbers(problem_ids: ArrayLike) -> NDArray[np.uint64]:
 def seeds_from_ids(problem_ids: ArrayLike, seed: int = 0) -> NDArray[np.uint64]:
     """The RANSAC seed of each problem: ``seed + problem_id`` modulo 2^64 (independent of batching; a text id
     counts as :func:`id_numbers` says)."""
+    s = as_seed(seed)
     with np.errstate(over="ignore"):
-        return (id_numbers(problem_ids) + np.uint64(int(seed) % 2**64)).astype(np.uint64)
+        return (id_numbers(problem_ids) + np.uint64(s)).astype(np.uint64)
+
+
+def _camera_list(cameras: Any) -> list[Camera]:
+    if isinstance(cameras, (str, bytes, dict)) or not hasattr(cameras, "__iter__"):
+        raise type_error(f"cameras must be a resect.Camera or a list of them, got {type(cameras).__name__}",
+                         argument="cameras")
+    cams = list(cameras)
+    for c in cams:
+        instance_of(c, Camera, "cameras", "resect.Camera (or a list of them)")
+    return cams
 
 
 def solve_pnp_batch(object_points: ArrayLike, image_points: ArrayLike, offsets: ArrayLike,
@@ -160,36 +179,34 @@ def solve_pnp_batch(object_points: ArrayLike, image_points: ArrayLike, offsets: 
     ``ambiguity_significance``, ``wang_zhao``), ``ransac`` as :func:`resect.ransac_pnp` with ``ransac`` options
     and the per-problem ``seeds`` (default ``0, 1, ..., P - 1``: the default seed 0 plus the problem's position,
     as :func:`seeds_from_ids` gives them for ids ``0 .. P - 1``). ``threads``: the number of threads (default all
-    cores). Use :func:`pack_problems` to turn a list of problems into these arrays.
+    cores; at most 256, or the machine's cores when it has more). Use :func:`pack_problems` to turn a list of
+    problems into these arrays.
     """
+    th = None if threads is None else as_count(threads, "threads", 1, max_threads())
+    if not isinstance(method, str):
+        raise type_error(f"method must be a name, got {method!r}", argument="method")
+    name = method.lower().replace("_", "-")
+    name = name if name == "ransac" else _method(name)
+    n_iter = as_count(max_iterations, "max_iterations", 1, MAX_ITERATIONS)
+    sigma = None if sigma_px is None else as_positive_float(sigma_px, "sigma_px")
+    alpha = as_open_unit(ambiguity_significance, "ambiguity_significance")
+    wz = None if wang_zhao is None else instance_of(wang_zhao, WangZhaoOptions, "wang_zhao",
+                                                    "resect.WangZhaoOptions")._checked()
+    ro = (RansacOptions() if ransac is None
+          else instance_of(ransac, RansacOptions, "ransac", "resect.batch.RansacOptions"))._checked()
+    flag = as_flag(refine, "refine")
+    # the same rules as solve_pnp: numbers only (no texts, no complex numbers); NaN and inf are each problem's
+    # own error
     obj = _float_rows(object_points, "object_points", 3)
     img = _float_rows(image_points, "image_points", 2)
     off = _int_vector(offsets, "offsets")
     p = max(len(off) - 1, 0)
-    cams = [cameras] if isinstance(cameras, Camera) else list(cameras)
-    for c in cams:
-        if not isinstance(c, Camera):
-            raise _resect.InputError(f"cameras must be resect.Camera objects, got {type(c).__name__}")
+    cams = [cameras] if isinstance(cameras, Camera) else _camera_list(cameras)
     idx = np.zeros(p, dtype=np.int64) if camera_index is None else _int_vector(camera_index, "camera_index", p)
     sd = (np.arange(p, dtype=np.uint64) if seeds is None
           else _int_vector(seeds, "seeds", p, dtype=np.uint64))
-    if threads is not None and int(threads) < 1:
-        raise _resect.InputError(f"threads must be >= 1 (or None for all cores), got {threads}")
-    name = str(method).lower().replace("_", "-")
-    name = name if name == "ransac" else _method(name)
-    if int(max_iterations) < 1:
-        raise _resect.InputError(f"max_iterations must be >= 1, got {max_iterations}")
-    sigma = None if sigma_px is None else as_finite_float(sigma_px, "sigma_px")
-    if sigma is not None and sigma <= 0:
-        raise _resect.InputError(f"sigma_px must be > 0, got {sigma}")
-    alpha = as_finite_float(ambiguity_significance, "ambiguity_significance")
-    if not 0 < alpha < 1:
-        raise _resect.InputError(f"ambiguity_significance must be in (0, 1), got {alpha}")
-    wz = None if wang_zhao is None else wang_zhao._checked()
-    ro = (ransac or RansacOptions())._checked()
-    found = _resect.solve_pnp_batch(obj, img, off, idx, [c._core for c in cams], sd, name,
-                                None if threads is None else int(threads), bool(refine), int(max_iterations), sigma,
-                                alpha, wz, ro)
+    found = _resect.solve_pnp_batch(obj, img, off, idx, [c._core for c in cams], sd, name, th, flag, n_iter,
+                                    sigma, alpha, wz, ro)
     return BatchResult(quaternion=found.quaternion, translation=found.translation, center=found.center,
                        rms=found.rms, cost=found.cost, num_points=found.num_points, num_inliers=found.num_inliers,
                        converged=found.converged, ambiguous=found.ambiguous, fit_ok=found.fit_ok,
@@ -206,10 +223,13 @@ def pack_problems(problems: Iterable[tuple[ArrayLike, ArrayLike, Camera]]) -> di
     index: list[int] = []
     seen: dict[int, int] = {}
     for object_points, image_points, cam in problems:
+        instance_of(cam, Camera, "camera", "resect.Camera")
         obj = _float_rows(object_points, "object_points", 3)
         img = _float_rows(image_points, "image_points", 2)
         if len(obj) != len(img):
-            raise _resect.InputError(f"a problem has {len(obj)} object points but {len(img)} image points")
+            raise input_error(f"a problem has {len(obj)} object points but {len(img)} image points",
+                              reason="length_mismatch", argument="image_points", actual=len(img),
+                              reference="object_points", expected=len(obj))
         if id(cam) not in seen:
             seen[id(cam)] = len(cams)
             cams.append(cam)

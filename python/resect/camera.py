@@ -18,7 +18,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
 from ._colmap_models import colmap_model_params
-from ._validate import as_array, as_coefficients, as_finite_float, as_points, input_error
+from ._validate import (MAX_IMAGE_SIDE, as_array, as_coefficients, as_count, as_finite_float, as_points,
+                        input_error, type_error)
 
 #: Where a COLMAP camera's principal point has its origin (``Camera.colmap``): ``"corner"`` of the top-left pixel
 #: (COLMAP's convention) or its ``"center"`` (resect's).
@@ -27,13 +28,10 @@ PixelOrigin = Literal["corner", "center"]
 
 def _size(width: Any, height: Any) -> tuple[int | None, int | None]:
     if (width is None) != (height is None):
-        raise _resect.InputError("give both width and height, or neither")
+        raise input_error("give both width and height, or neither", argument="height" if height is None else "width")
     if width is None:
         return None, None
-    w, h = int(width), int(height)
-    if w <= 0 or h <= 0 or w != width or h != height:
-        raise _resect.InputError(f"image size must be positive integers, got width={width}, height={height}")
-    return w, h
+    return as_count(width, "width", 1, MAX_IMAGE_SIDE), as_count(height, "height", 1, MAX_IMAGE_SIDE)
 
 
 def _pixel_origin(value: Any) -> PixelOrigin:
@@ -45,7 +43,8 @@ def _pixel_origin(value: Any) -> PixelOrigin:
         return "corner"
     if isinstance(value, str) and value == "center":
         return "center"
-    raise input_error(f"pixel_origin must be 'corner' or 'center', got {value!r}", argument="pixel_origin")
+    make = input_error if isinstance(value, str) else type_error
+    raise make(f"pixel_origin must be 'corner' or 'center', got {value!r}", argument="pixel_origin")
 
 
 def _unshifted(core: "_resect.Camera", model: str, params: list[float], width: int | None,

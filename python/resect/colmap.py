@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from ._colmap_models import COLMAP_CAMERA_MODELS, colmap_model_params
 from ._resect import InputError, ResectError
-from ._validate import input_error
+from ._validate import input_error, type_error
 from .camera import Camera
 from .pose import Pose
 
@@ -138,6 +138,8 @@ def _subfolders(path: Path) -> list[Path]:
 def model_folder(path: str | Path) -> Path:
     """The folder of the COLMAP model at ``path``: ``path`` itself when it holds model files, else its one
     subfolder that does (``sparse`` holding ``0``). Raises InputError when there is no model, or several."""
+    if not isinstance(path, (str, Path)) and not hasattr(path, "__fspath__"):
+        raise type_error(f"path must be a folder's path, got {type(path).__name__}", argument="path")
     root = Path(path)
     if not root.exists():
         raise _error(f"cannot read {root}: no such folder")

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ._validate import input_error, type_error
 from .camera import Camera
 from .io import Problem, problem_from_dict
 from .metrics import delta_o, delta_phi_deg
@@ -89,8 +90,11 @@ def load(name: str) -> Problem:
     """One of the stored problems: ``"coplanar"`` or ``"noncoplanar"``."""
     import json
 
+    if not isinstance(name, str):
+        raise type_error(f"name must be a text ({', '.join(POINT_SETS)}), got {name!r}", argument="name")
     if name not in POINT_SETS:
-        raise KeyError(f"no crane problem {name!r}; choose one of {list(POINT_SETS)}")
+        raise input_error(f"no crane problem {name!r}; choose one of {list(POINT_SETS)}", reason="unknown_name",
+                          argument="name", what="crane problem", name=str(name), choices=list(POINT_SETS))
     text = resources.files("resect").joinpath("data", f"crane_{name}.json").read_text(encoding="utf-8")
     return problem_from_dict(json.loads(text), f"crane_{name}")
 

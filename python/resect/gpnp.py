@@ -7,7 +7,8 @@ from typing import TYPE_CHECKING, Literal, cast
 from numpy.typing import ArrayLike
 
 from . import _resect
-from ._validate import as_float, as_points, as_seed, input_error
+from ._validate import (MAX_STARTS, MAX_TRIPLE_WORK, MAX_TRIPLES, as_count, as_flag, as_float, as_points, as_seed,
+                        input_error, instance_of, type_error)
 from .pose import Pose
 from .rays import Rays
 
@@ -28,23 +29,39 @@ NP3P_CASES: tuple[Np3pCase, ...] = cast("tuple[Np3pCase, ...]", tuple(_resect.NP
 
 
 def _solve(object_points: ArrayLike, rays: Rays, method: str, triples: int, max_starts: int, refine: bool,
-           seed: int, sigma_rad: float | None, np3p_case: str, first_only: bool) -> list[Pose]:
-    if not isinstance(rays, Rays):
-        raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
+           seed: int, sigma_rad: float | None, np3p_case: str, first_only: bool,
+           case_argument: str = "np3p_case") -> list[Pose]:
+    if triples.__class__ is not int or not 1 <= triples <= MAX_TRIPLES:
+        triples = as_count(triples, "triples", 1, MAX_TRIPLES)
+    if max_starts.__class__ is not int or not 0 <= max_starts <= MAX_STARTS:
+        max_starts = as_count(max_starts, "max_starts", 0, MAX_STARTS)
+    instance_of(rays, Rays, "rays", "resect.Rays")
     obj = as_points(object_points, "object_points", 3)  # the core checks one ray per point
-    name = method if method in _METHOD_SET else str(method).lower().replace("_", "-")
+    if triples * len(obj) > MAX_TRIPLE_WORK:
+        raise input_error(f"triples x points must be at most {MAX_TRIPLE_WORK:.0e} (the point-to-ray errors of "
+                          f"Algorithm 1), got {triples} x {len(obj)}", reason="out_of_range", argument="triples",
+                          parameter="triples", value=triples,
+                          requirement=f"triples x points <= {MAX_TRIPLE_WORK}")
+    if method.__class__ is str and method in _METHOD_SET:
+        name = method
+    elif not isinstance(method, str):
+        raise type_error(f"method must be a name ({', '.join(GPNP_METHODS)}), got {method!r}", argument="method")
+    else:
+        name = method.lower().replace("_", "-")
     if name not in _METHOD_SET:
         raise input_error(f"unknown method {method!r}; choose one of {', '.join(GPNP_METHODS)}",
-                          reason="unknown_name", what="generalized PnP method", name=str(method),
-                          choices=list(GPNP_METHODS))
-    if triples.__class__ is not int or max_starts.__class__ is not int:
-        triples, max_starts = int(triples), int(max_starts)
-    if triples < 1 or max_starts < 0:
-        raise _resect.InputError(f"triples must be >= 1 and max_starts >= 0, got {triples}, {max_starts}")
+                          reason="unknown_name", argument="method", what="generalized PnP method",
+                          name=str(method), choices=list(GPNP_METHODS))
+    refine = refine if refine.__class__ is bool else as_flag(refine, "refine")
     s = seed if seed.__class__ is int and 0 <= seed < 2**64 else as_seed(seed)
     sigma = None if sigma_rad is None else as_float(sigma_rad, "sigma_rad")  # finite and > 0: the core checks
-    found = _resect.solve_gpnp(obj, rays.origins, rays.directions, name, triples, max_starts, bool(refine), s,
-                               sigma, np3p_case, first_only)
+    try:
+        found = _resect.solve_gpnp(obj, rays.origins, rays.directions, name, triples, max_starts, refine, s,
+                                   sigma, np3p_case, first_only)
+    except _resect.InputError as exc:
+        if exc.reason == "unknown_name" and exc.argument is None:  # the core checks the NP3P case's name
+            exc.argument = case_argument
+        raise
     return found
 
 
@@ -55,7 +72,10 @@ def solve_gpnp_all(object_points: ArrayLike, rays: Rays, method: GpnpMethod = "a
                    max_starts: int = 20, refine: bool = False, seed: int = 0, sigma_rad: float | None = None,
                    np3p_case: Np3pCase = "auto") -> list[Pose]:
     """Every pose the method finds, best first (see :func:`solve_gpnp`; ``np3p_case``: see :func:`np3p`)."""
-    return _solve(object_points, rays, method, triples, max_starts, refine, seed, sigma_rad, str(np3p_case), False)
+    if not isinstance(np3p_case, str):
+        raise type_error(f"np3p_case must be a name ({', '.join(NP3P_CASES)}), got {np3p_case!r}",
+                         argument="np3p_case")
+    return _solve(object_points, rays, method, triples, max_starts, refine, seed, sigma_rad, np3p_case, False)
 
 
 def solve_gpnp(object_points: ArrayLike, rays: Rays, method: GpnpMethod = "auto", *, triples: int = 100,
@@ -86,10 +106,14 @@ def np3p(object_points3: ArrayLike, rays3: Rays, case: Np3pCase = "auto") -> lis
     in closed form (at most 4 solutions), otherwise ``general`` (the eighth-order polynomial). Forcing a case on rays
     without its geometry raises :class:`InputError`; ``general`` works on every non-singular geometry.
     """
-    return _solve(object_points3, rays3, "np3p", 100, 20, False, 0, None, str(case), False)  # the core reads case
+    if not isinstance(case, str):
+        raise type_error(f"case must be a name ({', '.join(NP3P_CASES)}), got {case!r}", argument="case")
+    return _solve(object_points3, rays3, "np3p", 100, 20, False, 0, None, case, False, "case")  # the core reads case
 
 
 def refine_gpnp(pose: Pose, object_points: ArrayLike, rays: Rays) -> Pose:
     """Levenberg-Marquardt on the angular error of the rays, started from ``pose``."""
+    instance_of(pose, Pose, "pose", "resect.Pose")
+    instance_of(rays, Rays, "rays", "resect.Rays")
     obj = as_points(object_points, "object_points", 3)
     return _resect.refine_gpnp_angular(pose.R, pose.t, obj, rays.origins, rays.directions)

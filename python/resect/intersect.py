@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_finite_float
+from ._validate import as_array, as_flag, as_open_unit, as_positive_float, input_error, type_error
 from .camera import Camera
 from .pose import Pose
 
@@ -66,19 +66,37 @@ def intersect(poses: Sequence[Pose], cameras: Camera | Sequence[Camera | None] |
     ``sigma_px`` / ``sigma_rad``: the noise of the observations. With ``use_pose_covariance`` the poses'
     ``covariance`` (when present) is propagated into the points'. Points seen in fewer than two images are left
     out of the result. Raises InputError (shapes, counts), DegenerateError (parallel rays)."""
+    for value, name in ((poses, "poses"), (observations, "observations")):
+        if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__"):
+            raise type_error(f"{name} must be a list (one entry per image), got {type(value).__name__}",
+                             argument=name)
     k = len(poses)
     if len(observations) != k:
-        raise _resect.InputError(f"{k} poses but {len(observations)} observation sets; give one per image")
+        raise input_error(f"{k} poses but {len(observations)} observation sets; give one per image",
+                          reason="length_mismatch", argument="observations", actual=len(observations),
+                          reference="poses", expected=k)
+    if not (cameras is None or isinstance(cameras, Camera)) and (
+            isinstance(cameras, (str, bytes, dict)) or not hasattr(cameras, "__len__")):
+        raise type_error(f"cameras must be a resect.Camera, None or a list of them, got {type(cameras).__name__}",
+                         argument="cameras")
     per_image: Sequence[Camera | None] = [cameras] * k if isinstance(cameras, Camera) or cameras is None else cameras
     if len(per_image) != k:
-        raise _resect.InputError(f"{k} poses but {len(per_image)} cameras; give one camera per image (or one)")
+        raise input_error(f"{k} poses but {len(per_image)} cameras; give one camera per image (or one)",
+                          reason="length_mismatch", argument="cameras", actual=len(per_image), reference="poses",
+                          expected=k)
     for i, (pose, cam) in enumerate(zip(poses, per_image)):
         if not isinstance(pose, Pose):
-            raise _resect.InputError(f"poses[{i}] must be a resect.Pose, got {type(pose).__name__}")
+            raise type_error(f"poses[{i}] must be a resect.Pose, got {type(pose).__name__}", argument="poses", index=i)
         if cam is not None and not isinstance(cam, Camera):
-            raise _resect.InputError(f"cameras[{i}] must be a resect.Camera or None, got {type(cam).__name__}")
-    sp, sr = as_finite_float(sigma_px, "sigma_px"), as_finite_float(sigma_rad, "sigma_rad")
-    alpha = as_finite_float(significance, "significance")
+            raise type_error(f"cameras[{i}] must be a resect.Camera or None, got {type(cam).__name__}",
+                             argument="cameras", index=i)
+    sp, sr = as_positive_float(sigma_px, "sigma_px"), as_positive_float(sigma_rad, "sigma_rad")
+    alpha = as_open_unit(significance, "significance")
+    use_cov = as_flag(use_pose_covariance, "use_pose_covariance")
+    for i, obs in enumerate(observations):
+        if not hasattr(obs, "keys"):
+            raise type_error(f"observations[{i}] must be a mapping point id -> observation, got "
+                             f"{type(obs).__name__}", argument="observations", index=i)
     seen: dict[Hashable, list[int]] = {}
     for i, obs in enumerate(observations):
         for pid in obs:
@@ -91,10 +109,10 @@ def intersect(poses: Sequence[Pose], cameras: Camera | Sequence[Camera | None] |
         for i in images:
             pose = poses[i]
             cov = None
-            if use_pose_covariance and pose.covariance is not None:
+            if use_cov and pose.covariance is not None:
                 cov = np.ascontiguousarray(pose.covariance, dtype=np.float64)
             cam = per_image[i]
-            values = [float(v) for v in np.ravel(observations[i][pid])]
+            values = np.ravel(as_array(observations[i][pid], "observations", finite=False)).tolist()
             sightings.append((np.ascontiguousarray(pose.R), np.ascontiguousarray(pose.t), cov,
                               None if cam is None else cam._core, values))
         x = _resect.intersect(sightings, sp, sr, alpha)

@@ -24,7 +24,8 @@ def _rotation(value: ArrayLike, name: str = "R") -> _F64:
     r = as_array(value, name, shape=(3, 3))
     err = np.abs(r.T @ r - np.eye(3)).max()
     if err > 1e-6 or np.linalg.det(r) < 0:
-        raise _resect.InputError(f"{name} is not a rotation matrix (|R^T R - I| = {err:.2e}, det = {np.linalg.det(r):.3f})")
+        raise input_error(f"{name} is not a rotation matrix (|R^T R - I| = {err:.2e}, det = {np.linalg.det(r):.3f})",
+                          argument=name)
     return r
 
 

@@ -7,36 +7,32 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _resect
-from ._validate import as_array, as_finite_float, as_float, as_points, as_seed
+from ._validate import (MAX_ITERATIONS, as_array, as_count, as_float, as_points, as_positive_float, as_seed,
+                        instance_of)
 from .camera import Camera
 from .pose import Pose
 from .rays import Rays
 
 
 def _options(threshold: float, confidence: float, max_iterations: int, min_iterations: int, seed: int | None,
-             scores: ArrayLike | None) -> tuple[float, float, int, int, int, list[float] | None]:
+             scores: ArrayLike | None, threshold_name: str) -> tuple[float, float, int, int, int, list[float] | None]:
     # the core checks the threshold (finite and > 0), the confidence (in (0, 1)) and the scores (one finite score
-    # per correspondence); a negative count would not convert
-    thr = as_float(threshold, "threshold")
+    # per correspondence)
+    thr = as_float(threshold, threshold_name)
     conf = as_float(confidence, "confidence")
-    if int(max_iterations) < 1 or int(min_iterations) < 0:
-        raise _resect.InputError("max_iterations must be >= 1 and min_iterations >= 0")
+    n_max = as_count(max_iterations, "max_iterations", 1, MAX_ITERATIONS)
+    n_min = as_count(min_iterations, "min_iterations", 0, MAX_ITERATIONS)
     s = as_seed(seed)
     sc: list[float] | None = None
     if scores is not None:
         sc = as_array(np.ravel(scores), "scores", finite=False).tolist()
-    return thr, conf, int(max_iterations), int(min_iterations), s, sc
+    return thr, conf, n_max, n_min, s, sc
 
 
 
 
 def _sigma(value: float | None, name: str) -> float | None:
-    if value is None:
-        return None
-    s = as_finite_float(value, name)
-    if s <= 0:
-        raise _resect.InputError(f"{name} must be > 0, got {s}")
-    return s
+    return None if value is None else as_positive_float(value, name)
 
 
 def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, threshold_px: float = 3.5,
@@ -46,15 +42,14 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
     reprojection error (px; 3.5 keeps 99.8 % of inliers under 1 px Gaussian noise). ``scores``: match qualities
     (higher is better) for PROSAC ordering. ``seed`` (default 0, as every seed of resect): the same seed gives the
     same answer, bit for bit; pass a different seed for different samples (``None`` draws one from the operating
-    system's entropy).
+    system's entropy). ``max_iterations`` in [1, 10^6], ``min_iterations`` in [0, 10^6].
     The pose carries ``inliers`` (bool mask), ``rms`` over the inliers and ``stats`` (iterations, inliers,
     refinements, best_score, time_seconds). ``pose.covariance`` is computed on the inliers, with ``sigma_px`` when
     given, else the a-posteriori variance factor (see :class:`Pose`)."""
-    if not isinstance(camera, Camera):
-        raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
+    instance_of(camera, Camera, "camera", "resect.Camera")
     obj = as_points(object_points, "object_points", 3)  # the compiled module checks the values and the counts
     img = as_points(image_points, "image_points", 2)
-    opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores)
+    opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores, "threshold_px")
     return _resect.ransac_pnp(obj, img, camera._core, *opts, _sigma(sigma_px, "sigma_px"))
 
 
@@ -65,8 +60,7 @@ def ransac_gpnp(object_points: ArrayLike, rays: Rays, threshold: float = 0.01, c
     ``seed``: default 0, as for :func:`ransac_pnp`.
     ``threshold``: inlier bound on the angle between a ray and its point (radians). ``pose.covariance`` on the
     inliers' angular residuals, with ``sigma_rad`` when given, else the a-posteriori variance factor."""
-    if not isinstance(rays, Rays):
-        raise _resect.InputError(f"rays must be a resect.Rays, got {type(rays).__name__}")
+    instance_of(rays, Rays, "rays", "resect.Rays")
     obj = as_points(object_points, "object_points", 3)  # the core checks the values and one ray per point
-    opts = _options(threshold, confidence, max_iterations, min_iterations, seed, scores)
+    opts = _options(threshold, confidence, max_iterations, min_iterations, seed, scores, "threshold")
     return _resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, _sigma(sigma_rad, "sigma_rad"))

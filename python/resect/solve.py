@@ -9,7 +9,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_finite_float, as_points, input_error
+from ._validate import (MAX_ITERATIONS, as_count, as_finite_float, as_flag, as_open_unit, as_points, as_positive_float,
+                        input_error, instance_of, type_error)
 from .camera import Camera
 from .pose import Pose
 
@@ -65,38 +66,31 @@ class WangZhaoOptions:
                    rerun_coplanar=False, gauss_newton=False, require_stationary=False)
 
     def _checked(self) -> WangZhaoOptions:
-        """The options checked, as the types the core reads (by name)."""
-        for name in ("sigma_rad", "tolerance"):
-            if not as_finite_float(getattr(self, name), name) > 0:
-                raise _resect.InputError(f"WangZhaoOptions.{name} must be > 0")
-        if not 0 < as_finite_float(self.significance, "significance") < 1:
-            raise _resect.InputError("WangZhaoOptions.significance must be in (0, 1)")
-        if int(self.max_iterations) < 1:
-            raise _resect.InputError("WangZhaoOptions.max_iterations must be >= 1")
+        """The options checked, as the types the core reads (by name); an error names the field."""
         paper = None if self.paper_threshold is None else as_finite_float(self.paper_threshold, "paper_threshold")
-        return replace(self, paper_threshold=paper, sigma_rad=float(self.sigma_rad),
-                       significance=float(self.significance), tolerance=float(self.tolerance),
-                       max_iterations=int(self.max_iterations), try_all_candidates=bool(self.try_all_candidates),
-                       flip_behind=bool(self.flip_behind), try_gamma_flip=bool(self.try_gamma_flip),
-                       rerun_coplanar=bool(self.rerun_coplanar), gauss_newton=bool(self.gauss_newton),
-                       require_stationary=bool(self.require_stationary))
-
-
+        flags = {name: as_flag(getattr(self, name), name) for name in (
+            "try_all_candidates", "flip_behind", "try_gamma_flip", "rerun_coplanar", "gauss_newton",
+            "require_stationary")}
+        return replace(self, paper_threshold=paper, sigma_rad=as_positive_float(self.sigma_rad, "sigma_rad"),
+                       significance=as_open_unit(self.significance, "significance"),
+                       tolerance=as_positive_float(self.tolerance, "tolerance"),
+                       max_iterations=as_count(self.max_iterations, "max_iterations", 1, MAX_ITERATIONS), **flags)
 
 
 def _inputs(object_points: ArrayLike, image_points: ArrayLike,
             camera: Camera) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    if not isinstance(camera, Camera):
-        raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
+    instance_of(camera, Camera, "camera", "resect.Camera")
     # the compiled module checks that the counts match
     return as_points(object_points, "object_points", 3), as_points(image_points, "image_points", 2)
 
 
 def _method(method: str) -> str:
-    name = str(method).lower().replace("_", "-")
+    if not isinstance(method, str):
+        raise type_error(f"method must be a name ({', '.join(PNP_METHODS)}), got {method!r}", argument="method")
+    name = method.lower().replace("_", "-")
     if name not in PNP_METHODS:
         raise input_error(f"unknown method {method!r}; choose one of {', '.join(PNP_METHODS)}",
-                          reason="unknown_name", what="PnP method", name=str(method), choices=list(PNP_METHODS))
+                          reason="unknown_name", argument="method", what="PnP method", name=str(method), choices=list(PNP_METHODS))
     return name
 
 
@@ -105,35 +99,32 @@ def _solve(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, me
            wang_zhao: WangZhaoOptions | None, first_only: bool,
            prior: _resect.PosePrior | None = None, fast_path: bool = True) -> list[Pose]:
     """The core's solutions, the arguments checked."""
-    if not isinstance(camera, Camera):
-        raise _resect.InputError(f"camera must be a resect.Camera, got {type(camera).__name__}")
-    if max_iterations.__class__ is not int or max_iterations < 1:
-        max_iterations = int(max_iterations)
-        if max_iterations < 1:
-            raise _resect.InputError(f"max_iterations must be >= 1, got {max_iterations}")
-    sigma = None if sigma_px is None else as_finite_float(sigma_px, "sigma_px")
-    if sigma is not None and sigma <= 0:
-        raise _resect.InputError(f"sigma_px must be > 0, got {sigma}")
+    instance_of(camera, Camera, "camera", "resect.Camera")
+    if max_iterations.__class__ is not int or not 1 <= max_iterations <= MAX_ITERATIONS:
+        max_iterations = as_count(max_iterations, "max_iterations", 1, MAX_ITERATIONS)
+    sigma = None if sigma_px is None else as_positive_float(sigma_px, "sigma_px")
     alpha = ambiguity_significance
     if alpha.__class__ is not float or not 0 < alpha < 1:
-        alpha = as_finite_float(ambiguity_significance, "ambiguity_significance")
-        if not 0 < alpha < 1:
-            raise _resect.InputError(f"ambiguity_significance must be in (0, 1), got {alpha}")
-    wz = None if wang_zhao is None else wang_zhao._checked()
-    if prior is not None and not isinstance(prior, _resect.PosePrior):
-        raise _resect.InputError(f"prior must be a resect.PosePrior, got {type(prior).__name__}")
-    name = method if method in _METHOD_SET else _method(method)
-    refine = refine if refine.__class__ is bool else bool(refine)
+        alpha = as_open_unit(ambiguity_significance, "ambiguity_significance")
+    if wang_zhao is not None:
+        wz = instance_of(wang_zhao, WangZhaoOptions, "wang_zhao", "resect.WangZhaoOptions")._checked()
+    else:
+        wz = None
+    if prior is not None:
+        instance_of(prior, _resect.PosePrior, "prior", "resect.PosePrior")
+    name = method if method.__class__ is str and method in _METHOD_SET else _method(method)
+    refine = refine if refine.__class__ is bool else as_flag(refine, "refine")
+    fast_path = fast_path if fast_path.__class__ is bool else as_flag(fast_path, "fast_path")
     core = camera._core
     try:  # float64 arrays go straight to the core, which checks their shapes and values
         found = _resect.solve_pnp(object_points, image_points, core, name, refine, max_iterations, sigma, alpha, wz,
-                                  prior, first_only, bool(fast_path))
+                                  prior, first_only, fast_path)
     except (TypeError, _resect.InputError):
         # anything else is converted (or refused with the argument's name) first; the core's own error on
         # arrays that needed no conversion comes back from the second call
         obj, img = _inputs(object_points, image_points, camera)
         found = _resect.solve_pnp(obj, img, core, name, refine, max_iterations, sigma, alpha, wz, prior,
-                                  first_only, bool(fast_path))
+                                  first_only, fast_path)
     return found
 
 
@@ -185,6 +176,8 @@ def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera,
 
 def refine_pose(pose: Pose, object_points: ArrayLike, image_points: ArrayLike, camera: Camera, *,
                 max_iterations: int = 100) -> Pose:
-    """Levenberg-Marquardt on the reprojection error, started from ``pose``."""
+    """Levenberg-Marquardt on the reprojection error, started from ``pose`` (``max_iterations`` in [1, 10^6])."""
+    instance_of(pose, Pose, "pose", "resect.Pose")
+    n = as_count(max_iterations, "max_iterations", 1, MAX_ITERATIONS)
     obj, img = _inputs(object_points, image_points, camera)
-    return _resect.refine_pnp(pose.R, pose.t, obj, img, camera._core, int(max_iterations))
+    return _resect.refine_pnp(pose.R, pose.t, obj, img, camera._core, n)

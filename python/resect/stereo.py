@@ -8,7 +8,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_array, as_finite_float
+from ._validate import (MAX_CURVE_SAMPLES, MAX_GRID_MARKS, MAX_GRID_SIDE, as_array, as_count, as_finite_float,
+                        as_positive_float, input_error, instance_of)
 from .pose import Pose
 from .rays import Rays
 
@@ -53,7 +54,7 @@ class CatadioptricDevice:
     __slots__ = ("_core",)
 
     def __init__(self, focal_px: float = 500.0) -> None:
-        self._core = _resect.CatadioptricDevice(as_finite_float(focal_px, "focal_px"))
+        self._core = _resect.CatadioptricDevice(as_positive_float(focal_px, "focal_px"))
 
     def true_rays(self, pixels: ArrayLike) -> Rays:
         """The exact rays of pixels."""
@@ -66,9 +67,16 @@ class CatadioptricDevice:
         return self._core.project(as_array(points_device, "points_device", columns=3))
 
     def ray_map(self, rows: int, cols: int) -> RayMap:
-        """A ray map calibrated on a ``rows`` x ``cols`` grid of marks spanning the device's pixels."""
+        """A ray map calibrated on a ``rows`` x ``cols`` grid of marks spanning the device's pixels (each at least
+        4, ``rows`` x ``cols`` at most 10^6 marks)."""
+        r = as_count(rows, "rows", 4, MAX_GRID_SIDE)
+        c = as_count(cols, "cols", 4, MAX_GRID_SIDE)
+        if r * c > MAX_GRID_MARKS:
+            raise input_error(f"rows x cols must be at most {MAX_GRID_MARKS:.0e} marks, got {r} x {c}",
+                              reason="out_of_range", argument="rows", parameter="rows", value=r,
+                              requirement=f"rows x cols <= {MAX_GRID_MARKS}")
         u0, u1, v0, v1 = self.domain
-        us, vs = np.linspace(u0, u1, int(cols)), np.linspace(v0, v1, int(rows))
+        us, vs = np.linspace(u0, u1, c), np.linspace(v0, v1, r)
         inner, outer = self._core.calibration_marks(us.tolist(), vs.tolist())
         return RayMap(us, vs, inner, outer)
 
@@ -91,6 +99,9 @@ class Triangulation:
 
 def triangulate(rays_a: Rays, pose_a: Pose, rays_b: Rays, pose_b: Pose) -> Triangulation:
     """The least-squares point of each pair of corresponding rays of two devices posed world -> device."""
+    for value, name, cls, what in ((rays_a, "rays_a", Rays, "resect.Rays"), (pose_a, "pose_a", Pose, "resect.Pose"),
+                                   (rays_b, "rays_b", Rays, "resect.Rays"), (pose_b, "pose_b", Pose, "resect.Pose")):
+        instance_of(value, cls, name, what)
     x = _resect.triangulate(rays_a.origins, rays_a.directions, pose_a.R, pose_a.t, rays_b.origins, rays_b.directions,
                             pose_b.R, pose_b.t)
     return Triangulation(x.points, x.residuals, x.near_parallel, x.in_front)
@@ -100,14 +111,16 @@ def matching_curve(origin_world: ArrayLike, direction_world: ArrayLike, device_b
                    depth_min: float = 1.0, depth_max: float = 1000.0, samples: int = 200,
                    tolerance: float = 1e-6) -> NDArray[np.float64]:
     """The pixels (M, 2) of device B (a ray map, posed world -> device) whose rays meet the world ray: a polyline,
-    nearest depth first."""
-    # the core checks 0 < depth_min < depth_max; a negative count would not convert
+    nearest depth first. ``samples`` (the depths tried, each a search over the ray map) in [2, 10^4]."""
+    n = as_count(samples, "samples", 2, MAX_CURVE_SAMPLES)
+    # the core checks 0 < depth_min < depth_max
     lo, hi = as_finite_float(depth_min, "depth_min"), as_finite_float(depth_max, "depth_max")
-    if int(samples) < 2 or not as_finite_float(tolerance, "tolerance") > 0:
-        raise _resect.InputError("need samples >= 2 and tolerance > 0")
-    return _resect.matching_curve(as_array(origin_world, "origin_world", shape=(3,)),
-                                  as_array(direction_world, "direction_world", shape=(3,)), device_b._core,
-                                  pose_b.R, pose_b.t, lo, hi, int(samples), float(tolerance))
+    tol = as_positive_float(tolerance, "tolerance")
+    origin = as_array(origin_world, "origin_world", shape=(3,))
+    direction = as_array(direction_world, "direction_world", shape=(3,))
+    instance_of(device_b, RayMap, "device_b", "resect.RayMap")
+    instance_of(pose_b, Pose, "pose_b", "resect.Pose")
+    return _resect.matching_curve(origin, direction, device_b._core, pose_b.R, pose_b.t, lo, hi, n, tol)
 
 
 def distance_to_curve(pixel: ArrayLike, curve: ArrayLike) -> float:

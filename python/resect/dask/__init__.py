@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .. import _resect
+from .._validate import as_count, as_seed, max_threads, type_error
 from ..batch import RESULT_COLUMNS
 from ..dataset import CAMERA_COLUMNS, OBSERVATION_COLUMNS, CameraTable, read_cameras, solve_table
 from ..dataset.tables import check_problem_ids
@@ -82,6 +83,11 @@ def solve_pnp(dataframe: Any, cameras: Any, method: str = "auto", *, threads: in
     and :func:`resect.solve_pnp_batch`. Returns a Dask dataframe; ``.compute()`` it or write it with
     ``.to_parquet``.
     """
+    if threads is not None:
+        as_count(threads, "threads", 1, max_threads())
+    as_seed(seed)
+    if not isinstance(method, str):
+        raise type_error(f"method must be a name, got {method!r}", argument="method")
     records = _camera_records(cameras)
     index_is_id = dataframe.index.name == "problem_id"
     names = set(dataframe.columns) | ({"problem_id"} if index_is_id else set())

@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import _resect
 from ..batch import RESULT_COLUMNS
+from .._validate import input_error, type_error
 from ..camera import Camera
 
 
@@ -271,22 +272,31 @@ class CameraTable:
         cams: list[Camera] = []
         rows: list[dict[str, Any]] = []
         for k, r in enumerate(records):
+            if not hasattr(r, "keys"):
+                raise type_error(f"the camera table, row {k + 1}: expected a mapping with the keys "
+                                 f"{', '.join(CAMERA_COLUMNS)}, got {type(r).__name__}", argument="cameras", index=k)
+            missing = [c for c in CAMERA_COLUMNS if c not in r]
+            if missing:
+                raise input_error(f"the camera table, row {k + 1}: column {', '.join(missing)} is missing",
+                                  argument="cameras", index=k)
             row = {c: r[c] for c in CAMERA_COLUMNS}
             row["params"] = _params(row["params"], f"the camera table, row {k + 1}")
             for c in ("width", "height"):
                 if isinstance(row[c], (bool, np.bool_)) or not isinstance(row[c], (int, np.integer)):
-                    raise _resect.InputError(f"the camera table, row {k + 1}: column {c} is not an integer")
+                    raise type_error(f"the camera table, row {k + 1}: column {c} is not an integer",
+                                     argument="cameras", index=k)
             if row["camera_id"] in ids:
-                raise _resect.InputError(f"camera_id {row['camera_id']!r} appears twice in the camera table")
+                raise input_error(f"camera_id {row['camera_id']!r} appears twice in the camera table",
+                                  argument="cameras", index=k)
             try:
                 cams.append(Camera.colmap(row["model"], row["params"], int(row["width"]), int(row["height"]),
                                           pixel_origin="corner"))
             except _resect.InputError as exc:
-                raise _resect.InputError(f"camera {row['camera_id']!r}: {exc}") from None
+                raise input_error(f"camera {row['camera_id']!r}: {exc}", argument="cameras", index=k) from None
             ids.append(row["camera_id"])
             rows.append(row)
         if not cams:
-            raise _resect.InputError("the camera table is empty")
+            raise input_error("the camera table is empty", argument="cameras")
         return cls(ids, cams, rows)
 
     def index_of(self, camera_ids: ArrayLike) -> NDArray[np.int64]:
