@@ -42,6 +42,7 @@ def _solve(object_points: ArrayLike, rays: Rays, method: str, triples: int, max_
                           f"Algorithm 1), got {triples} x {len(obj)}", reason="out_of_range", argument="triples",
                           parameter="triples", value=triples,
                           requirement=f"triples x points <= {MAX_TRIPLE_WORK}")
+    name: str
     if method.__class__ is str and method in _METHOD_SET:
         name = method
     elif not isinstance(method, str):
