@@ -35,8 +35,9 @@ def test_metrics():
 def test_bad_seeds_and_parameters():
     with pytest.raises(rs.InputError, match="seed"):
         rs.sim.wang_zhao_scene(seed=-1)
-    with pytest.raises(rs.InputError, match="n >= 3"):
+    with pytest.raises(rs.InputError, match=r"n must be an integer in \[3, ") as info:
         rs.sim.wang_zhao_scene(n=2)
+    assert info.value.argument == "n"
 
 
 def test_rays_are_validated_and_normalized():

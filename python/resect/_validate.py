@@ -138,7 +138,7 @@ def as_float(value: Any, name: str) -> float:
     checks). Texts (also numeric ones), ``None``, bools, complex numbers, lists and arrays raise
     :class:`InputTypeError`; an integer too large for a float raises :class:`InputError`."""
     if value.__class__ is float:
-        return value  # type: ignore[no-any-return]
+        return value
     if value is None or isinstance(value, _NOT_A_NUMBER):
         raise type_error(f"{name} must be a real number, got {value!r}", argument=name)
     try:
@@ -180,7 +180,7 @@ def as_count(value: Any, name: str, low: int, high: int) -> int:
     :class:`InputTypeError`."""
     if value.__class__ is int:
         if low <= value <= high:
-            return value  # type: ignore[no-any-return]
+            return value
         raise range_error(name, value, f"an integer in [{low}, {high}]")
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer, float, np.floating)):
         raise type_error(f"{name} must be an integer in [{low}, {high}], got {value!r}", argument=name)
@@ -196,7 +196,7 @@ def as_flag(value: Any, name: str) -> bool:
     """A bool (``True``, ``False`` or a numpy bool); anything else raises :class:`InputTypeError` (a text such as
     ``"no"`` would otherwise count as true)."""
     if value is True or value is False:
-        return value  # type: ignore[no-any-return]
+        return value
     if isinstance(value, np.bool_):
         return bool(value)
     raise type_error(f"{name} must be True or False, got {value!r}", argument=name)

@@ -26,7 +26,8 @@ def _direction(value: Any, name: str) -> list[float] | None:
     if scale == 0:
         raise input_error(f"{name} {v.tolist()} is not a direction (all zero)", reason="not_a_direction",
                           argument=name, index=0, value=v.tolist())
-    return (v / scale).tolist()  # scaled: the core's norm cannot overflow
+    scaled: list[float] = (v / scale).tolist()  # scaled: the core's norm cannot overflow
+    return scaled
 
 
 def _pair(value: Any, sigma: Any, name: str, sigma_name: str) -> float | None:
