@@ -246,7 +246,7 @@ def test_solve_ransac_finds_the_outlier_and_marks_it(tmp_path, capsys):
     (["--threshold-px", "2"], "--threshold-px needs --ransac"),
     (["--ransac", "--method", "epnp"], "--ransac and --method epnp exclude each other"),
     (["--ransac", "--threshold-px", "-1"], "threshold_px must be finite and > 0"),
-    (["--sigma-px", "0"], "sigma_px must be > 0"),
+    (["--sigma-px", "0"], "sigma_px must be finite and > 0"),
 ])
 def test_solve_refuses_contradictory_options(args, message):
     run = _resect("solve", crane_file(), *args)

@@ -370,7 +370,7 @@ where
         termination,
         Termination::GradientTolerance | Termination::CostTolerance
     );
-    if final_step && stopped_near && lambda < LIGHT_DAMPING && at.cost > 0.0 {
+    if final_step && stopped_near && lambda < LIGHT_DAMPING && at.cost > 0.0 && at.complete {
         if let Some(next) = newton_corrected(&pose, &at) {
             corrected = Some(pose);
             pose = next;
@@ -387,7 +387,8 @@ where
 
 /// Up to `steps` Newton steps from `start` without damping or a line search, each kept while the cost stays
 /// within rounding of the one before: a converged pose taken on to its minimum, where a test on the cost can no
-/// longer tell a step from rounding. `None` when the cost at the start is not finite. The linearization returned
+/// longer tell a step from rounding (none when a point has no Jacobian there, e.g. behind the camera). `None`
+/// when the cost at the start is not finite. The linearization returned
 /// is the one at the pose before the last step ([`Minimum::corrected`]).
 pub(crate) fn newton_polish<L>(start: Pose, steps: usize, linearize: L) -> Option<Minimum>
 where
@@ -399,7 +400,7 @@ where
     }
     let (mut pose, mut iterations) = (start, 0);
     let mut corrected = None;
-    while iterations < steps && at.cost > 0.0 {
+    while iterations < steps && at.cost > 0.0 && at.complete {
         let Some(step) = newton_step(&at) else {
             break;
         };
@@ -434,9 +435,12 @@ fn newton_corrected(pose: &Pose, at: &Linearization) -> Option<Pose> {
     newton_step(at).map(|step| apply_step(pose, &step))
 }
 
-/// The undamped Gauss-Newton step of the linearization `at`; `None` when its normal matrix does not factor.
+/// The undamped Gauss-Newton step of the linearization `at`; `None` when its normal matrix does not factor or
+/// the step is not finite.
 fn newton_step(at: &Linearization) -> Option<Vector6<f64>> {
-    Ldlt::new(&at.normal).map(|c| c.solve(&(-at.gradient)))
+    Ldlt::new(&at.normal)
+        .map(|c| c.solve(&(-at.gradient)))
+        .filter(|step| step.iter().all(|v| v.is_finite()))
 }
 
 /// `a` with `ridge` times its diagonal (each entry floored at 1e-12 of the largest, `max_diag`) added to the

@@ -327,7 +327,15 @@ where
     let mut linearized = pose;
     match corrected {
         // the last correction did not lower the cost beyond rounding: the pose before it stands
-        Some(before) if cost.is_nan() || cost > at.cost * (1.0 + 1e-12) => {
+        Some(before)
+            if cost.is_nan()
+                || cost > at.cost * (1.0 + 1e-12)
+                || !pose
+                    .rotation
+                    .iter()
+                    .chain(&pose.translation)
+                    .all(|v| v.is_finite()) =>
+        {
             pose = before;
             linearized = before;
             (residuals, cost) = residuals_at(&pose);
