@@ -1,5 +1,5 @@
 //! How often `auto`'s fast path and its full search disagree (pose, ambiguity), and what each costs, over the
-//! crane protocol's small scenes, coplanar and not: `cargo run --release --example fast_vs_full -- SCENES [4,5,6]`.
+//! crane protocol's small scenes, coplanar and not: `cargo run --release --example fast_vs_full -- SCENES [4,5,6] [3d]`.
 
 use resect_core::camera::CameraModel;
 use resect_core::estimate::{solve_pnp, Method, SolveOptions};
@@ -20,7 +20,15 @@ fn main() {
         .nth(2)
         .map(|a| a.split(',').filter_map(|v| v.parse().ok()).collect())
         .unwrap_or_else(|| vec![4, 5, 6, 8, 12]);
-    for (n, coplanar) in sizes.into_iter().flat_map(|n| [(n, false), (n, true)]) {
+    // coplanar points never take the fast path (both answers are the full search's); `3d` leaves them out
+    let planes: &[bool] = match std::env::args().nth(3).as_deref() {
+        Some("3d") => &[false],
+        _ => &[false, true],
+    };
+    for (n, coplanar) in sizes
+        .into_iter()
+        .flat_map(|n| planes.iter().map(move |&c| (n, c)))
+    {
         for sigma in [0.5, 1.0, 2.0, 3.0] {
             let (mut pose_differs, mut verdict_differs, mut fast_taken) = (0, 0, 0);
             let (mut other_minimum, mut full_only_ambiguous) = (0, 0);

@@ -415,7 +415,8 @@ where
             break;
         }
         let next_at = linearize(&next);
-        if !(next_at.cost <= at.cost * (1.0 + 1e-12)) {
+        let kept = next_at.cost <= at.cost * (1.0 + 1e-12);
+        if !kept {
             break;
         }
         (pose, at) = (next, next_at);

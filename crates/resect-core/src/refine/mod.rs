@@ -154,8 +154,8 @@ enum Minimizer<'o> {
     Polish,
 }
 
-/// The most Newton steps of a polish: from a converged refinement one or two reach rounding, a few more where
-/// large residuals slow Gauss-Newton down.
+/// The most Newton steps of a polish: from a converged refinement one or two reach rounding, a few more in
+/// ill-conditioned problems (the steps stop once one is at the level of rounding).
 const POLISH_STEPS: usize = 6;
 
 /// [`refine_in_frame`] and [`polish_in_frame`]: the loop of the observations' kind.

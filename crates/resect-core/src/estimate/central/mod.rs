@@ -255,7 +255,8 @@ impl Problem<'_> {
             self.observations,
             prior_rows,
         );
-        if !(polish.cost <= found.cost * (1.0 + 1e-12)) {
+        let lowered = polish.cost <= found.cost * (1.0 + 1e-12);
+        if !lowered {
             return found;
         }
         LmResult {
@@ -319,7 +320,7 @@ fn rank_minima(
             what: "points",
         });
     }
-    if options.refine {
+    if options.refine && object_points.len() <= POLISH_UP_TO {
         distinct[0].1 = problem.polished(std::mem::replace(
             &mut distinct[0].1,
             LmResult::invalid(&Pose::identity(), 0),
@@ -390,6 +391,12 @@ fn rank_minima(
         })
         .collect())
 }
+
+/// The most points whose best minimum is polished ([`Problem::polished`]): below, a pass over the points costs
+/// little and the problems are the ill-conditioned ones, where refinements from different starts stop furthest
+/// apart (up to 1e-6 rad); above, they stop within about 1e-7 rad of each other and a pass costs a tenth of the
+/// solve.
+pub const POLISH_UP_TO: usize = 32;
 
 /// Minima closer to the best than this many standard deviations of its attitude are the best one: the
 /// refinement stopped in different places of one flat valley, not in two minima.
