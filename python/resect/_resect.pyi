@@ -227,6 +227,7 @@ _CameraModelName = Literal["pinhole", "opencv", "fisheye", "photogrammetric"]
 _ColmapModelName = Literal["SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "FULL_OPENCV", "OPENCV_FISHEYE"]
 # end camera models
 CAMERA_MODELS: tuple[_CameraModelName, ...]
+LIMITS: dict[str, int]
 COLMAP_MODELS: tuple[_ColmapModelName, ...]
 
 @final

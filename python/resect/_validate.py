@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ._resect import LIMITS as _LIMITS
 from ._resect import InputError
 
 
@@ -202,15 +203,16 @@ def as_flag(value: Any, name: str) -> bool:
     raise type_error(f"{name} must be True or False, got {value!r}", argument=name)
 
 
-#: The limits of the counts and sizes of the API (docs/reliability.md, "Limits").
-MAX_ITERATIONS = 10**6
-MAX_POINTS = 10**6          # the points of a simulated scene
-MAX_TRIPLES = 10**5         # solve_gpnp's random triples (each gives up to 8 candidate poses)
-MAX_TRIPLE_WORK = 10**9     # triples x points: the point-to-ray errors of Algorithm 1
-MAX_STARTS = 10**5
-MAX_GRID_MARKS = 10**6      # rows x cols of CatadioptricDevice.ray_map
-MAX_GRID_SIDE = 10**5
-MAX_CURVE_SAMPLES = 10**4   # matching_curve: each sample is a search over the ray map
+#: The limits of the counts and sizes of the API (docs/reliability.md, "Limits"): the core's (``resect_core::limits``),
+#: checked here first so that the error names the Python argument.
+MAX_ITERATIONS = int(_LIMITS["max_iterations"])
+MAX_POINTS = int(_LIMITS["max_scene_points"])      # the points of a simulated scene
+MAX_TRIPLES = int(_LIMITS["max_triples"])          # solve_gpnp's random triples (each gives up to 8 candidate poses)
+MAX_TRIPLE_WORK = int(_LIMITS["max_triple_work"])  # triples x points: the point-to-ray errors of Algorithm 1
+MAX_STARTS = int(_LIMITS["max_triples"])
+MAX_GRID_MARKS = int(_LIMITS["max_grid_cells"])    # rows x cols of CatadioptricDevice.ray_map
+MAX_GRID_SIDE = int(_LIMITS["max_grid_side"])
+MAX_CURVE_SAMPLES = int(_LIMITS["max_curve_samples"])  # matching_curve: each sample is a search over the ray map
 MAX_IMAGE_SIDE = 2**31 - 1  # a camera's width and height (pixels)
 
 

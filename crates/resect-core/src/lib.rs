@@ -3,7 +3,7 @@
 //! Layering, from the bottom: poses, errors, statistics and [`geometry`] (shared maths); [`camera`] models (pixels
 //! to bearings or rays); [`refine`] (Levenberg-Marquardt); the solvers of [`pnp`] (central) and [`gpnp`]
 //! (generalized) and the RANSAC loop of [`robust`]; the validated entry points of [`estimate`]; and
-//! [`triangulation`] (forward intersection, stereo). See the project's `docs/architecture.md`.
+//! [`triangulation`] (forward intersection, stereo); the bounds on caller-chosen sizes in [`limits`]. See the project's `docs/architecture.md`.
 #![deny(missing_docs)]
 
 pub mod camera;
@@ -11,6 +11,7 @@ pub mod error;
 pub mod estimate;
 pub mod geometry;
 pub mod gpnp;
+pub mod limits;
 pub mod metrics;
 pub mod pnp;
 pub mod pose;

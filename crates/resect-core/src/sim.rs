@@ -8,6 +8,7 @@
 
 use crate::camera::{CameraModel, Pinhole, Rays};
 use crate::error::{Error, Result};
+use crate::limits::{check_at_most, MAX_SCENE_POINTS};
 use crate::pose::{matrix_from_euler_yxz, photo_from_cv, Pose};
 use crate::rng::Rng;
 use nalgebra::{Matrix3, Vector2, Vector3};
@@ -91,6 +92,7 @@ pub fn wang_zhao_scene(
             "wang_zhao_scene needs n >= 3 points, got {n}"
         )));
     }
+    check_at_most("n", n, MAX_SCENE_POINTS, "<= 1000000")?;
     if !(noise_px.is_finite() && noise_px >= 0.0) {
         return Err(Error::OutOfRange {
             parameter: "noise_px",
@@ -219,6 +221,7 @@ pub fn chen_chang_scene(
             "chen_chang_scene needs n_rays >= 3, got {n_rays}"
         )));
     }
+    check_at_most("n_rays", n_rays, MAX_SCENE_POINTS, "<= 1000000")?;
     if !(w_deg.is_finite() && s_deg.is_finite() && s_deg >= 0.0) {
         return Err(Error::InvalidInput(format!(
             "w_deg and s_deg must be finite, s_deg >= 0; got {w_deg}, {s_deg}"

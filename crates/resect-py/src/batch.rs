@@ -159,6 +159,14 @@ fn offsets_from(offsets: &[i64], rows: usize) -> PyResult<Vec<usize>> {
     Ok(offsets.iter().map(|&o| o as usize).collect())
 }
 
+/// The most threads a batch may ask for: 256, or the machine's processors when it has more (starting thousands
+/// of threads takes seconds and gains nothing).
+fn max_threads() -> usize {
+    std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .max(256)
+}
+
 /// Solve every problem on `threads` threads (the global pool when `None`).
 fn solve_all(
     problems: &Problems,
@@ -302,10 +310,13 @@ pub fn solve_pnp_batch<'py>(
                 seeds.len()
             )));
         }
-        if threads == Some(0) {
-            return Err(InputError::new_err(
-                "threads must be >= 1 (or None for all cores)",
-            ));
+        if let Some(n) = threads {
+            let most = max_threads();
+            if n == 0 || n > most {
+                return Err(InputError::new_err(format!(
+                    "threads must be between 1 and {most} (or None for all cores), got {n}"
+                )));
+            }
         }
         let task = match (method, ransac) {
             ("ransac", Some(r)) => Task::Ransac(crate::robust::options(

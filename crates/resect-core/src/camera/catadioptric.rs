@@ -14,6 +14,7 @@ use super::pinhole::Pinhole;
 use super::raymap::{PixelRect, RayMap};
 use super::Rays;
 use crate::error::{Error, Result};
+use crate::limits::{check_at_most, MAX_GRID_CELLS, MAX_GRID_SIDE};
 use nalgebra::{Vector2, Vector3};
 
 type V3 = Vector3<f64>;
@@ -127,6 +128,8 @@ impl CatadioptricDevice {
 
     /// The marks of a grid of pixels, row-major (`us.len()` columns, `vs.len()` rows): inner and outer points.
     pub fn calibration_marks(&self, us: &[f64], vs: &[f64]) -> Result<(Vec<V3>, Vec<V3>)> {
+        let cells = us.len().saturating_mul(vs.len());
+        check_at_most("grid cells", cells, MAX_GRID_CELLS, "<= 1000000")?;
         let mut inner = Vec::with_capacity(us.len() * vs.len());
         let mut outer = Vec::with_capacity(us.len() * vs.len());
         for &v in vs {
@@ -145,6 +148,9 @@ impl CatadioptricDevice {
 
     /// The ray map calibrated from `rows x cols` marks spread evenly over the device's domain.
     pub fn ray_map(&self, rows: usize, cols: usize) -> Result<RayMap> {
+        check_at_most("rows", rows, MAX_GRID_SIDE, "<= 100000")?;
+        check_at_most("cols", cols, MAX_GRID_SIDE, "<= 100000")?;
+        check_at_most("rows * cols", rows * cols, MAX_GRID_CELLS, "<= 1000000")?;
         let spread = |lo: f64, hi: f64, n: usize| -> Vec<f64> {
             (0..n)
                 .map(|i| lo + (hi - lo) * i as f64 / (n.max(2) - 1) as f64)

@@ -38,13 +38,12 @@ impl Rays {
                     "ray direction {i} is not finite (NaN or inf)"
                 )));
             }
-            let n = d.norm();
-            if n < 1e-300 || !n.is_finite() {
+            let Some(u) = crate::geometry::unit_direction(d) else {
                 return Err(Error::InvalidInput(format!(
                     "ray direction {i} is zero; every ray needs a direction"
                 )));
-            }
-            unit.push(d / n);
+            };
+            unit.push(u);
         }
         Ok(Self {
             origins,

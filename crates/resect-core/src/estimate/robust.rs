@@ -14,6 +14,8 @@ use super::precision::{precision_of_residuals, PosePrecision};
 use super::verdict::{pixel_warnings, state_warnings};
 use crate::camera::{CameraModel, Rays};
 use crate::error::{not_finite, Error, Result};
+use crate::geometry::unit_direction;
+use crate::limits::{check_at_most, MAX_ITERATIONS};
 use crate::pose::Pose;
 use crate::refine::rays::angular_residual;
 use crate::refine::{bearing_residual, reprojection_residual};
@@ -73,6 +75,12 @@ fn validate_options(options: &RansacOptions, n: usize) -> Result<()> {
             requirement: "at least 1",
         });
     }
+    check_at_most(
+        "max_iterations",
+        options.max_iterations,
+        MAX_ITERATIONS,
+        "<= 1000000",
+    )?;
     if let Some(s) = &options.scores {
         check_length("scores", s.len(), n)?;
         if let Some(index) = s.iter().position(|v| !v.is_finite()) {
@@ -184,10 +192,8 @@ pub fn ransac_pnp(
     // Three points fit up to four poses exactly: nothing to tell inliers from outliers.
     validate_points(object_points, 4, "ransac_pnp")?;
     check_not_collinear(object_points)?;
-    if let Some(i) = bearings
-        .iter()
-        .position(|b| !(b.iter().all(|v| v.is_finite()) && b.norm() > 0.0))
-    {
+    let unit: Vec<Option<V3>> = bearings.iter().map(unit_direction).collect();
+    if let Some(i) = unit.iter().position(Option::is_none) {
         return Err(Error::NotADirection {
             argument: "bearings",
             index: i,
@@ -195,7 +201,7 @@ pub fn ransac_pnp(
         });
     }
     validate_options(options, n)?;
-    let unit: Vec<V3> = bearings.iter().map(|b| b.normalize()).collect();
+    let unit: Vec<V3> = unit.into_iter().flatten().collect();
     let residual = match camera {
         Some((camera, pixels)) => CentralResidual::Reprojection { camera, pixels },
         None => CentralResidual::Angular,

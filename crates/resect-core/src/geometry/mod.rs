@@ -10,3 +10,16 @@ pub mod rigid;
 pub mod shape;
 pub mod spd;
 pub mod tangent;
+
+use nalgebra::Vector3;
+
+/// `d` at unit length, scaled by its largest component first so that no finite non-zero direction overflows or
+/// underflows on the way (1e200 or 1e-200 in every component); `None` for a zero or non-finite one.
+pub fn unit_direction(d: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let largest = d.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if !(largest.is_finite() && largest > 0.0) {
+        return None;
+    }
+    let scaled = d / largest;
+    Some(scaled / scaled.norm())
+}

@@ -9,6 +9,7 @@
 use crate::camera::raymap::{closest_pixel, seed_pixel, PixelRect, RayMap};
 use crate::camera::Rays;
 use crate::error::{Error, Result};
+use crate::limits::{check_at_most, MAX_CURVE_SAMPLES};
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Vector2, Vector3};
 
@@ -216,6 +217,7 @@ where
             o_.samples
         )));
     }
+    check_at_most("samples", o_.samples, MAX_CURVE_SAMPLES, "<= 10000")?;
     if !(o_.tolerance >= 0.0 && o_.tolerance.is_finite()) {
         return Err(Error::InvalidInput(format!(
             "matching curve tolerance must be finite and >= 0, got {}",
