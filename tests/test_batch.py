@@ -1,6 +1,7 @@
 """Batch pose estimation: solve_pnp_batch against one call at a time, the batch file format and ``resect batch``
 (chunks, non-contiguous problems, failures, resume), and resect.dask on a LocalCluster."""
 
+import json
 import os
 import signal
 import subprocess
@@ -211,6 +212,23 @@ def test_batch_resume_after_kill(tmp_path):
     assert main(["batch", str(tmp_path / "obs.parquet"), "--cameras", str(tmp_path / "cams.parquet"), "--out",
                  str(out), "--quiet"]) == 0
     _assert_frames_equal(_read(out), _expected(cols))
+
+
+def test_batch_json_summary(tmp_path, capsys):
+    _dataset(tmp_path, problems=30)
+    obs, cams, out = str(tmp_path / "obs.parquet"), str(tmp_path / "cams.parquet"), tmp_path / "s.csv"
+    run = ["batch", obs, "--cameras", cams, "--out", str(out), "--quiet", "--chunk-rows", "40", "--json"]
+    assert main([*run, "--max-problems", "10"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["finished"] is False and first["skipped"] == 0
+    assert first["solved"] == 7 and first["failed"] == 3  # problems 1, 2 and 3 fail
+    assert first["problems"] == 30 and first["out"] == str(out) and first["parts"] == f"{out}.parts"
+    assert main(run) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert second["finished"] is True and second["parts"] is None and second["skipped"] == 10
+    assert second["solved"] == 20 and second["failed"] == 0
+    assert second["seconds"] >= 0 and second["contiguous"] is True
+    assert out.exists() and len(out.read_text().splitlines()) == 31
 
 
 def test_batch_ransac_files_match_local(tmp_path):

@@ -118,6 +118,26 @@ def test_cli_measure_and_report(tmp_path):
     assert main(["measure", str(tmp_path / "nowhere")]) == 2
 
 
+def test_cli_measure_json(example, tmp_path, capsys):
+    from resect.cli import main
+
+    assert main(["measure", str(EXAMPLE), "--out", str(tmp_path / "res"), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["out"] == str(tmp_path / "res") and d["images"] == 9 and d["tested"] == 32
+    assert d["threshold"] == pytest.approx(7.8147, abs=1e-3)
+    want = {(x.epoch, x.target): x for x in example.displacements}
+    assert {(x["epoch"], x["target"]) for x in d["displacements"]} == set(want)
+    assert d["significant"] == sum(x.significant for x in example.displacements) > 0
+    for x in d["displacements"]:
+        w = want[x["epoch"], x["target"]]
+        np.testing.assert_allclose(x["vector"], w.vector, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(x["std"], w.std, rtol=1e-12)
+        assert x["significant"] == w.significant and x["statistic"] == pytest.approx(w.statistic, rel=1e-12)
+    written = json.loads((tmp_path / "res" / "results.json").read_text())
+    assert [(x["epoch"], x["target"], x["significant"]) for x in written["displacements"]] == \
+        [(x["epoch"], x["target"], x["significant"]) for x in d["displacements"]]
+
+
 class _Images(html.parser.HTMLParser):
     def __init__(self):
         super().__init__()

@@ -62,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="stop after this many problems (a rerun resumes)")
     batch.add_argument("--seed", type=int, default=0, help="RANSAC seed; problem p uses seed + p (default 0)")
     batch.add_argument("--quiet", action="store_true", help="no progress bar")
+    batch.add_argument("--json", action="store_true", help="print the run's summary as JSON on stdout")
     batch.set_defaults(func=commands._cmd_batch)
     demo = sub.add_parser("demo", help="the crane example of Wang & Zhao 2019: every method against the truth")
     demo.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
@@ -70,6 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
                                           "(docs/formats.md)")
     meas.add_argument("project", help="project folder (holding project.json)")
     meas.add_argument("--out", default=None, help="results folder (default PROJECT/results)")
+    meas.add_argument("--json", action="store_true", help="print the summary and every displacement's test as "
+                                                          "JSON on stdout")
     meas.set_defaults(func=commands._cmd_measure)
     rep = sub.add_parser("report", help="the HTML report of a measurement project")
     rep.add_argument("project", help="project folder (holding project.json)")

@@ -197,8 +197,16 @@ def _cmd_measure(args: argparse.Namespace) -> int:
 
     result = measure.measure(measure.read_project(args.project))
     out = measure.write_results(result, args.out)
-    print(f"wrote {out}/results.json, poses.csv, points.csv, displacements.csv")
     sig = [d for d in result.displacements if d.significant]
+    if args.json:
+        _print_json({"out": out, "files": ["results.json", "poses.csv", "points.csv", "displacements.csv"],
+                     "images": len(result.images), "tested": len(result.displacements),
+                     "test": "chi-square, 3 dof", "threshold": result.threshold, "significant": len(sig),
+                     "displacements": [{"epoch": d.epoch, "target": d.target, "vector": d.vector, "std": d.std,
+                                        "statistic": d.statistic, "p_value": d.p_value,
+                                        "significant": d.significant} for d in result.displacements]})
+        return 0
+    print(f"wrote {out}/results.json, poses.csv, points.csv, displacements.csv")
     print(f"{len(result.images)} images, {len(result.displacements)} displacements tested "
           f"(chi-square, 3 dof, threshold {result.threshold:.3f}), {len(sig)} significant")
     for d in sig:
@@ -231,6 +239,12 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     s = run_batch(args.input, args.cameras, args.out, method=args.method, threads=args.threads,
                   chunk_rows=args.chunk_rows, max_problems=args.max_problems, progress=not args.quiet, seed=args.seed)
     rate = (s.solved_now + s.failed_now) / s.seconds if s.seconds > 0 else float("nan")
+    if args.json:
+        _print_json({"problems": s.problems, "solved": s.solved_now, "failed": s.failed_now, "skipped": s.skipped,
+                     "contiguous": s.contiguous, "seconds": s.seconds,
+                     "problems_per_second": rate if np.isfinite(rate) else None, "finished": s.finished,
+                     "out": str(args.out), "parts": None if s.finished else f"{args.out}.parts"})
+        return 0
     print(f"{s.solved_now} solved, {s.failed_now} failed, {s.skipped} done before; {s.problems} problems "
           f"({'contiguous' if s.contiguous else 'grouped by spilling'}) in {s.seconds:.1f} s ({rate:,.0f}/s)")
     if s.finished:
