@@ -138,6 +138,25 @@ def test_cli_measure_json(example, tmp_path, capsys):
         [(x["epoch"], x["target"], x["significant"]) for x in d["displacements"]]
 
 
+@pytest.mark.parametrize("edit,message", [
+    (lambda c: c.update(f_mm="long"), 'cameras.canon-5ds.f_mm: expected a number, got "long"'),
+    (lambda c: c.pop("pixel_mm"), "cameras.canon-5ds.pixel_mm: missing"),
+    (lambda c: c.update(f_mm=-1.0), "cameras.canon-5ds: camera focal length"),
+])
+def test_a_bad_camera_is_one_line_naming_its_path(tmp_path, edit, message):
+    import sys
+
+    root = crane_monitoring.synthesize_project(tmp_path / "p")
+    d = json.loads((root / "project.json").read_text())
+    edit(d["cameras"]["canon-5ds"])
+    (root / "project.json").write_text(json.dumps(d))
+    run = subprocess.run([sys.executable, "-m", "resect", "measure", str(root), "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and run.stdout == "", run.stderr
+    assert len(run.stderr.splitlines()) == 1, run.stderr
+    assert run.stderr.startswith(f"resect: error: {root / 'project.json'}: {message}"), run.stderr
+
+
 class _Images(html.parser.HTMLParser):
     def __init__(self):
         super().__init__()

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _resect
+from .._validate import input_error
 from ..camera import Camera
 from ..intersect import IntersectedPoint, intersect
 from ..pose import Pose
@@ -137,7 +138,12 @@ def read_project(root: str | Path) -> Project:
         result: dict[str, NDArray[np.float64]] = read(project_file(root, value, what), root / str(value))
         return result
 
-    cameras = {str(k): Camera.from_dict(v) for k, v in d["cameras"].items()}
+    cameras = {}
+    for k, v in d["cameras"].items():
+        try:
+            cameras[str(k)] = Camera.from_dict(v, path=f"cameras.{k}")
+        except _resect.InputError as exc:  # the field's path under cameras, in the file's name
+            raise input_error(f"{path}: {exc}", argument=getattr(exc, "argument", None)) from None
     epochs = []
     for e in d["epochs"]:
         images = []
