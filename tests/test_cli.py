@@ -332,3 +332,95 @@ def test_a_bad_option_is_one_line_and_exit_2(args, message):
     run = _resect(*args)
     assert run.returncode == 2 and run.stdout == ""
     assert len(run.stderr.splitlines()) == 1 and run.stderr.startswith(message), run.stderr
+
+
+# every command, by the function that runs it and a command line that reaches it
+COMMANDS = [
+    ("_cmd_solve", ["solve", "p.json"]),
+    ("_cmd_batch", ["batch", "obs.csv", "--cameras", "cams.csv", "--out", "out.csv"]),
+    ("_cmd_demo", ["demo"]),
+    ("_cmd_measure", ["measure", "project"]),
+    ("_cmd_report", ["report", "project"]),
+    ("_cmd_bench_paper", ["bench", "paper", "wang-zhao"]),
+    ("_cmd_bench_paper", ["bench", "paper", "chen-chang"]),
+    ("_cmd_bench_prior", ["bench", "prior"]),
+    ("_cmd_bench_batch", ["bench", "batch"]),
+    ("_cmd_bench_speed", ["bench", "speed"]),
+    ("_cmd_bench_real", ["bench", "real", "model"]),
+    ("_cmd_bench_unproject", ["bench", "unproject"]),
+]
+
+
+def _raising(exc):
+    def run(args):
+        raise exc
+    return run
+
+
+def test_every_command_is_in_the_internal_error_table():
+    from resect.cli import commands
+
+    assert {name for name, _ in COMMANDS} == {n for n in vars(commands) if n.startswith("_cmd_")}
+
+
+@pytest.mark.parametrize("name,argv", COMMANDS, ids=lambda v: " ".join(v) if isinstance(v, list) else v)
+def test_an_internal_error_is_one_line_and_exit_3(monkeypatch, capsys, name, argv):
+    from resect.cli import commands
+
+    monkeypatch.setattr(commands, name, _raising(RuntimeError("the core\nbroke")))
+    assert main(argv) == 3
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err == "resect: internal error: RuntimeError: the core broke; rerun with --debug for the traceback\n"
+
+
+@pytest.mark.parametrize("argv", [["--debug", "measure", "project"], ["measure", "project", "--debug"],
+                                  ["measure", "project", "-v"]])
+def test_debug_prints_the_traceback_of_an_internal_error(monkeypatch, capsys, argv):
+    from resect.cli import commands
+
+    monkeypatch.setattr(commands, "_cmd_measure", _raising(RuntimeError("the core broke")))
+    assert main(argv) == 3
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0] == "Traceback (most recent call last):"
+    assert any("in run" in line for line in lines) and "RuntimeError: the core broke" in lines
+    assert lines[-1] == "resect: internal error: RuntimeError: the core broke"
+
+
+@pytest.mark.parametrize("exc,code,line", [
+    (KeyboardInterrupt(), 130, "resect: interrupted"),
+    (rs.InputError("p.json: camera.fx: missing"), 2, "resect: error: p.json: camera.fx: missing"),
+    (rs.NoSolutionError("no start converged"), 1, "resect: no pose found: no start converged"),
+    (rs.ResectError("out of range"), 2, "resect: error: out of range"),
+    (KeyError("fx"), 3, "resect: internal error: KeyError: 'fx'; rerun with --debug for the traceback"),
+    (AssertionError(), 3, "resect: internal error: AssertionError; rerun with --debug for the traceback"),
+    (OSError("no errno"), 3, "resect: internal error: OSError: no errno; rerun with --debug for the traceback"),
+])
+def test_each_kind_of_failure_has_its_exit_code_and_one_line(monkeypatch, capsys, exc, code, line):
+    from resect.cli import commands
+
+    monkeypatch.setattr(commands, "_cmd_demo", _raising(exc))
+    assert main(["demo"]) == code
+    assert capsys.readouterr().err == line + "\n"
+
+
+def test_an_output_folder_that_cannot_be_made_is_a_user_error(tmp_path):
+    (tmp_path / "a-file").write_text("")
+    out = tmp_path / "a-file" / "results"
+    run = _resect("measure", str(ROOT / "examples" / "crane-monitoring"), "--out", str(out))
+    assert run.returncode == 2 and run.stdout == ""
+    assert run.stderr == f"resect: error: cannot access {out}: Not a directory\n"
+
+
+def test_an_internal_error_exits_3_from_the_process():
+    code = ("import sys; from resect.cli import commands, main\n"
+            "def boom(args): raise ZeroDivisionError('division by zero')\n"
+            "commands._cmd_demo = boom\n"
+            "sys.exit(main(sys.argv[1:]))\n")
+    run = subprocess.run([sys.executable, "-c", code, "demo"], capture_output=True, text=True)
+    assert run.returncode == 3 and run.stdout == ""
+    assert run.stderr == ("resect: internal error: ZeroDivisionError: division by zero; "
+                          "rerun with --debug for the traceback\n")
+    run = subprocess.run([sys.executable, "-c", code, "demo", "--debug"], capture_output=True, text=True)
+    assert run.returncode == 3 and "Traceback (most recent call last)" in run.stderr
+    assert run.stderr.splitlines()[-1] == "resect: internal error: ZeroDivisionError: division by zero"

@@ -1,8 +1,10 @@
 """The ``resect`` command line: ``resect solve INPUT.json``, ``resect batch INPUT``, ``resect measure PROJECT``,
 ``resect report PROJECT``, ``resect demo``, ``resect bench ...``, ``resect --version``.
 
-Exit codes: 0 success, 2 bad input or a bad option (one line on stderr, no traceback), 1 no pose found, 130
-interrupted (Ctrl-C), 141 the output pipe closed (``resect solve x.json | head``). ``-v``/``--debug`` logs resect's debug records on stderr.
+Exit codes: 0 success, 1 no pose found, 2 bad input or a bad option (one line on stderr, no traceback), 3 an
+internal error (one line, ``resect: internal error: ...``; ``--debug`` prints the traceback), 130 interrupted
+(Ctrl-C), 141 the output pipe closed (``resect solve x.json | head``). ``-v``/``--debug`` logs resect's debug
+records on stderr.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import argparse
 import logging
 import os
 import sys
+import traceback
 from typing import NoReturn
 
 from .. import __version__, _resect
@@ -29,7 +32,7 @@ def _common() -> _Parser:
     """The options of ``resect`` itself, which ``resect solve`` also takes after its name."""
     common = _Parser(add_help=False)
     common.add_argument("-v", "--verbose", "--debug", dest="debug", action="store_true", default=argparse.SUPPRESS,
-                        help="debug log on stderr (e.g. which path auto took)")
+                        help="debug log on stderr (e.g. which path auto took); the traceback of an internal error")
     return common
 
 
@@ -136,7 +139,19 @@ def build_parser() -> argparse.ArgumentParser:
     unproject.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
     unproject.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     unproject.set_defaults(func=commands._cmd_bench_unproject)
+    _debug_everywhere(parser)
     return parser
+
+
+def _debug_everywhere(parser: argparse.ArgumentParser) -> None:
+    """``-v``/``--debug`` after every command's name too (``resect measure P --debug``), as ``resect solve`` has it."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                if "--debug" not in child._option_string_actions:
+                    for common in _common()._actions:
+                        child._add_action(common)
+                _debug_everywhere(child)
 
 
 def _debug_log() -> None:
@@ -153,7 +168,8 @@ def _debug_log() -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if getattr(args, "debug", False):
+    debug = bool(getattr(args, "debug", False))
+    if debug:
         _debug_log()
     try:
         code: int = args.func(args)
@@ -173,3 +189,30 @@ def main(argv: list[str] | None = None) -> int:
     except _resect.NoSolutionError as exc:
         print(f"resect: no pose found: {exc}", file=sys.stderr)
         return 1
+    except _resect.ResectError as exc:
+        print(f"resect: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        if exc.filename is None:
+            return _internal_error(exc, debug)
+        # a file the command reads or writes (an --out folder that cannot be created, a full disk): the user's to fix
+        print(f"resect: error: cannot access {exc.filename}: {exc.strerror or _one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        return _internal_error(exc, debug)
+
+
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line."""
+    return " ".join(str(exc).split())
+
+
+def _internal_error(exc: Exception, debug: bool) -> int:
+    """An exception that is neither a resect error nor a usage error: a fault of resect's. One line and exit 3;
+    with ``--debug`` the traceback first."""
+    if debug:
+        traceback.print_exception(exc, file=sys.stderr)
+    message = f"{type(exc).__name__}: {_one_line(exc)}" if str(exc).strip() else type(exc).__name__
+    hint = "" if debug else "; rerun with --debug for the traceback"
+    print(f"resect: internal error: {message}{hint}", file=sys.stderr)
+    return 3
