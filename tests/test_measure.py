@@ -118,6 +118,45 @@ def test_cli_measure_and_report(tmp_path):
     assert main(["measure", str(tmp_path / "nowhere")]) == 2
 
 
+def test_cli_measure_json(example, tmp_path, capsys):
+    from resect.cli import main
+
+    assert main(["measure", str(EXAMPLE), "--out", str(tmp_path / "res"), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["out"] == str(tmp_path / "res") and d["images"] == 9 and d["tested"] == 32
+    assert d["threshold"] == pytest.approx(7.8147, abs=1e-3)
+    want = {(x.epoch, x.target): x for x in example.displacements}
+    assert {(x["epoch"], x["target"]) for x in d["displacements"]} == set(want)
+    assert d["significant"] == sum(x.significant for x in example.displacements) > 0
+    for x in d["displacements"]:
+        w = want[x["epoch"], x["target"]]
+        np.testing.assert_allclose(x["vector"], w.vector, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(x["std"], w.std, rtol=1e-12)
+        assert x["significant"] == w.significant and x["statistic"] == pytest.approx(w.statistic, rel=1e-12)
+    written = json.loads((tmp_path / "res" / "results.json").read_text())
+    assert [(x["epoch"], x["target"], x["significant"]) for x in written["displacements"]] == \
+        [(x["epoch"], x["target"], x["significant"]) for x in d["displacements"]]
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda c: c.update(f_mm="long"), 'cameras.canon-5ds.f_mm: expected a number, got "long"'),
+    (lambda c: c.pop("pixel_mm"), "cameras.canon-5ds.pixel_mm: missing"),
+    (lambda c: c.update(f_mm=-1.0), "cameras.canon-5ds: camera focal length"),
+])
+def test_a_bad_camera_is_one_line_naming_its_path(tmp_path, edit, message):
+    import sys
+
+    root = crane_monitoring.synthesize_project(tmp_path / "p")
+    d = json.loads((root / "project.json").read_text())
+    edit(d["cameras"]["canon-5ds"])
+    (root / "project.json").write_text(json.dumps(d))
+    run = subprocess.run([sys.executable, "-m", "resect", "measure", str(root), "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and run.stdout == "", run.stderr
+    assert len(run.stderr.splitlines()) == 1, run.stderr
+    assert run.stderr.startswith(f"resect: error: {root / 'project.json'}: {message}"), run.stderr
+
+
 class _Images(html.parser.HTMLParser):
     def __init__(self):
         super().__init__()
