@@ -195,14 +195,14 @@ fn gradient_cosine(a: &Matrix6<f64>, g: &Vector6<f64>, cost: f64) -> f64 {
 /// the cost at the start is not finite; else the [`Minimum`]: the pose reached, the steps taken, why it stopped
 /// and the linearization there.
 ///
-/// With `final_step`, a damped iteration whose next correction would leave a negligible decrease applies that
-/// last Gauss-Newton correction without a pass over the points to verify it, as a classical adjustment applies
-/// its last correction. The decrease left after the step is estimated from the observed rate: with `d_k` the
-/// predicted decrease of step `k` relative to the cost, the next is taken as `d_k * (d_k / d_(k-1))` (exact for
-/// linear convergence, an overestimate for the quadratic convergence near a small-residual minimum), and the
-/// step is applied unverified when that is below `relative_cost_tolerance` (light damping only). The
+/// With `final_step`, the damped iteration stops as soon as its next correction would leave a negligible
+/// decrease, and every stop on the cost or the gradient (light damping, every point with its Jacobian) applies
+/// the last Gauss-Newton correction without a pass over the points to verify it, as a classical adjustment
+/// applies its last correction. The decrease left after the step is estimated from the observed rate: with `d_k`
+/// the predicted decrease of step `k` relative to the cost, the next is taken as `d_k * (d_k / d_(k-1))` (exact
+/// for linear convergence, an overestimate for the quadratic convergence near a small-residual minimum). The
 /// linearization returned is then the one before the step ([`Minimum::corrected`]); the caller evaluates the cost
-/// at the pose.
+/// at the pose and keeps the one before when the step raised it.
 pub(crate) fn minimize_pose<L, C>(
     start: Pose,
     options: &LmOptions,
@@ -388,8 +388,8 @@ where
 /// Up to `steps` Newton steps from `start` without damping or a line search, each kept while the cost stays
 /// within rounding of the one before: a converged pose taken on to its minimum, where a test on the cost can no
 /// longer tell a step from rounding (none when a point has no Jacobian there, e.g. behind the camera). `None`
-/// when the cost at the start is not finite. The linearization returned
-/// is the one at the pose before the last step ([`Minimum::corrected`]).
+/// when the cost at the start is not finite. The last step is applied unverified; the linearization returned is
+/// then the one at the pose before it ([`Minimum::corrected`]).
 pub(crate) fn newton_polish<L>(start: Pose, steps: usize, linearize: L) -> Option<Minimum>
 where
     L: Fn(&Pose) -> Linearization,

@@ -401,8 +401,8 @@ fn rank_minima(
 
 /// The most points whose best minimum is polished ([`Problem::polished`]): below, a pass over the points costs
 /// little and the problems are the ill-conditioned ones, where refinements from different starts stop furthest
-/// apart (up to 1e-6 rad); above, they stop within about 1e-7 rad of each other and a pass costs a tenth of the
-/// solve.
+/// apart (up to 1e-6 rad); above, they stop within about 1e-7 rad of each other and a polish step costs about a
+/// fifth of the solve (at 200 points).
 pub const POLISH_UP_TO: usize = 32;
 
 /// Minima closer to the best than this many standard deviations of its attitude are the best one: the
