@@ -49,6 +49,17 @@ def instance_of(value: Any, cls: type, name: str, what: str) -> Any:
     return value
 
 
+def read_array(value: Any, name: str, expected: str) -> NDArray[Any]:
+    """``np.asarray(value)``, refusing a None, a text or a dict (:class:`InputTypeError`: ``name`` must be
+    ``expected``) and what numpy cannot read (ragged lists and the like) with an :class:`InputError`."""
+    if value is None or isinstance(value, (str, bytes, dict)):
+        raise type_error(f"{name} must be {expected}, got {type(value).__name__}", argument=name)
+    try:
+        return np.asarray(value)
+    except Exception as exc:  # ragged lists and the like
+        raise input_error(f"{name} could not be read as an array: {exc}", argument=name) from None
+
+
 def as_array(value: Any, name: str, *, columns: int | None = None,
              shape: tuple[int, ...] | None = None, finite: bool = True) -> NDArray[np.float64]:
     """``value`` as a C-contiguous float64 array; ``columns`` asks for shape (N, columns), ``shape`` for an exact shape.
@@ -60,12 +71,7 @@ def as_array(value: Any, name: str, *, columns: int | None = None,
     message lists the accepted ones), or holds NaN or inf (unless ``finite`` is false: for the arguments whose
     values the core checks), raises :class:`InputError`.
     """
-    if value is None or isinstance(value, (str, bytes, dict)):
-        raise type_error(f"{name} must be an array of numbers, got {type(value).__name__}", argument=name)
-    try:
-        array = np.asarray(value)
-    except Exception as exc:  # ragged lists and the like
-        raise input_error(f"{name} could not be read as an array: {exc}", argument=name) from None
+    array = read_array(value, name, "an array of numbers")
     if array.dtype == object or not (np.issubdtype(array.dtype, np.number) or array.dtype == bool):
         raise type_error(f"{name} has dtype {array.dtype}; expected numbers", argument=name)
     if np.issubdtype(array.dtype, np.complexfloating):

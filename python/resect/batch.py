@@ -18,7 +18,8 @@ from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from . import _resect
 from ._validate import (MAX_ITERATIONS, as_array, as_count, as_finite_float, as_flag, as_open_unit,
-                        as_positive_float, as_seed, input_error, instance_of, max_threads, type_error)
+                        as_positive_float, as_seed, input_error, instance_of, max_threads, read_array,
+                        type_error)
 from .camera import Camera
 from .pose import Pose
 from .solve import WangZhaoOptions, _method
@@ -117,12 +118,7 @@ def _float_rows(value: ArrayLike, name: str, columns: int) -> NDArray[np.float64
 
 def _int_vector(value: ArrayLike, name: str, length: int | None = None,
                 dtype: DTypeLike = np.int64) -> NDArray[Any]:
-    if value is None or isinstance(value, (str, bytes, dict)):
-        raise type_error(f"{name} must be a 1-D integer array, got {type(value).__name__}", argument=name)
-    try:
-        a = np.asarray(value)
-    except Exception as exc:  # ragged lists and the like
-        raise input_error(f"{name} could not be read as an array: {exc}", argument=name) from None
+    a = read_array(value, name, "a 1-D integer array")
     if a.ndim != 1 or not (np.issubdtype(a.dtype, np.integer) or a.size == 0):
         raise type_error(f"{name} must be a 1-D integer array, got dtype {a.dtype} and shape {a.shape}",
                          argument=name)

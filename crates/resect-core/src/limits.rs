@@ -37,6 +37,16 @@ pub fn check_at_most(
     }
 }
 
+/// [`check_at_most`] on the `max_iterations` of a refinement or of RANSAC ([`MAX_ITERATIONS`]).
+pub fn check_iterations(max_iterations: usize) -> Result<()> {
+    check_at_most(
+        "max_iterations",
+        max_iterations,
+        MAX_ITERATIONS,
+        "<= 1000000",
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,7 +15,7 @@ use super::verdict::{pixel_warnings, state_warnings};
 use crate::camera::{CameraModel, Rays};
 use crate::error::{not_finite, Error, Result};
 use crate::geometry::unit_direction;
-use crate::limits::{check_at_most, MAX_ITERATIONS};
+use crate::limits::check_iterations;
 use crate::pose::Pose;
 use crate::refine::rays::angular_residual;
 use crate::refine::{bearing_residual, reprojection_residual};
@@ -75,12 +75,7 @@ fn validate_options(options: &RansacOptions, n: usize) -> Result<()> {
             requirement: "at least 1",
         });
     }
-    check_at_most(
-        "max_iterations",
-        options.max_iterations,
-        MAX_ITERATIONS,
-        "<= 1000000",
-    )?;
+    check_iterations(options.max_iterations)?;
     if let Some(s) = &options.scores {
         check_length("scores", s.len(), n)?;
         if let Some(index) = s.iter().position(|v| !v.is_finite()) {

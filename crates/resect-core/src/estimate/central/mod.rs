@@ -20,7 +20,7 @@ use super::verdict::{
 };
 use crate::camera::CameraModel;
 use crate::error::{Error, Result};
-use crate::limits::{check_at_most, MAX_ITERATIONS};
+use crate::limits::check_iterations;
 use crate::pnp::wang_zhao::WangZhaoOptions;
 use crate::pose::distinct_by;
 use crate::pose::{rotation_angle, Pose};
@@ -140,12 +140,7 @@ pub fn solve_pnp_all(
     options: &SolveOptions,
     camera: Option<(&dyn CameraModel, &[Vector2<f64>])>,
 ) -> Result<Vec<Solution>> {
-    check_at_most(
-        "max_iterations",
-        options.lm.max_iterations,
-        MAX_ITERATIONS,
-        "<= 1000000",
-    )?;
+    check_iterations(options.lm.max_iterations)?;
     let prepared = prepare(object_points, bearings, method, camera.map(|c| c.1))?;
     let prior = options.prior.filter(|p| !p.is_empty());
     if let Some(p) = &prior {

@@ -18,7 +18,7 @@ use crate::geometry::frame::Frame;
 use crate::gpnp::chen_chang_init::InitOptions;
 use crate::gpnp::icp::IcpOptions;
 use crate::gpnp::np3p;
-use crate::limits::{check_at_most, MAX_ITERATIONS, MAX_TRIPLES, MAX_TRIPLE_WORK};
+use crate::limits::{check_at_most, check_iterations, MAX_TRIPLES, MAX_TRIPLE_WORK};
 use crate::pose::Pose;
 use crate::refine::rays::normalized_rays;
 use crate::refine::{LmOptions, LmResult};
@@ -127,12 +127,7 @@ pub fn solve_gpnp(
         "<= 1e9",
     )?;
     check_at_most("max_starts", options.max_starts, MAX_TRIPLES, "<= 100000")?;
-    check_at_most(
-        "max_iterations",
-        options.lm.max_iterations,
-        MAX_ITERATIONS,
-        "<= 1000000",
-    )?;
+    check_iterations(options.lm.max_iterations)?;
     let rays = check_generalized(object_points, rays, method)?;
     let frame = Frame::of_points_and_origins(object_points, &rays.origins).ok_or(
         Error::DegenerateConfiguration {
