@@ -167,7 +167,7 @@ pub fn camera_models(data: &[u8]) {
     let which = usize::from(r.byte()) % (COLMAP_MODELS.len() + 1);
     let (name, cam) = match COLMAP_MODELS.get(which) {
         Some(&(name, _)) => {
-            let count = r.count(12);
+            let count = r.count(16);
             let params: Vec<f64> = (0..count).map(|_| r.number()).collect();
             (name, Camera::colmap(name, &params, 640, 480))
         }

@@ -127,13 +127,21 @@ def test_bench_unproject_smoke(tmp_path):
 
     report = speed.run_unproject(out_dir=tmp_path, progress=False, smoke=True)
     saved = json.loads((tmp_path / "unproject.json").read_text())
-    cameras = {"opencv-5", "opencv-8", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "OPENCV_FISHEYE"}
-    assert {row["camera"] for row in saved["unproject"]} == cameras
+    with_opencv = {"opencv-5", "opencv-8", "opencv-12", "opencv-14", "SIMPLE_RADIAL", "RADIAL", "OPENCV",
+                   "OPENCV_FISHEYE"}
+    assert {row["camera"] for row in saved["unproject"]} == with_opencv | set(speed._PYCOLMAP_ONLY)
+    try:
+        import pycolmap  # noqa: F401
+        colmap_peer = {"pycolmap"}
+    except ImportError:
+        colmap_peer = set()
     for row in saved["unproject"]:
-        assert row["n"] in speed.UNPROJECT_NS and set(row["ratio"]) == {"opencv-default", "opencv-accurate"}
-        # ours and OpenCV's at its accurate criteria round-trip to well below a pixel's 1e-9
+        peers = {"opencv-default", "opencv-accurate"} if row["camera"] in with_opencv else colmap_peer
+        assert row["n"] in speed.UNPROJECT_NS and set(row["ratio"]) == peers
+        # ours and the peer's (OpenCV at its accurate criteria) round-trip to well below a pixel's 1e-9
         assert row["round_trip_px"]["resect"]["max"] < 1e-10, row
-        assert row["round_trip_px"]["opencv-accurate"]["max"] < 1e-9, row
+        for peer in peers - {"opencv-default"}:
+            assert row["round_trip_px"][peer]["max"] < 1e-9, row
     for row in saved["pnp_distorted"]:
         att = row["mean_att_deg"]
         assert row["ratio"] > 0 and abs(att["resect-auto"] - att["opencv-sqpnp+lm"]) < 1e-3, row

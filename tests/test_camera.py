@@ -231,7 +231,7 @@ def test_named_constructors_are_the_generic_path():
         (rs.Camera.pinhole(800, 790, 320, 240, 640, 480, skew=0.5),
          rs.Camera.from_params("pinhole", [800, 790, 320, 240, 0.5], 640, 480)),
         (rs.Camera.opencv(Kp, [-0.2, 0.05, 1e-3, -1e-3, 0.01]),
-         rs.Camera.from_params("opencv", [800, 790, 320, 240, 0.5, -0.2, 0.05, 1e-3, -1e-3, 0.01, 0, 0, 0])),
+         rs.Camera.from_params("opencv", [800, 790, 320, 240, 0.5, -0.2, 0.05, 1e-3, -1e-3, 0.01, *[0] * 9])),
         (rs.Camera.fisheye(K, [0.05, -0.01, 0.002, -0.0005], W, H),
          rs.Camera.from_params("fisheye", [812.5, 806.1, 331.2, 242.7, 0.05, -0.01, 0.002, -0.0005], W, H)),
         (rs.Camera.photogrammetric(50.0, 0.005, 1001, 801, dx_mm=0.5, k1=-0.1, s2=1e-4),

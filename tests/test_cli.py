@@ -110,7 +110,7 @@ MALFORMED = [
     (_with(["camera"], {"model": "opencv", "K": [[800, 0, 320], [0, 800, 240]], "dist": []}),
      r"camera.K: expected a 3 x 3 matrix \(a list of 3 rows of 3 numbers\), got a list of 2"),
     (_with(["camera"], {"model": "opencv", "K": [[800, 0, 320], [0, 800, 240], [0, 0, 1]], "dist": [0.1, 0.2, 0]}),
-     "camera.dist: expected 0, 4, 5 or 8 numbers, got 3"),
+     "camera.dist: expected 0, 4, 5, 8, 12 or 14 numbers, got 3"),
     (_with(["camera"], {"model": "photogrammetric", "f_mm": 57.5, "pixel_mm": 0.004, "width": 8688}),
      r"camera.height: missing \(required by the photogrammetric form\)"),
     (_with(["camera", "pixel_origin"], "middle"), "camera: pixel_origin must be 'corner' or 'center', got 'middle'"),

@@ -27,8 +27,12 @@ SIZES = st.one_of(st.none(), st.tuples(st.integers(1, 100_000), st.integers(1, 1
 #: Parameters in each registered model's order (``Camera.model_params``); photogrammetric draws its size inside.
 PARAMS = {
     "pinhole": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, finite(-100, 100)),
-    "opencv": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, finite(-100, 100), *[SMALL] * 8),
+    "opencv": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, finite(-100, 100), *[SMALL] * 14),
     "fisheye": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, *[SMALL] * 4),
+    "fov": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, finite(-3.1, 3.1)),
+    "division": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, SMALL),
+    "thin_prism_fisheye": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, *[SMALL] * 8),
+    "rad_tan_thin_prism_fisheye": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, *[SMALL] * 12),
 }
 
 

@@ -1,9 +1,11 @@
 """Camera models: pixels <-> unit bearing vectors of the camera frame (x right, y down, z forward).
 
-Pixel origin: the centre of the top-left pixel (OpenCV). Models: pinhole; OpenCV radial-tangential with rational
-terms; OpenCV fisheye (Kannala-Brandt); COLMAP's SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV,
-FULL_OPENCV, OPENCV_FISHEYE (``Camera.colmap``, told where the parameters have their pixel origin); the
-photogrammetric metric camera of the crane paper (Wang & Zhao 2019, Tables 1-2; Heikkilae 2000).
+Pixel origin: the centre of the top-left pixel (OpenCV). Models: pinhole; OpenCV's model with up to 14
+coefficients (radial-tangential, rational, thin prism, tilted sensor); OpenCV fisheye (Kannala-Brandt); FOV
+(Devernay-Faugeras); the division model (Fitzgibbon); COLMAP's THIN_PRISM_FISHEYE and RAD_TAN_THIN_PRISM_FISHEYE;
+every perspective COLMAP model by its COLMAP name and parameters (``Camera.colmap``, told where the parameters have
+their pixel origin); the photogrammetric metric camera of the crane paper (Wang & Zhao 2019, Tables 1-2;
+Heikkilae 2000).
 
 Every model the core registers (``Camera.MODELS``, with ``Camera.COLMAP_MODELS``) is built by
 ``Camera.from_params``; the named constructors are thin wrappers over it.
@@ -21,6 +23,9 @@ from ._colmap_models import colmap_model_params
 from ._schema import Field
 from ._validate import (MAX_IMAGE_SIDE, as_array, as_coefficients, as_count, as_finite_float, as_points,
                         input_error, type_error)
+
+#: How many distortion coefficients OpenCV's model takes (``cv2.projectPoints``): none, 4, 5, 8, 12 or 14.
+OPENCV_DIST_COUNTS: tuple[int, ...] = (0, 4, 5, 8, 12, 14)
 
 #: Where a COLMAP camera's principal point has its origin (``Camera.colmap``): ``"corner"`` of the top-left pixel
 #: (COLMAP's convention) or its ``"center"`` (resect's).
@@ -103,20 +108,21 @@ class Camera:
     @classmethod
     def opencv(cls, K: ArrayLike, dist: ArrayLike | None = (), width: int | None = None,
                height: int | None = None) -> "Camera":
-        """OpenCV's model: calibration matrix K and distortion k1 k2 p1 p2 [k3 [k4 k5 k6]] as cv2 uses them.
+        """OpenCV's model: calibration matrix K and distortion k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tau_x
+        tau_y]]]] as cv2 uses them.
 
-        ``dist`` as OpenCV takes and returns it: ``None`` or an empty array for no distortion, else 4, 5 or 8
-        coefficients as a list or an array (n,), (1, n) or (n, 1) (``cv2.calibrateCamera`` returns (1, 5), or
-        (1, 8) with ``CALIB_RATIONAL_MODEL``).
+        ``dist`` as OpenCV takes and returns it: ``None`` or an empty array for no distortion, else 4, 5, 8, 12 or
+        14 coefficients as a list or an array (n,), (1, n) or (n, 1) (``cv2.calibrateCamera`` returns (1, 5); (1, 8)
+        with ``CALIB_RATIONAL_MODEL``, (1, 12) with ``CALIB_THIN_PRISM_MODEL``, (1, 14) with ``CALIB_TILTED_MODEL``).
         """
         K = as_array(K, "K", shape=(3, 3))
         if abs(K[2, 0]) > 0 or abs(K[2, 1]) > 0 or K[2, 2] != 1.0 or K[1, 0] != 0.0:
             raise _resect.InputError(f"K must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]], got {K.tolist()}")
         d = as_coefficients(dist, "dist")
-        if d.size not in (0, 4, 5, 8):
-            raise input_error(f"dist has {d.size} coefficients; expected none, 4, 5 or 8 "
-                              f"(k1 k2 p1 p2 [k3 [k4 k5 k6]])", argument="dist")
-        coeffs = np.zeros(8)
+        if d.size not in OPENCV_DIST_COUNTS:
+            raise input_error(f"dist has {d.size} coefficients; expected none, 4, 5, 8, 12 or 14 "
+                              f"(k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tau_x tau_y]]]])", argument="dist")
+        coeffs = np.zeros(14)
         coeffs[: d.size] = d
         params = [K[0, 0], K[1, 1], K[0, 2], K[1, 2], K[0, 1], *coeffs.tolist()]
         return cls(_resect.Camera.from_params("opencv", params, *_size(width, height)))
@@ -327,7 +333,7 @@ PARAMS_FORMS: dict[str, tuple[Field, ...]] = {
 NAMED_FORMS: dict[str, tuple[Field, ...]] = {
     "pinhole": (_MODEL, *(Field(n, "number") for n in ("fx", "fy", "cx", "cy")),
                 Field("skew", "number", required=False), *_SIZE_OPTIONAL),
-    "opencv": (_MODEL, Field("K", "matrix"), Field("dist", "numbers", (0, 4, 5, 8), required=False),
+    "opencv": (_MODEL, Field("K", "matrix"), Field("dist", "numbers", OPENCV_DIST_COUNTS, required=False),
                *_SIZE_OPTIONAL),
     "fisheye": (_MODEL, Field("K", "matrix"), Field("dist", "numbers", (0, 4)), *_SIZE_OPTIONAL),
     "photogrammetric": (_MODEL, Field("f_mm", "number"), Field("pixel_mm", "number"), *_SIZE,

@@ -70,14 +70,72 @@ fn pinhole_skewed() -> Camera {
         .unwrap()
 }
 
+fn opencv_thin_prism_tilted() -> Camera {
+    Camera::opencv(
+        1000.0,
+        1004.0,
+        640.3,
+        480.7,
+        &[
+            -0.25, 0.06, 8e-4, -4e-4, 2e-3, 0.01, -0.002, 3e-4, 1.5e-3, -4e-4, -1e-3, 2e-4, 0.02,
+            -0.015,
+        ],
+    )
+    .unwrap()
+    .with_image_size(1280, 960)
+    .unwrap()
+}
+
+/// A camera of a registered model from its parameters, with an image size.
+fn sized(model: &str, params: &[f64], width: u32, height: u32) -> Camera {
+    Camera::from_params(model, params, Some(ImageSize { width, height })).unwrap()
+}
+
 fn all_cameras() -> Vec<(&'static str, Camera)> {
     vec![
         ("opencv polynomial", opencv_polynomial()),
         ("opencv rational", opencv_rational()),
+        ("opencv thin prism tilted", opencv_thin_prism_tilted()),
         ("fisheye wide", fisheye_wide()),
         ("crane", crane()),
         ("photogrammetric full", photogrammetric_full()),
         ("pinhole skewed", pinhole_skewed()),
+        // FOV of a Tango-like wide lens: the image corners about 70 degrees from the axis
+        (
+            "fov",
+            sized("fov", &[330.0, 331.0, 319.4, 239.6, 0.93], 640, 480),
+        ),
+        (
+            "division barrel",
+            sized("division", &[600.0, 601.0, 639.5, 479.5, -0.25], 1280, 960),
+        ),
+        (
+            "division pincushion",
+            sized("division", &[900.0, 900.0, 639.5, 479.5, 0.08], 1280, 960),
+        ),
+        (
+            "thin prism fisheye",
+            sized(
+                "thin_prism_fisheye",
+                &[
+                    280.0, 281.0, 319.5, 239.5, 0.04, -0.006, 3e-4, -2e-4, 5e-4, -5e-5, 4e-4, -3e-4,
+                ],
+                640,
+                480,
+            ),
+        ),
+        (
+            "rad tan thin prism fisheye",
+            sized(
+                "rad_tan_thin_prism_fisheye",
+                &[
+                    241.0, 241.5, 319.5, 239.5, 0.03, -0.006, 0.001, -1e-4, 1e-5, -1e-6, 3e-4,
+                    -2e-4, 1e-3, -2e-4, -5e-4, 1e-4,
+                ],
+                640,
+                480,
+            ),
+        ),
     ]
 }
 
@@ -381,11 +439,12 @@ fn colmap_models_map_to_ours_with_the_half_pixel_shift() {
 
 #[test]
 fn colmap_errors_name_the_model_and_the_counts() {
-    let err = Camera::colmap("THIN_PRISM_FISHEYE", &[1.0; 12], 640, 480).unwrap_err();
+    // a model COLMAP has that resect does not (spherical): the message lists the supported ones
+    let err = Camera::colmap("EQUIRECTANGULAR", &[640.0, 480.0], 640, 480).unwrap_err();
     assert_eq!(err.kind(), ErrorKind::Input);
     let msg = err.to_string();
     assert!(
-        msg.contains("THIN_PRISM_FISHEYE") && msg.contains("OPENCV_FISHEYE"),
+        msg.contains("EQUIRECTANGULAR") && msg.contains("THIN_PRISM_FISHEYE"),
         "{msg}"
     );
 
@@ -420,9 +479,16 @@ fn constructors_validate() {
     let msg = Camera::opencv(500.0, 500.0, 320.0, 240.0, &[0.1; 6])
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("4, 5 or 8") && msg.contains("got 6"), "{msg}");
-    assert!(Camera::opencv(500.0, 500.0, 320.0, 240.0, &[0.1; 4]).is_ok());
-    assert!(Camera::opencv(500.0, 500.0, 320.0, 240.0, &[0.1; 5]).is_ok());
+    assert!(
+        msg.contains("4, 5, 8, 12 or 14") && msg.contains("got 6"),
+        "{msg}"
+    );
+    for count in [4, 5, 8, 12, 14] {
+        let dist = vec![0.01; count];
+        let cam = Camera::opencv(500.0, 500.0, 320.0, 240.0, &dist).unwrap();
+        assert_eq!(cam.params()[5..5 + count], dist[..], "{count}");
+        assert!(cam.params()[5 + count..].iter().all(|&c| c == 0.0));
+    }
 
     let msg = Camera::pinhole(0.0, 500.0, 320.0, 240.0, 0.0)
         .unwrap_err()
@@ -775,9 +841,19 @@ fn every_registered_colmap_model_round_trips() {
     for info in MODELS {
         for form in info.colmap {
             let colmap = form.name;
-            // distinct, exactly representable values (positive, so that focal lengths pass)
-            let params: Vec<f64> = (0..form.params.len())
-                .map(|j| 100.0 + 10.0 * j as f64)
+            // distinct, exactly representable values: focal lengths and principal points about 100 px, the
+            // other parameters small (a field of view must be below pi)
+            let params: Vec<f64> = form
+                .params
+                .iter()
+                .enumerate()
+                .map(|(j, name)| {
+                    if ["f", "fx", "fy", "cx", "cy"].contains(name) {
+                        100.0 + 10.0 * j as f64
+                    } else {
+                        0.25 + 0.0625 * j as f64
+                    }
+                })
                 .collect();
             let cam = Camera::colmap(colmap, &params, SIZE.width, SIZE.height)
                 .unwrap_or_else(|e| panic!("{colmap}: {e}"));

@@ -21,11 +21,13 @@ Parts:
 
 ``resect bench unproject`` (:func:`run_unproject`, written to ``unproject.json`` beside the above) times the
 distortion models:
-- ``unproject``: ``Camera.unproject`` against ``cv2.undistortPoints`` (OpenCV with 5 and 8 coefficients, COLMAP's
-  SIMPLE_RADIAL, RADIAL and OPENCV) and ``cv2.fisheye.undistortPoints`` (OPENCV_FISHEYE) on n = 1000 and 2000
-  pixels uniform over the image, OpenCV with its default criteria (5 iterations; 10 and 1e-8 for the fisheye) and
-  with ``COUNT + EPS, 100, 1e-12 px`` (a round-trip error like ours), with the round-trip error of each (pixels
-  of the undistorted points projected back by the same library).
+- ``unproject``: ``Camera.unproject`` against ``cv2.undistortPoints`` (OpenCV with 5, 8, 12 and 14 coefficients,
+  COLMAP's SIMPLE_RADIAL, RADIAL and OPENCV) and ``cv2.fisheye.undistortPoints`` (OPENCV_FISHEYE) on n = 1000 and
+  2000 pixels uniform over the image, OpenCV with its default criteria (5 iterations; 10 and 1e-8 for the fisheye)
+  and with ``COUNT + EPS, 100, 1e-12 px`` (a round-trip error like ours), with the round-trip error of each (pixels
+  of the undistorted points projected back by the same library); and against pycolmap's ``cam_ray_from_img`` for
+  every COLMAP model that OpenCV does not have (FOV, DIVISION, RADIAL_FISHEYE, THIN_PRISM_FISHEYE,
+  RAD_TAN_THIN_PRISM_FISHEYE), when pycolmap is installed.
 - ``pnp_distorted``: ``rs.solve_pnp(method="auto")`` through a SIMPLE_RADIAL camera (k = -0.2) against OpenCV
   ``solvePnP(SQPNP)`` + ``solvePnPRefineLM`` given the same distortion, on the crane scenes with n = 1000 and 2000
   (the points projected through the distorted camera, sigma 1 px), with the mean attitude error of each.
@@ -351,14 +353,28 @@ def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progre
     return report
 
 
+#: The COLMAP models of the ``unproject`` part that OpenCV does not have (pycolmap is their peer), in COLMAP's
+#: order and pixel convention, for a 1280 x 960 image.
+_PYCOLMAP_ONLY = {
+    "RADIAL_FISHEYE": [600.0, 640.0, 480.0, 0.04, -0.006],
+    "FOV": [650.0, 652.0, 640.0, 480.0, 0.93],
+    "DIVISION": [800.0, 802.0, 640.0, 480.0, -0.22],
+    "THIN_PRISM_FISHEYE": [600.0, 601.0, 640.0, 480.0, 0.04, -0.006, 3e-4, -2e-4, 5e-4, -5e-5, 4e-4, -3e-4],
+    "RAD_TAN_THIN_PRISM_FISHEYE": [600.0, 601.0, 640.0, 480.0, 0.03, -0.006, 0.001, -1e-4, 1e-5, -1e-6, 3e-4,
+                                   -2e-4, 1e-3, -2e-4, -5e-4, 1e-4],
+}
+
+
 def _unproject_cameras() -> dict[str, tuple[Camera, dict[str, Any]]]:
-    """The cameras of the ``unproject`` part, each with what OpenCV needs for it: ``K``, ``dist`` and whether it is
-    a fisheye. A 1280 x 960 image; the fisheye's field stays within 90 deg of the axis, which OpenCV's model
-    represents."""
+    """The cameras of the ``unproject`` part, each with what its peer needs: for OpenCV ``K``, ``dist`` and whether
+    it is a fisheye; for pycolmap the COLMAP model's ``colmap`` name and parameters. A 1280 x 960 image; the
+    fisheye's field stays within 90 deg of the axis, which OpenCV's model represents."""
     w, h = 1280, 960
     opencv = {
         "opencv-5": [-0.25, 0.08, 1e-3, -5e-4, 0.01],
         "opencv-8": [0.9, -0.1, 4e-4, -3e-4, 0.002, 1.2, 0.05, 0.001],
+        "opencv-12": [-0.25, 0.08, 1e-3, -5e-4, 0.01, 0.01, -0.002, 3e-4, 1.5e-3, -4e-4, -1e-3, 2e-4],
+        "opencv-14": [-0.25, 0.08, 1e-3, -5e-4, 0.01, 0.01, -0.002, 3e-4, 1.5e-3, -4e-4, -1e-3, 2e-4, 0.02, -0.015],
     }
     cameras: dict[str, Camera] = {name: Camera.opencv(np.array([[1000.0, 0, 639.5], [0, 1000.0, 479.5], [0, 0, 1]]),
                                                       dist, w, h) for name, dist in opencv.items()}
@@ -369,8 +385,9 @@ def _unproject_cameras() -> dict[str, tuple[Camera, dict[str, Any]]]:
         "OPENCV_FISHEYE": [600.0, 601.0, 640.0, 480.0, 0.05, -0.01, 0.002, -0.0005],
     }
     cameras.update({name: Camera.colmap(name, params, w, h, pixel_origin="corner") for name, params in colmap.items()})
-    # how many of OpenCV's coefficients (k1 k2 p1 p2 k3 k4 k5 k6) each non-fisheye model has
-    counts = {"opencv-5": 5, "opencv-8": 8, "SIMPLE_RADIAL": 4, "RADIAL": 4, "OPENCV": 4}
+    # how many of OpenCV's coefficients (k1 k2 p1 p2 k3 k4 k5 k6 s1 s2 s3 s4 tau_x tau_y) each non-fisheye model has
+    counts = {"opencv-5": 5, "opencv-8": 8, "opencv-12": 12, "opencv-14": 14, "SIMPLE_RADIAL": 4, "RADIAL": 4,
+              "OPENCV": 4}
     out: dict[str, tuple[Camera, dict[str, Any]]] = {}
     for name, cam in cameras.items():
         p = cam.params
@@ -378,7 +395,29 @@ def _unproject_cameras() -> dict[str, tuple[Camera, dict[str, Any]]]:
         fisheye = cam.model == "fisheye"
         dist = p[4:8] if fisheye else p[5:5 + counts[name]]
         out[name] = (cam, {"K": K, "dist": np.asarray(dist, dtype=np.float64), "fisheye": fisheye})
+    for name, params in _PYCOLMAP_ONLY.items():
+        out[name] = (Camera.colmap(name, params, w, h, pixel_origin="corner"), {"colmap": (name, params)})
     return out
+
+
+def _pycolmap_peer(colmap: tuple[str, list[float]], width: int, height: int) -> dict[str, Any] | None:
+    """pycolmap's camera of a COLMAP model, its unprojection of (N, 2) pixels in resect's convention (to bearings)
+    and its round trip; None without pycolmap."""
+    try:
+        import pycolmap
+    except ImportError:
+        return None
+    ref = pycolmap.Camera.create_from_model_name(1, colmap[0], 1.0, width, height)
+    ref.params = colmap[1]
+
+    def unproject(px: NDArray[np.float64]) -> Any:
+        return ref.cam_ray_from_img(px + 0.5)
+
+    def round_trip(px: NDArray[np.float64], rays: Any) -> NDArray[np.float64]:
+        back = np.asarray(ref.img_from_cam(np.asarray(rays, dtype=np.float64)), dtype=np.float64) - 0.5
+        return np.asarray(np.linalg.norm(back - px, axis=1), dtype=np.float64)
+
+    return {"unproject": unproject, "round_trip": round_trip}
 
 
 def _opencv_undistort(cv: dict[str, Any], criteria: tuple[int, int, float] | None) -> Callable[[Any], Any]:
@@ -419,15 +458,21 @@ def bench_unproject(pixel_sets: int, reps: int) -> list[dict[str, Any]]:
             sets = [np.random.default_rng(7000 + 100 * n + k).uniform(-0.5, corner, size=(n, 2))
                     for k in range(pixel_sets)]
             calls: dict[str, Callable[[Any], object]] = {"resect": cam.unproject}
-            if have_opencv:
+            trips: dict[str, Callable[[NDArray[np.float64], Any], NDArray[np.float64]]] = {}
+            if "colmap" in cv:
+                peer = _pycolmap_peer(cv["colmap"], cam.width, cam.height)
+                if peer is not None:
+                    calls["pycolmap"], trips["pycolmap"] = peer["unproject"], peer["round_trip"]
+            elif have_opencv:
                 calls["opencv-default"] = _opencv_undistort(cv, None)
                 calls["opencv-accurate"] = _opencv_undistort(cv, ACCURATE_CRITERIA)
+                for k in ("opencv-default", "opencv-accurate"):
+                    trips[k] = lambda px, out, cv=cv: _opencv_round_trip(cv, px, out)
             ns_per_point = {k: t * 1e3 / n for k, t in _medians_us(calls, sets, reps).items()}
             round_trip = {"resect": np.concatenate([np.linalg.norm(cam.project(cam.unproject(px)) - px, axis=1)
                                                     for px in sets])}
-            for k in calls:
-                if k != "resect":
-                    round_trip[k] = np.concatenate([_opencv_round_trip(cv, px, calls[k](px)) for px in sets])
+            for k, trip in trips.items():
+                round_trip[k] = np.concatenate([trip(px, calls[k](px)) for px in sets])
             ours = ns_per_point["resect"]
             rows.append({
                 "camera": name, "n": n, "ns_per_point": ns_per_point,

@@ -1,4 +1,5 @@
-//! The fisheye camera of OpenCV's `cv::fisheye` module and COLMAP's `OPENCV_FISHEYE`: the Kannala-Brandt
+//! The fisheye camera of OpenCV's `cv::fisheye` module and COLMAP's `OPENCV_FISHEYE` (and its special cases
+//! `SIMPLE_RADIAL_FISHEYE`, `RADIAL_FISHEYE`, `SIMPLE_FISHEYE` and `FISHEYE`): the Kannala-Brandt
 //! polynomial in the angle of incidence (J. Kannala and S. S. Brandt, "A generic camera model and calibration
 //! method for conventional, wide-angle, and fish-eye lenses", IEEE TPAMI 28(8), 2006; OpenCV documentation,
 //! `calib3d` "Fisheye camera model").
@@ -201,7 +202,8 @@ impl ModelSpec for Fisheye {
         ("fy", Positive::FocalLength),
     ];
     const EXAMPLE: &'static [f64] = &[380.0, 381.0, 639.5, 479.5, 0.05, -0.01, 0.002, -0.0005];
-    const COLMAP: &'static [Colmap] = &[Colmap {
+    const COLMAP: &'static [Colmap] = &[
+    Colmap {
         name: "OPENCV_FISHEYE",
         params: &["fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"],
         ours: &[
@@ -215,7 +217,68 @@ impl ModelSpec for Fisheye {
             Value("k4"),
         ],
         written: true,
-    }];
+    },
+    Colmap {
+        name: "SIMPLE_RADIAL_FISHEYE",
+        params: &["f", "cx", "cy", "k"],
+        ours: &[
+            Value("f"),
+            Value("f"),
+            Pixel("cx"),
+            Pixel("cy"),
+            Value("k"),
+            Zero,
+            Zero,
+            Zero,
+        ],
+        written: false,
+    },
+    Colmap {
+        name: "RADIAL_FISHEYE",
+        params: &["f", "cx", "cy", "k1", "k2"],
+        ours: &[
+            Value("f"),
+            Value("f"),
+            Pixel("cx"),
+            Pixel("cy"),
+            Value("k1"),
+            Value("k2"),
+            Zero,
+            Zero,
+        ],
+        written: false,
+    },
+    Colmap {
+        name: "SIMPLE_FISHEYE",
+        params: &["f", "cx", "cy"],
+        ours: &[
+            Value("f"),
+            Value("f"),
+            Pixel("cx"),
+            Pixel("cy"),
+            Zero,
+            Zero,
+            Zero,
+            Zero,
+        ],
+        written: false,
+    },
+    Colmap {
+        name: "FISHEYE",
+        params: &["fx", "fy", "cx", "cy"],
+        ours: &[
+            Value("fx"),
+            Value("fy"),
+            Pixel("cx"),
+            Pixel("cy"),
+            Zero,
+            Zero,
+            Zero,
+            Zero,
+        ],
+        written: false,
+    },
+];
 
     fn from_params(params: &[f64]) -> crate::error::Result<Self> {
         let &[fx, fy, cx, cy, k1, k2, k3, k4] = params else {

@@ -3,9 +3,13 @@
 //! Solvers never see pixels: a camera model turns pixels into bearings (`unproject`) and points of the camera
 //! frame into pixels (`project`, with the Jacobian for refinement). Pixel origin: the centre of the top-left pixel.
 //!
-//! Models: [`Pinhole`]; [`OpenCv`] (radial-tangential with rational terms, as `cv2.projectPoints`); [`Fisheye`]
-//! (Kannala-Brandt, as `cv2.fisheye` and COLMAP's OPENCV_FISHEYE); [`Photogrammetric`] (the crane paper's metric
-//! camera: f, pixel size and principal point in mm, Heikkilae / Brown distortion). Each is one file that declares
+//! Models: [`Pinhole`]; [`OpenCv`] (radial-tangential with rational, thin prism and tilt terms, as
+//! `cv2.projectPoints` with up to 14 coefficients); [`Fisheye`] (Kannala-Brandt, as `cv2.fisheye` and COLMAP's
+//! OPENCV_FISHEYE and its special cases); [`Photogrammetric`] (the crane paper's metric camera: f, pixel size and
+//! principal point in mm, Heikkilae / Brown distortion); [`Fov`] (Devernay-Faugeras, COLMAP's FOV); [`Division`]
+//! (Fitzgibbon's division model, COLMAP's and PoseLib's DIVISION); [`ThinPrismFisheye`] and
+//! [`RadTanThinPrismFisheye`] (COLMAP's THIN_PRISM_FISHEYE and RAD_TAN_THIN_PRISM_FISHEYE). Each is one file that
+//! declares
 //! everything about itself ([`ModelSpec`], see [`registry`]) and one line of the `models!` list below, from which
 //! the [`Model`] enum and its static dispatch, [`MODELS`] and [`COLMAP_MODELS`] are derived. [`Camera`] wraps any
 //! of them with an optional image size, validation, the generic constructor [`Camera::from_params`] and the
@@ -25,7 +29,9 @@ use nalgebra::{Matrix2x3, Vector2, Vector3};
 
 pub mod catadioptric;
 pub mod distortion;
+pub mod equidistant;
 pub mod generalized;
+mod invert;
 mod lanes;
 pub mod raymap;
 pub mod registry;
@@ -287,6 +293,10 @@ models! {
     opencv::OpenCv,
     fisheye::Fisheye,
     photogrammetric::Photogrammetric,
+    fov::Fov,
+    division::Division,
+    thin_prism_fisheye::ThinPrismFisheye,
+    rad_tan_thin_prism_fisheye::RadTanThinPrismFisheye,
 }
 
 /// The declarations of the registered model of that name, or an error that lists the registered models.
@@ -380,19 +390,17 @@ impl Camera {
         )
     }
 
-    /// An OpenCV camera (no skew) with `dist` = k1 k2 p1 p2 [k3 [k4 k5 k6]] as in `cv2.projectPoints`
-    /// (4, 5 or 8 coefficients).
+    /// An OpenCV camera (no skew) with `dist` = k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [τx τy]]]] as in
+    /// `cv2.projectPoints` (4, 5, 8, 12 or 14 coefficients).
     pub fn opencv(fx: f64, fy: f64, cx: f64, cy: f64, dist: &[f64]) -> Result<Self> {
-        if !matches!(dist.len(), 4 | 5 | 8) {
-            return Err(Error::InvalidInput(format!(
-                "OpenCV distortion takes 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6]]), got {}; \
-                 the thin prism and tilt terms (12 or 14 coefficients) are not supported",
+        let model = OpenCv::from_dist(fx, fy, cx, cy, dist).ok_or_else(|| {
+            Error::InvalidInput(format!(
+                "OpenCV distortion takes 4, 5, 8, 12 or 14 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 \
+                 s4 [tau_x tau_y]]]]), got {}",
                 dist.len()
-            )));
-        }
-        let mut d = [0.0; 8];
-        d[..dist.len()].copy_from_slice(dist);
-        Self::new(Model::OpenCv(OpenCv::new(fx, fy, cx, cy, d)), None)
+            ))
+        })?;
+        Self::new(Model::OpenCv(model), None)
     }
 
     /// A Kannala-Brandt fisheye camera (OpenCV `cv::fisheye` without skew, COLMAP OPENCV_FISHEYE).
@@ -405,10 +413,10 @@ impl Camera {
         Self::new(Model::Photogrammetric(model), None)
     }
 
-    /// A camera from a COLMAP `cameras.txt` model name and parameter list ([`COLMAP_MODELS`]): SIMPLE_PINHOLE
-    /// (f, cx, cy), PINHOLE (fx, fy, cx, cy), SIMPLE_RADIAL (f, cx, cy, k), RADIAL (f, cx, cy, k1, k2), OPENCV
-    /// (fx, fy, cx, cy, k1, k2, p1, p2), FULL_OPENCV (fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6),
-    /// OPENCV_FISHEYE (fx, fy, cx, cy, k1, k2, k3, k4).
+    /// A camera from a COLMAP `cameras.txt` model name and parameter list, in COLMAP's order: every model of
+    /// [`COLMAP_MODELS`] (COLMAP's perspective models: SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV,
+    /// FULL_OPENCV, OPENCV_FISHEYE, SIMPLE_RADIAL_FISHEYE, RADIAL_FISHEYE, SIMPLE_FISHEYE, FISHEYE, FOV,
+    /// SIMPLE_DIVISION, DIVISION, THIN_PRISM_FISHEYE, RAD_TAN_THIN_PRISM_FISHEYE).
     ///
     /// `cx, cy` are given in COLMAP's pixel convention (origin at the corner of the top-left pixel) and are
     /// converted to ours (origin at its centre) by subtracting 0.5; [`Camera::params`] then reports the converted

@@ -1,15 +1,20 @@
-//! OpenCV's camera model: pinhole intrinsics with radial-tangential distortion and rational radial terms, exactly
-//! as `cv::projectPoints` defines it (OpenCV documentation, module `calib3d`, "Camera Calibration and 3D
-//! Reconstruction"; the model follows Brown 1966 and Heikkilae 2000, IEEE TPAMI 22(10), with the rational
-//! extension of OpenCV's `CALIB_RATIONAL_MODEL`).
+//! OpenCV's camera model: pinhole intrinsics with radial-tangential distortion, rational radial terms, thin prism
+//! terms and a tilted sensor, exactly as `cv::projectPoints` defines it with up to 14 coefficients (OpenCV
+//! documentation, module `calib3d`, "Camera Calibration and 3D Reconstruction"; the model follows Brown 1966 and
+//! Heikkilae 2000, IEEE TPAMI 22(10), with the rational, thin prism and tilted models of OpenCV's
+//! `CALIB_RATIONAL_MODEL`, `CALIB_THIN_PRISM_MODEL` and `CALIB_TILTED_MODEL`; the tilt follows A. Louhichi et
+//! al., "Self-calibration of Scheimpflug cameras", 2007).
 //!
 //! ```text
 //! x' = x/z, y' = y/z, r² = x'² + y'²
-//! x'' = x' (1 + k1 r² + k2 r⁴ + k3 r⁶)/(1 + k4 r² + k5 r⁴ + k6 r⁶) + 2 p1 x'y' + p2 (r² + 2x'²)
-//! y'' = y' (1 + k1 r² + k2 r⁴ + k3 r⁶)/(1 + k4 r² + k5 r⁴ + k6 r⁶) + p1 (r² + 2y'²) + 2 p2 x'y'
-//! u = fx x'' + skew y'' + cx,  v = fy y'' + cy
+//! x'' = x' (1 + k1 r² + k2 r⁴ + k3 r⁶)/(1 + k4 r² + k5 r⁴ + k6 r⁶) + 2 p1 x'y' + p2 (r² + 2x'²) + s1 r² + s2 r⁴
+//! y'' = y' (1 + k1 r² + k2 r⁴ + k3 r⁶)/(1 + k4 r² + k5 r⁴ + k6 r⁶) + p1 (r² + 2y'²) + 2 p2 x'y' + s3 r² + s4 r⁴
+//! (x''', y''', 1) ∝ T(τx, τy) (x'', y'', 1)
+//! u = fx x''' + skew y''' + cx,  v = fy y''' + cy
 //! ```
-//! OpenCV ignores the skew entry `K[0][1]`; with `skew = 0` (what [`OpenCv::new`] sets) this model is OpenCV's.
+//! with the tilt homography `T = P R` of OpenCV's `computeTiltProjectionMatrix`: `R = R_y(τy) R_x(τx)` and
+//! `P = [[R₂₂, 0, -R₀₂], [0, R₂₂, -R₁₂], [0, 0, 1]]`. OpenCV ignores the skew entry `K[0][1]`; with `skew = 0`
+//! (what [`OpenCv::new`] sets) this model is OpenCV's.
 //!
 //! `project` follows OpenCV and images every point with z > 0, even beyond the turning point of a strong
 //! distortion where the map folds over; `unproject` returns the preimage on the unfolded branch only and
@@ -20,7 +25,7 @@ use super::pinhole::{bearing_from_normalized, normalize_with_jacobian, Pinhole};
 use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
 use super::{none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
 
-use nalgebra::{Matrix2x3, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2, Vector3};
 
 /// OpenCV intrinsics (pixels) and distortion coefficients (dimensionless).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,6 +56,18 @@ pub struct OpenCv {
     pub k5: f64,
     /// Rational denominator coefficient of r⁶.
     pub k6: f64,
+    /// Thin prism coefficients: s1 r² + s2 r⁴ on x'', s3 r² + s4 r⁴ on y''.
+    pub s1: f64,
+    /// See `s1`.
+    pub s2: f64,
+    /// See `s1`.
+    pub s3: f64,
+    /// See `s1`.
+    pub s4: f64,
+    /// Sensor tilt about the x axis (radians).
+    pub tau_x: f64,
+    /// Sensor tilt about the y axis (radians).
+    pub tau_y: f64,
 }
 
 impl OpenCv {
@@ -71,14 +88,103 @@ impl OpenCv {
             k4,
             k5,
             k6,
+            s1: 0.0,
+            s2: 0.0,
+            s3: 0.0,
+            s4: 0.0,
+            tau_x: 0.0,
+            tau_y: 0.0,
         }
     }
 
-    /// The distortion coefficients in OpenCV's order k1 k2 p1 p2 k3 k4 k5 k6.
-    pub fn dist(&self) -> [f64; 8] {
+    /// An OpenCV camera without skew from OpenCV's `distCoeffs`: 4, 5, 8, 12 or 14 of k1 k2 p1 p2 k3 k4 k5 k6
+    /// s1 s2 s3 s4 τx τy, the missing ones 0; `None` for another count.
+    pub fn from_dist(fx: f64, fy: f64, cx: f64, cy: f64, dist: &[f64]) -> Option<Self> {
+        if !matches!(dist.len(), 4 | 5 | 8 | 12 | 14) {
+            return None;
+        }
+        let mut d = [0.0; 14];
+        d[..dist.len()].copy_from_slice(dist);
+        let [k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4, tau_x, tau_y] = d;
+        Some(Self {
+            s1,
+            s2,
+            s3,
+            s4,
+            tau_x,
+            tau_y,
+            ..Self::new(fx, fy, cx, cy, [k1, k2, p1, p2, k3, k4, k5, k6])
+        })
+    }
+
+    /// The distortion coefficients in OpenCV's order k1 k2 p1 p2 k3 k4 k5 k6 s1 s2 s3 s4 τx τy.
+    pub fn dist(&self) -> [f64; 14] {
         [
-            self.k1, self.k2, self.p1, self.p2, self.k3, self.k4, self.k5, self.k6,
+            self.k1, self.k2, self.p1, self.p2, self.k3, self.k4, self.k5, self.k6, self.s1,
+            self.s2, self.s3, self.s4, self.tau_x, self.tau_y,
         ]
+    }
+
+    /// Whether the sensor is tilted (τx or τy not 0).
+    pub fn is_tilted(&self) -> bool {
+        self.tau_x != 0.0 || self.tau_y != 0.0
+    }
+
+    /// The tilt homography T of OpenCV's `computeTiltProjectionMatrix` (see the module documentation).
+    pub fn tilt(&self) -> Matrix3<f64> {
+        let (sx, cx) = self.tau_x.sin_cos();
+        let (sy, cy) = self.tau_y.sin_cos();
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cx, sx, 0.0, -sx, cx);
+        let ry = Matrix3::new(cy, 0.0, -sy, 0.0, 1.0, 0.0, sy, 0.0, cy);
+        let r = ry * rx;
+        let p = Matrix3::new(
+            r[(2, 2)],
+            0.0,
+            -r[(0, 2)],
+            0.0,
+            r[(2, 2)],
+            -r[(1, 2)],
+            0.0,
+            0.0,
+            1.0,
+        );
+        p * r
+    }
+
+    /// The tilted point of distorted normalized coordinates and its 2 x 2 Jacobian (the identity without tilt);
+    /// `None` where the homography sends the point to infinity.
+    fn tilted_with_jacobian(&self, d: &Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+        if !self.is_tilted() {
+            return Some((*d, Matrix2::identity()));
+        }
+        let t = self.tilt();
+        let h = t * Vector3::new(d.x, d.y, 1.0);
+        if h.z == 0.0 || !h.z.is_finite() {
+            return None;
+        }
+        let q = Vector2::new(h.x / h.z, h.y / h.z);
+        let j = Matrix2::new(
+            (t[(0, 0)] - q.x * t[(2, 0)]) / h.z,
+            (t[(0, 1)] - q.x * t[(2, 1)]) / h.z,
+            (t[(1, 0)] - q.y * t[(2, 0)]) / h.z,
+            (t[(1, 1)] - q.y * t[(2, 1)]) / h.z,
+        );
+        Some((q, j))
+    }
+
+    /// The distorted normalized coordinates of a tilted point (the inverse of the tilt homography).
+    fn untilted(&self, q: &Vector2<f64>) -> Result<Vector2<f64>, UnprojectError> {
+        if !self.is_tilted() {
+            return Ok(*q);
+        }
+        let inverse = self.tilt().try_inverse().ok_or(UnprojectError::NotFinite)?;
+        let h = inverse * Vector3::new(q.x, q.y, 1.0);
+        let d = Vector2::new(h.x / h.z, h.y / h.z);
+        if d.iter().all(|v| v.is_finite()) {
+            Ok(d)
+        } else {
+            Err(UnprojectError::NoConvergence)
+        }
     }
 
     /// The pinhole part (K).
@@ -103,7 +209,10 @@ impl OpenCv {
             k6: self.k6,
             p1: self.p1,
             p2: self.p2,
-            ..Default::default()
+            s1: self.s1,
+            s2: self.s2,
+            s3: self.s3,
+            s4: self.s4,
         }
     }
 
@@ -120,29 +229,31 @@ impl OpenCv {
         if !pixel.iter().all(|v| v.is_finite()) || !self.is_valid() {
             return Err(UnprojectError::NotFinite);
         }
-        self.distortion()
-            .undistort(&self.pinhole().normalized_from_pixel(pixel))
+        let tilted = self.pinhole().normalized_from_pixel(pixel);
+        self.distortion().undistort(&self.untilted(&tilted)?)
     }
 
     /// The pixel of undistorted normalized coordinates (x/z, y/z).
     pub fn pixel_from_normalized(&self, n: &Vector2<f64>) -> Option<Vector2<f64>> {
-        self.distortion()
-            .distort(n)
-            .map(|d| self.pinhole().pixel_from_normalized(&d))
+        let d = self.distortion().distort(n)?;
+        let (q, _) = self.tilted_with_jacobian(&d)?;
+        Some(self.pinhole().pixel_from_normalized(&q))
     }
 }
 
 impl ModelSpec for OpenCv {
     const NAME: &'static str = "opencv";
     const PARAMS: &'static [&'static str] = &[
-        "fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6",
+        "fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6", "s1", "s2",
+        "s3", "s4", "tau_x", "tau_y",
     ];
     const POSITIVE: &'static [(&'static str, Positive)] = &[
         ("fx", Positive::FocalLength),
         ("fy", Positive::FocalLength),
     ];
     const EXAMPLE: &'static [f64] = &[
-        1200.0, 1190.0, 639.5, 479.5, 0.0, -0.21, 0.08, 0.001, -0.0005, 0.0, 0.0, 0.0, 0.0,
+        1200.0, 1190.0, 639.5, 479.5, 0.0, -0.21, 0.08, 0.001, -0.0005, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0,
     ];
     const COLMAP: &'static [Colmap] = &[
         Colmap {
@@ -155,6 +266,12 @@ impl ModelSpec for OpenCv {
                 Pixel("cy"),
                 Zero,
                 Value("k"),
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
                 Zero,
                 Zero,
                 Zero,
@@ -182,6 +299,12 @@ impl ModelSpec for OpenCv {
                 Zero,
                 Zero,
                 Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
             ],
             written: false,
         },
@@ -198,6 +321,12 @@ impl ModelSpec for OpenCv {
                 Value("k2"),
                 Value("p1"),
                 Value("p2"),
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
                 Zero,
                 Zero,
                 Zero,
@@ -224,19 +353,25 @@ impl ModelSpec for OpenCv {
                 Value("k4"),
                 Value("k5"),
                 Value("k6"),
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
+                Zero,
             ],
             written: true,
         },
     ];
 
     fn from_params(params: &[f64]) -> crate::error::Result<Self> {
-        let &[fx, fy, cx, cy, skew, k1, k2, p1, p2, k3, k4, k5, k6] = params else {
+        let &[fx, fy, cx, cy, skew, ref dist @ ..] = params else {
             return Err(wrong_count(Self::NAME, Self::PARAMS, params.len()));
         };
-        Ok(Self {
-            skew,
-            ..Self::new(fx, fy, cx, cy, [k1, k2, p1, p2, k3, k4, k5, k6])
-        })
+        match Self::from_dist(fx, fy, cx, cy, dist) {
+            Some(model) if dist.len() == 14 => Ok(Self { skew, ..model }),
+            _ => Err(wrong_count(Self::NAME, Self::PARAMS, params.len())),
+        }
     }
 
     fn params(&self) -> Vec<f64> {
@@ -247,9 +382,9 @@ impl ModelSpec for OpenCv {
 }
 
 impl CameraModel for OpenCv {
-    /// The pinhole part when every distortion coefficient is zero.
+    /// The pinhole part when every distortion coefficient is zero and the sensor is not tilted.
     fn as_pinhole(&self) -> Option<Pinhole> {
-        self.distortion().is_zero().then(|| self.pinhole())
+        (self.distortion().is_zero() && !self.is_tilted()).then(|| self.pinhole())
     }
 
     fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
@@ -263,10 +398,11 @@ impl CameraModel for OpenCv {
     ) -> Option<(Vector2<f64>, Matrix2x3<f64>)> {
         let (n, jn) = normalize_with_jacobian(point)?;
         let (d, jd) = self.distortion().distort_with_jacobian(&n)?;
+        let (q, jt) = self.tilted_with_jacobian(&d)?;
         let k = self.pinhole();
         Some((
-            k.pixel_from_normalized(&d),
-            k.normalized_jacobian() * jd * jn,
+            k.pixel_from_normalized(&q),
+            k.normalized_jacobian() * jt * jd * jn,
         ))
     }
 
@@ -298,6 +434,9 @@ impl UnprojectAll for OpenCv {
             return with_fallback(self, pixels, none_settled(pixels.len()));
         }
         let k = self.pinhole();
+        if self.is_tilted() {
+            return with_fallback(self, pixels, none_settled(pixels.len()));
+        }
         let distorted: Vec<Vector2<f64>> =
             pixels.iter().map(|p| k.normalized_from_pixel(p)).collect();
         let bearings = self.distortion().undistort_all(*radius, &distorted);

@@ -269,9 +269,22 @@ impl Problem<'_> {
         }
     }
 
-    /// Whether every object point is in front of the camera under `pose`.
+    /// Whether every object point is in front of the camera under `pose`: on the side of its ray (`b . X > 0`,
+    /// with `b` its bearing and `X` the point in the camera frame) and, through a camera, where the camera's
+    /// model images it (for a pinhole z > 0; a fisheye or division model also images points behind the image
+    /// plane, which the true pose of a wide-angle view has).
     fn in_front(&self, pose: &Pose) -> bool {
-        self.object_points.iter().all(|x| pose.transform(x).z > 0.0)
+        let imaged = |p: &Vector3<f64>| {
+            self.camera
+                .is_none_or(|(camera, _)| camera.project(p).is_some())
+        };
+        self.object_points
+            .iter()
+            .zip(self.prepared.bearings)
+            .all(|(x, b)| {
+                let p = pose.transform(x);
+                b.dot(&p) > 0.0 && imaged(&p)
+            })
     }
 }
 
