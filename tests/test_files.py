@@ -33,6 +33,7 @@ PARAMS = {
     "division": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, SMALL),
     "thin_prism_fisheye": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, *[SMALL] * 8),
     "rad_tan_thin_prism_fisheye": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, *[SMALL] * 12),
+    "eucm": st.tuples(FOCAL, FOCAL, CENTRE, CENTRE, finite(0.0, 1.0), finite(0.01, 10.0)),
 }
 
 
@@ -80,7 +81,8 @@ def test_to_dict_from_dict_reproduces_every_camera_of_every_model(model, data):
 @given(data=st.data())
 def test_to_dict_from_dict_reproduces_every_colmap_camera(name, data):
     names = colmap_model_params(name)
-    draw = {"f": FOCAL, "fx": FOCAL, "fy": FOCAL, "cx": CENTRE, "cy": CENTRE}
+    draw = {"f": FOCAL, "fx": FOCAL, "fy": FOCAL, "cx": CENTRE, "cy": CENTRE, "alpha": finite(0.0, 1.0),
+            "beta": finite(0.01, 10.0), "omega": finite(-3.1, 3.1)}
     params = [data.draw(draw.get(n, SMALL)) for n in names]
     w, h = data.draw(st.integers(1, 100_000)), data.draw(st.integers(1, 100_000))
     origin = data.draw(st.sampled_from(["corner", "center"]))

@@ -125,6 +125,10 @@ fn all_cameras() -> Vec<(&'static str, Camera)> {
             ),
         ),
         (
+            "eucm",
+            sized("eucm", &[600.0, 601.0, 639.5, 479.5, 0.63, 1.04], 1280, 960),
+        ),
+        (
             "rad tan thin prism fisheye",
             sized(
                 "rad_tan_thin_prism_fisheye",

@@ -8,8 +8,8 @@
 //! OPENCV_FISHEYE and its special cases); [`Photogrammetric`] (the crane paper's metric camera: f, pixel size and
 //! principal point in mm, Heikkilae / Brown distortion); [`Fov`] (Devernay-Faugeras, COLMAP's FOV); [`Division`]
 //! (Fitzgibbon's division model, COLMAP's and PoseLib's DIVISION); [`ThinPrismFisheye`] and
-//! [`RadTanThinPrismFisheye`] (COLMAP's THIN_PRISM_FISHEYE and RAD_TAN_THIN_PRISM_FISHEYE). Each is one file that
-//! declares
+//! [`RadTanThinPrismFisheye`] (COLMAP's THIN_PRISM_FISHEYE and RAD_TAN_THIN_PRISM_FISHEYE); [`Eucm`] (the
+//! enhanced unified model, COLMAP's EUCM). Each is one file that declares
 //! everything about itself ([`ModelSpec`], see [`registry`]) and one line of the `models!` list below, from which
 //! the [`Model`] enum and its static dispatch, [`MODELS`] and [`COLMAP_MODELS`] are derived. [`Camera`] wraps any
 //! of them with an optional image size, validation, the generic constructor [`Camera::from_params`] and the
@@ -297,6 +297,7 @@ models! {
     division::Division,
     thin_prism_fisheye::ThinPrismFisheye,
     rad_tan_thin_prism_fisheye::RadTanThinPrismFisheye,
+    eucm::Eucm,
 }
 
 /// The declarations of the registered model of that name, or an error that lists the registered models.
@@ -416,7 +417,7 @@ impl Camera {
     /// A camera from a COLMAP `cameras.txt` model name and parameter list, in COLMAP's order: every model of
     /// [`COLMAP_MODELS`] (COLMAP's perspective models: SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV,
     /// FULL_OPENCV, OPENCV_FISHEYE, SIMPLE_RADIAL_FISHEYE, RADIAL_FISHEYE, SIMPLE_FISHEYE, FISHEYE, FOV,
-    /// SIMPLE_DIVISION, DIVISION, THIN_PRISM_FISHEYE, RAD_TAN_THIN_PRISM_FISHEYE).
+    /// SIMPLE_DIVISION, DIVISION, THIN_PRISM_FISHEYE, RAD_TAN_THIN_PRISM_FISHEYE, EUCM).
     ///
     /// `cx, cy` are given in COLMAP's pixel convention (origin at the corner of the top-left pixel) and are
     /// converted to ours (origin at its centre) by subtracting 0.5; [`Camera::params`] then reports the converted
