@@ -1,12 +1,16 @@
 """The user guide: the site builds without warnings, and every Python snippet of it runs and prints what its
 comments say (a ``print(...)  # expected`` line checks the printed line). Blocks marked ```python run; fragments
-that need the reader's own data are marked ```py."""
+that need the reader's own data are marked ```py. The snippets run in a folder holding ``sparse/0``, the real COLMAP
+model of tests/data/colmap-boxes, where COLMAP puts a reconstruction; a block that imports an optional package that
+is not installed (pycolmap), and the blocks after it on its page, are skipped, and the test says so."""
 
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import io
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -18,6 +22,9 @@ from common import ROOT
 DOCS = ROOT / "docs"
 BLOCK = re.compile(r"```python\n(.*?)```", re.S)
 EXPECTED = re.compile(r"^print\(.*\)\s+#\s*(.+)$")
+#: The packages a snippet may import that the dev stack has but a user's install need not (requirements-dev.txt).
+OPTIONAL = ("pycolmap",)
+IMPORTS = re.compile(r"^(?:import|from)\s+(\w+)", re.M)
 
 
 def _pages_with_code() -> list[Path]:
@@ -34,10 +41,22 @@ def _expected_lines(code: str) -> list[str | None]:
     return out
 
 
+def _missing_optional(code: str) -> list[str]:
+    """The optional packages ``code`` imports that are not installed."""
+    return [m for m in IMPORTS.findall(code) if m in OPTIONAL and importlib.util.find_spec(m) is None]
+
+
 @pytest.mark.parametrize("page", _pages_with_code(), ids=lambda p: p.name)
-def test_snippets_run_and_print_what_they_say(page: Path) -> None:
+def test_snippets_run_and_print_what_they_say(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    shutil.copytree(ROOT / "tests" / "data" / "colmap-boxes", tmp_path / "sparse" / "0")
+    monkeypatch.chdir(tmp_path)
     namespace: dict = {"__name__": "__docs__"}
-    for code in BLOCK.findall(page.read_text()):
+    blocks = BLOCK.findall(page.read_text())
+    for k, code in enumerate(blocks):
+        missing = _missing_optional(code)
+        if missing:
+            pytest.skip(f"{page.name}: {len(blocks) - k} of {len(blocks)} snippets need {', '.join(missing)}, which "
+                        f"is not installed (the {k} before them ran)")
         buffer = io.StringIO()
         with contextlib.redirect_stdout(buffer):
             exec(compile(code, str(page), "exec"), namespace)

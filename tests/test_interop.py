@@ -4,8 +4,8 @@ pycolmap's layout, as its bindings define it (``pycolmap/geometry``): ``Rotation
 (Eigen's coefficients, x, y, z, w) and ``matrix()``; ``Rigid3d(rotation, translation)`` with the attributes
 ``rotation`` (a Rotation3d) and ``translation`` (3,), cam_from_world for ``image.cam_from_world``; ``Camera`` with
 ``model`` (a ``CameraModelId`` whose ``name`` is COLMAP's model name), ``width``, ``height``, ``params``. The
-stand-ins below have that layout, so the conversions are tested without pycolmap; the tests on pycolmap itself
-run where it is installed.
+stand-ins below have that layout, so the conversions are tested without pycolmap; tests/test_interop_real.py checks
+them against pycolmap and PoseLib themselves.
 """
 
 from __future__ import annotations

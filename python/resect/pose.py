@@ -115,8 +115,14 @@ class Pose:
         try:
             xyzw, translation = rigid3d.rotation.quat, rigid3d.translation
         except AttributeError:
+            hint = ""
+            if callable(rigid3d):
+                hint = (f"; {getattr(rigid3d, '__name__', 'it')} is a method: call it (image.cam_from_world(), a "
+                        f"method since pycolmap 3.12)")
+            elif hasattr(rigid3d, "cam_from_world"):
+                hint = "; pass the image's pose, image.cam_from_world()"
             raise input_error(f"rigid3d must be a pycolmap.Rigid3d (with rotation.quat and translation), got "
-                              f"{type(rigid3d).__name__}", argument="rigid3d") from None
+                              f"{type(rigid3d).__name__}{hint}", argument="rigid3d") from None
         q = as_array(xyzw, "rigid3d.rotation.quat", shape=(4,))
         return cls.from_quaternion(q[[3, 0, 1, 2]], as_array(translation, "rigid3d.translation", shape=(3,)))
 
