@@ -19,7 +19,7 @@ def test_stubtest_passes() -> None:
 
 def test_package_passes_mypy_strict() -> None:
     run = subprocess.run([sys.executable, "-m", "mypy", "--strict", "--config-file", "pyproject.toml",
-                          "python/resect"], capture_output=True, text=True, cwd=ROOT)
+                          "python/resect", "python/_resect_cli"], capture_output=True, text=True, cwd=ROOT)
     assert run.returncode == 0, run.stdout + run.stderr
 
 

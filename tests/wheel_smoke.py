@@ -1,5 +1,9 @@
 """Smoke test of an installed wheel (run by `make wheel` from outside the source tree): the package imports from
-site-packages, solves a pose and refuses bad input."""
+site-packages, solves a pose and refuses bad input, and the ``resect`` command runs from its console script."""
+
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -16,4 +20,10 @@ except rs.InputError:
     pass
 else:
     raise AssertionError("two points were accepted")
+script = Path(sys.executable).parent / "resect"
+version = subprocess.run([str(script), "--version"], capture_output=True, text=True, check=True).stdout
+assert version == f"resect {rs.__version__}\n", version
+import _resect_cli  # the console script's entry point, installed beside the package
+
+assert "site-packages" in _resect_cli.__file__, _resect_cli.__file__
 print(f"resect {rs.__version__} wheel OK")
