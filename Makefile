@@ -58,10 +58,15 @@ docs: develop
 	$(CARGO) doc -p resect-core --no-deps
 	rm -rf site/rust && cp -r $${CARGO_TARGET_DIR:-target}/doc site/rust
 
-# An abi3 wheel (release profile, LTO) in dist/, installed into a clean venv and smoke-tested there.
+# An abi3 wheel (release profile, LTO) in dist/ for $(MANYLINUX) (glibc 2.28 or newer): maturin builds it for that
+# tag and checks its symbols, `auditwheel show` must report it manylinux-compliant (tests/wheel_audit.py prints its
+# verdict), and it is installed into a clean venv and smoke-tested there.
+MANYLINUX ?= manylinux_2_28
 wheel: $(STAMP)
 	rm -rf dist
-	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin build --release --quiet --out dist
+	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin build --release --quiet \
+	  --compatibility $(MANYLINUX) --auditwheel check --out dist
+	$(PY) tests/wheel_audit.py $(VENV)/bin/auditwheel dist/*.whl
 	rm -rf dist/venv && python3 -m venv dist/venv
 	dist/venv/bin/pip install --quiet dist/*.whl
 	cd dist && venv/bin/python ../tests/wheel_smoke.py
