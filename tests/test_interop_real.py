@@ -223,7 +223,7 @@ def test_camera_from_poselib_projects_like_poselib(name: str) -> None:
     np.testing.assert_allclose(corner.project(points), expected - 0.5, rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", ["PINHOLE", "SIMPLE_RADIAL", "OPENCV", "OPENCV_FISHEYE"])
+@pytest.mark.parametrize("name", MODEL_NAMES)
 def test_poselib_estimate_absolute_pose_equals_solve_pnp(name: str) -> None:
     poselib = _poselib()
     rng = np.random.default_rng(4)
