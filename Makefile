@@ -66,15 +66,25 @@ wheel: $(STAMP)
 	dist/venv/bin/pip install --quiet dist/*.whl
 	cd dist && venv/bin/python ../tests/wheel_smoke.py
 
-# libFuzzer on every target for FUZZ_SECONDS each (not part of `make test`, which runs the seeded smoke run).
-FUZZ_SECONDS ?= 300
+# libFuzzer on every target for FUZZ_SECONDS each (not part of `make test`, which runs the seeded smoke run). The
+# corpus of each target is kept in the repository (fuzz/corpus/<target>/) and grows from run to run; after each run
+# it is minimized (`cargo fuzz cmin`) so that it stays small. An input that crashes a target is written to
+# fuzz/regressions/<target>/ (read by the smoke run of `make test` too, so the test suite fails until it is fixed),
+# the other targets still run, and `make fuzz` fails at the end.
+FUZZ_SECONDS ?= 600
 FUZZ_TARGETS := pnp gpnp ransac camera_models
+FUZZ_ENV = RUSTC_BOOTSTRAP=1 PATH=$(abspath .tools/bin):$$PATH
 fuzz:
 	test -x .tools/bin/cargo-fuzz || $(CARGO) install cargo-fuzz --locked --root .tools
+	status=0; \
 	for t in $(FUZZ_TARGETS); do \
-	  RUSTC_BOOTSTRAP=1 PATH=$(abspath .tools/bin):$$PATH $(CARGO) fuzz run $$t -- \
-	    -max_total_time=$(FUZZ_SECONDS) -max_len=2048 || exit 1; \
-	done
+	  mkdir -p fuzz/corpus/$$t fuzz/regressions/$$t; \
+	  $(FUZZ_ENV) $(CARGO) fuzz run $$t $(abspath fuzz/corpus)/$$t $(abspath fuzz/regressions)/$$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) -max_len=2048 -artifact_prefix=$(abspath fuzz/regressions)/$$t/ \
+	    || status=1; \
+	  $(FUZZ_ENV) $(CARGO) fuzz cmin $$t $(abspath fuzz/corpus)/$$t -- -max_len=2048 || status=1; \
+	done; \
+	exit $$status
 
 fmt:
 	$(CARGO) fmt --all
