@@ -162,3 +162,12 @@ def test_formats_md_lists_every_camera_form_with_its_fields():
 def test_formats_md_lists_every_problem_field():
     for f in (*PROBLEM_FIELDS, *POSE_FIELDS):
         assert f"`{f.name}`" in FORMATS, f.name
+
+
+@pytest.mark.parametrize("path", [None, 3, b"problem.json", ["problem.json"]])
+def test_the_readers_refuse_what_is_not_a_path_naming_it(path):
+    for reader in (rs.io.read_problem, rs.io.read_colmap):
+        with pytest.raises(rs.InputTypeError, match=r"^path must be a (file|folder)'s path, got ") as err:
+            reader(path)
+        assert isinstance(err.value, TypeError) and isinstance(err.value, rs.InputError)
+        assert err.value.argument == "path"

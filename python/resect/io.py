@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from . import _resect, _schema
 from ._schema import Field
-from ._validate import input_error
+from ._validate import input_error, type_error
 from .camera import Camera
 from .colmap import ColmapImage as ColmapImage, read_colmap as read_colmap
 from .pose import Pose
@@ -89,7 +89,9 @@ def problem_from_dict(d: Any, name: str = "") -> Problem:
 
 def read_problem(path: str | Path) -> Problem:
     """Read a problem from a JSON file (UTF-8); anything malformed raises InputError naming the file and the
-    field."""
+    field; a ``path`` that is not a path (``None``, a number, bytes) raises InputTypeError naming it."""
+    if not isinstance(path, (str, Path)) and not hasattr(path, "__fspath__"):
+        raise type_error(f"path must be a file's path, got {type(path).__name__}", argument="path")
     path = Path(path)
     try:
         data = path.read_bytes()
