@@ -476,6 +476,22 @@ def test_camera_records_need_integer_sizes():
         dataset.CameraTable.from_records([{**row, "width": 640, "height": True}])
 
 
+@pytest.mark.parametrize("params,kind,words", [
+    ([800, "abc", 320, 240], rs.InputError, r"column params is not a list of numbers \(entry 2 is 'abc'\)"),
+    ("800 800 x 240", rs.InputError, r"column params is not a list of numbers \(entry 3 is 'x'\)"),
+    ([800, None, 320, 240], rs.InputError, r"column params is not a list of numbers \(entry 2 is None\)"),
+    (None, rs.InputTypeError, r"column params is not a list of numbers, got NoneType"),
+    (800.0, rs.InputTypeError, r"column params is not a list of numbers, got float"),
+])
+def test_camera_records_name_the_params_column_and_the_argument(params, kind, words):
+    row = {"camera_id": 1, "model": "PINHOLE", "width": 640, "height": 480, "params": params}
+    with pytest.raises(kind, match=r"^the camera table, row 2: " + words) as err:
+        dataset.CameraTable.from_records([{**row, "params": [800, 800, 320, 240], "camera_id": 0}, row])
+    assert err.value.argument == "cameras"
+    assert err.value.index == 1
+    assert err.value.column == "params"
+
+
 # -- the output is never an input -----------------------------------------------------------------------------------
 
 

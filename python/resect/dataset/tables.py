@@ -58,14 +58,25 @@ def _check_columns(names: Iterable[str], wanted: Iterable[str], path: PathLike) 
         raise _resect.InputError(f"{path} lacks the columns {', '.join(missing)}; it needs {', '.join(wanted)}")
 
 
-def _params(value: str | Iterable[float], where: str) -> list[float]:
-    """A camera's parameters: a list of numbers, or (CSV) the numbers of one field separated by spaces."""
+def _params(value: str | Iterable[float], where: str, **attributes: object) -> list[float]:
+    """A camera's parameters: a list of numbers, or (CSV) the numbers of one field separated by spaces. Anything
+    else raises InputError naming the column ``params``, the entry at fault and ``attributes`` (``argument``,
+    ``index``); a value that is no list at all (``None``, a number) raises InputTypeError."""
+    if isinstance(value, (str, bytes)):
+        value = value.split()
     try:
-        if isinstance(value, str):
-            return [float(v) for v in value.split()]
-        return [float(v) for v in value]
-    except (TypeError, ValueError):
-        raise _resect.InputError(f"{where}: column params is not a list of numbers") from None
+        entries = list(value)
+    except TypeError:
+        raise type_error(f"{where}: column params is not a list of numbers, got {type(value).__name__}",
+                         column="params", **attributes) from None
+    numbers: list[float] = []
+    for i, v in enumerate(entries):
+        try:
+            numbers.append(float(v))
+        except (TypeError, ValueError):
+            raise input_error(f"{where}: column params is not a list of numbers (entry {i + 1} is {v!r})",
+                              column="params", **attributes) from None
+    return numbers
 
 
 @contextmanager
@@ -280,7 +291,7 @@ class CameraTable:
                 raise input_error(f"the camera table, row {k + 1}: column {', '.join(missing)} is missing",
                                   argument="cameras", index=k)
             row = {c: r[c] for c in CAMERA_COLUMNS}
-            row["params"] = _params(row["params"], f"the camera table, row {k + 1}")
+            row["params"] = _params(row["params"], f"the camera table, row {k + 1}", argument="cameras", index=k)
             for c in ("width", "height"):
                 if isinstance(row[c], (bool, np.bool_)) or not isinstance(row[c], (int, np.integer)):
                     raise type_error(f"the camera table, row {k + 1}: column {c} is not an integer",
