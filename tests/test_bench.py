@@ -138,10 +138,11 @@ def test_bench_unproject_smoke(tmp_path):
     for row in saved["unproject"]:
         peers = {"opencv-default", "opencv-accurate"} if row["camera"] in with_opencv else colmap_peer
         assert row["n"] in speed.UNPROJECT_NS and set(row["ratio"]) == peers
-        # ours and the peer's (OpenCV at its accurate criteria) round-trip to well below a pixel's 1e-9
+        # ours round-trips to 1e-10 px; the peers (OpenCV at its accurate criteria, pycolmap's Newton to its own
+        # tolerance) to well below a thousandth of a pixel
         assert row["round_trip_px"]["resect"]["max"] < 1e-10, row
         for peer in peers - {"opencv-default"}:
-            assert row["round_trip_px"][peer]["max"] < 1e-9, row
+            assert row["round_trip_px"][peer]["max"] < 1e-6, row
     for row in saved["pnp_distorted"]:
         att = row["mean_att_deg"]
         assert row["ratio"] > 0 and abs(att["resect-auto"] - att["opencv-sqpnp+lm"]) < 1e-3, row

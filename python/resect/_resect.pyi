@@ -223,8 +223,8 @@ class BatchColumns:
 
 # begin camera models: generated from the registry of resect-core (camera/mod.rs, `models!`); tests/test_camera.py
 # checks it and rewrites it when run with RESECT_UPDATE_STUBS=1
-_CameraModelName = Literal["pinhole", "opencv", "fisheye", "photogrammetric", "fov", "division", "thin_prism_fisheye", "rad_tan_thin_prism_fisheye"]
-_ColmapModelName = Literal["SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "FULL_OPENCV", "OPENCV_FISHEYE", "SIMPLE_RADIAL_FISHEYE", "RADIAL_FISHEYE", "SIMPLE_FISHEYE", "FISHEYE", "FOV", "SIMPLE_DIVISION", "DIVISION", "THIN_PRISM_FISHEYE", "RAD_TAN_THIN_PRISM_FISHEYE"]
+_CameraModelName = Literal["pinhole", "opencv", "fisheye", "photogrammetric", "fov", "division", "thin_prism_fisheye", "rad_tan_thin_prism_fisheye", "eucm"]
+_ColmapModelName = Literal["SIMPLE_PINHOLE", "PINHOLE", "SIMPLE_RADIAL", "RADIAL", "OPENCV", "FULL_OPENCV", "OPENCV_FISHEYE", "SIMPLE_RADIAL_FISHEYE", "RADIAL_FISHEYE", "SIMPLE_FISHEYE", "FISHEYE", "FOV", "SIMPLE_DIVISION", "DIVISION", "THIN_PRISM_FISHEYE", "RAD_TAN_THIN_PRISM_FISHEYE", "EUCM"]
 # end camera models
 CAMERA_MODELS: tuple[_CameraModelName, ...]
 LIMITS: dict[str, int]
