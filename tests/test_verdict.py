@@ -120,3 +120,37 @@ def test_pixels_of_an_implausible_spread_are_named(scene) -> None:
     # a good scene says nothing of its pixels
     pose = rs.solve_pnp(scene.object_points, scene.image_points, scene.camera, sigma_px=0.5)
     assert pose.warnings == ()
+
+
+def _rotation_error(a: np.ndarray, b: np.ndarray) -> float:
+    """About the angle between the rotations in radians (the arccos of the trace loses precision near 0)."""
+    return float(np.linalg.norm(a - b) / np.sqrt(2.0))
+
+
+@pytest.mark.parametrize("coplanar", [False, True])
+def test_noise_free_scenes_give_every_method_the_exact_pose_or_a_flag(coplanar: bool) -> None:
+    # with few points the fit test is weak: a wrong minimum of 1.4 px passes it at sigma_px = 1, and is then
+    # caught by the better pose other solvers reach
+    wrong_flagged = 0
+    for method in rs.PNP_METHODS:
+        for n, seeds in ((4, range(60)), (5, range(30)), (6, range(20)), (9, range(10)), (16, range(5))):
+            for seed in seeds:
+                s = rs.sim.wang_zhao_scene(n=n, noise_px=0.0, coplanar=coplanar, seed=seed)
+                try:
+                    pose = rs.solve_pnp(s.object_points, s.image_points, s.camera, method=method)
+                except rs.ResectError:
+                    continue  # no pose is no wrong pose (ippe and rpp need coplanar points, the DLT six)
+                exact = _rotation_error(pose.R, s.pose_true.R) < 1e-8 and pose.rms < 1e-6
+                assert exact or not pose.trusted, (method, n, seed, pose.rms, pose.warnings)
+                wrong_flagged += not exact
+    assert wrong_flagged > 0  # the local methods do stop in wrong minima, so the test has cases to judge
+
+
+def test_a_wrong_minimum_that_fits_the_noise_is_named_by_the_better_one() -> None:
+    s = rs.sim.wang_zhao_scene(n=4, noise_px=0.0, seed=58)
+    pose = rs.solve_pnp(s.object_points, s.image_points, s.camera, method="posit")
+    assert 1.0 < pose.rms < 2.0 and pose.fit_ok  # posit's minimum passes the fit test on its own
+    assert pose.ambiguous and not pose.trusted
+    assert any("fits better (rms 0.0000 px against 1.3834)" in w for w in pose.warnings), pose.warnings
+    best = rs.solve_pnp(s.object_points, s.image_points, s.camera)
+    assert best.trusted and _rotation_error(best.R, s.pose_true.R) < 1e-8

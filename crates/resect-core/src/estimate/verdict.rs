@@ -148,6 +148,21 @@ pub fn pixel_warnings(pixels: &[Vector2<f64>], image_size: Option<ImageSize>) ->
     warnings
 }
 
+/// The warning of a pose that another minimum, `angle_deg` away, fits clearly better (`rms_better` against this
+/// pose's `rms`): the method stopped in a wrong minimum that its own fit test cannot tell.
+pub fn better_minimum_warning(
+    angle_deg: f64,
+    rms_better: f64,
+    rms: f64,
+    units: ResidualUnits,
+) -> String {
+    let unit = units.words().0;
+    format!(
+        "a pose {angle_deg:.1} deg away fits better (rms {rms_better:.4} {unit} against {rms:.4}): method 'auto' \
+         returns the best minimum"
+    )
+}
+
 /// The warnings of a pose beside its fit: a refinement that did not converge (with why), an ambiguous pose.
 pub fn state_warnings(not_converged_because: Option<&str>, ambiguous: bool) -> Vec<String> {
     let mut warnings = Vec::new();

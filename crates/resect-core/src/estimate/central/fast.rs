@@ -53,7 +53,7 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
     // the refinement reads the observations only (the unit bearings are never needed here)
     let no_bearings = || -> &[Vector3<f64>] { &[] };
     let found = problem
-        .refine_and_rank(&polished, candidates, stats, no_bearings)
+        .refine_and_rank(&polished, &[], candidates, stats, no_bearings)
         .ok()?;
     is_easy(&found[0], problem).then_some(found)
 }

@@ -10,13 +10,13 @@ pub mod method;
 
 pub use super::methods::Method;
 
-use super::auto::{AMBIGUITY_ANGLE_DEG, AMBIGUITY_SIGNIFICANCE};
+use super::auto::{refined_starts, AMBIGUITY_ANGLE_DEG, AMBIGUITY_SIGNIFICANCE};
 use super::checks::{prepare, Prepared};
 use super::precision::{information_matrix, max_rotation_std, PosePrecision};
 use super::rank::SAME_MINIMUM;
 use super::verdict::{
-    attitude_pinned, fit_verdict, is_explained_with_dof, pixel_warnings, state_warnings,
-    with_precision_stats, ResidualUnits,
+    attitude_pinned, better_minimum_warning, fit_verdict, is_explained_with_dof, pixel_warnings,
+    state_warnings, with_precision_stats, ResidualUnits,
 };
 use crate::camera::CameraModel;
 use crate::error::{Error, Result};
@@ -185,8 +185,20 @@ pub fn solve_pnp_all(
         .iter()
         .map(|p| prepared.frame.pose_to_original(p))
         .collect();
-    problem.refine_and_rank(&candidates, candidates.clone(), stats, unit)
+    let witnesses: Vec<Pose> = match method != Method::Auto && points.len() <= CROSS_CHECK_UP_TO {
+        true => fast::fast_starts(&points, &rows_bearings, refined_starts(points.len()))
+            .iter()
+            .map(|p| prepared.frame.pose_to_original(p))
+            .collect(),
+        false => Vec::new(),
+    };
+    problem.refine_and_rank(&candidates, &witnesses, candidates.clone(), stats, unit)
 }
+
+/// Up to this many points, the answer of a method other than `auto` is judged against the minima the starts of
+/// `auto`'s fast path (the best-scoring P3P poses) reach too: with few points the fit test has few degrees of freedom (`2 n - 6`), so a method's wrong minimum
+/// can pass it while a better pose exists; such a pose makes the answer `ambiguous`, as it would `auto`'s.
+pub const CROSS_CHECK_UP_TO: usize = 6;
 
 /// The noise the verdicts assume when the caller gives none: 1 px on pixels, 1e-3 rad on bearings.
 fn default_sigma(pixels: bool) -> f64 {
@@ -212,35 +224,40 @@ pub(crate) struct Problem<'a> {
 
 impl Problem<'_> {
     /// Every start (original frame) refined in the normalized frame (or evaluated, without refinement), then
-    /// ranked and judged by [`rank_minima`]. `unit` gives the unit bearings (read only without refinement).
+    /// ranked and judged by [`rank_minima`]; the `witnesses` (starts of other solvers) are refined alike and
+    /// judge the ambiguity only. `unit` gives the unit bearings (read only without refinement).
     pub(crate) fn refine_and_rank<'u>(
         &self,
         starts: &[Pose],
+        witnesses: &[Pose],
         candidates: Vec<Pose>,
         stats: Stats,
         unit: impl Fn() -> &'u [Vector3<f64>],
     ) -> Result<Vec<Solution>> {
+        let refined = |poses: &[Pose]| -> Vec<LmResult> {
+            poses.iter().map(|p| self.refined(p, &unit)).collect()
+        };
+        rank_minima(refined(starts), refined(witnesses), candidates, stats, self)
+    }
+
+    /// One start refined in the normalized frame, or evaluated as it is when the options say not to refine.
+    fn refined<'u>(&self, start: &Pose, unit: &impl Fn() -> &'u [Vector3<f64>]) -> LmResult {
         let prepared = self.prepared;
-        let prior_rows = self.prior.map(|p| (p, self.sigma));
-        let results: Vec<LmResult> = starts
-            .iter()
-            .map(|start| match self.options.refine {
-                true => refine_in_frame(
-                    start,
-                    &prepared.frame,
-                    &prepared.normalized,
-                    self.observations,
-                    prior_rows,
-                    &self.options.lm,
-                ),
-                false => {
-                    let mut r = evaluate(start, self.object_points, unit(), self.camera);
-                    r.cost += self.prior.map_or(0.0, |p| p.cost(start, self.sigma));
-                    r
-                }
-            })
-            .collect();
-        rank_minima(results, candidates, stats, self)
+        match self.options.refine {
+            true => refine_in_frame(
+                start,
+                &prepared.frame,
+                &prepared.normalized,
+                self.observations,
+                self.prior.map(|p| (p, self.sigma)),
+                &self.options.lm,
+            ),
+            false => {
+                let mut r = evaluate(start, self.object_points, unit(), self.camera);
+                r.cost += self.prior.map_or(0.0, |p| p.cost(start, self.sigma));
+                r
+            }
+        }
     }
 
     /// The best minimum `found` taken on to rounding ([`polish_in_frame`]): the tolerances of a refinement stop
@@ -293,6 +310,7 @@ impl Problem<'_> {
 /// test or the attitude of the best is not pinned down (see [`SolveOptions`]).
 fn rank_minima(
     results: Vec<LmResult>,
+    witnesses: Vec<LmResult>,
     candidates: Vec<Pose>,
     stats: Stats,
     problem: &Problem<'_>,
@@ -370,8 +388,16 @@ fn rank_minima(
                 options.ambiguity_significance,
             )
     });
+    let dof = (2 * object_points.len() + prior_rows) as i64 - 6;
+    let witnessed = other_explaining_minimum(
+        &witnesses,
+        &distinct[0].1,
+        precisions[0].as_ref(),
+        problem,
+        dof,
+    );
     let flat = !attitude_pinned(precisions[0].as_ref(), sigma, options.ambiguity_angle_deg);
-    let ambiguous = another_minimum || flat;
+    let ambiguous = another_minimum || witnessed.is_some() || flat;
     let units = match observations {
         Observations::Pixels(..) => ResidualUnits::Pixels,
         Observations::Bearings(_) => ResidualUnits::Bearings,
@@ -386,6 +412,10 @@ fn rank_minima(
             let (fit_ok, mut warnings) = fit_verdict(&r.residuals, sigma, prior_rows as i64, units);
             let why = (!r.converged).then(|| r.termination.describe());
             warnings.extend(state_warnings(why, ambiguous));
+            if let Some(better) = witnessed.filter(|w| w.rms < BETTER_RMS_SHARE * r.rms) {
+                let angle = rotation_angle(&r.pose.rotation, &better.pose.rotation).to_degrees();
+                warnings.push(better_minimum_warning(angle, better.rms, r.rms, units));
+            }
             warnings.extend(input_warnings.iter().cloned());
             (r, precision, fit_ok, warnings)
         })
@@ -416,6 +446,52 @@ pub const POLISH_UP_TO: usize = 32;
 /// Minima closer to the best than this many standard deviations of its attitude are the best one: the
 /// refinement stopped in different places of one flat valley, not in two minima.
 pub const SAME_WITHIN_STD: f64 = 0.5;
+
+/// A witness minimum fits clearly better than a pose when its rms is below this share of the pose's.
+const BETTER_RMS_SHARE: f64 = 0.5;
+
+/// The lowest-cost minimum among the refined `witnesses` that is another minimum than `best` (beyond
+/// [`SAME_MINIMUM`] and [`SAME_WITHIN_STD`] standard deviations of its attitude), converged, puts every point in
+/// front of the camera and passes the ambiguity test with `dof` degrees of freedom.
+fn other_explaining_minimum<'w>(
+    witnesses: &'w [LmResult],
+    best: &LmResult,
+    precision: Option<&PosePrecision>,
+    problem: &Problem<'_>,
+    dof: i64,
+) -> Option<&'w LmResult> {
+    let frame = &problem.prepared.frame;
+    let best_normalized = frame.pose_to_normalized(&best.pose);
+    let std = precision.map(|p| {
+        max_rotation_std(
+            &p.with_sigma(problem.sigma)
+                .covariance_rotation_translation(),
+        )
+    });
+    witnesses
+        .iter()
+        .filter(|r| r.cost.is_finite() && r.converged)
+        .filter(|r| {
+            !frame
+                .pose_to_normalized(&r.pose)
+                .same_as(&best_normalized, SAME_MINIMUM)
+        })
+        .filter(|r| {
+            std.is_none_or(|s| {
+                rotation_angle(&best.pose.rotation, &r.pose.rotation) >= SAME_WITHIN_STD * s
+            })
+        })
+        .filter(|r| {
+            is_explained_with_dof(
+                r.cost,
+                dof,
+                problem.sigma,
+                problem.options.ambiguity_significance,
+            )
+        })
+        .filter(|r| problem.in_front(&r.pose))
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+}
 
 /// The minima (best first) without those within [`SAME_WITHIN_STD`] standard deviations (at noise `sigma`) of the
 /// best's attitude, with their precisions.
