@@ -109,13 +109,16 @@ def test_bench_speed_smoke(tmp_path):
     assert [row["n"] for row in saved["pnp"]] == list(speed.PNP_NS)
     for row in saved["pnp"]:
         assert row["times_us"]["resect-auto"] > 0 and row["mean_att_deg"]["resect-auto"] < 5.0
+    assert [row["n"] for row in saved["pnp_coplanar"]] == list(speed.PNP_COPLANAR_NS)
+    for row in saved["pnp_coplanar"]:
+        assert row["times_us"]["resect-auto"] > 0 and row["mean_att_deg"]["resect-auto"] < 5.0
     assert saved["p3p"]["times_us"]["resect-p3p"] > 0
     assert saved["ransac"]["recall"]["resect-ransac"] > 0.95
     assert saved["gpnp"]["mean_att_deg"]["resect-gpnp-auto"] < 5.0
     assert set(saved["scaling"]["us_per_point"]) == {"10", "100"}
     assert (tmp_path / "speed.png").stat().st_size > 10_000
     text = speed.table(report)
-    assert "solve_pnp auto" in text and "ransac" in text and "target" in text
+    assert "solve_pnp auto" in text and "coplanar points" in text and "ransac" in text and "target" in text
     args = build_parser().parse_args(["bench", "speed", "--quick", "--out", str(tmp_path)])
     assert args.quick and args.func.__name__ == "_cmd_bench_speed"
 

@@ -1,5 +1,6 @@
 //! How often `auto`'s fast path and its full search disagree (pose, ambiguity), and what each costs, over the
-//! crane protocol's small scenes, coplanar and not: `cargo run --release --example fast_vs_full -- SCENES [4,5,6] [3d]`.
+//! crane protocol's small scenes, coplanar and not: `cargo run --release --example fast_vs_full -- SCENES [4,5,6]
+//! [3d|plane]`.
 
 use resect_core::camera::CameraModel;
 use resect_core::estimate::{solve_pnp, Method, SolveOptions};
@@ -20,9 +21,10 @@ fn main() {
         .nth(2)
         .map(|a| a.split(',').filter_map(|v| v.parse().ok()).collect())
         .unwrap_or_else(|| vec![4, 5, 6, 8, 12]);
-    // coplanar points never take the fast path (both answers are the full search's); `3d` leaves them out
+    // `3d` leaves the coplanar scenes out, `plane` the others
     let planes: &[bool] = match std::env::args().nth(3).as_deref() {
         Some("3d") => &[false],
+        Some("plane") => &[true],
         _ => &[false, true],
     };
     for (n, coplanar) in sizes

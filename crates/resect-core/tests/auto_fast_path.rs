@@ -66,8 +66,13 @@ fn the_fast_answer_is_the_lowest_minimum_of_the_full_search() {
 
 #[test]
 fn the_fast_path_is_exact_on_noise_free_data() {
-    for (k, n) in [4usize, 5, 6, 10, 50, 200].into_iter().enumerate() {
-        let s = wang_zhao_scene(n, 0.0, false, None, 41_000 + k as u64).unwrap();
+    let sizes = [4usize, 5, 6, 10, 50, 200];
+    for (k, (n, coplanar)) in sizes
+        .iter()
+        .flat_map(|&n| [(n, false), (n, true)])
+        .enumerate()
+    {
+        let s = wang_zhao_scene(n, 0.0, coplanar, None, 41_000 + k as u64).unwrap();
         let cam = s.camera;
         let obs = Some((&cam as &dyn CameraModel, s.pixels.as_slice()));
         let sol = solve_pnp(
@@ -78,13 +83,13 @@ fn the_fast_path_is_exact_on_noise_free_data() {
             obs,
         )
         .unwrap();
-        assert_eq!(path(&sol.stats), "fast", "n = {n}");
+        assert_eq!(path(&sol.stats), "fast", "n = {n}, coplanar {coplanar}");
         let rot = rotation_angle(&sol.pose.rotation, &s.pose_true.rotation);
         let centre =
             (sol.pose.center() - s.pose_true.center()).norm() / s.pose_true.center().norm();
         assert!(
             rot < 1e-9 && centre < 1e-9,
-            "n = {n}: {rot:e} rad, {centre:e}"
+            "n = {n}, coplanar {coplanar}: {rot:e} rad, {centre:e}"
         );
     }
 }
@@ -232,10 +237,19 @@ fn the_fast_path_answers_what_the_full_search_answers() {
         fast_path: false,
         ..SolveOptions::default()
     };
-    for n in [4, 5, 6] {
+    let mut fast = [0usize; 2];
+    for (n, coplanar) in [
+        (4, false),
+        (5, false),
+        (6, false),
+        (4, true),
+        (5, true),
+        (8, true),
+    ] {
         for sigma in [0.5, 3.0] {
             for k in 0..150u64 {
-                let s = wang_zhao_scene(n, sigma, false, None, 7_000_000 * n as u64 + k).unwrap();
+                let seed = 7_000_000 * n as u64 + k + if coplanar { 1_000 } else { 0 };
+                let s = wang_zhao_scene(n, sigma, coplanar, None, seed).unwrap();
                 let bearings = s.bearings();
                 let obs = Some((&s.camera as &dyn CameraModel, s.pixels.as_slice()));
                 let with = |o: &SolveOptions| SolveOptions {
@@ -253,19 +267,25 @@ fn the_fast_path_answers_what_the_full_search_answers() {
                     solve_pnp(&s.object_points, &bearings, Method::Auto, &with(&full), obs);
                 let (auto, searched) = (auto.unwrap(), searched.unwrap());
                 assert_eq!(path(&searched.stats), "full");
+                fast[usize::from(coplanar)] += usize::from(path(&auto.stats) == "fast");
                 let angle = rotation_angle(&auto.pose.rotation, &searched.pose.rotation);
                 let shift = (auto.pose.translation - searched.pose.translation).norm()
                     / searched.pose.translation.norm();
                 // 1e-9 in all but the worst-conditioned scenes, where the rounding of the gradient leaves 1e-8
                 assert!(
                     angle < 1e-8 && shift < 1e-8,
-                    "n {n} sigma {sigma} scene {k}: {angle} rad, {shift} from the full search's pose"
+                    "n {n} coplanar {coplanar} sigma {sigma} scene {k}: {angle} rad, {shift} from the full search's pose"
                 );
                 assert_eq!(
                     auto.ambiguous, searched.ambiguous,
-                    "n {n} sigma {sigma} scene {k}"
+                    "n {n} coplanar {coplanar} sigma {sigma} scene {k}"
                 );
             }
         }
     }
+    // the test judges the fast path only where it is taken: most of the non-coplanar and coplanar scenes
+    assert!(
+        fast[0] > 450 && fast[1] > 450,
+        "fast answers {fast:?} of 900 each"
+    );
 }

@@ -8,6 +8,7 @@ Parts:
 - ``pnp``: ``rs.solve_pnp(method="auto")`` against OpenCV SQPNP and EPNP and PoseLib's RANSAC (min_iterations 10)
   on the crane paper's non-coplanar scenes (``rs.sim.wang_zhao_scene``, sigma 1 px), n = 4, 10, 50, 200, with the
   mean attitude error of each (equal accuracy is part of the target).
+- ``pnp_coplanar``: the same on coplanar points (n = 4, a square marker's corners, and 10), OpenCV's IPPE beside.
 - ``p3p``: ``rs.p3p`` against ``poselib.p3p`` on noise-free triples.
 - ``ransac``: ``rs.ransac_pnp`` against PoseLib's ``estimate_absolute_pose`` and OpenCV's ``solvePnPRansac``
   (USAC_DEFAULT), default options, 1000 matches with 50 % outliers uniform in the image, sigma 1 px: time,
@@ -56,8 +57,10 @@ from ..gpnp import solve_gpnp
 from . import peers as peer_lib
 
 PNP_NS = (4, 10, 50, 200)
+#: The coplanar part's n: a square marker's four corners and a small planar target.
+PNP_COPLANAR_NS = (4, 10)
 #: The targets of the issue, as the largest allowed ratio of our time to the peer's.
-TARGETS = {"pnp": 0.5, "p3p": 1.0, "ransac": 0.5, "gpnp": 0.1, "scaling": 2.0, "unproject": 1.0,
+TARGETS = {"pnp": 0.5, "pnp_coplanar": 0.5, "p3p": 1.0, "ransac": 0.5, "gpnp": 0.1, "scaling": 2.0, "unproject": 1.0,
            "pnp_distorted": 0.5}
 UNPROJECT_NS = (1000, 2000)
 #: OpenCV's termination criteria for a round-trip error like ours: COUNT + EPS, 100 iterations, 1e-12 (px for
@@ -101,19 +104,23 @@ def _pinhole_K() -> NDArray[np.float64]:
     return np.array([[800.0, 0.0, 319.5], [0.0, 800.0, 239.5], [0.0, 0.0, 1.0]])
 
 
-def _pnp_peers() -> dict[str, Callable[..., Any]]:
-    """The full PnP solvers of the peers as ``(object_points, image_points, K) -> (R, t) or None``."""
+def _pnp_peers(coplanar: bool = False) -> dict[str, Callable[..., Any]]:
+    """The full PnP solvers of the peers as ``(object_points, image_points, K) -> (R, t) or None`` (with OpenCV's
+    IPPE on coplanar points)."""
     found = peer_lib.available_peers(threshold_px=12.0)
-    return {k: found[k] for k in ("opencv-sqpnp", "opencv-epnp", "poselib-ransac") if k in found}
+    names = ("opencv-sqpnp", "opencv-epnp", "poselib-ransac") + (("opencv-ippe",) if coplanar else ())
+    return {k: found[k] for k in names if k in found}
 
 
-def bench_pnp(scenes_per_n: int, reps: int) -> list[dict[str, Any]]:
-    """``auto`` against the peers at every n of :data:`PNP_NS`."""
+def bench_pnp(scenes_per_n: int, reps: int, coplanar: bool = False,
+              ns: tuple[int, ...] = PNP_NS) -> list[dict[str, Any]]:
+    """``auto`` against the peers at every n of ``ns``, on coplanar points or not."""
     K = _pinhole_K()
-    peers = _pnp_peers()
+    peers = _pnp_peers(coplanar)
     rows = []
-    for n in PNP_NS:
-        scenes = [wang_zhao_scene(n=n, noise_px=1.0, seed=1000 * n + k) for k in range(scenes_per_n)]
+    for n in ns:
+        scenes = [wang_zhao_scene(n=n, noise_px=1.0, coplanar=coplanar, seed=1000 * n + k)
+                  for k in range(scenes_per_n)]
         calls: dict[str, Callable[..., Any]] = {"resect-auto": lambda s: solve_pnp(s.object_points, s.image_points, s.camera)}
         for name, peer in peers.items():
             calls[name] = lambda s, p=peer: p(s.object_points, s.image_points, K)
@@ -332,6 +339,9 @@ def run(quick: bool = False, out_dir: str | Path = "bench/results/speed", progre
     report: dict[str, Any] = {"quick": quick, "smoke": smoke, "peers": peer_lib.versions(), "targets": TARGETS}
     say("pnp ...", flush=True)
     report["pnp"] = bench_pnp(scenes_per_n=1, reps=1) if smoke else bench_pnp(4 * scale, 10 * scale)
+    say("pnp coplanar ...", flush=True)
+    report["pnp_coplanar"] = (bench_pnp(1, 1, coplanar=True, ns=PNP_COPLANAR_NS) if smoke
+                              else bench_pnp(4 * scale, 10 * scale, coplanar=True, ns=PNP_COPLANAR_NS))
     say("p3p ...", flush=True)
     report["p3p"] = bench_p3p(2, 2) if smoke else bench_p3p(20 * scale, 20 * scale)
     say("ransac ...", flush=True)
@@ -580,17 +590,25 @@ def _fmt(v: float | None) -> str:
     return "-" if v is None else f"{v:.3g}"
 
 
-def table(report: dict[str, Any]) -> str:
-    """The medians (us) and the ratios of our time to the peer's, with the targets."""
-    lines = []
-    names = sorted({k for row in report["pnp"] for k in row["times_us"]}, key=lambda k: (k != "resect-auto", k))
-    lines.append("solve_pnp auto, median us per call (mean attitude error deg)")
+def _pnp_table(rows: list[dict[str, Any]], title: str, target: float) -> list[str]:
+    names = sorted({k for row in rows for k in row["times_us"]}, key=lambda k: (k != "resect-auto", k))
+    lines = [title]
     lines.append(f"{'n':>6}" + "".join(f"{k:>24}" for k in names) + f"{'ratio to fastest':>20}")
-    for row in report["pnp"]:
+    for row in rows:
         cells = "".join(f"{_fmt(row['times_us'].get(k)) + ' (' + _fmt(row['mean_att_deg'].get(k)) + ')':>24}"
                         for k in names)
         lines.append(f"{row['n']:>6}{cells}{_fmt(row['ratio']):>20}")
-    lines.append(f"target: ratio <= {TARGETS['pnp']}")
+    lines.append(f"target: ratio <= {target}")
+    return lines
+
+
+def table(report: dict[str, Any]) -> str:
+    """The medians (us) and the ratios of our time to the peer's, with the targets."""
+    lines = _pnp_table(report["pnp"], "solve_pnp auto, median us per call (mean attitude error deg)", TARGETS["pnp"])
+    if "pnp_coplanar" in report:
+        lines.append("")
+        lines += _pnp_table(report["pnp_coplanar"], "solve_pnp auto on coplanar points, median us per call (mean "
+                            "attitude error deg)", TARGETS["pnp_coplanar"])
     p = report["p3p"]
     lines.append("")
     lines.append("p3p, median us: " + ", ".join(f"{k} {_fmt(v)}" for k, v in p["times_us"].items())

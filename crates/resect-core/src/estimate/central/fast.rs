@@ -3,7 +3,8 @@
 //! trusted; the parameters are those of [`super::super::auto`].
 //!
 //! Starts: every triple of up to [`FAST_ALL_TRIPLES_UP_TO`] points, else the widest triple and a few seeded
-//! random ones (none above [`PRE_REFINE_ABOVE`] points). Each P3P pose is scored by the angular cost
+//! random ones (none above [`PRE_REFINE_ABOVE`] points); on coplanar points also both IPPE poses (Collins &
+//! Bartoli, IJCV 2014), the two minima of the planar ambiguity. Each P3P pose is scored by the angular cost
 //! ([`bearing_cost_until`]) on at most [`SCORE_POINTS`](crate::estimate::auto::SCORE_POINTS) evenly spread points, and the best [`REFINED_SMALL`](crate::estimate::auto::REFINED_SMALL)
 //! (small n) or [`REFINED_LARGE`](crate::estimate::auto::REFINED_LARGE) distinct starts are refined (above [`PRE_REFINE_ABOVE`] points first on a
 //! strided subset, [`pre_refine_indices`]).
@@ -23,6 +24,7 @@ use crate::estimate::verdict::is_explained_by_noise;
 use crate::geometry::angular::bearing_cost_until;
 use crate::geometry::frame::Frame;
 use crate::geometry::shape::widest_triple;
+use crate::pnp::ippe::ippe;
 use crate::pnp::p3p::p3p;
 use crate::pose::{rotation_angle, Pose};
 use crate::refine::{refine_in_frame, LmOptions, Observations};
@@ -36,7 +38,11 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
     let normalized = &prepared.normalized;
     // the fast starts, on one row per distinct position, scale the few bearings they read
     let (points, bearings) = prepared.solver_rows(prepared.bearings);
-    let starts = fast_starts(&points, &bearings, refined_starts(points.len()));
+    let mut starts = fast_starts(&points, &bearings, refined_starts(points.len()));
+    if prepared.coplanar {
+        // both minima of the planar two-fold ambiguity, in closed form
+        starts.extend(ippe(&points, &bearings));
+    }
     let candidates: Vec<Pose> = starts
         .iter()
         .map(|p| prepared.frame.pose_to_original(p))

@@ -166,12 +166,7 @@ pub fn solve_pnp_all(
             .unwrap_or(default_sigma(camera.is_some())),
     };
     // A prior changes the objective the fast path's test is about: with one, the full search runs.
-    if method == Method::Auto
-        && options.fast_path
-        && options.refine
-        && !prepared.coplanar
-        && prior.is_none()
-    {
+    if method == Method::Auto && options.fast_path && options.refine && prior.is_none() {
         if let Some(found) = fast::solve(&problem) {
             return Ok(found);
         }
