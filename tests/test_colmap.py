@@ -12,15 +12,14 @@ import numpy as np
 import pytest
 
 import resect as rs
+from resect._colmap_models import COLMAP_CAMERA_MODELS
 from resect.colmap import COLMAP_PIXEL_OFFSET, read_colmap
 
 MODEL = Path(__file__).parent / "data" / "colmap-boxes"
 FILES = ("cameras", "images", "points3D")
 
-# COLMAP's model ids, and how many parameters each model has (COLMAP's documentation)
-MODEL_IDS = {"SIMPLE_PINHOLE": (0, 3), "PINHOLE": (1, 4), "SIMPLE_RADIAL": (2, 4), "RADIAL": (3, 5), "OPENCV": (4, 8),
-             "OPENCV_FISHEYE": (5, 8), "FULL_OPENCV": (6, 12), "FOV": (7, 5), "SIMPLE_RADIAL_FISHEYE": (8, 4),
-             "RADIAL_FISHEYE": (9, 5), "THIN_PRISM_FISHEYE": (10, 12)}
+# COLMAP's model ids, and how many parameters each model has (COLMAP's documentation, as resect's table lists them)
+MODEL_IDS = {name: (i, len(params)) for i, (name, params) in enumerate(COLMAP_CAMERA_MODELS)}
 
 
 # --- a COLMAP model as plain data, from its text files, to its binary files ---------------------------------------
@@ -221,10 +220,13 @@ def test_camera_colmap_is_told_the_pixel_origin() -> None:
 
 @pytest.mark.parametrize("name", rs.Camera.COLMAP_MODELS)
 def test_center_keeps_every_colmap_models_parameters(name: str) -> None:
-    model_id, count = MODEL_IDS[name]
-    params = [500.0, 510.0, 320.25, 240.75, 0.01, -0.002, 1e-4, -1e-4, 1e-4, 0, 0, 0][:count]
-    if name.startswith(("SIMPLE_", "RADIAL")):
-        params = [500.0, 320.25, 240.75, 0.01, -0.002][:count]
+    model_id, _ = MODEL_IDS[name]
+    # the intrinsics and the few shape parameters by name, every distortion coefficient small
+    named = {"f": 500.0, "fx": 500.0, "fy": 510.0, "cx": 320.25, "cy": 240.75, "omega": 0.9, "alpha": 0.6,
+             "beta": 1.1}
+    small = [0.01, -0.002, 1e-4, -1e-4, 1e-4, -1e-5, 2e-5, -2e-5, 1e-5, 3e-5, -3e-5, 1e-5]
+    coefficients = iter(small)
+    params = [named[n] if n in named else next(coefficients) for n in COLMAP_CAMERA_MODELS[model_id][1]]
     corner = rs.Camera.colmap(name, params, 640, 480, pixel_origin="corner")
     center = rs.Camera.colmap(name, params, 640, 480, pixel_origin="center")
     assert center.model == corner.model
@@ -307,20 +309,20 @@ def test_a_truncated_binary_file_names_the_file_and_byte(model: Model, binary: P
 
 def test_a_camera_model_resect_does_not_read_is_named(model: Model, tmp_path: Path) -> None:
     cameras = list(model.cameras)
-    cameras[1] = (cameras[1][0], "FOV", 768, 1024, [700.0, 700.0, 384.0, 512.0, 0.9])
+    cameras[1] = (cameras[1][0], "EQUIRECTANGULAR", 768, 1024, [768.0, 1024.0])
     with pytest.raises(rs.InputError, match=r"cameras.bin: camera record 1 at byte \d+: camera \d+ has COLMAP's "
-                                            r"camera model FOV, which resect does not support"):
+                                            r"camera model EQUIRECTANGULAR, which resect does not support"):
         read_colmap(write_bin(Model(cameras, model.images, model.points), tmp_path / "fov"))
     data = bytearray(cameras_bin(model))
     struct.pack_into("<i", data, 8 + 4, 42)
     write_bin(model, tmp_path / "42")
     (tmp_path / "42" / "cameras.bin").write_bytes(bytes(data))
     with pytest.raises(rs.InputError, match=r"cameras.bin: camera record 0 at byte 8: camera \d+ has the unknown "
-                                            r"camera model id 42 \(COLMAP's are 0 to 10\)"):
+                                            r"camera model id 42 \(COLMAP's are 0 to 17\)"):
         read_colmap(tmp_path / "42")
     copy_text(tmp_path / "txt")
-    (tmp_path / "txt" / "cameras.txt").write_text("1 THIN_PRISM_FISHEYE 768 1024 " + " ".join(["1"] * 12) + "\n")
-    with pytest.raises(rs.InputError, match=r"cameras.txt:1: camera 1 has COLMAP's camera model THIN_PRISM_FISHEYE"):
+    (tmp_path / "txt" / "cameras.txt").write_text("1 EQUIRECTANGULAR 768 1024 768 1024\n")
+    with pytest.raises(rs.InputError, match=r"cameras.txt:1: camera 1 has COLMAP's camera model EQUIRECTANGULAR"):
         read_colmap(tmp_path / "txt")
     (tmp_path / "txt" / "cameras.txt").write_text("1 PINHOLE 768 1024 800 800 384\n")
     with pytest.raises(rs.InputError, match=r"cameras.txt:1: camera 1: COLMAP model PINHOLE takes 4 parameters"):

@@ -142,7 +142,7 @@ def test_other_vector_shapes_are_refused(bad: tuple[int, ...]) -> None:
 def test_no_distortion_in_every_form(dist: object) -> None:
     assert np.array_equal(rs.Camera.opencv(K, dist).params, rs.Camera.opencv(K).params)
     assert np.array_equal(rs.Camera.opencv(K, dist, W, H).params, rs.Camera.pinhole(800, 800, 320, 240).params[:5]
-                          .tolist() + [0.0] * 8)
+                          .tolist() + [0.0] * 14)
 
 
 @pytest.mark.parametrize("shape", [(5,), (1, 5), (5, 1)], ids=str)
@@ -150,7 +150,7 @@ def test_distortion_in_every_shape(shape: tuple[int, ...]) -> None:
     reference = rs.Camera.opencv(K, DIST5.ravel().tolist())
     assert np.array_equal(rs.Camera.opencv(K, DIST5.reshape(shape)).params, reference.params)
     d8 = np.concatenate([DIST5.ravel(), [0.01, -0.002, 0.003]])
-    assert np.array_equal(rs.Camera.opencv(K, d8.reshape(1, 8)).params[5:], d8)
+    assert np.array_equal(rs.Camera.opencv(K, d8.reshape(1, 8)).params[5:13], d8)
 
 
 def test_fisheye_distortion_as_cv2_fisheye_returns_it() -> None:

@@ -210,7 +210,8 @@ def test_wang_zhao_reports_its_path_and_takes_typed_options():
     auto = rs.solve_pnp(s.object_points, s.image_points, s.camera)
     assert auto.stats["path"] == "fast" and auto.stats["starts"] >= 1
     flat = rs.sim.wang_zhao_scene(n=6, noise_px=1.0, coplanar=True, seed=23)
-    full = rs.solve_pnp(flat.object_points, flat.image_points, flat.camera)
+    assert rs.solve_pnp(flat.object_points, flat.image_points, flat.camera).stats["path"] == "fast"
+    full = rs.solve_pnp(flat.object_points, flat.image_points, flat.camera, fast_path=False)
     assert full.stats["path"] == "full" and full.stats["starts"] >= 3
 
 

@@ -129,8 +129,8 @@ def _solve(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, me
     if name == "auto" and found and _log.isEnabledFor(logging.DEBUG):
         stats = found[0].stats or {}
         _log.debug("auto took the %s path (%s starts refined; %s)", stats.get("path"), stats.get("starts"),
-                   "the fast P3P path stood" if stats.get("path") == "fast" else
-                   "coplanar points, an ambiguous or poor fast answer, or fast_path=False")
+                   "the fast path stood" if stats.get("path") == "fast" else
+                   "an ambiguous or poor fast answer, or fast_path=False")
     return found
 
 

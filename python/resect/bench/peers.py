@@ -109,16 +109,19 @@ def poselib_absolute(obj: _F64, img: _F64, camera: dict[str, Any], ransac_option
 
 
 def opencv_camera(camera: Camera) -> tuple[_F64, _F64] | None:
-    """OpenCV's ``K`` and distortion coefficients (k1 k2 p1 p2 k3, or all eight when the rational terms are used)
-    of a resect camera, or None when OpenCV's ``solvePnP`` cannot take the model (fisheye, photogrammetric, skew).
-    resect's pixel convention is OpenCV's, so the parameters are taken as they are."""
+    """OpenCV's ``K`` and distortion coefficients (k1 k2 p1 p2 k3, and the rational, thin prism and tilt terms up
+    to the last one used: 5, 8, 12 or 14 of them) of a resect camera, or None when OpenCV's ``solvePnP`` cannot
+    take the model (fisheye, photogrammetric, skew). resect's pixel convention is OpenCV's, so the parameters are
+    taken as they are."""
     p = camera.params
     if camera.model not in ("pinhole", "opencv") or p[4] != 0.0:
         return None
     K = np.array([[p[0], 0.0, p[2]], [0.0, p[1], p[3]], [0.0, 0.0, 1.0]])
-    dist = np.zeros(8)
+    dist = np.zeros(14)
     dist[: len(p) - 5] = p[5:]
-    return K, (dist if np.any(dist[5:]) else dist[:5])
+    used = max((i + 1 for i in np.flatnonzero(dist)), default=0)
+    count = next(c for c in (5, 8, 12, 14) if c >= used)
+    return K, dist[:count]
 
 
 def colmap_camera(camera: Camera) -> tuple[str, list[float]] | None:

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import json
 import platform
+from functools import partial
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -477,7 +478,7 @@ def bench_unproject(pixel_sets: int, reps: int) -> list[dict[str, Any]]:
                 calls["opencv-default"] = _opencv_undistort(cv, None)
                 calls["opencv-accurate"] = _opencv_undistort(cv, ACCURATE_CRITERIA)
                 for k in ("opencv-default", "opencv-accurate"):
-                    trips[k] = lambda px, out, cv=cv: _opencv_round_trip(cv, px, out)
+                    trips[k] = partial(_opencv_round_trip, cv)
             ns_per_point = {k: t * 1e3 / n for k, t in _medians_us(calls, sets, reps).items()}
             round_trip = {"resect": np.concatenate([np.linalg.norm(cam.project(cam.unproject(px)) - px, axis=1)
                                                     for px in sets])}

@@ -62,17 +62,15 @@ def _params(value: str | Iterable[float], where: str, **attributes: object) -> l
     """A camera's parameters: a list of numbers, or (CSV) the numbers of one field separated by spaces. Anything
     else raises InputError naming the column ``params``, the entry at fault and ``attributes`` (``argument``,
     ``index``); a value that is no list at all (``None``, a number) raises InputTypeError."""
-    if isinstance(value, (str, bytes)):
-        value = value.split()
     try:
-        entries = list(value)
+        entries: list[object] = list(value.split() if isinstance(value, (str, bytes)) else value)
     except TypeError:
         raise type_error(f"{where}: column params is not a list of numbers, got {type(value).__name__}",
                          column="params", **attributes) from None
     numbers: list[float] = []
     for i, v in enumerate(entries):
         try:
-            numbers.append(float(v))
+            numbers.append(float(v))  # type: ignore[arg-type]  # anything float() refuses is named below
         except (TypeError, ValueError):
             raise input_error(f"{where}: column params is not a list of numbers (entry {i + 1} is {v!r})",
                               column="params", **attributes) from None
