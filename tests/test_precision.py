@@ -49,6 +49,16 @@ def test_pose_prior_is_typed_and_validated():
         rs.solve_pnp(p.object_points, p.image_points, p.camera, prior={"center": [0, 0, 0]})
 
 
+@pytest.mark.parametrize("make", [rs.PosePrior, rs._resect.PosePrior], ids=["python", "core"])
+def test_gravity_world_without_gravity_names_the_missing_gravity(make):
+    with pytest.raises(rs.InputError, match=r"^gravity_world needs gravity \(the same direction in the camera "
+                                            r"frame\): gravity is missing$") as err:
+        make(gravity_world=[0, 0, 1])
+    assert err.value.argument == "gravity"
+    with pytest.raises(rs.InputError, match="gravity is missing"):
+        make(center=[1.0, 2.0, 3.0], center_sigma=0.5, gravity_world=[0, 0, 1])
+
+
 def test_a_centre_prior_pulls_the_pose_and_tightens_it():
     p = _crane("coplanar")
     free = rs.solve_pnp(p.object_points, p.image_points, p.camera, sigma_px=0.5)

@@ -54,8 +54,9 @@ class PosePrior(metaclass=_PosePriorType):
         gs = _pair(gravity, gravity_sigma_deg, "gravity", "gravity_sigma_deg")
         gw = _direction(gravity_world, "gravity_world")
         if gw is not None and g is None:
-            raise input_error("gravity_world needs gravity (the same direction in the camera frame)",
-                              argument="gravity")
+            # the core's words (resect_core::refine::prior::GRAVITY_WORLD_WITHOUT_GRAVITY)
+            raise input_error("gravity_world needs gravity (the same direction in the camera frame): gravity is "
+                              "missing", argument="gravity")
         a = None if attitude is None else as_array(attitude, "attitude", shape=(3, 3))
         asd = _pair(attitude, attitude_sigma_deg, "attitude", "attitude_sigma_deg")
         try:

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use resect_core::estimate::precision::{euler_yxz_std_deg, omega_phi_kappa_std_deg, PosePrecision};
 use resect_core::estimate::verdict::with_precision_stats;
-use resect_core::refine::prior::{AttitudePrior, CenterPrior, GravityPrior, PosePrior};
+use resect_core::refine::prior::PosePrior;
 use resect_core::report::Stats;
 use resect_core::Pose;
 
@@ -88,20 +88,26 @@ impl PyPosePrior {
                     ))
                 }
             };
-            let world = vec3(gravity_world, "gravity_world")?.unwrap_or(-Vector3::z());
-            let inner = PosePrior {
-                center: center.map(|(center, sigma)| CenterPrior { center, sigma }),
-                gravity: gravity.map(|(in_camera, s)| GravityPrior {
-                    in_camera,
-                    in_world: world,
-                    sigma_rad: s.to_radians(),
-                }),
-                attitude: attitude.map(|(rotation, s)| AttitudePrior {
-                    rotation,
-                    sigma_rad: s.to_radians(),
-                }),
-            };
-            inner.validate().map_err(crate::convert::to_py_err)?;
+            let world = vec3(gravity_world, "gravity_world")?;
+            let missing_gravity = world.is_some() && gravity.is_none();
+            let inner = PosePrior::new(
+                center,
+                gravity.map(|(g, s)| (g, s.to_radians())),
+                world,
+                attitude.map(|(a, s)| (a, s.to_radians())),
+            )
+            .map_err(|e| {
+                if missing_gravity {
+                    crate::convert::exception(
+                        e.kind(),
+                        e.to_string(),
+                        Some(e.reason()),
+                        &[("argument", resect_core::FieldValue::Str("gravity"))],
+                    )
+                } else {
+                    crate::convert::to_py_err(e)
+                }
+            })?;
             Ok(Self { inner })
         })
     }

@@ -73,7 +73,44 @@ const OPPOSITE_GRAVITY_RESIDUAL: f64 = 1e4;
 const MAX_ROWS: usize = 8;
 type Rows = (SVector<f64, MAX_ROWS>, SMatrix<f64, MAX_ROWS, 6>, usize);
 
+/// The message of a `gravity_world` given without `gravity` (the Python layer says the same).
+pub const GRAVITY_WORLD_WITHOUT_GRAVITY: &str =
+    "gravity_world needs gravity (the same direction in the camera frame): gravity is missing";
+
 impl PosePrior {
+    /// A checked prior from its parts, each value with its sigma (gravity's and the attitude's in radians):
+    /// `center` with its sigma, `gravity` (the direction in the camera frame), `gravity_world` (the same direction
+    /// in the world; `(0, 0, -1)` when not given) and `attitude` (world -> camera). A `gravity_world` without
+    /// `gravity` is an [`Error::InvalidInput`] naming the missing `gravity` (it would be ignored otherwise); the
+    /// parts are checked by [`validate`](Self::validate).
+    pub fn new(
+        center: Option<(Vector3<f64>, f64)>,
+        gravity: Option<(Vector3<f64>, f64)>,
+        gravity_world: Option<Vector3<f64>>,
+        attitude: Option<(Matrix3<f64>, f64)>,
+    ) -> Result<PosePrior> {
+        if gravity_world.is_some() && gravity.is_none() {
+            return Err(Error::InvalidInput(
+                GRAVITY_WORLD_WITHOUT_GRAVITY.to_string(),
+            ));
+        }
+        let in_world = gravity_world.unwrap_or(-Vector3::z());
+        let prior = PosePrior {
+            center: center.map(|(center, sigma)| CenterPrior { center, sigma }),
+            gravity: gravity.map(|(in_camera, sigma_rad)| GravityPrior {
+                in_camera,
+                in_world,
+                sigma_rad,
+            }),
+            attitude: attitude.map(|(rotation, sigma_rad)| AttitudePrior {
+                rotation,
+                sigma_rad,
+            }),
+        };
+        prior.validate()?;
+        Ok(prior)
+    }
+
     /// Whether no part is set.
     pub fn is_empty(&self) -> bool {
         self.dimension() == 0
@@ -256,6 +293,46 @@ mod tests {
                 sigma_rad: 0.1,
             }),
         }
+    }
+
+    #[test]
+    fn gravity_world_without_gravity_is_refused_naming_gravity() {
+        let world = Some(Vector3::new(0.0, 0.0, 1.0));
+        let err = PosePrior::new(None, None, world, None).unwrap_err();
+        assert_eq!(
+            err,
+            Error::InvalidInput(GRAVITY_WORLD_WITHOUT_GRAVITY.to_string())
+        );
+        assert!(err.to_string().contains("gravity is missing"), "{err}");
+        let center = Some((Vector3::new(1.0, 2.0, 3.0), 0.5));
+        assert!(PosePrior::new(center, None, world, None).is_err());
+    }
+
+    #[test]
+    fn new_builds_the_parts_and_checks_them() {
+        let full = full_prior();
+        let (c, g, a) = (
+            full.center.unwrap(),
+            full.gravity.unwrap(),
+            full.attitude.unwrap(),
+        );
+        let built = PosePrior::new(
+            Some((c.center, c.sigma)),
+            Some((g.in_camera, g.sigma_rad)),
+            Some(g.in_world),
+            Some((a.rotation, a.sigma_rad)),
+        );
+        assert_eq!(built, Ok(full));
+        let default_world =
+            PosePrior::new(None, Some((g.in_camera, g.sigma_rad)), None, None).unwrap();
+        assert_eq!(
+            default_world.gravity.unwrap().in_world,
+            Vector3::new(0.0, 0.0, -1.0)
+        );
+        assert!(PosePrior::new(None, Some((g.in_camera, 0.0)), None, None).is_err());
+        assert!(
+            PosePrior::new(None, Some((g.in_camera, 0.1)), Some(Vector3::zeros()), None).is_err()
+        );
     }
 
     #[test]
