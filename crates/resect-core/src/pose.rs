@@ -210,9 +210,13 @@ pub fn quaternion_from_matrix(m: &Matrix3<f64>) -> [f64; 4] {
     ]
 }
 
-/// The rotation matrix of a rotation vector (Rodrigues' formula, with its series near zero).
+/// The rotation matrix of a rotation vector (Rodrigues' formula, with its series near zero): a rotation for every
+/// finite vector, however long (beyond 1e150 through the vector's unit axis, so that nothing overflows).
 pub fn matrix_from_rvec(r: &Vector3<f64>) -> Matrix3<f64> {
     let theta = r.norm();
+    if theta >= LONG_RVEC {
+        return axis_angle_matrix(r);
+    }
     let k = r.cross_matrix();
     let (a, b) = if theta < 1e-6 {
         let t2 = theta * theta;
@@ -221,6 +225,22 @@ pub fn matrix_from_rvec(r: &Vector3<f64>) -> Matrix3<f64> {
         (theta.sin() / theta, (1.0 - theta.cos()) / (theta * theta))
     };
     Matrix3::identity() + k * a + k * k * b
+}
+
+/// The length of a rotation vector from which Rodrigues' formula in `[r]x` gives way to the unit axis: `theta^2`
+/// and the entries of `[r]x^2` overflow from 1.3e154 on (and the rotation, their product, is then NaN).
+const LONG_RVEC: f64 = 1e150;
+
+/// The rotation of a long rotation vector through its unit axis `k`, `I + sin(theta) [k]x + (1 - cos(theta))
+/// [k]x^2`: the axis is taken from `r` scaled by its largest entry, and the angle, the length of `r`, is capped at
+/// the largest float (a vector of three entries near it is longer).
+fn axis_angle_matrix(r: &Vector3<f64>) -> Matrix3<f64> {
+    let largest = r.amax();
+    let scaled = r / largest;
+    let length = scaled.norm();
+    let k = (scaled / length).cross_matrix();
+    let (sin, cos) = (largest * length).min(f64::MAX).sin_cos();
+    Matrix3::identity() + k * sin + k * k * (1.0 - cos)
 }
 
 /// The rotation vector (axis times angle in [0, pi]) of a rotation matrix, through its quaternion so that it is
@@ -319,4 +339,30 @@ pub fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
 /// The geodesic angle (radians) of the rotation taking `a` to `b`.
 pub fn rotation_angle(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
     rvec_from_matrix(&(a.transpose() * b)).norm()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn is_rotation(m: &Matrix3<f64>) -> bool {
+        (m.transpose() * m - Matrix3::identity()).amax() < 1e-12
+            && (m.determinant() - 1.0).abs() < 1e-12
+    }
+
+    #[test]
+    fn every_finite_rotation_vector_gives_a_rotation() {
+        for r in [
+            Vector3::new(1e200, 0.0, 0.0),
+            Vector3::new(-1.3e154, 2e153, 7.0),
+            Vector3::new(f64::MAX, -f64::MAX, f64::MAX),
+            Vector3::new(0.0, 0.0, -f64::MAX),
+        ] {
+            let m = matrix_from_rvec(&r);
+            assert!(is_rotation(&m), "{r:?}: {m:?}");
+            // a turn about the vector's own axis
+            let axis = r / r.amax();
+            assert!((m * axis - axis).amax() < 1e-12, "{r:?}: {m:?}");
+        }
+    }
 }
