@@ -1,6 +1,7 @@
 //! The smoke run of the fuzz targets (fuzz/bodies.rs) in the test suite: every input a fuzzer found a crash with
-//! (fuzz/regressions/, checked in), the local corpus of `make fuzz` when there is one (fuzz/corpus/), and a fixed
-//! number of seeded random inputs per target, so that `make test` exercises what `make fuzz` does at length.
+//! (fuzz/regressions/), the corpus of `make fuzz` (fuzz/corpus/, both checked in; at most `CORPUS_INPUTS` of it per
+//! target, so that the run stays fast however the corpus grows), and a fixed number of seeded random inputs per
+//! target, so that `make test` exercises what `make fuzz` does at length.
 
 #[path = "../../../fuzz/bodies.rs"]
 mod bodies;
@@ -9,8 +10,12 @@ use resect_core::rng::Rng;
 use std::path::Path;
 
 const RANDOM_INPUTS: usize = 20_000;
+/// The most corpus inputs per target (a minimized corpus has a few hundred to a few thousand).
+const CORPUS_INPUTS: usize = 4_000;
 
-fn saved_inputs(folder: &str, target: &str) -> Vec<Vec<u8>> {
+/// The first `limit` files of fuzz/`folder`/`target` in the order of their names (libFuzzer names them by their
+/// hash).
+fn saved_inputs(folder: &str, target: &str, limit: usize) -> Vec<Vec<u8>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../fuzz")
         .join(folder)
@@ -18,8 +23,15 @@ fn saved_inputs(folder: &str, target: &str) -> Vec<Vec<u8>> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Vec::new();
     };
-    entries
-        .filter_map(|e| std::fs::read(e.ok()?.path()).ok())
+    let mut paths: Vec<_> = entries
+        .filter_map(|e| Some(e.ok()?.path()))
+        .filter(|p| p.is_file())
+        .collect();
+    paths.sort();
+    paths.truncate(limit);
+    paths
+        .iter()
+        .map(|p| std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
         .collect()
 }
 
@@ -32,8 +44,8 @@ fn random_inputs(seed: u64) -> impl Iterator<Item = Vec<u8>> {
 }
 
 fn smoke(target: &str, body: fn(&[u8]), seed: u64) {
-    let regressions = saved_inputs("regressions", target);
-    let corpus = saved_inputs("corpus", target);
+    let regressions = saved_inputs("regressions", target, usize::MAX);
+    let corpus = saved_inputs("corpus", target, CORPUS_INPUTS);
     for input in regressions
         .into_iter()
         .chain(corpus)
