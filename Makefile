@@ -75,8 +75,11 @@ wheel: $(STAMP)
 # corpus of each target is kept in the repository (fuzz/corpus/<target>/) and grows from run to run; after each run
 # it is minimized (`cargo fuzz cmin`) so that it stays small. An input that crashes a target is written to
 # fuzz/regressions/<target>/ (read by the smoke run of `make test` too, so the test suite fails until it is fixed),
-# the other targets still run, and `make fuzz` fails at the end.
+# the other targets still run, and `make fuzz` fails at the end. Inputs are at most FUZZ_MAX_LEN bytes, in the run
+# and in the minimized corpus: a body reads at most 823 bytes (pnp), 974 (gpnp), 372 (camera_models) and 2,453
+# (ransac with 30 points of raw floats; of tame numbers they take 833).
 FUZZ_SECONDS ?= 600
+FUZZ_MAX_LEN ?= 2048
 FUZZ_TARGETS := pnp gpnp ransac camera_models
 FUZZ_ENV = RUSTC_BOOTSTRAP=1 PATH=$(abspath .tools/bin):$$PATH
 fuzz:
@@ -85,9 +88,9 @@ fuzz:
 	for t in $(FUZZ_TARGETS); do \
 	  mkdir -p fuzz/corpus/$$t fuzz/regressions/$$t; \
 	  $(FUZZ_ENV) $(CARGO) fuzz run $$t $(abspath fuzz/corpus)/$$t $(abspath fuzz/regressions)/$$t -- \
-	    -max_total_time=$(FUZZ_SECONDS) -max_len=2048 -artifact_prefix=$(abspath fuzz/regressions)/$$t/ \
+	    -max_total_time=$(FUZZ_SECONDS) -max_len=$(FUZZ_MAX_LEN) -artifact_prefix=$(abspath fuzz/regressions)/$$t/ \
 	    || status=1; \
-	  $(FUZZ_ENV) $(CARGO) fuzz cmin $$t $(abspath fuzz/corpus)/$$t -- -max_len=2048 || status=1; \
+	  $(FUZZ_ENV) $(CARGO) fuzz cmin $$t $(abspath fuzz/corpus)/$$t -- -max_len=$(FUZZ_MAX_LEN) || status=1; \
 	done; \
 	exit $$status
 
