@@ -14,8 +14,8 @@ const RANDOM_INPUTS: usize = 20_000;
 const CORPUS_INPUTS: usize = 4_000;
 
 /// The first `limit` files of fuzz/`folder`/`target` in the order of their names (libFuzzer names them by their
-/// hash).
-fn saved_inputs(folder: &str, target: &str, limit: usize) -> Vec<Vec<u8>> {
+/// hash), each with its path.
+fn saved_inputs(folder: &str, target: &str, limit: usize) -> Vec<(String, Vec<u8>)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../fuzz")
         .join(folder)
@@ -31,27 +31,45 @@ fn saved_inputs(folder: &str, target: &str, limit: usize) -> Vec<Vec<u8>> {
     paths.truncate(limit);
     paths
         .iter()
-        .map(|p| std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
+        .map(|p| {
+            let bytes = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            (
+                format!(
+                    "fuzz/{folder}/{target}/{}",
+                    p.file_name().unwrap().to_string_lossy()
+                ),
+                bytes,
+            )
+        })
         .collect()
 }
 
-fn random_inputs(seed: u64) -> impl Iterator<Item = Vec<u8>> {
+fn random_inputs(seed: u64) -> impl Iterator<Item = (String, Vec<u8>)> {
     let mut rng = Rng::new(seed);
-    (0..RANDOM_INPUTS).map(move |_| {
+    (0..RANDOM_INPUTS).map(move |k| {
         let len = rng.below(600);
-        (0..len).map(|_| rng.below(256) as u8).collect()
+        let bytes = (0..len).map(|_| rng.below(256) as u8).collect();
+        (format!("random input {k} of seed {seed}"), bytes)
     })
 }
 
+/// Every input of `target` through `body`; a failure names the input it failed on.
 fn smoke(target: &str, body: fn(&[u8]), seed: u64) {
     let regressions = saved_inputs("regressions", target, usize::MAX);
     let corpus = saved_inputs("corpus", target, CORPUS_INPUTS);
-    for input in regressions
+    for (name, input) in regressions
         .into_iter()
         .chain(corpus)
         .chain(random_inputs(seed))
     {
-        body(&input);
+        if let Err(panic) = std::panic::catch_unwind(|| body(&input)) {
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            panic!("{target} failed on {name}: {what}");
+        }
     }
 }
 

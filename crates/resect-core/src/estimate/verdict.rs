@@ -83,8 +83,9 @@ pub fn fit_verdict(
     }
     if outliers > 0 {
         warnings.push(format!(
-            "{outliers} residuals above {OUTLIER_SIGMAS} sigma (up to {worst:.4} {unit}, {sigma_name} = {sigma}): \
-             outliers? use {robust}"
+            "{outliers} residuals above {OUTLIER_SIGMAS} sigma (up to {} {unit}, {sigma_name} = {sigma}): \
+             outliers? use {robust}",
+            readable(worst)
         ));
     }
     let explained = is_explained_with_dof(
@@ -96,8 +97,9 @@ pub fn fit_verdict(
     if !explained {
         let rms = (sq / count.max(1) as f64).sqrt();
         warnings.push(format!(
-            "residual rms {rms:.4} {unit} is more than {sigma_name} = {sigma} explains (chi-square at 0.1 %): \
-             outliers, a wrong minimum or camera, or give the real noise as {sigma_name}"
+            "residual rms {} {unit} is more than {sigma_name} = {sigma} explains (chi-square at 0.1 %): \
+             outliers, a wrong minimum or camera, or give the real noise as {sigma_name}",
+            readable(rms)
         ));
     }
     (warnings.is_empty(), warnings)
@@ -158,9 +160,21 @@ pub fn better_minimum_warning(
 ) -> String {
     let unit = units.words().0;
     format!(
-        "a pose {angle_deg:.1} deg away fits better (rms {rms_better:.4} {unit} against {rms:.4}): method 'auto' \
-         returns the best minimum"
+        "a pose {angle_deg:.1} deg away fits better (rms {} {unit} against {}): method 'auto' returns the best \
+         minimum",
+        readable(rms_better),
+        readable(rms)
     )
+}
+
+/// A residual for a message: four decimals, or four significant digits in scientific notation from a million on
+/// (a residual of a point far off the image would print as a hundred digits).
+fn readable(value: f64) -> String {
+    if value.abs() >= 1e6 {
+        format!("{value:.3e}")
+    } else {
+        format!("{value:.4}")
+    }
 }
 
 /// The warnings of a pose beside its fit: a refinement that did not converge (with why), an ambiguous pose.
@@ -232,6 +246,20 @@ pub fn attitude_pinned(precision: Option<&PosePrecision>, sigma: f64, angle_deg:
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn huge_residuals_read_in_scientific_notation() {
+        assert_eq!(super::readable(1.3834), "1.3834");
+        assert_eq!(super::readable(0.0), "0.0000");
+        assert_eq!(super::readable(1.19e104), "1.190e104");
+        let (_, warnings) = super::fit_verdict(
+            &[1e104, 1.0, 1.0, 1.0],
+            1.0,
+            0,
+            super::ResidualUnits::Pixels,
+        );
+        assert!(warnings.iter().all(|w| w.len() < 200), "{warnings:?}");
+    }
+
     use super::*;
 
     #[test]

@@ -348,7 +348,8 @@ fn rank_minima(
             what: "points",
         });
     }
-    if options.refine && object_points.len() <= POLISH_UP_TO {
+    // a refinement that did not converge stopped away from any minimum: nothing to polish to
+    if options.refine && object_points.len() <= POLISH_UP_TO && distinct[0].1.converged {
         distinct[0].1 = problem.polished(std::mem::replace(
             &mut distinct[0].1,
             LmResult::invalid(&Pose::identity(), 0),
