@@ -309,34 +309,30 @@ fn gram_schmidt_rows(jac: &[Vector9; 6]) -> Option<([Vector9; 6], [[f64; 6]; 6])
     Some((k, lower))
 }
 
-/// Three orthonormal vectors completing `k` to a basis of R^9: Gram-Schmidt of the unit vectors, taking at each
-/// stage the one with the largest remainder.
+/// Three orthonormal vectors completing `k` (orthonormal) to a basis of R^9: the columns of the projector
+/// `I - sum k_j k_j^T` onto their complement are the unit vectors' remainders, and the basis is built from the
+/// largest remainder at each stage, deflating the projector by the vector taken.
 fn null_space_basis(k: &[Vector9; 6]) -> Option<[Vector9; 3]> {
-    let mut basis: Vec<Vector9> = k.to_vec();
+    let mut projector = Matrix9::identity();
+    for kj in k {
+        projector -= kj * kj.transpose();
+    }
     let mut out = [Vector9::zeros(); 3];
-    for slot in &mut out {
-        let mut best: Option<(f64, Vector9)> = None;
-        for axis in 0..9 {
-            let mut v = Vector9::zeros();
-            v[axis] = 1.0;
-            for _ in 0..2 {
-                for q in &basis {
-                    let c = q.dot(&v);
-                    v -= q * c;
-                }
-            }
-            let norm = v.norm();
-            if best.as_ref().is_none_or(|(b, _)| norm > *b) {
-                best = Some((norm, v));
-            }
-        }
-        let (norm, v) = best?;
+    for s in 0..3 {
+        let (axis, norm) = (0..9)
+            .map(|a| (a, projector.column(a).norm()))
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
         if norm.is_nan() || norm <= 1e-6 {
             return None;
         }
-        let v = v / norm;
-        basis.push(v);
-        *slot = v;
+        let mut v: Vector9 = projector.column(axis) / norm;
+        // once more against every vector before it, for orthogonality to rounding
+        for q in k.iter().chain(&out[..s]) {
+            v -= q * q.dot(&v);
+        }
+        let v = v.normalize();
+        projector -= v * v.transpose();
+        out[s] = v;
     }
     Some(out)
 }
@@ -366,6 +362,30 @@ mod tests {
         for _ in 0..10 {
             let moved = Pose::new(rot, pose.translation + rng.unit_vector() * 1e-3);
             assert!(object_space_cost(&moved, &xs, &bs) > cost);
+        }
+    }
+
+    #[test]
+    fn the_null_space_basis_is_orthonormal_and_orthogonal_to_the_constraint_rows() {
+        let mut rng = Rng::new(5);
+        for trial in 0..100 {
+            // rotations and vectors near them, as the iteration visits
+            let near = vec_rows(&rng.rotation()) + Vector9::from_fn(|_, _| 0.1 * rng.normal());
+            let (_, jac) = constraints(&near);
+            let (k, _) = gram_schmidt_rows(&jac).unwrap();
+            let n = null_space_basis(&k).unwrap();
+            for (i, a) in n.iter().enumerate() {
+                for (j, b) in n.iter().enumerate() {
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    assert!((a.dot(b) - want).abs() < 1e-14, "trial {trial}: n{i}.n{j}");
+                }
+                for row in &jac {
+                    assert!(
+                        row.dot(a).abs() < 1e-13 * row.norm(),
+                        "trial {trial}: H n{i}"
+                    );
+                }
+            }
         }
     }
 
