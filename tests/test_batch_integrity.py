@@ -122,7 +122,10 @@ def test_a_stopped_run_resumes_under_the_lock(tmp_path, sig):
     out = tmp_path / "out.parquet"
     cmd = _cli(tmp_path / "obs.parquet", "--cameras", tmp_path / "cams.parquet", "--out", out, "--chunk-rows", "60",
                "--threads", "1", "--quiet")
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
+    # SIGINT at its default, as a terminal gives it (a shell without job control starts background jobs with it
+    # ignored)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     parts = tmp_path / "out.parquet.parts"
     deadline = time.time() + 60
     while time.time() < deadline and len(list(parts.glob("part-*"))) < 3 and proc.poll() is None:

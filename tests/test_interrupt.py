@@ -43,6 +43,12 @@ SITECUSTOMIZE = textwrap.dedent('''
 ''')
 
 
+def _as_at_a_terminal() -> None:
+    """SIGINT at its default in the child, as a terminal gives it: a shell without job control starts background
+    commands with SIGINT ignored, and Python then leaves it ignored (no KeyboardInterrupt to test)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _entry_point() -> tuple[str, str]:
     """The module and function of the ``resect`` console script."""
     text = (ROOT / "pyproject.toml").read_text()
@@ -67,7 +73,7 @@ def _run_script(tmp_path: Path, args: list[str], at: str | None, how: str = "rai
         env["RESECT_TEST_INTERRUPT_AT"] = at
         env["RESECT_TEST_INTERRUPT_HOW"] = how
     return subprocess.run([sys.executable, "-c", script, *args], capture_output=True, text=True, env=env,
-                          cwd=tmp_path, timeout=300)
+                          cwd=tmp_path, timeout=300, preexec_fn=_as_at_a_terminal)
 
 
 def test_the_script_runs_uninterrupted(tmp_path: Path) -> None:
@@ -98,7 +104,7 @@ def test_ctrl_c_while_the_command_works(tmp_path: Path) -> None:
               "def wait(args):\n    print('ready', flush=True)\n    time.sleep(60)\n    return 0\n"
               f"commands._cmd_demo = wait\nsys.exit({function}())\n")
     proc = subprocess.Popen([sys.executable, "-c", script, "demo"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=_as_at_a_terminal)
     try:
         assert proc.stdout is not None and proc.stdout.readline() == "ready\n"
         proc.send_signal(signal.SIGINT)
