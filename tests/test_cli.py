@@ -283,6 +283,10 @@ def test_demo_marks_the_expected_baseline_failures():
     assert notes[("coplanar", "oi")] == "expected" and notes[("coplanar", "auto")] == ""
     assert notes[("noncoplanar", "dlt")] == "expected"
     assert set(notes.values()) <= {"", "expected"}
+    # the verdict: the failed pose is not trusted, every pose near the truth is
+    rows = [row for s in d["point_sets"].values() for row in s["methods"] if "error" not in row]
+    assert all(row["trusted"] == (row["delta_phi_deg"] < 1.0) for row in rows), rows
+    assert oi[0].split()[-3] == "no" and oi[1].split()[-1] == "yes"
 
 
 def test_demo_note_flags_a_failure_nobody_expects():

@@ -100,7 +100,8 @@ def load(name: str) -> Problem:
 
 
 def evaluate(name: str) -> list[dict[str, object]]:
-    """Every method on one problem: Delta-O (mm) and Delta-phi (deg) of eq. 26 against the truth."""
+    """Every method on one problem: Delta-O (mm) and Delta-phi (deg) of eq. 26 against the truth, the rms and
+    whether resect trusts the pose."""
     from . import _resect
     from .solve import PNP_METHODS, refine_pose, solve_pnp
 
@@ -114,10 +115,11 @@ def evaluate(name: str) -> list[dict[str, object]]:
             rows.append({"method": method, "error": str(exc)})
             continue
         rows.append({"method": method, "delta_o_mm": delta_o(p.pose_true, pose),
-                     "delta_phi_deg": delta_phi_deg(p.pose_true, pose), "rms_px": pose.rms})
+                     "delta_phi_deg": delta_phi_deg(p.pose_true, pose), "rms_px": pose.rms,
+                     "trusted": pose.trusted})
     ref = refine_pose(p.pose_true, p.object_points, p.image_points, p.camera)
     rows.append({"method": "LM from truth", "delta_o_mm": delta_o(p.pose_true, ref),
-                 "delta_phi_deg": delta_phi_deg(p.pose_true, ref), "rms_px": ref.rms})
+                 "delta_phi_deg": delta_phi_deg(p.pose_true, ref), "rms_px": ref.rms, "trusted": ref.trusted})
     return rows
 
 
@@ -167,7 +169,7 @@ def run_demo() -> None:
     footnotes: list[str] = []
     for name, entry in report["point_sets"].items():
         print(f"{name} control points {', '.join(map(str, entry['control_points']))}")
-        print(f"  {'method':<16}{'Delta-O (mm)':>14}{'Delta-phi (deg)':>17}{'rms (px)':>11}  note")
+        print(f"  {'method':<16}{'Delta-O (mm)':>14}{'Delta-phi (deg)':>17}{'rms (px)':>11}{'trusted':>9}  note")
         for row in entry["methods"]:
             mark = row["note"]
             if row["why"]:
@@ -176,10 +178,13 @@ def run_demo() -> None:
             if "error" in row:
                 print(f"  {row['method']:<16}  not applicable ({mark}): {row['error']}")
             else:
+                trusted = "yes" if row["trusted"] else "no"
                 print(f"  {row['method']:<16}{row['delta_o_mm']:>14.2f}{row['delta_phi_deg']:>17.4f}"
-                      f"{row['rms_px']:>11.3f}  {mark}".rstrip())
+                      f"{row['rms_px']:>11.3f}{trusted:>9}  {mark}".rstrip())
         print()
     print(f"A method fails here when its attitude is {FAILED_DELTA_PHI_DEG:g} deg or more from the truth or it does "
-          "not apply; 'expected' marks the failures that are known limits of those baselines, not faults of resect.")
+          "not apply; 'expected' marks the failures that are known limits of those baselines, not faults of resect.\n"
+          "trusted: whether resect vouches for the pose (converged, residuals the noise explains, not ambiguous); "
+          "the failed pose is not.")
     for i, text in enumerate(footnotes, 1):
         print(f"[{i}] {text}")
