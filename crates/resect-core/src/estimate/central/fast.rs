@@ -38,9 +38,13 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
     let normalized = &prepared.normalized;
     // the fast starts, on one row per distinct position, scale the few bearings they read
     let (points, bearings) = prepared.solver_rows(prepared.bearings);
-    let mut starts = fast_starts(&points, &bearings, refined_starts(points.len()));
+    // on a plane, both minima of its two-fold ambiguity in closed form (IPPE) beside the best P3P poses
+    let keep = match prepared.coplanar {
+        true => refined_starts(points.len()).min(PLANAR_P3P_STARTS),
+        false => refined_starts(points.len()),
+    };
+    let mut starts = fast_starts(&points, &bearings, keep);
     if prepared.coplanar {
-        // both minima of the planar two-fold ambiguity, in closed form
         starts.extend(ippe(&points, &bearings));
     }
     let candidates: Vec<Pose> = starts
@@ -63,6 +67,10 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
         .ok()?;
     is_easy(&found[0], problem).then_some(found)
 }
+
+/// The most P3P starts refined beside the two IPPE poses on coplanar points: with 8, the fast path's verdicts
+/// matched the full search's on 16,000 coplanar scenes of 4 and 5 points (with 4, three of them differed).
+const PLANAR_P3P_STARTS: usize = 8;
 
 /// Whether the fast answer of `auto` can stand: unambiguous, every point in front, and a cost the noise explains
 /// at [`FIT_SIGNIFICANCE`].
