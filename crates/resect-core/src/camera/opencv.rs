@@ -420,8 +420,8 @@ impl UnprojectAll for OpenCv {
         self.distortion().invertible_radius()
     }
 
-    /// Without distortion as the pinhole; else [`BrownDistortion::undistort_all`] with the per-point solver for
-    /// the points it leaves.
+    /// Without distortion as the pinhole; else [`BrownDistortion::undistort_all`] (of the untilted coordinates
+    /// on a tilted sensor) with the per-point solver for the points it leaves.
     fn unproject_all(
         &self,
         radius: &f64,
@@ -434,11 +434,23 @@ impl UnprojectAll for OpenCv {
             return with_fallback(self, pixels, none_settled(pixels.len()));
         }
         let k = self.pinhole();
-        if self.is_tilted() {
-            return with_fallback(self, pixels, none_settled(pixels.len()));
-        }
-        let distorted: Vec<Vector2<f64>> =
-            pixels.iter().map(|p| k.normalized_from_pixel(p)).collect();
+        let distorted: Vec<Vector2<f64>> = match self.is_tilted() {
+            // the tilt undone first (its homography inverted once), then the distortion as without it
+            true => {
+                let Some(inverse) = self.tilt().try_inverse() else {
+                    return with_fallback(self, pixels, none_settled(pixels.len()));
+                };
+                pixels
+                    .iter()
+                    .map(|p| {
+                        let q = k.normalized_from_pixel(p);
+                        let h = inverse * Vector3::new(q.x, q.y, 1.0);
+                        Vector2::new(h.x / h.z, h.y / h.z)
+                    })
+                    .collect()
+            }
+            false => pixels.iter().map(|p| k.normalized_from_pixel(p)).collect(),
+        };
         let bearings = self.distortion().undistort_all(*radius, &distorted);
         with_fallback(self, pixels, bearings)
     }
