@@ -150,13 +150,31 @@ impl UnprojectAll for Division {
 
     fn prepare(&self) {}
 
-    /// Every pixel through the closed-form inverse.
+    /// Every pixel through the closed-form inverse; pixels at or past the fold and any value out of range
+    /// through [`CameraModel::unproject`].
     fn unproject_all(
         &self,
         _: &(),
         pixels: &[Vector2<f64>],
     ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
-        with_fallback(self, pixels, none_settled(pixels.len()))
+        if !self.is_valid() {
+            return with_fallback(self, pixels, none_settled(pixels.len()));
+        }
+        let mut bearings = Vec::with_capacity(pixels.len());
+        let mut unsettled = Vec::new();
+        for (i, pixel) in pixels.iter().enumerate() {
+            let n = self.pinhole.normalized_from_pixel(pixel);
+            let r2 = n.x * n.x + n.y * n.y;
+            let z = 1.0 + self.k * r2;
+            // (x, y, 1 + k r²) normalized, where the squares cannot overflow and the fold is not reached
+            if r2 < 1e100 && self.k * r2 < 1.0 {
+                bearings.push(Vector3::new(n.x, n.y, z) / (r2 + z * z).sqrt());
+            } else {
+                bearings.push(Vector3::zeros());
+                unsettled.push(i);
+            }
+        }
+        with_fallback(self, pixels, (bearings, unsettled))
     }
 }
 

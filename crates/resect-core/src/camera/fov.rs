@@ -148,18 +148,44 @@ impl CameraModel for Fov {
 }
 
 impl UnprojectAll for Fov {
-    /// Nothing.
-    type Prepared = ();
+    /// `ω / a` with `a = 2 tan(ω/2)`, or NaN when the camera has no closed-form pass (ω = 0, a parameter not
+    /// finite).
+    type Prepared = f64;
 
-    fn prepare(&self) {}
+    fn prepare(&self) -> f64 {
+        match self.is_valid() && self.omega != 0.0 {
+            true => 1.0 / self.a(),
+            false => f64::NAN,
+        }
+    }
 
-    /// Every pixel through the closed-form inverse.
+    /// Every pixel through the closed-form inverse, one tangent each; the centre, pixels past the field of view
+    /// and any value out of range through [`CameraModel::unproject`].
     fn unproject_all(
         &self,
-        _: &(),
+        per_a: &f64,
         pixels: &[Vector2<f64>],
     ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
-        with_fallback(self, pixels, none_settled(pixels.len()))
+        if per_a.is_nan() {
+            return with_fallback(self, pixels, none_settled(pixels.len()));
+        }
+        let mut bearings = Vec::with_capacity(pixels.len());
+        let mut unsettled = Vec::new();
+        for (i, pixel) in pixels.iter().enumerate() {
+            let d = self.pinhole.normalized_from_pixel(pixel);
+            let rd = d.norm();
+            let angle = rd * self.omega;
+            // r = tan(r_d ω) / a; the bearing (x, y, 1) r / r_d normalized
+            if rd > 0.0 && rd < 1e100 && angle.abs() < FRAC_PI_2 {
+                let r = angle.tan() * per_a;
+                let n = d * (r / rd);
+                bearings.push(Vector3::new(n.x, n.y, 1.0) / (r * r + 1.0).sqrt());
+            } else {
+                bearings.push(Vector3::zeros());
+                unsettled.push(i);
+            }
+        }
+        with_fallback(self, pixels, (bearings, unsettled))
     }
 }
 
