@@ -24,6 +24,19 @@ pub fn invert_distortion<F>(
 where
     F: Fn(&Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)>,
 {
+    invert_distortion_beyond(distortion, distorted, 0.0)
+}
+
+/// [`invert_distortion`] with the check of the branch only for a preimage farther than `checked_radius` from the
+/// centre: the caller knows the disc of that radius to lie on the central branch ([`central_branch_radius`]).
+pub fn invert_distortion_beyond<F>(
+    distortion: F,
+    distorted: &Vector2<f64>,
+    checked_radius: f64,
+) -> Result<Vector2<f64>, UnprojectError>
+where
+    F: Fn(&Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)>,
+{
     if !distorted.iter().all(|v| v.is_finite()) {
         return Err(UnprojectError::NotFinite);
     }
@@ -57,7 +70,8 @@ where
             break;
         }
     }
-    if residual.norm() <= tolerance && on_central_branch(&distortion, &m) {
+    let on_branch = || m.norm() <= checked_radius || on_central_branch(&distortion, &m);
+    if residual.norm() <= tolerance && on_branch() {
         Ok(m)
     } else {
         Err(UnprojectError::NoConvergence)
@@ -70,6 +84,39 @@ fn regular_inverse(j: &Matrix2<f64>) -> Option<Matrix2<f64>> {
     let scale = j.abs().max().max(f64::MIN_POSITIVE);
     (det.is_finite() && det.abs() > 1e-14 * scale * scale)
         .then(|| Matrix2::new(j.m22, -j.m12, -j.m21, j.m11) / det)
+}
+
+/// Rings and points per ring of [`central_branch_radius`].
+const RINGS: usize = 32;
+const RING_POINTS: usize = 32;
+
+/// The radius up to which the distortion is on its central branch, as [`invert_distortion`] checks it (the
+/// Jacobian's determinant and trace positive), checked on `RINGS` rings of `RING_POINTS` points out to
+/// `max_radius`, more densely than the per-point check samples a segment: the largest ring radius within which
+/// every ring passes (0 when the first fails). Computed once per camera, it spares the per-point check inside.
+pub fn central_branch_radius<F>(distortion: F, max_radius: f64) -> f64
+where
+    F: Fn(&Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)>,
+{
+    let regular = |m: Vector2<f64>| {
+        distortion(&m).is_some_and(|(_, j)| j.determinant() > 0.0 && j.trace() > 0.0)
+    };
+    let directions: Vec<Vector2<f64>> = (0..RING_POINTS)
+        .map(|k| {
+            let angle = std::f64::consts::TAU * k as f64 / RING_POINTS as f64;
+            Vector2::new(angle.cos(), angle.sin())
+        })
+        .collect();
+    let mut radius = 0.0;
+    for ring in 1..=RINGS {
+        let r = max_radius * ring as f64 / RINGS as f64;
+        let passes = directions.iter().all(|d| regular(d * r));
+        if !passes {
+            break;
+        }
+        radius = r;
+    }
+    radius
 }
 
 /// Whether the Jacobian's determinant is positive at `m` and at points sampled on the segment from the centre to
@@ -98,6 +145,25 @@ mod tests {
                 Matrix2::identity() * f + m * m.transpose() * (2.0 * k),
             ))
         }
+    }
+
+    #[test]
+    fn the_central_branch_radius_stops_before_the_fold() {
+        // m (1 - 0.2 |m|²): the determinant (1 - 0.2 r²)(1 - 0.6 r²) is positive up to r = sqrt(5/3) = 1.29
+        let radius = central_branch_radius(radial(-0.2), 3.0);
+        assert!(
+            radius < 1.2910 && radius > 1.2910 - 3.0 / RINGS as f64,
+            "{radius}"
+        );
+        // a mild distortion is regular everywhere out to the bound
+        assert_eq!(central_branch_radius(radial(0.01), 3.0), 3.0);
+        // inside the radius the preimage is the one of the full check
+        let d = radial(-0.2);
+        let distorted = d(&Vector2::new(0.5, 0.7)).unwrap().0;
+        assert_eq!(
+            invert_distortion_beyond(&d, &distorted, radius),
+            invert_distortion(&d, &distorted)
+        );
     }
 
     #[test]

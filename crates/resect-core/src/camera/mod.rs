@@ -102,7 +102,11 @@ pub fn checked_unproject<M: CameraModel + ?Sized>(
     model: &M,
     pixel: &Vector2<f64>,
 ) -> std::result::Result<Vector3<f64>, UnprojectError> {
-    let bearing = model.unproject(pixel)?;
+    model.unproject(pixel).and_then(checked_bearing)
+}
+
+/// A bearing as [`checked_unproject`] accepts it: a finite unit vector, else `NotFinite`.
+fn checked_bearing(bearing: Vector3<f64>) -> std::result::Result<Vector3<f64>, UnprojectError> {
     if bearing.iter().all(|v| v.is_finite()) && (bearing.norm() - 1.0).abs() < 1e-9 {
         Ok(bearing)
     } else {

@@ -14,10 +14,10 @@
 //! `unproject` inverts the distortion by Newton's method ([`super::invert`]) on its central branch.
 
 use super::equidistant::{bearing_from_equidistant, equidistant_with_jacobian};
-use super::invert::invert_distortion;
+use super::invert::{central_branch_radius, invert_distortion, invert_distortion_beyond};
 use super::pinhole::Pinhole;
 use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
-use super::{none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
+use super::{checked_bearing, none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
 
 use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 
@@ -146,18 +146,37 @@ impl CameraModel for ThinPrismFisheye {
 }
 
 impl UnprojectAll for ThinPrismFisheye {
-    /// Nothing.
-    type Prepared = ();
+    /// [`central_branch_radius`] of the distortion out to an equidistant radius of pi (every direction the
+    /// model images), or 0 for a camera whose parameters are not finite.
+    type Prepared = f64;
 
-    fn prepare(&self) {}
+    fn prepare(&self) -> f64 {
+        match self.is_valid() {
+            true => central_branch_radius(|m| self.distort_with_jacobian(m), std::f64::consts::PI),
+            false => 0.0,
+        }
+    }
 
-    /// Every pixel through the per-point solver.
+    /// Every pixel through the per-point solver, which checks the branch only beyond the prepared radius.
     fn unproject_all(
         &self,
-        _: &(),
+        checked_radius: &f64,
         pixels: &[Vector2<f64>],
     ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
-        with_fallback(self, pixels, none_settled(pixels.len()))
+        if !self.is_valid() {
+            return with_fallback(self, pixels, none_settled(pixels.len()));
+        }
+        pixels
+            .iter()
+            .enumerate()
+            .map(|(i, pixel)| {
+                let distorted = self.pinhole.normalized_from_pixel(pixel);
+                invert_distortion_beyond(|m| self.distort_with_jacobian(m), &distorted, *checked_radius)
+                    .and_then(|m| bearing_from_equidistant(&m).ok_or(UnprojectError::NoConvergence))
+                    .and_then(checked_bearing)
+                    .map_err(|e| (i, e))
+            })
+            .collect()
     }
 }
 
