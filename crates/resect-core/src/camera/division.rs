@@ -13,7 +13,7 @@
 
 use super::pinhole::Pinhole;
 use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
-use super::{none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
+use super::{checked_bearing, none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
 
 use nalgebra::{Matrix2x3, RowVector3, Vector2, Vector3};
 
@@ -166,9 +166,10 @@ impl UnprojectAll for Division {
             let n = self.pinhole.normalized_from_pixel(pixel);
             let r2 = n.x * n.x + n.y * n.y;
             let z = 1.0 + self.k * r2;
-            // (x, y, 1 + k r²) normalized, where the squares cannot overflow and the fold is not reached
-            if r2 < 1e100 && self.k * r2 < 1.0 {
-                bearings.push(Vector3::new(n.x, n.y, z) / (r2 + z * z).sqrt());
+            // (x, y, 1 + k r²) normalized, short of the fold and of any overflow (else the per-point path)
+            let bearing = Vector3::new(n.x, n.y, z) / (r2 + z * z).sqrt();
+            if r2 < 1e100 && self.k * r2 < 1.0 && checked_bearing(bearing).is_ok() {
+                bearings.push(bearing);
             } else {
                 bearings.push(Vector3::zeros());
                 unsettled.push(i);
@@ -181,6 +182,18 @@ impl UnprojectAll for Division {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::camera::checked_unproject;
+
+    #[test]
+    fn the_batch_gives_the_per_point_answer_where_the_squares_overflow() {
+        // k r² near -1e249 off the centre: (x, y, 1 + k r²) has an infinite norm unscaled
+        let cam = Division::from_params(&[600.0, 610.0, 320.0, 240.0, -1e250]).unwrap();
+        for pixel in [Vector2::new(500.0, 100.0), Vector2::new(320.0, 240.0)] {
+            let batch = cam.unproject_all(&(), &[pixel]);
+            let single = checked_unproject(&cam, &pixel).map(|b| vec![b]).map_err(|e| (0, e));
+            assert_eq!(batch, single, "{pixel}");
+        }
+    }
 
     #[test]
     fn the_ray_of_a_pixel_is_x_y_one_plus_k_r2() {

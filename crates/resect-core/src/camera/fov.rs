@@ -14,7 +14,7 @@
 
 use super::pinhole::{bearing_from_normalized, normalize_with_jacobian, Pinhole};
 use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
-use super::{none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
+use super::{checked_bearing, none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
 use crate::error::Error;
 
 use nalgebra::{Matrix2x3, Vector2, Vector3};
@@ -176,10 +176,11 @@ impl UnprojectAll for Fov {
             let rd = d.norm();
             let angle = rd * self.omega;
             // r = tan(r_d ω) / a; the bearing (x, y, 1) r / r_d normalized
-            if rd > 0.0 && rd < 1e100 && angle.abs() < FRAC_PI_2 {
-                let r = angle.tan() * per_a;
-                let n = d * (r / rd);
-                bearings.push(Vector3::new(n.x, n.y, 1.0) / (r * r + 1.0).sqrt());
+            let r = angle.tan() * per_a;
+            let n = d * (r / rd);
+            let bearing = Vector3::new(n.x, n.y, 1.0) / (r * r + 1.0).sqrt();
+            if rd > 0.0 && rd < 1e100 && angle.abs() < FRAC_PI_2 && checked_bearing(bearing).is_ok() {
+                bearings.push(bearing);
             } else {
                 bearings.push(Vector3::zeros());
                 unsettled.push(i);
