@@ -148,27 +148,24 @@ impl CameraModel for Fov {
 }
 
 impl UnprojectAll for Fov {
-    /// `ω / a` with `a = 2 tan(ω/2)`, or NaN when the camera has no closed-form pass (ω = 0, a parameter not
-    /// finite).
-    type Prepared = f64;
+    /// `1 / a` with `a = 2 tan(ω/2)`, or `None` when the camera takes no closed-form pass (ω = 0, a parameter
+    /// not finite). (An `Option` rather than a NaN, so that a camera equals itself.)
+    type Prepared = Option<f64>;
 
-    fn prepare(&self) -> f64 {
-        match self.is_valid() && self.omega != 0.0 {
-            true => 1.0 / self.a(),
-            false => f64::NAN,
-        }
+    fn prepare(&self) -> Option<f64> {
+        (self.is_valid() && self.omega != 0.0).then(|| 1.0 / self.a())
     }
 
     /// Every pixel through the closed-form inverse, one tangent each; the centre, pixels past the field of view
     /// and any value out of range through [`CameraModel::unproject`].
     fn unproject_all(
         &self,
-        per_a: &f64,
+        per_a: &Option<f64>,
         pixels: &[Vector2<f64>],
     ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
-        if per_a.is_nan() {
+        let Some(per_a) = *per_a else {
             return with_fallback(self, pixels, none_settled(pixels.len()));
-        }
+        };
         let mut bearings = Vec::with_capacity(pixels.len());
         let mut unsettled = Vec::new();
         for (i, pixel) in pixels.iter().enumerate() {
@@ -193,6 +190,14 @@ impl UnprojectAll for Fov {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_camera_without_distortion_equals_itself() {
+        // what is prepared for the batch must compare equal (a NaN would make the camera unequal to its copy)
+        let cam = crate::camera::Camera::from_params("fov", &[500.0, 505.0, 320.0, 240.0, 0.0], None);
+        let cam = cam.unwrap();
+        assert_eq!(cam, cam.clone());
+    }
 
     #[test]
     fn matches_the_formula_and_inverts_in_closed_form() {
