@@ -1,5 +1,5 @@
 """The ``resect`` command line: ``resect solve INPUT.json``, ``resect batch INPUT``, ``resect measure PROJECT``,
-``resect report PROJECT``, ``resect demo``, ``resect bench ...``, ``resect --version``.
+``resect report PROJECT``, ``resect track VIDEO``, ``resect demo``, ``resect bench ...``, ``resect --version``.
 
 Exit codes: 0 success, 1 no pose found, 2 bad input or a bad option (one line on stderr, no traceback), 3 an
 internal error (one line, ``resect: internal error: ...``; ``--debug`` prints the traceback), 130 interrupted
@@ -67,6 +67,24 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument("--quiet", action="store_true", help="no progress bar")
     batch.add_argument("--json", action="store_true", help="print the run's summary as JSON on stdout")
     batch.set_defaults(func=commands._cmd_batch)
+    track = sub.add_parser("track", help="the pose of every frame of a video or image sequence from fiducial "
+                                         "markers (docs/tracking-images.md)")
+    track.add_argument("video", help="video file, folder of images or glob pattern ('shots/*.png')")
+    track.add_argument("--markers", required=True, help="marker map (JSON, docs/formats.md)")
+    track.add_argument("--camera", required=True, help="camera (JSON: a camera form of docs/formats.md)")
+    track.add_argument("--out", required=True, help="poses table, one row per frame (CSV)")
+    track.add_argument("--overlay", default=None, help="write the frames with the object's axes and the detected "
+                                                       "corners: a video (.avi, .mp4) or a folder of PNG images")
+    track.add_argument("--mode", default="offline", choices=("offline", "online", "frame"),
+                       help="offline: the whole sequence smoothed (default); online: causal, each pose from the "
+                            "frames up to it; frame: each frame on its own")
+    track.add_argument("--sigma-px", type=float, default=None, help="the corners' pixel noise (px, default 1)")
+    track.add_argument("--ransac", action="store_true", help="robust against wrong corners (RANSAC)")
+    track.add_argument("--threshold-px", type=float, default=None,
+                       help="with --ransac: the inlier bound on the reprojection error (px, default 3.5)")
+    track.add_argument("--quiet", action="store_true", help="no progress bar")
+    track.add_argument("--json", action="store_true", help="print the run's summary as JSON on stdout")
+    track.set_defaults(func=commands._cmd_track)
     demo = sub.add_parser("demo", help="the crane example of Wang & Zhao 2019: every method against the truth")
     demo.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     demo.set_defaults(func=commands._cmd_demo)
@@ -139,6 +157,10 @@ def build_parser() -> argparse.ArgumentParser:
     unproject.add_argument("--out", default=None, help="output folder (default bench/results/speed)")
     unproject.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     unproject.set_defaults(func=commands._cmd_bench_unproject)
+    btrack = bench_sub.add_parser("track", help="marker tracking on rendered and real sequences against OpenCV")
+    btrack.add_argument("--quick", action="store_true", help="short sequences, for CI")
+    btrack.add_argument("--out", default=None, help="output folder (default bench/results/track)")
+    btrack.set_defaults(func=commands._cmd_bench_track)
     _debug_everywhere(parser)
     return parser
 

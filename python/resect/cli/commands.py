@@ -309,3 +309,34 @@ def _cmd_bench_unproject(args: argparse.Namespace) -> int:
     print(f"wrote {out}/unproject.json\n")
     print(speed.unproject_table(report))
     return 0
+
+
+def _cmd_track(args: argparse.Namespace) -> int:
+    from ..track import _opencv, pipeline
+    from ..track.markers import read_marker_map
+
+    if not args.ransac and args.threshold_px is not None:
+        raise _resect.InputError("--threshold-px needs --ransac")
+    try:
+        _opencv.cv2()
+    except ModuleNotFoundError as exc:
+        raise _resect.InputError(f"resect track: {exc}") from None
+    marker_map = read_marker_map(args.markers)
+    camera = pipeline.read_camera_file(args.camera)
+    result = pipeline.track_video(args.video, marker_map, camera, args.mode, sigma_px=args.sigma_px,
+                                  ransac=args.ransac, threshold_px=args.threshold_px, overlay=args.overlay,
+                                  progress=not args.quiet)
+    pipeline.write_poses_csv(result.frames, args.out)
+    n = len(result.frames)
+    if args.json:
+        _print_json({"frames": n, "posed": result.posed, "mode": result.mode, "estimator": result.estimator,
+                     "out": str(args.out), "overlay": None if result.overlay is None else str(result.overlay)})
+    else:
+        print(f"{result.posed} of {n} frames with a pose (mode {result.mode}, {result.estimator})")
+        print(f"wrote {args.out}" + ("" if result.overlay is None else f" and the overlay {result.overlay}"))
+    return 0 if result.posed else 1
+
+
+def _cmd_bench_track(args: argparse.Namespace) -> int:
+    bench_track = importlib.import_module("..bench.track", __package__)
+    return int(bench_track.main(args))

@@ -111,8 +111,9 @@ class Charuco:
     def corners(self) -> _F64:
         """The inner chessboard corners (K, 3) in the object frame, by ChArUco corner id (row by row)."""
         i, j = np.meshgrid(np.arange(1, self.squares_x), np.arange(1, self.squares_y))
-        board = np.column_stack([i.ravel(), j.ravel(), np.zeros(i.size)]) * self.square_length
-        return board @ self.R.T + self.t
+        board = np.column_stack([i.ravel(), j.ravel(), np.zeros(i.size)]).astype(np.float64) * self.square_length
+        corners: _F64 = board @ self.R.T + self.t
+        return corners
 
 
 @dataclass(frozen=True)
