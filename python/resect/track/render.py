@@ -56,13 +56,12 @@ class RenderedSequence:
     fps: float = 30.0
 
 
-def _look_at(center: _F64, target: _F64, roll_rad: float) -> Pose:
-    """The pose of a camera at ``center`` looking at ``target``, its image y axis along the object's -y (the
-    object upright in the image), turned by ``roll_rad`` about the line of sight."""
+def _look_at(center: _F64, target: _F64, up: _F64, roll_rad: float) -> Pose:
+    """The pose of a camera at ``center`` looking at ``target``, its image y axis along ``-up`` (the object
+    upright in the image), turned by ``roll_rad`` about the line of sight."""
     z = target - center
     z /= np.linalg.norm(z)
-    down = np.array([0.0, -1.0, 0.0])
-    y = down - (down @ z) * z
+    y = -up + (up @ z) * z
     y /= np.linalg.norm(y)
     x = np.cross(y, z)
     c, s = np.cos(roll_rad), np.sin(roll_rad)
@@ -70,11 +69,29 @@ def _look_at(center: _F64, target: _F64, roll_rad: float) -> Pose:
     return Pose.from_center(np.vstack([x, y, z]), center)
 
 
+def front_and_up(marker_map: MarkerMap) -> tuple[_F64, _F64]:
+    """The direction the map's printed faces look to on average (a marker's +z, a ChArUco board's -z) and the
+    upward direction of its first face (a marker's +y, a board's -y), orthogonal to it."""
+    faces = [(m.R[:, 2], m.R[:, 1]) for m in marker_map.markers]
+    if marker_map.charuco is not None:
+        faces.append((-marker_map.charuco.R[:, 2], -marker_map.charuco.R[:, 1]))
+    front = np.sum([f for f, _ in faces], axis=0)
+    front = front / np.linalg.norm(front) if np.linalg.norm(front) > 1e-9 else faces[0][0]
+    up = faces[0][1] - (faces[0][1] @ front) * front
+    if np.linalg.norm(up) < 1e-9:  # the first face looks sideways: any direction across the front will do
+        up = np.cross(front, [1.0, 0.0, 0.0]) if abs(front[0]) < 0.9 else np.cross(front, [0.0, 1.0, 0.0])
+    return front, up / np.linalg.norm(up)
+
+
 def orbit_poses(n_frames: int, rng: np.random.Generator, target: _F64, distance: float,
-                max_tilt_deg: float = 45.0, max_roll_deg: float = 20.0) -> list[Pose]:
-    """A smooth camera path in front of the object's +z side: the camera looks at ``target`` from ``distance``
-    (varying by 20 %), tilted from the z axis by up to ``max_tilt_deg``, at a slowly turning azimuth and roll;
-    phases and rates drawn from ``rng``."""
+                max_tilt_deg: float = 45.0, max_roll_deg: float = 20.0, front: _F64 | None = None,
+                up: _F64 | None = None) -> list[Pose]:
+    """A smooth camera path in front of the object (on the side of ``front``, default +z): the camera looks at
+    ``target`` from ``distance`` (varying by 20 %), tilted from ``front`` by up to ``max_tilt_deg``, at a slowly
+    turning azimuth and roll about the upright (``up``, default +y); phases and rates drawn from ``rng``."""
+    n = np.array([0.0, 0.0, 1.0]) if front is None else np.asarray(front, dtype=np.float64)
+    v = np.array([0.0, 1.0, 0.0]) if up is None else np.asarray(up, dtype=np.float64)
+    u = np.cross(v, n)
     k = np.arange(n_frames) / max(n_frames - 1, 1)
     p = rng.uniform(0, 2 * np.pi, size=4)
     rate = rng.uniform(0.6, 1.4, size=4)
@@ -84,8 +101,8 @@ def orbit_poses(n_frames: int, rng: np.random.Generator, target: _F64, distance:
     roll = np.radians(max_roll_deg) * np.sin(2 * np.pi * rate[3] * k + p[3])
     poses = []
     for th, ph, d, r in zip(tilt, azimuth, dist, roll):
-        direction = np.array([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)])
-        poses.append(_look_at(target + d * direction, target, float(r)))
+        direction = np.sin(th) * (np.cos(ph) * u + np.sin(ph) * v) + np.cos(th) * n
+        poses.append(_look_at(target + d * direction, target, v, float(r)))
     return poses
 
 
@@ -97,12 +114,12 @@ def _supersampled_K(settings: RenderSettings) -> _F64:
     return np.array([[s * f, 0.0, s * (cx + 0.5) - 0.5], [0.0, s * f, s * (cy + 0.5) - 0.5], [0.0, 0.0, 1.0]])
 
 
-def _plane_homography(K: _F64, pose: Pose, R_plane: _F64, t_plane: _F64) -> _F64 | None:
+def _plane_homography(K: _F64, pose: Pose, R_plane: _F64, t_plane: _F64, face: float = 1.0) -> _F64 | None:
     """The homography from the z = 0 plane of a frame placed on the object by (R_plane, t_plane) to the image,
-    or None when the plane turns its back (its +z away from the camera)."""
+    or None when the plane turns its back to the camera (its printed face looks along ``face`` times its z)."""
     R = pose.R @ R_plane
     t = pose.R @ t_plane + pose.t
-    if R[:, 2] @ t >= 0:  # the plane's normal points away from the camera: its back is seen
+    if face * (R[:, 2] @ t) >= 0:  # the face's normal points away from the camera: its back is seen
         return None
     return K @ np.column_stack([R[:, 0], R[:, 1], t])
 
@@ -190,7 +207,7 @@ def render_frame(marker_map: MarkerMap, pose: Pose, rng: np.random.Generator, se
     if board is not None:
         if "board" not in textures:
             textures["board"] = _board_texture(board, max(settings.marker_pixels // 2, 24))
-        H = _plane_homography(K, pose, board.R, board.t)
+        H = _plane_homography(K, pose, board.R, board.t, face=-1.0)  # OpenCV's board frame: z into the board
         if H is not None:
             texture, to_board = textures["board"]
             _composite(canvas, texture, H @ to_board)
@@ -229,14 +246,17 @@ def default_distance(marker_map: MarkerMap, settings: RenderSettings) -> float:
 
 
 def render_sequence(marker_map: MarkerMap, n_frames: int, seed: int = 0, settings: RenderSettings | None = None,
-                    poses: list[Pose] | None = None, max_tilt_deg: float = 45.0) -> RenderedSequence:
-    """``n_frames`` frames of the map along a seeded orbit (``orbit_poses``; or along ``poses``), with the true
-    poses. ``settings.occlusion_rate`` of the frames, drawn at random, get a block over a corner of one marker."""
+                    poses: list[Pose] | None = None, max_tilt_deg: float = 45.0,
+                    distance: float | None = None) -> RenderedSequence:
+    """``n_frames`` frames of the map along a seeded orbit (``orbit_poses`` at ``distance``, default
+    ``default_distance``; or along ``poses``), with the true poses. ``settings.occlusion_rate`` of the frames,
+    drawn at random, get a block over a corner of one marker."""
     settings = RenderSettings() if settings is None else settings
     rng = np.random.default_rng(seed)
     if poses is None:
-        target = marker_map.points.mean(axis=0)
-        poses = orbit_poses(n_frames, rng, target, default_distance(marker_map, settings), max_tilt_deg)
+        front, up = front_and_up(marker_map)
+        d = default_distance(marker_map, settings) if distance is None else distance
+        poses = orbit_poses(n_frames, rng, marker_map.points.mean(axis=0), d, max_tilt_deg, front=front, up=up)
     occluding = rng.random(len(poses)) < settings.occlusion_rate
     textures: dict[Any, tuple[_F32, _F64]] = {}
     seq = RenderedSequence([], list(poses), settings.camera(), marker_map)
