@@ -20,6 +20,7 @@ nav:
       - Choosing a method: methods.md
       - Generalized devices: generalized.md
       - Robust estimation: robust.md
+      - Tracking markers in images: tracking-images.md
       - Precision, priors and measurement: measurement.md
       - Reliability: reliability.md
       - File formats: formats.md

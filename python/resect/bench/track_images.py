@@ -115,6 +115,15 @@ def _summary(poses: list[Pose | None], truth: list[Pose], seconds: float) -> dic
 T = TypeVar("T")
 
 
+def _verdicts(poses: list[Pose | None], truth: list[Pose]) -> dict[str, Any]:
+    """resect's verdicts against the truth: the share of posed frames it trusts, and of those the share with a
+    bad attitude."""
+    trusted = [metrics.attitude_error_deg(t.R, p.R) for p, t in zip(poses, truth) if p is not None and p.trusted]
+    posed = sum(p is not None for p in poses)
+    return {"trusted_share": len(trusted) / posed if posed else None,
+            "bad_share_of_trusted": float(np.mean(np.asarray(trusted) >= BAD_ATTITUDE_DEG)) if trusted else None}
+
+
 def _timed(fn: Callable[[], T]) -> tuple[T, float]:
     """``fn()`` and the seconds it took."""
     start = time.perf_counter()
@@ -133,7 +142,8 @@ def _resect_methods(seq: RenderedSequence, seed: int) -> dict[str, dict[str, Any
     out = {}
     for mode in modes:
         (poses, _), pose_s = _timed(partial(_poses, observations, seq.camera, mode, seed=seed))
-        out[f"resect {mode}"] = _summary(poses, seq.poses, detect_s + pose_s)
+        summary = _summary(poses, seq.poses, detect_s + pose_s)
+        out[f"resect {mode}"] = {**summary, **_verdicts(poses, seq.poses)}
     return out
 
 
@@ -158,7 +168,8 @@ def run_rendered_pipeline(quick: bool, seed: int) -> dict[str, Any]:
     """Render every scene of :func:`scenes` (``quick``: 40 frames each, else 300; seeded), run resect's pipeline
     and OpenCV's on the same frames, and return per scene and method the share of posed frames with an attitude
     error of 10 deg or more, the median attitude (deg) and camera-centre errors (map units and % of the
-    distance), the frames without a pose and the time per frame (detection and pose, ms)."""
+    distance), the frames without a pose and the time per frame (detection and pose, ms); for resect also the
+    share of posed frames it trusts and the share of bad poses among those."""
     n_frames = 40 if quick else 300
     out: dict[str, Any] = {"quick": quick, "seed": seed, "frames_per_scene": n_frames,
                            "bad_attitude_deg": BAD_ATTITUDE_DEG,
@@ -174,8 +185,8 @@ def run_rendered_pipeline(quick: bool, seed: int) -> dict[str, Any]:
 
 def table(report: dict[str, Any]) -> str:
     """The results as a Markdown table."""
-    lines = ["| scene | method | bad (>= 10 deg) | median e_att (deg) | median centre error | no pose | ms/frame |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| scene | method | bad (>= 10 deg) | median e_att (deg) | median centre error | no pose | ms/frame "
+             "| trusted (bad among them) |", "|---|---|---|---|---|---|---|---|"]
 
     def fmt(v: Any, spec: str) -> str:
         return "-" if v is None else format(v, spec)
@@ -185,5 +196,6 @@ def table(report: dict[str, Any]) -> str:
             lines.append(f"| {scene['name']} | {name} | {fmt(m['bad_share'], '.1%')} | "
                          f"{fmt(m['median_attitude_deg'], '.3f')} | {fmt(m['median_position'], '.4f')} "
                          f"({fmt(m['median_position_pct'], '.2f')} %) | {m['no_pose']}/{m['frames']} | "
-                         f"{m['ms_per_frame']:.2f} |")
+                         f"{m['ms_per_frame']:.2f} | {fmt(m.get('trusted_share'), '.0%')} "
+                         f"({fmt(m.get('bad_share_of_trusted'), '.0%')}) |")
     return "\n".join(lines)
