@@ -269,3 +269,15 @@ def test_the_rendered_benchmark_runs_quickly():
             assert {"bad_share", "median_attitude_deg", "median_position", "no_pose", "ms_per_frame"} <= set(m)
     near = report["scenes"][0]["methods"]
     assert all(m["bad_share"] == 0.0 and m["no_pose"] == 0 for m in near.values())
+
+
+def test_the_overlay_falls_back_when_no_codec_opens(tmp_path, single, monkeypatch):
+    from resect.track import video
+
+    messages = []
+    monkeypatch.setitem(video.CODECS, ".mp4", ("XXXX",))  # a codec no container takes
+    written = write_video(single.frames[:3], tmp_path / "o.mp4", notify=messages.append)
+    assert written == tmp_path / "o.avi" and "o.avi" in messages[0]
+    monkeypatch.setattr(video.OverlayWriter, "_candidates", lambda self: [])
+    written = write_video(single.frames[:3], tmp_path / "p.mp4", notify=messages.append)
+    assert written == tmp_path / "p" and len(list(written.glob("*.png"))) == 3 and "folder" in messages[1]
