@@ -281,3 +281,19 @@ def test_the_overlay_falls_back_when_no_codec_opens(tmp_path, single, monkeypatc
     monkeypatch.setattr(video.OverlayWriter, "_candidates", lambda self: [])
     written = write_video(single.frames[:3], tmp_path / "p.mp4", notify=messages.append)
     assert written == tmp_path / "p" and len(list(written.glob("*.png"))) == 3 and "folder" in messages[1]
+
+
+@pytest.mark.parametrize("name, argv", [
+    ("_cmd_track", ["track", "v.mp4", "--markers", "m.json", "--camera", "c.json", "--out", "p.csv"]),
+    ("_cmd_bench_track", ["bench", "track", "--quick"]),
+])
+def test_an_internal_error_of_the_track_commands_is_one_line(monkeypatch, capsys, name, argv):
+    from resect.cli import commands
+
+    def broken(args):
+        raise RuntimeError("the core\nbroke")
+
+    monkeypatch.setattr(commands, name, broken)
+    assert main(argv) == 3
+    assert capsys.readouterr().err == ("resect: internal error: RuntimeError: the core broke; rerun with --debug "
+                                       "for the traceback\n")
