@@ -297,3 +297,21 @@ def test_an_internal_error_of_the_track_commands_is_one_line(monkeypatch, capsys
     assert main(argv) == 3
     assert capsys.readouterr().err == ("resect: internal error: RuntimeError: the core broke; rerun with --debug "
                                        "for the traceback\n")
+
+
+def test_the_sequence_estimator_is_used_when_resect_has_it(board, monkeypatch):
+    from resect.track.pipeline import _poses
+
+    calls = []
+
+    def fake_track_pnp(frames, camera, mode="offline", *, process_noise=None, sigma_px=None, ransac=False,
+                       threshold_px=None, seed=None):
+        calls.append((len(frames), mode, sigma_px, ransac, threshold_px, seed))
+        return [None if f is None else rs.solve_pnp(f[0], f[1], camera) for f in frames]
+
+    monkeypatch.setattr(rs, "track_pnp", fake_track_pnp, raising=False)
+    tracked = track_images(board.frames[:4], board.marker_map, board.camera, "online", sigma_px=0.5)
+    assert calls == [(4, "online", 0.5, False, None, 0)]
+    assert all(t.pose is not None for t in tracked)
+    _, estimator = _poses([None], board.camera, "offline")
+    assert estimator == "track_pnp"
