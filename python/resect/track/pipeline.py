@@ -72,11 +72,10 @@ def read_camera_file(path: str | Path) -> Camera:
     """A camera from a JSON file holding one of the camera forms (``Camera.from_dict``), or a problem file's
     ``camera``; errors name the file and the field."""
     data = read_json_file(path, "camera file")
-    where = "camera"
     if isinstance(data, dict) and "model" not in data and "camera" in data:
         data = data["camera"]
     try:
-        return Camera.from_dict(data, where)
+        return Camera.from_dict(data, "camera")
     except _resect.InputError as exc:
         raise input_error(f"{path}: {exc}", argument=getattr(exc, "argument", None)) from None
 
