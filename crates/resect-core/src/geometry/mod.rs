@@ -1,13 +1,16 @@
 //! Shared maths below every solver: the normalization frame, the shape of a point cloud, small symmetric
 //! eigenproblems, tangent frames, the angular cost of a pose against bearings, polynomial roots, absolute
-//! orientation and the small positive-definite systems of the refinement.
+//! orientation, the Jacobians of SO(3), the small positive-definite systems of the refinement and the
+//! block-tridiagonal systems of a sequence.
 
 pub mod angular;
+pub mod block_tridiagonal;
 pub mod eigen;
 pub mod frame;
 pub mod poly;
 pub mod rigid;
 pub mod shape;
+pub mod so3;
 pub mod spd;
 pub mod tangent;
 

@@ -23,7 +23,8 @@ use crate::camera::CameraModel;
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
 use crate::pose::Pose;
 use frame_change::normal_to_original;
-use lm::{minimize_pose, newton_polish, Linearization, Minimum, NormalSums};
+pub(crate) use lm::Linearization;
+use lm::{minimize_pose, newton_polish, Minimum, NormalSums};
 use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector3};
 use pinhole::{linearize_pinhole, pinhole_residual_norms};
 use prior::PosePrior;
@@ -211,6 +212,30 @@ fn minimize_in_frame(
             |pose, xs| norms(xs.len(), |i| bearing_residual(pose, &xs[i], &bearings[i]).0),
         ),
         _ => LmResult::invalid(pose, n),
+    }
+}
+
+/// The cost, `J^T J` and `J^T r` of a pose against `observations` of the scene `xs` (the loop the refinement runs
+/// for the observations' kind); `None` when the lengths differ.
+pub(crate) fn linearize_observations(
+    pose: &Pose,
+    xs: &[Vector3<f64>],
+    observations: Observations<'_>,
+) -> Option<Linearization> {
+    let n = xs.len();
+    match observations {
+        Observations::Pixels(pixels, camera) if pixels.len() == n => match camera.as_pinhole() {
+            Some(pin) if pin.skew == 0.0 => Some(linearize_pinhole(pose, xs, pixels, &pin)),
+            _ => Some(linearize(pose, xs, &|p, xs, i| {
+                reprojection_residual(p, &xs[i], &pixels[i], camera)
+            })),
+        },
+        Observations::Bearings(bearings) if bearings.len() == n => {
+            Some(linearize(pose, xs, &|p, xs, i| {
+                bearing_residual(p, &xs[i], &bearings[i])
+            }))
+        }
+        _ => None,
     }
 }
 

@@ -19,6 +19,7 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::frame::Frame;
+use crate::geometry::so3::inverse_left_jacobian;
 use crate::geometry::tangent::tangent_basis;
 use crate::pose::{rvec_from_matrix, Pose};
 use nalgebra::{Matrix2x3, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
@@ -257,18 +258,6 @@ fn gravity_residual(pose: &Pose, g: &GravityPrior) -> (nalgebra::Vector2<f64>, M
     let u = Matrix2x3::from_rows(&[u1.transpose(), u2.transpose()]);
     let dr_dv = (u / s - a * b.transpose() / (s * s)) * 2.0;
     (a * (2.0 / s) * scale, dr_dv * (-v.cross_matrix()) * scale)
-}
-
-/// `J_l^-1(phi) = I - [phi]x / 2 + (1 / theta^2 - (1 + cos theta) / (2 theta sin theta)) [phi]x^2`.
-fn inverse_left_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
-    let theta = phi.norm();
-    let k = phi.cross_matrix();
-    let c = if theta < 1e-6 {
-        1.0 / 12.0 + theta * theta / 720.0
-    } else {
-        1.0 / (theta * theta) - (1.0 + theta.cos()) / (2.0 * theta * theta.sin())
-    };
-    Matrix3::identity() - k * 0.5 + k * k * c
 }
 
 #[cfg(test)]

@@ -5,6 +5,9 @@
 //!   port hoisting machinery", IEEE Access 7, Section V.A.
 //! - [`chen_chang_scene`]: Chen & Chang 2004, "On pose recovery for generalized visual sensors", IEEE TPAMI 26(7),
 //!   Section 5.
+//! - [`sequence`]: a camera moving about a target, frame after frame.
+
+pub mod sequence;
 
 use crate::camera::{CameraModel, Pinhole, Rays};
 use crate::error::{Error, Result};

@@ -1,0 +1,277 @@
+//! One frame of a sequence: its correspondences (the inliers, when RANSAC ran), its local minima as single-frame
+//! candidates, its residuals at a pose of the sequence, and the report of the pose the sequence gives it.
+
+use super::motion::normal_in_state;
+use super::SequenceOptions;
+use crate::camera::CameraModel;
+use crate::error::Result;
+use crate::estimate::precision::PosePrecision;
+use crate::estimate::verdict::{
+    attitude_pinned, fit_verdict, state_warnings, with_precision_stats, ResidualUnits,
+};
+use crate::estimate::{ransac_pnp, solve_pnp_all, Method, Solution};
+use crate::geometry::frame::Frame;
+use crate::geometry::unit_direction;
+use crate::pose::Pose;
+use crate::refine::frame_change::normal_to_original;
+use crate::refine::{
+    bearing_residual, linearize_observations, reported_residuals, reprojection_error, Observations,
+    Termination,
+};
+use crate::report::{Stat, Stats};
+use nalgebra::{Matrix6, Vector2, Vector3, Vector6};
+
+type V3 = Vector3<f64>;
+
+/// The observations of one frame: world points, their bearings in the camera frame and, through a camera, their
+/// pixels (as [`solve_pnp`](crate::estimate::solve_pnp) takes them).
+#[derive(Clone, Copy)]
+pub struct FrameInput<'a> {
+    /// The world points seen in the frame.
+    pub object_points: &'a [V3],
+    /// Their directions in the camera frame (any positive length).
+    pub bearings: &'a [V3],
+    /// The camera and the pixels, when the residuals are in pixels.
+    pub camera: Option<(&'a dyn CameraModel, &'a [Vector2<f64>])>,
+    /// The time of the frame (any unit; the process noise is per this unit).
+    pub time: f64,
+}
+
+/// A local minimum of one frame alone, in the sequence's normalized frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Candidate {
+    /// The pose (normalized frame).
+    pub pose: Pose,
+    /// Its cost `0.5 sum r^2` (units of the residuals).
+    pub cost: f64,
+    /// `J^T J` in the state's `(dtheta, dC)` (unit noise).
+    pub normal: Matrix6<f64>,
+}
+
+/// A frame the sequence solves: what it observes (the inliers only after RANSAC) and its candidates.
+pub struct FrameProblem<'a> {
+    /// Position of the frame in the input.
+    pub index: usize,
+    /// Its time.
+    pub time: f64,
+    camera: Option<&'a dyn CameraModel>,
+    points: Vec<V3>,
+    normalized: Vec<V3>,
+    pixels: Vec<Vector2<f64>>,
+    unit_bearings: Vec<V3>,
+    inliers: Option<Vec<bool>>,
+    /// The frame's own solutions, best first.
+    pub solutions: Vec<Solution>,
+    /// The same as candidates.
+    pub candidates: Vec<Candidate>,
+}
+
+impl<'a> FrameProblem<'a> {
+    /// The frame's correspondences (RANSAC's inliers when `options.ransac` is set) and its minima.
+    pub fn new(
+        index: usize,
+        input: &FrameInput<'a>,
+        options: &SequenceOptions,
+        frame: &Frame,
+    ) -> Result<Self> {
+        let mut keep: Option<Vec<bool>> = None;
+        if let Some(ransac) = &options.ransac {
+            let found = ransac_pnp(input.object_points, input.bearings, input.camera, ransac)?;
+            keep = Some(found.inliers);
+        }
+        let pick = |i: &usize| keep.as_ref().is_none_or(|k| k[*i]);
+        let rows: Vec<usize> = (0..input.object_points.len()).filter(pick).collect();
+        let points: Vec<V3> = rows.iter().map(|&i| input.object_points[i]).collect();
+        let bearings: Vec<V3> = rows.iter().map(|&i| input.bearings[i]).collect();
+        let pixels: Vec<Vector2<f64>> = input
+            .camera
+            .map_or_else(Vec::new, |(_, px)| rows.iter().map(|&i| px[i]).collect());
+        let camera = input.camera.map(|c| c.0);
+        let solutions = solve_pnp_all(
+            &points,
+            &bearings,
+            Method::Auto,
+            &options.solve,
+            camera.map(|c| (c, pixels.as_slice())),
+        )?;
+        let unit_bearings = bearings
+            .iter()
+            .map(|b| unit_direction(b).unwrap_or(*b))
+            .collect();
+        let mut problem = Self {
+            index,
+            time: input.time,
+            camera,
+            normalized: frame.apply_all(&points),
+            points,
+            pixels,
+            unit_bearings,
+            inliers: keep,
+            solutions: Vec::new(),
+            candidates: Vec::new(),
+        };
+        problem.candidates = solutions
+            .iter()
+            .filter_map(|s| {
+                let pose = frame.pose_to_normalized(&s.pose);
+                let (cost, normal, _) = problem.linearized(&pose)?;
+                Some(Candidate { pose, cost, normal })
+            })
+            .collect();
+        problem.solutions = solutions;
+        Ok(problem)
+    }
+
+    /// The number of correspondences used.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether the frame has no correspondence.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Whether the residuals are pixels (else tangent units of bearings).
+    pub fn is_pixels(&self) -> bool {
+        self.camera.is_some()
+    }
+
+    fn observations(&self) -> Observations<'_> {
+        match self.camera {
+            Some(c) => Observations::Pixels(&self.pixels, c),
+            None => Observations::Bearings(&self.unit_bearings),
+        }
+    }
+
+    /// The cost, `J^T J` and `J^T r` at `pose` (normalized frame) in the state's `(dtheta, dC)`; `None` when a
+    /// point has no Jacobian there (behind the camera, outside the model's domain).
+    pub fn linearized(&self, pose: &Pose) -> Option<(f64, Matrix6<f64>, Vector6<f64>)> {
+        let l = linearize_observations(pose, &self.normalized, self.observations())?;
+        if !l.complete || !l.cost.is_finite() {
+            return None;
+        }
+        let (normal, gradient) = normal_in_state(pose, &l.normal, &l.gradient);
+        Some((l.cost, normal, gradient))
+    }
+
+    /// The cost at `pose` (normalized frame); infinite where a point is not imaged.
+    pub fn cost(&self, pose: &Pose) -> f64 {
+        self.linearized(pose).map_or(f64::INFINITY, |l| l.0)
+    }
+
+    /// The residual norm of every point at `pose` (original frame).
+    fn residual_norms(&self, pose: &Pose) -> Vec<f64> {
+        (0..self.points.len())
+            .map(|i| match self.camera {
+                Some(c) => reprojection_error(pose, &self.points[i], &self.pixels[i], c).norm(),
+                None => bearing_residual(pose, &self.points[i], &self.unit_bearings[i])
+                    .0
+                    .norm(),
+            })
+            .collect()
+    }
+
+    /// The report of the pose the sequence gives this frame: `pose` and `covariance` (of `(dtheta, dC)`, at the
+    /// noise `sigma`) in the normalized frame.
+    pub fn report(&self, found: &Found<'_>, frame: &Frame, options: &SequenceOptions) -> Solution {
+        let pose = frame.pose_to_original(&found.pose);
+        let (residuals, rms, termination) =
+            reported_residuals(self.residual_norms(&pose), found.termination);
+        let cost = 0.5
+            * residuals
+                .iter()
+                .filter(|r| r.is_finite())
+                .map(|r| r * r)
+                .sum::<f64>();
+        let precision = precision_of(found, frame, cost, self.len());
+        let sigma = found.sigma;
+        let pinned = attitude_pinned(precision.as_ref(), sigma, options.solve.ambiguity_angle_deg);
+        let ambiguous = found.undecided || !pinned;
+        let units = match self.camera {
+            Some(_) => ResidualUnits::Pixels,
+            None => ResidualUnits::Bearings,
+        };
+        let (fit_ok, mut warnings) = fit_verdict(&residuals, sigma, 0, units);
+        let converged = termination.is_converged();
+        let why = (!converged).then(|| termination.describe());
+        warnings.extend(state_warnings(why, ambiguous));
+        if found.undecided {
+            warnings.push(format!(
+                "the sequence cannot choose between this frame's minima yet: the next best fits the motion \
+                 within {:.2} (half a chi-square of 1 degree of freedom at {})",
+                found.gap, options.ambiguity_significance
+            ));
+        }
+        let mut stats: Stats = vec![
+            ("path", Stat::Text(found.path.into())),
+            ("track", Stat::Text(found.event.into())),
+            ("frame_minima", Stat::Count(self.candidates.len())),
+            ("sequence_sigma", Stat::Value(sigma)),
+        ];
+        if found.gap.is_finite() {
+            stats.push(("label_gap", Stat::Value(found.gap)));
+        }
+        if let Some(k) = &self.inliers {
+            stats.push(("inliers", Stat::Count(k.iter().filter(|&&b| b).count())));
+        }
+        Solution {
+            pose,
+            cost,
+            rms,
+            residuals,
+            iterations: found.iterations,
+            converged,
+            method: Method::Auto,
+            ambiguous,
+            fit_ok,
+            warnings,
+            candidates: self.solutions.iter().map(|s| s.pose).collect(),
+            stats: with_precision_stats(stats, precision.as_ref()),
+            precision,
+        }
+    }
+
+    /// Which of the frame's input correspondences were used (RANSAC's inliers), when RANSAC ran.
+    pub fn inliers(&self) -> Option<&[bool]> {
+        self.inliers.as_deref()
+    }
+}
+
+/// What the sequence found for one frame.
+pub struct Found<'s> {
+    /// The pose (normalized frame).
+    pub pose: Pose,
+    /// The covariance of `(dtheta, dC)` (normalized frame).
+    pub covariance: Matrix6<f64>,
+    /// The noise of the image residuals.
+    pub sigma: f64,
+    /// Whether another choice of this frame's minimum explains the sequence about as well.
+    pub undecided: bool,
+    /// How much worse (in `0.5 chi^2`) the best choice with another minimum of this frame is.
+    pub gap: f64,
+    /// Steps the estimation took.
+    pub iterations: usize,
+    /// Why it stopped.
+    pub termination: Termination,
+    /// `sequence-offline` or `sequence-online`.
+    pub path: &'s str,
+    /// What the sequence did at this frame: `smoothed` (offline), `started` or `updated` (online).
+    pub event: &'s str,
+}
+
+/// The precision of the frame's pose from the sequence's covariance, in the original frame.
+fn precision_of(found: &Found<'_>, frame: &Frame, cost: f64, n: usize) -> Option<PosePrecision> {
+    let m = super::motion::to_rotation_translation(&found.pose);
+    let covariance_wt = m * found.covariance * m.transpose();
+    let information =
+        crate::geometry::spd::invert_equilibrated(&covariance_wt)? * (found.sigma * found.sigma);
+    let original = frame.pose_to_original(&found.pose);
+    let info = normal_to_original(
+        &information,
+        &original.rotation,
+        &frame.world_centre,
+        frame.scale,
+    );
+    PosePrecision::new(&info, cost, 2 * n, Some(found.sigma))
+}

@@ -1,0 +1,159 @@
+//! The joint refinement of a whole sequence: every frame's state (pose and rates) at once, on every frame's image
+//! residuals and the motion model's transition residuals ([`super::motion::transition`]), by Levenberg-Marquardt
+//! on the block-tridiagonal normal equations; then each state's marginal covariance, the fixed-interval
+//! smoother's (Rauch, Tung & Striebel, AIAA Journal 3(8), 1965), from the same equations.
+
+use super::frames::FrameProblem;
+use super::motion::{transition, Matrix12, ProcessNoise, State, Tangent};
+use crate::geometry::block_tridiagonal::BlockTridiagonal;
+use crate::refine::Termination;
+use nalgebra::Matrix6;
+
+/// The smoothed states, their pose covariances and how the refinement ended.
+pub struct Smoothed {
+    /// One state per frame (normalized frame).
+    pub states: Vec<State>,
+    /// The covariance of each state's `(dtheta, dC)`.
+    pub covariances: Vec<Matrix6<f64>>,
+    /// Steps solved.
+    pub iterations: usize,
+    /// Why it stopped.
+    pub termination: Termination,
+}
+
+/// The most Levenberg-Marquardt steps of a sequence.
+const MAX_STEPS: usize = 100;
+/// The relative decrease of the cost below which the refinement has converged.
+const COST_TOLERANCE: f64 = 1e-12;
+/// A diagonal added to the rates of the first frame, against a sequence too short to determine them (relative to
+/// the largest diagonal entry).
+const RATE_FLOOR: f64 = 1e-12;
+
+/// The total cost `sum c_k / sigma^2 + 0.5 sum |z|^2`, and the normal equations when `linearize`.
+fn evaluate(
+    frames: &[FrameProblem<'_>],
+    states: &[State],
+    sigma: f64,
+    noise: &ProcessNoise,
+    linearize: bool,
+) -> Option<(f64, BlockTridiagonal<12>, Vec<Tangent>)> {
+    let n = frames.len();
+    let w = 1.0 / (sigma * sigma);
+    let mut system = BlockTridiagonal::<12>::zeros(if linearize { n } else { 0 });
+    let mut gradient = vec![Tangent::zeros(); if linearize { n } else { 0 }];
+    let mut total = 0.0;
+    for (k, (f, s)) in frames.iter().zip(states).enumerate() {
+        let pose = s.pose();
+        if !linearize {
+            total += f.cost(&pose) * w;
+            continue;
+        }
+        let (cost, normal, g) = f.linearized(&pose)?;
+        total += cost * w;
+        let mut block = system.diagonal[k].fixed_view_mut::<6, 6>(0, 0);
+        block += normal * w;
+        let mut gk = gradient[k].fixed_rows_mut::<6>(0);
+        gk += g * w;
+    }
+    for k in 0..n.saturating_sub(1) {
+        let dt = frames[k + 1].time - frames[k].time;
+        let (z, ja, jb) = transition(&states[k], &states[k + 1], dt, noise);
+        total += 0.5 * z.norm_squared();
+        if linearize {
+            system.diagonal[k] += ja.transpose() * ja;
+            system.diagonal[k + 1] += jb.transpose() * jb;
+            system.upper[k] += ja.transpose() * jb;
+            gradient[k] += ja.transpose() * z;
+            gradient[k + 1] += jb.transpose() * z;
+        }
+    }
+    total.is_finite().then_some((total, system, gradient))
+}
+
+/// The system with the floor on the first frame's rates and Marquardt's damping `lambda diag(A)`.
+fn damped(system: &BlockTridiagonal<12>, lambda: f64) -> BlockTridiagonal<12> {
+    let mut out = system.clone();
+    let largest = system
+        .diagonal
+        .iter()
+        .map(|d| d.diagonal().max())
+        .fold(0.0_f64, f64::max)
+        .max(f64::MIN_POSITIVE);
+    for d in &mut out.diagonal {
+        for i in 0..12 {
+            d[(i, i)] += lambda * d[(i, i)].max(largest * 1e-12);
+        }
+    }
+    if let Some(first) = out.diagonal.first_mut() {
+        for i in 6..12 {
+            first[(i, i)] += largest * RATE_FLOOR;
+        }
+    }
+    out
+}
+
+/// Levenberg-Marquardt from `start` (one state per frame), then the marginal covariances.
+pub fn smooth(
+    frames: &[FrameProblem<'_>],
+    start: Vec<State>,
+    sigma: f64,
+    noise: &ProcessNoise,
+) -> Option<Smoothed> {
+    let mut states = start;
+    let (mut cost, mut system, mut gradient) = evaluate(frames, &states, sigma, noise, true)?;
+    let (mut lambda, mut nu) = (1e-4, 2.0);
+    let mut termination = Termination::MaxIterations;
+    let mut iterations = 0;
+    while iterations < MAX_STEPS {
+        iterations += 1;
+        let Some(factor) = damped(&system, lambda).factor() else {
+            lambda *= nu;
+            nu *= 2.0;
+            continue;
+        };
+        let rhs: Vec<Tangent> = gradient.iter().map(|g| -g).collect();
+        let step = factor.solve(&rhs);
+        let trial: Vec<State> = states.iter().zip(&step).map(|(s, d)| s.moved(d)).collect();
+        let predicted: f64 = step
+            .iter()
+            .zip(&gradient)
+            .map(|(d, g)| -d.dot(g))
+            .sum::<f64>();
+        let accepted = evaluate(frames, &trial, sigma, noise, true).filter(|(c, _, _)| *c < cost);
+        match accepted {
+            Some((c, sys, g)) => {
+                let decrease = cost - c;
+                states = trial;
+                (cost, system, gradient) = (c, sys, g);
+                lambda = (lambda / 3.0).max(1e-12);
+                nu = 2.0;
+                if decrease <= COST_TOLERANCE * cost.max(1.0)
+                    || predicted <= COST_TOLERANCE * cost.max(1.0)
+                {
+                    termination = Termination::CostTolerance;
+                    break;
+                }
+            }
+            None => {
+                if predicted <= COST_TOLERANCE * cost.max(1.0) {
+                    termination = Termination::GradientTolerance;
+                    break;
+                }
+                lambda *= nu;
+                nu *= 2.0;
+            }
+        }
+    }
+    let factor = damped(&system, 0.0).factor()?;
+    let covariances = factor
+        .inverse_diagonal()
+        .iter()
+        .map(|c: &Matrix12| c.fixed_view::<6, 6>(0, 0).into_owned())
+        .collect();
+    Some(Smoothed {
+        states,
+        covariances,
+        iterations,
+        termination,
+    })
+}
