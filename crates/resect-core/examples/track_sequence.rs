@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release --example track_sequence -- [frames] [sigma] [smooth|jerky]`
 
-use resect_core::camera::CameraModel;
+use resect_core::camera::{Camera, CameraModel};
 use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::rotation_angle;
 use resect_core::refine::{refine_reprojection, LmOptions};
@@ -22,7 +22,9 @@ fn main() {
         _ => Motion::Smooth,
     };
     let target = square_marker(0.1);
-    let camera = sequence_camera();
+    let pinhole = sequence_camera();
+    let camera =
+        Camera::pinhole(pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, 0.0).expect("camera");
     let (mut bad, mut counted) = ([0usize; 4], 0usize);
     let mut times = [0.0f64; 3];
     for seed in 0..4u64 {
@@ -53,7 +55,7 @@ fn main() {
                 (points[k].len() >= 4).then(|| FrameInput {
                     object_points: &points[k],
                     bearings: &bearings[k],
-                    camera: Some((&camera as &dyn CameraModel, &seq[k].pixels[..])),
+                    camera: Some((&camera, &seq[k].pixels[..])),
                     time: k as f64,
                 })
             })
@@ -69,7 +71,7 @@ fn main() {
                         f.bearings,
                         Method::Auto,
                         &SolveOptions::default(),
-                        f.camera,
+                        f.camera.map(|(c, px)| (c as &dyn CameraModel, px)),
                     )
                     .ok()
                 })
@@ -77,7 +79,7 @@ fn main() {
             .collect();
         times[0] += t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let online = track_online(&inputs, &options).expect("online");
+        let online = track_online(&inputs, &options, 0).expect("online");
         times[1] += t1.elapsed().as_secs_f64();
         let t2 = Instant::now();
         let offline = track_offline(&inputs, &options).expect("offline");

@@ -18,6 +18,7 @@ mod robust;
 mod rotation;
 mod sim;
 mod solve;
+mod track;
 
 #[pymodule]
 fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -36,6 +37,7 @@ fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
     rotation::register(m)?;
     sim::register(m)?;
     solve::register(m)?;
+    track::register(m)?;
     #[cfg(feature = "test-panic")]
     m.add_function(pyo3::wrap_pyfunction!(errors::_panic_for_tests, m)?)?;
     Ok(())

@@ -127,10 +127,55 @@ pub fn point_to_ray_rms(
     })
 }
 
+/// A frame of a simulated sequence: the true `R` (rows), `t`, the visible target points and their pixels.
+type SequenceFrameRows = (Vec<[f64; 3]>, [f64; 3], Vec<usize>, Vec<[f64; 2]>);
+
+/// A camera moving about a target, frame after frame (`sim::sequence::target_sequence`).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (target, frames, motion, noise_px, distance, max_tilt_deg, seed))]
+pub fn target_sequence(
+    target: numpy::PyReadonlyArray2<'_, f64>,
+    frames: usize,
+    motion: &str,
+    noise_px: f64,
+    distance: (f64, f64),
+    max_tilt_deg: f64,
+    seed: u64,
+) -> PyResult<Vec<SequenceFrameRows>> {
+    use resect_core::sim::sequence::{target_sequence as simulate, Motion, SequenceSpec};
+    crate::errors::guard(|| {
+        let points = crate::convert::points3(&target, "target")?;
+        let motion = match motion {
+            "smooth" => Motion::Smooth,
+            _ => Motion::Jerky,
+        };
+        let spec = SequenceSpec {
+            frames,
+            motion,
+            noise_px,
+            distance,
+            max_tilt_deg,
+            seed,
+        };
+        Ok(simulate(&points, &spec)
+            .into_iter()
+            .map(|f| {
+                let r = f.pose_true.rotation;
+                let rows = (0..3).map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]).collect();
+                let t = f.pose_true.translation;
+                let px = f.pixels.iter().map(|p| [p.x, p.y]).collect();
+                (rows, [t.x, t.y, t.z], f.visible, px)
+            })
+            .collect())
+    })
+}
+
 /// Register the functions of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(wang_zhao_scene, m)?)?;
     m.add_function(wrap_pyfunction!(chen_chang_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(target_sequence, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_error_deg, m)?)?;
     m.add_function(wrap_pyfunction!(delta_phi_deg, m)?)?;
     m.add_function(wrap_pyfunction!(point_to_ray_rms, m)?)?;

@@ -55,7 +55,7 @@ pub(crate) fn wang_zhao_options(o: WangZhaoArgs) -> WangZhaoOptions {
 }
 
 /// A solution as a `resect.Pose`: an empty stats dict reads as None.
-fn solution_result(py: Python<'_>, s: &Solution) -> PyResult<Py<PyAny>> {
+pub(crate) fn solution_result(py: Python<'_>, s: &Solution) -> PyResult<Py<PyAny>> {
     let stats = crate::convert::stats_dict(py, &s.stats)?;
     new_pose(
         py,

@@ -18,10 +18,12 @@ pub struct BlockTridiagonal<const D: usize> {
     pub upper: Vec<Block<D>>,
 }
 
-/// The elimination of a [`BlockTridiagonal`] system: the Schur complements `S_k` and their factors.
+/// The elimination of a [`BlockTridiagonal`] system: the Schur complements `S_k = L_k L_k^T` and the couplings
+/// `X_k = L_k^-1 B_k`.
 pub struct Factored<const D: usize> {
     upper: Vec<Block<D>>,
     schur: Vec<Cholesky<f64, nalgebra::Const<D>>>,
+    coupling: Vec<Block<D>>,
 }
 
 impl<const D: usize> BlockTridiagonal<D> {
@@ -35,21 +37,25 @@ impl<const D: usize> BlockTridiagonal<D> {
 
     /// The block Cholesky elimination along the chain; `None` when a Schur complement is not positive definite.
     pub fn factor(&self) -> Option<Factored<D>> {
-        let mut schur: Vec<Cholesky<f64, nalgebra::Const<D>>> =
-            Vec::with_capacity(self.diagonal.len());
+        let n = self.diagonal.len();
+        let mut schur: Vec<Cholesky<f64, nalgebra::Const<D>>> = Vec::with_capacity(n);
+        let mut coupling: Vec<Block<D>> = Vec::with_capacity(n.saturating_sub(1));
         for (k, d) in self.diagonal.iter().enumerate() {
+            // S_k = D_k - B_(k-1)^T S_(k-1)^-1 B_(k-1) = D_k - X_(k-1)^T X_(k-1)
             let s = match k {
                 0 => *d,
-                _ => {
-                    let b = &self.upper[k - 1];
-                    d - b.transpose() * schur[k - 1].solve(b)
-                }
+                _ => d - coupling[k - 1].transpose() * coupling[k - 1],
             };
-            schur.push(Cholesky::new(s)?);
+            let ch = Cholesky::new(s)?;
+            if k + 1 < n {
+                coupling.push(ch.l_dirty().solve_lower_triangular(&self.upper[k])?);
+            }
+            schur.push(ch);
         }
         Some(Factored {
             upper: self.upper.clone(),
             schur,
+            coupling,
         })
     }
 
@@ -74,12 +80,16 @@ impl<const D: usize> Factored<D> {
     /// The solution of `A x = b`.
     pub fn solve(&self, b: &[SVector<f64, D>]) -> Vec<SVector<f64, D>> {
         let n = self.schur.len();
-        // forward: b'_k = b_k - B_(k-1)^T S_(k-1)^-1 b'_(k-1)
+        // forward: b'_k = b_k - B_(k-1)^T S_(k-1)^-1 b'_(k-1) = b_k - X_(k-1)^T L_(k-1)^-1 b'_(k-1)
         let mut reduced: Vec<SVector<f64, D>> = Vec::with_capacity(n);
         for k in 0..n {
             let mut r = b[k];
             if k > 0 {
-                r -= self.upper[k - 1].transpose() * self.schur[k - 1].solve(&reduced[k - 1]);
+                let half = self.schur[k - 1]
+                    .l_dirty()
+                    .solve_lower_triangular(&reduced[k - 1])
+                    .unwrap_or_else(SVector::<f64, D>::zeros);
+                r -= self.coupling[k - 1].transpose() * half;
             }
             reduced.push(r);
         }
@@ -100,16 +110,31 @@ impl<const D: usize> Factored<D> {
         let n = self.schur.len();
         let mut sigma = vec![Block::<D>::zeros(); n];
         for k in (0..n).rev() {
-            let s_inv = self.schur[k].inverse();
-            sigma[k] = match k + 1 < n {
-                true => {
-                    let g = s_inv * self.upper[k];
-                    s_inv + g * sigma[k + 1] * g.transpose()
-                }
-                false => s_inv,
-            };
+            sigma[k] = self.backward_step(k, sigma.get(k + 1));
         }
         sigma
+    }
+
+    /// The diagonal block `k` of `A^-1` alone (the recursion from the last block down to `k`).
+    pub fn inverse_diagonal_at(&self, k: usize) -> Block<D> {
+        let n = self.schur.len();
+        let mut sigma = self.backward_step(n - 1, None);
+        for j in (k..n - 1).rev() {
+            sigma = self.backward_step(j, Some(&sigma));
+        }
+        sigma
+    }
+
+    /// `Sigma_k` from `Sigma_(k+1)` (none for the last block).
+    fn backward_step(&self, k: usize, next: Option<&Block<D>>) -> Block<D> {
+        let s_inv = self.schur[k].inverse();
+        match next {
+            Some(next) => {
+                let g = s_inv * self.upper[k];
+                s_inv + g * next * g.transpose()
+            }
+            None => s_inv,
+        }
     }
 }
 
@@ -163,6 +188,10 @@ mod tests {
             for (k, s) in f.inverse_diagonal().iter().enumerate() {
                 let want = inverse.view((3 * k, 3 * k), (3, 3));
                 assert!((s - want).norm() < 1e-12, "block {k}");
+                assert!(
+                    (f.inverse_diagonal_at(k) - want).norm() < 1e-12,
+                    "block {k} alone"
+                );
             }
         }
     }

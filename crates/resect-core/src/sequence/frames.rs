@@ -3,7 +3,7 @@
 
 use super::motion::normal_in_state;
 use super::SequenceOptions;
-use crate::camera::CameraModel;
+use crate::camera::{Camera, CameraModel};
 use crate::error::Result;
 use crate::estimate::precision::PosePrecision;
 use crate::estimate::verdict::{
@@ -32,7 +32,7 @@ pub struct FrameInput<'a> {
     /// Their directions in the camera frame (any positive length).
     pub bearings: &'a [V3],
     /// The camera and the pixels, when the residuals are in pixels.
-    pub camera: Option<(&'a dyn CameraModel, &'a [Vector2<f64>])>,
+    pub camera: Option<(&'a Camera, &'a [Vector2<f64>])>,
     /// The time of the frame (any unit; the process noise is per this unit).
     pub time: f64,
 }
@@ -46,15 +46,17 @@ pub struct Candidate {
     pub cost: f64,
     /// `J^T J` in the state's `(dtheta, dC)` (unit noise).
     pub normal: Matrix6<f64>,
+    /// Its inverse, regularized where the minimum is flat: the covariance at unit noise.
+    pub cofactor: Matrix6<f64>,
 }
 
 /// A frame the sequence solves: what it observes (the inliers only after RANSAC) and its candidates.
-pub struct FrameProblem<'a> {
+pub struct FrameProblem {
     /// Position of the frame in the input.
     pub index: usize,
     /// Its time.
     pub time: f64,
-    camera: Option<&'a dyn CameraModel>,
+    camera: Option<Camera>,
     points: Vec<V3>,
     normalized: Vec<V3>,
     pixels: Vec<Vector2<f64>>,
@@ -66,17 +68,18 @@ pub struct FrameProblem<'a> {
     pub candidates: Vec<Candidate>,
 }
 
-impl<'a> FrameProblem<'a> {
+impl FrameProblem {
     /// The frame's correspondences (RANSAC's inliers when `options.ransac` is set) and its minima.
     pub fn new(
         index: usize,
-        input: &FrameInput<'a>,
+        input: &FrameInput<'_>,
         options: &SequenceOptions,
         frame: &Frame,
     ) -> Result<Self> {
         let mut keep: Option<Vec<bool>> = None;
         if let Some(ransac) = &options.ransac {
-            let found = ransac_pnp(input.object_points, input.bearings, input.camera, ransac)?;
+            let camera = input.camera.map(|(c, px)| (c as &dyn CameraModel, px));
+            let found = ransac_pnp(input.object_points, input.bearings, camera, ransac)?;
             keep = Some(found.inliers);
         }
         let pick = |i: &usize| keep.as_ref().is_none_or(|k| k[*i]);
@@ -86,13 +89,15 @@ impl<'a> FrameProblem<'a> {
         let pixels: Vec<Vector2<f64>> = input
             .camera
             .map_or_else(Vec::new, |(_, px)| rows.iter().map(|&i| px[i]).collect());
-        let camera = input.camera.map(|c| c.0);
+        let camera = input.camera.map(|c| *c.0);
         let solutions = solve_pnp_all(
             &points,
             &bearings,
             Method::Auto,
             &options.solve,
-            camera.map(|c| (c, pixels.as_slice())),
+            camera
+                .as_ref()
+                .map(|c| (c as &dyn CameraModel, pixels.as_slice())),
         )?;
         let unit_bearings = bearings
             .iter()
@@ -115,7 +120,13 @@ impl<'a> FrameProblem<'a> {
             .filter_map(|s| {
                 let pose = frame.pose_to_normalized(&s.pose);
                 let (cost, normal, _) = problem.linearized(&pose)?;
-                Some(Candidate { pose, cost, normal })
+                let cofactor = super::regularized_cofactor(&normal);
+                Some(Candidate {
+                    pose,
+                    cost,
+                    normal,
+                    cofactor,
+                })
             })
             .collect();
         problem.solutions = solutions;
@@ -138,7 +149,7 @@ impl<'a> FrameProblem<'a> {
     }
 
     fn observations(&self) -> Observations<'_> {
-        match self.camera {
+        match &self.camera {
             Some(c) => Observations::Pixels(&self.pixels, c),
             None => Observations::Bearings(&self.unit_bearings),
         }
@@ -163,7 +174,7 @@ impl<'a> FrameProblem<'a> {
     /// The residual norm of every point at `pose` (original frame).
     fn residual_norms(&self, pose: &Pose) -> Vec<f64> {
         (0..self.points.len())
-            .map(|i| match self.camera {
+            .map(|i| match &self.camera {
                 Some(c) => reprojection_error(pose, &self.points[i], &self.pixels[i], c).norm(),
                 None => bearing_residual(pose, &self.points[i], &self.unit_bearings[i])
                     .0
@@ -205,6 +216,7 @@ impl<'a> FrameProblem<'a> {
         }
         let mut stats: Stats = vec![
             ("path", Stat::Text(found.path.into())),
+            ("frame", Stat::Count(self.index)),
             ("track", Stat::Text(found.event.into())),
             ("frame_minima", Stat::Count(self.candidates.len())),
             ("sequence_sigma", Stat::Value(sigma)),

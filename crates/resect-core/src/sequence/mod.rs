@@ -65,6 +65,9 @@ pub const DEFAULT_ANGULAR_PER_FRAME: f64 = 0.005;
 /// per frame.
 pub const DEFAULT_POSITION_PER_FRAME: f64 = 0.002;
 
+/// The relative decrease of the cost at which the offline refinement has converged (to rounding).
+const OFFLINE_COST_TOLERANCE: f64 = 1e-12;
+
 /// `path` of a pose of [`track_offline`].
 pub const PATH_OFFLINE: &str = "sequence-offline";
 /// `path` of a pose of the [`Tracker`].
@@ -159,12 +162,11 @@ fn pooled_sigma((sum, dof): (f64, usize), pixels: bool) -> f64 {
     }
 }
 
-/// The covariance of a candidate's `(dtheta, dC)` at noise `sigma`, regularized where its information is flat.
-fn candidate_covariance(normal: &Matrix6<f64>, sigma: f64) -> Matrix6<f64> {
+/// The inverse of a candidate's `J^T J`, regularized where its information is flat.
+fn regularized_cofactor(normal: &Matrix6<f64>) -> Matrix6<f64> {
     let scale = normal.diagonal().max().max(f64::MIN_POSITIVE);
     let info = normal + Matrix6::identity() * (scale * 1e-9);
     crate::geometry::spd::invert_equilibrated(&info).unwrap_or(Matrix6::identity() / (scale * 1e-9))
-        * (sigma * sigma)
 }
 
 /// Whether a cost gap (in `0.5 chi^2`) leaves the choice undecided.
@@ -179,7 +181,7 @@ fn normalized_noise(
     options: &SequenceOptions,
     frame: &Frame,
     interval: f64,
-    problem: &FrameProblem<'_>,
+    problem: &FrameProblem,
 ) -> ProcessNoise {
     match options.process_noise {
         Some(p) => ProcessNoise {
@@ -240,7 +242,7 @@ pub fn track_offline(
             }),
         });
     };
-    let mut problems: Vec<FrameProblem<'_>> = Vec::new();
+    let mut problems: Vec<FrameProblem> = Vec::new();
     for (index, input) in inputs.iter().enumerate() {
         let Some(input) = input else {
             skipped.push((index, "no observations".into()));
@@ -302,7 +304,12 @@ pub fn track_offline(
         .map(|(&l, c)| c[l].pose)
         .collect();
     let start = initial_states(&chosen, &times);
-    let smoothed = smoother::smooth(&problems, start.clone(), sigma, &noise);
+    let smooth_options = smoother::SmoothOptions {
+        cost_tolerance: OFFLINE_COST_TOLERANCE,
+        absolute_tolerance: 0.0,
+        marginals: smoother::Marginals::All,
+    };
+    let smoothed = smoother::smooth(&problems, start, sigma, &noise, &smooth_options);
     for (k, p) in problems.iter().enumerate() {
         let found = match &smoothed {
             Some(s) => Found {
@@ -319,7 +326,7 @@ pub fn track_offline(
             // the joint system is singular: each frame keeps its chosen minimum
             None => Found {
                 pose: chosen[k],
-                covariance: candidate_covariance(&candidates[k][labelling.labels[k]].normal, sigma),
+                covariance: candidates[k][labelling.labels[k]].cofactor * (sigma * sigma),
                 sigma,
                 undecided: undecided(labelling.gaps[k], options),
                 gap: labelling.gaps[k],
@@ -339,19 +346,25 @@ pub fn track_offline(
     })
 }
 
-/// The poses of a sequence by the causal [`Tracker`], frame after frame.
+/// The poses of a sequence by the causal [`Tracker`], frame after frame, each `lag` frames late (with the `lag`
+/// frames after it).
 pub fn track_online(
     inputs: &[Option<FrameInput<'_>>],
     options: &SequenceOptions,
+    lag: usize,
 ) -> std::result::Result<Vec<Option<Solution>>, FrameError> {
     let mut tracker =
-        Tracker::new(options.clone()).map_err(|error| FrameError { index: 0, error })?;
-    let mut out = Vec::with_capacity(inputs.len());
+        Tracker::new(options.clone(), lag).map_err(|error| FrameError { index: 0, error })?;
+    let mut out: Vec<Option<Solution>> = vec![None; inputs.len()];
     for (index, input) in inputs.iter().enumerate() {
-        out.push(match input {
-            Some(f) => tracker.update(index, f)?,
-            None => None,
-        });
+        if let Some(f) = input {
+            if let Some((at, s)) = tracker.update(index, f)? {
+                out[at] = Some(s);
+            }
+        }
+    }
+    for (at, s) in tracker.finish() {
+        out[at] = Some(s);
     }
     Ok(out)
 }
@@ -378,7 +391,7 @@ fn check_times(inputs: &[Option<FrameInput<'_>>]) -> std::result::Result<(), Fra
 
 /// States at the chosen poses with rates from their neighbours (central differences inside, one-sided at the
 /// ends).
-fn initial_states(poses: &[crate::pose::Pose], times: &[f64]) -> Vec<State> {
+pub(crate) fn initial_states(poses: &[crate::pose::Pose], times: &[f64]) -> Vec<State> {
     let n = poses.len();
     let rate = |a: usize, b: usize| {
         let dt = times[b] - times[a];

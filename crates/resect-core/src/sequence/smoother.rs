@@ -9,11 +9,32 @@ use crate::geometry::block_tridiagonal::BlockTridiagonal;
 use crate::refine::Termination;
 use nalgebra::Matrix6;
 
+/// Which marginal covariances a refinement returns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Marginals {
+    /// Every frame's.
+    All,
+    /// One frame's (the others are zero).
+    At(usize),
+}
+
+/// How tightly and with which covariances a sequence is refined.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmoothOptions {
+    /// The relative decrease of the cost below which the refinement has converged.
+    pub cost_tolerance: f64,
+    /// The decrease of the cost (a negative log-likelihood: 1e-6 is a step of about 1e-3 standard deviations)
+    /// below which it has converged too.
+    pub absolute_tolerance: f64,
+    /// The covariances wanted.
+    pub marginals: Marginals,
+}
+
 /// The smoothed states, their pose covariances and how the refinement ended.
 pub struct Smoothed {
     /// One state per frame (normalized frame).
     pub states: Vec<State>,
-    /// The covariance of each state's `(dtheta, dC)`.
+    /// The covariance of each state's `(dtheta, dC)` (those asked for).
     pub covariances: Vec<Matrix6<f64>>,
     /// Steps solved.
     pub iterations: usize,
@@ -23,15 +44,13 @@ pub struct Smoothed {
 
 /// The most Levenberg-Marquardt steps of a sequence.
 const MAX_STEPS: usize = 100;
-/// The relative decrease of the cost below which the refinement has converged.
-const COST_TOLERANCE: f64 = 1e-12;
 /// A diagonal added to the rates of the first frame, against a sequence too short to determine them (relative to
 /// the largest diagonal entry).
 const RATE_FLOOR: f64 = 1e-12;
 
 /// The total cost `sum c_k / sigma^2 + 0.5 sum |z|^2`, and the normal equations when `linearize`.
 fn evaluate(
-    frames: &[FrameProblem<'_>],
+    frames: &[FrameProblem],
     states: &[State],
     sigma: f64,
     noise: &ProcessNoise,
@@ -94,11 +113,15 @@ fn damped(system: &BlockTridiagonal<12>, lambda: f64) -> BlockTridiagonal<12> {
 
 /// Levenberg-Marquardt from `start` (one state per frame), then the marginal covariances.
 pub fn smooth(
-    frames: &[FrameProblem<'_>],
+    frames: &[FrameProblem],
     start: Vec<State>,
     sigma: f64,
     noise: &ProcessNoise,
+    options: &SmoothOptions,
 ) -> Option<Smoothed> {
+    let small = |decrease: f64, cost: f64| {
+        decrease <= options.cost_tolerance * cost.max(1.0) || decrease <= options.absolute_tolerance
+    };
     let mut states = start;
     let (mut cost, mut system, mut gradient) = evaluate(frames, &states, sigma, noise, true)?;
     let (mut lambda, mut nu) = (1e-4, 2.0);
@@ -127,15 +150,13 @@ pub fn smooth(
                 (cost, system, gradient) = (c, sys, g);
                 lambda = (lambda / 3.0).max(1e-12);
                 nu = 2.0;
-                if decrease <= COST_TOLERANCE * cost.max(1.0)
-                    || predicted <= COST_TOLERANCE * cost.max(1.0)
-                {
+                if small(decrease, cost) || small(predicted, cost) {
                     termination = Termination::CostTolerance;
                     break;
                 }
             }
             None => {
-                if predicted <= COST_TOLERANCE * cost.max(1.0) {
+                if small(predicted, cost) {
                     termination = Termination::GradientTolerance;
                     break;
                 }
@@ -145,11 +166,15 @@ pub fn smooth(
         }
     }
     let factor = damped(&system, 0.0).factor()?;
-    let covariances = factor
-        .inverse_diagonal()
-        .iter()
-        .map(|c: &Matrix12| c.fixed_view::<6, 6>(0, 0).into_owned())
-        .collect();
+    let pose_block = |c: &Matrix12| c.fixed_view::<6, 6>(0, 0).into_owned();
+    let covariances = match options.marginals {
+        Marginals::All => factor.inverse_diagonal().iter().map(pose_block).collect(),
+        Marginals::At(k) => {
+            let mut all = vec![Matrix6::zeros(); states.len()];
+            all[k] = pose_block(&factor.inverse_diagonal_at(k));
+            all
+        }
+    };
     Some(Smoothed {
         states,
         covariances,

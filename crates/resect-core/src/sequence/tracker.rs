@@ -1,93 +1,87 @@
-//! The online tracker: a causal filter over the motion model of [`super::motion`], with a few hypotheses. Each
-//! frame's update of a hypothesis is the maximum a posteriori state given its prediction (an iterated extended
-//! Kalman filter update, Bell & Cathey, IEEE Trans. Automatic Control 38(2), 1993), started from every local
-//! minimum of the frame and from the prediction. Because the mirror minimum of a planar target moves smoothly
-//! too, one filter would follow whichever branch it met first; the tracker keeps the best few distinct
-//! hypotheses with their accumulated negative log-likelihood (the Laplace approximation of each frame's
-//! predictive density) and reports the best: a causal form of the Viterbi choice (multiple-hypothesis tracking,
-//! Reid, IEEE Trans. Automatic Control 24(6), 1979).
+//! The online tracker: the offline estimation ([`super::viterbi`] then [`super::smoother`]) over a sliding window
+//! of the latest frames, causal (a frame's pose uses that frame and the ones before it only; with a lag of `L`
+//! frames, the `L` after it too). Every update re-decides the choice of minima over the whole window, so a track
+//! that took a wrong branch (the mirror minimum of a planar target moves smoothly too, and the two meet where the
+//! target faces the camera) turns back as soon as the frames after the meeting tell them apart: a filter carrying
+//! one state forward could not. The states of the last update start the next one.
 
-use super::frames::{Candidate, Found, FrameInput, FrameProblem};
-use super::motion::{process_covariance, Matrix12, State, Tangent};
-use super::{frame_error, normalized_noise, undecided, FrameError, SequenceOptions, PATH_ONLINE};
+use super::frames::{Found, FrameInput, FrameProblem};
+use super::motion::State;
+use super::smoother::{smooth, Marginals, SmoothOptions};
+use super::viterbi::label;
+use super::{
+    frame_error, initial_states, normalized_noise, pooled_sigma, undecided, FrameError,
+    SequenceOptions, PATH_ONLINE,
+};
 use crate::error::Error;
-use crate::estimate::verdict::is_explained_by_noise;
 use crate::estimate::Solution;
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
 use crate::pose::rotation_angle;
-use crate::refine::Termination;
-use nalgebra::{Cholesky, Vector3};
+use std::collections::VecDeque;
 
-/// The standard deviation of the rates before any motion is seen: radians per unit of time, and normalized
-/// units (a scene of mean radius sqrt 3) per unit of time.
-const UNKNOWN_ANGULAR_RATE: f64 = 3.0;
-const UNKNOWN_RATE: f64 = 30.0;
-/// The most Gauss-Newton steps of one update.
-const MAX_STEPS: usize = 30;
-/// The relative decrease below which an update has converged.
-const COST_TOLERANCE: f64 = 1e-12;
-/// Two hypotheses are one when their attitudes are this close (radians) and their centres this close (relative
-/// to the camera distance).
-const SAME_STATE_RAD: f64 = 1e-3;
-const SAME_CENTRE: f64 = 1e-3;
-/// The hypotheses kept.
-const HYPOTHESES: usize = 4;
-
-/// The tracker's belief: the state, its covariance and the time.
-#[derive(Debug, Clone)]
-struct Belief {
-    state: State,
-    covariance: Matrix12,
-    time: f64,
-}
-
-/// One hypothesis: a belief and the negative log-likelihood of the frames under it.
-#[derive(Debug, Clone)]
-struct Hypothesis {
-    belief: Belief,
-    cost: f64,
-}
+/// The frames of the window (the latest one included).
+pub const WINDOW: usize = 16;
+/// The decrease of the cost (a negative log-likelihood) at which a window's refinement has converged: a step of
+/// about 0.03 standard deviations. Each window starts from the last one's states, a step or two from its optimum.
+const ONLINE_COST_TOLERANCE: f64 = 1e-3;
+/// A state of the last update starts this one when it is this close to the minimum chosen now (radians).
+const SAME_BASIN_RAD: f64 = 0.05;
+/// The degrees of freedom of the residuals pooled before their sigma replaces the default (1 px) when no noise
+/// is given.
+const POOLED_DOF: usize = 30;
 
 /// A causal pose tracker over frames given one at a time.
 pub struct Tracker {
     options: SequenceOptions,
+    lag: usize,
     frame: Option<Frame>,
-    hypotheses: Vec<Hypothesis>,
-    /// `sum r^2 / sigma_unit^2` and the degrees of freedom of the frames seen, for the noise when none is given.
+    window: VecDeque<FrameProblem>,
+    /// The labels and states the last update ended with, one per frame of the window.
+    last: Vec<(usize, State)>,
+    /// `sum r^2` and the degrees of freedom of the frames' best minima, for the noise when none is given.
     pooled: (f64, usize),
     /// The first interval between frames: the frame interval of the default process noise.
     interval: Option<f64>,
-    last_time: Option<f64>,
 }
 
 impl Tracker {
-    /// A tracker with `options` (checked).
-    pub fn new(options: SequenceOptions) -> crate::error::Result<Self> {
+    /// A tracker with `options` (checked) whose poses come `lag` frames late (0: each frame's pose at once;
+    /// `lag < WINDOW`).
+    pub fn new(options: SequenceOptions, lag: usize) -> crate::error::Result<Self> {
         options.validate()?;
+        if lag >= WINDOW {
+            return Err(Error::OutOfRange {
+                parameter: "lag",
+                value: lag as f64,
+                requirement: "below the tracker's window of 16 frames",
+            });
+        }
         Ok(Self {
             options,
+            lag,
             frame: None,
-            hypotheses: Vec::new(),
+            window: VecDeque::with_capacity(WINDOW),
+            last: Vec::new(),
             pooled: (0.0, 0),
             interval: None,
-            last_time: None,
         })
     }
 
     /// Forget the motion: the next frame starts the track anew.
     pub fn reset(&mut self) {
-        self.hypotheses.clear();
+        self.window.clear();
+        self.last.clear();
     }
 
-    /// The pose of the next frame, or `None` when the frame has no pose of its own to offer (too few or
-    /// degenerate points); the hypotheses then wait for the next frame.
+    /// The pose of the frame `lag` frames before this one (of this one without a lag), `None` while there is
+    /// none yet or when that frame has no pose of its own to offer (too few or degenerate points).
     pub fn update(
         &mut self,
         index: usize,
         input: &FrameInput<'_>,
-    ) -> Result<Option<Solution>, FrameError> {
-        if let Some(last) = self.last_time {
-            if !(input.time.is_finite() && input.time > last) {
+    ) -> Result<Option<(usize, Solution)>, FrameError> {
+        if let Some(last) = self.window.back() {
+            if !(input.time.is_finite() && input.time > last.time) {
                 return Err(FrameError {
                     index,
                     error: Error::OutOfRange {
@@ -110,241 +104,118 @@ impl Tracker {
             Ok(_) => return Ok(None),
             Err(e) => return frame_error(index, e).map(|_| None),
         };
-        if let Some(last) = self.last_time {
-            self.interval.get_or_insert(problem.time - last);
+        if let Some(last) = self.window.back() {
+            self.interval.get_or_insert(problem.time - last.time);
         }
-        self.last_time = Some(problem.time);
-        let sigma = self.sigma_with(&problem);
-        let (children, event) = match self.hypotheses.is_empty() {
-            true => (started(&problem, sigma, 0.0), "started"),
-            false => self.followed(&problem, &frame, sigma),
-        };
-        self.hypotheses = distinct_best(children);
-        let best = &self.hypotheses[0];
-        let gap = self
-            .hypotheses
-            .get(1)
-            .map_or(f64::INFINITY, |h| h.cost - best.cost);
-        let found = Found {
-            pose: best.belief.state.pose(),
-            covariance: best.belief.covariance.fixed_view::<6, 6>(0, 0).into_owned(),
-            sigma,
-            undecided: undecided(gap, &self.options),
-            gap,
-            iterations: 0,
-            termination: Termination::CostTolerance,
-            path: PATH_ONLINE,
-            event,
-        };
-        Ok(Some(problem.report(&found, &frame, &self.options)))
+        self.add_residuals(&problem);
+        if self.window.len() == WINDOW {
+            self.window.pop_front();
+            if !self.last.is_empty() {
+                self.last.remove(0);
+            }
+        }
+        self.window.push_back(problem);
+        Ok(self.estimate(&frame))
     }
 
-    /// The noise: the given one, else the pooled a-posteriori sigma of the frames' best minima so far.
-    fn sigma_with(&mut self, problem: &FrameProblem<'_>) -> f64 {
-        if let Some(s) = self.options.solve.noise_sigma {
-            return s;
-        }
+    /// The poses of the frames still held back by the lag (after the last frame), oldest first, with their
+    /// frames' indices.
+    pub fn finish(&mut self) -> Vec<(usize, Solution)> {
+        let Some(frame) = self.frame else {
+            return Vec::new();
+        };
+        let n = self.window.len();
+        let held = self.lag.min(n);
+        (0..held)
+            .filter_map(|k| self.estimate_at(&frame, n - held + k))
+            .collect()
+    }
+
+    fn add_residuals(&mut self, problem: &FrameProblem) {
         let dof = (2 * problem.len()).saturating_sub(6);
         if dof > 0 {
             self.pooled.0 += 2.0 * problem.candidates[0].cost;
             self.pooled.1 += dof;
         }
-        super::pooled_sigma(self.pooled, problem.is_pixels())
     }
 
-    /// Every hypothesis updated from every start; when even the best disagrees with the frame beyond the noise
-    /// (its residuals fail the fit test while the frame's own minimum passes), fresh hypotheses from the frame's
-    /// minima join at the best's cost.
-    fn followed(
-        &self,
-        problem: &FrameProblem<'_>,
-        frame: &Frame,
-        sigma: f64,
-    ) -> (Vec<Hypothesis>, &'static str) {
-        let mut children: Vec<Hypothesis> = self
-            .hypotheses
+    /// The noise: the given one, else the pooled a-posteriori sigma once enough residuals are in.
+    fn sigma(&self, pixels: bool) -> f64 {
+        match (self.options.solve.noise_sigma, self.pooled.1 >= POOLED_DOF) {
+            (Some(s), _) => s,
+            (None, true) => pooled_sigma(self.pooled, pixels),
+            (None, false) => pooled_sigma((0.0, 0), pixels),
+        }
+    }
+
+    /// The window estimated, and the pose of the frame `lag` back.
+    fn estimate(&mut self, frame: &Frame) -> Option<(usize, Solution)> {
+        let n = self.window.len();
+        (n > self.lag).then(|| self.estimate_at(frame, n - 1 - self.lag))?
+    }
+
+    /// The window estimated, and the pose of its frame `at`.
+    fn estimate_at(&mut self, frame: &Frame, at: usize) -> Option<(usize, Solution)> {
+        let single = self.window.len() == 1;
+        let pixels = self.window.back().is_some_and(|p| p.is_pixels());
+        let sigma = self.sigma(pixels);
+        let interval = self.interval.unwrap_or(1.0);
+        let problems: &[FrameProblem] = self.window.make_contiguous();
+        let latest = &problems[problems.len() - 1];
+        let noise = normalized_noise(&self.options, frame, interval, latest);
+        let times: Vec<f64> = problems.iter().map(|p| p.time).collect();
+        let candidates: Vec<Vec<_>> = problems.iter().map(|p| p.candidates.clone()).collect();
+        let labelling = label(&candidates, &times, sigma, &noise);
+        let chosen: Vec<_> = labelling
+            .labels
             .iter()
-            .flat_map(|h| self.children_of(h, problem, frame, sigma))
+            .zip(&candidates)
+            .map(|(&l, c)| c[l].pose)
             .collect();
-        children.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-        let n = problem.len();
-        let significance = crate::estimate::auto::FIT_SIGNIFICANCE;
-        let fits = |h: &Hypothesis| {
-            is_explained_by_noise(problem.cost(&h.belief.state.pose()), n, sigma, significance)
-        };
-        let own_fits = is_explained_by_noise(problem.candidates[0].cost, n, sigma, significance);
-        match children.first() {
-            Some(best) if fits(best) || !own_fits => (children, "updated"),
-            best => {
-                let base = best.map_or(0.0, |b| b.cost);
-                children.extend(started(problem, sigma, base));
-                (children, "restarted")
+        let mut start = initial_states(&chosen, &times);
+        // the states of the last update where they are still at the minima chosen now (a state the motion pulled
+        // into another basin would hold the window there)
+        let near =
+            |s: &State, k: usize| rotation_angle(&s.rotation, &chosen[k].rotation) < SAME_BASIN_RAD;
+        let mut warm = vec![false; start.len()];
+        for (k, (l, s)) in self.last.iter().enumerate() {
+            if k < start.len() && *l == labelling.labels[k] && near(s, k) {
+                (start[k], warm[k]) = (*s, true);
             }
         }
-    }
-
-    /// The updates of one hypothesis from the frame's minima and from its prediction.
-    fn children_of(
-        &self,
-        h: &Hypothesis,
-        problem: &FrameProblem<'_>,
-        frame: &Frame,
-        sigma: f64,
-    ) -> Vec<Hypothesis> {
-        let b = &h.belief;
-        let dt = problem.time - b.time;
-        let noise = normalized_noise(&self.options, frame, self.interval.unwrap_or(dt), problem);
-        let predicted = b.state.predicted(dt);
-        let f = b.state.prediction_jacobian(dt);
-        let covariance = f * b.covariance * f.transpose() + process_covariance(&noise, dt);
-        let Some(prior) = Cholesky::new(covariance) else {
-            return Vec::new();
+        // a new frame after a warm one starts from its prediction when that lies in the chosen basin
+        for k in 1..start.len() {
+            let predicted = start[k - 1].predicted(times[k] - times[k - 1]);
+            if !warm[k] && warm[k - 1] && near(&predicted, k) {
+                start[k] = predicted;
+            }
+        }
+        let options = SmoothOptions {
+            cost_tolerance: 0.0,
+            absolute_tolerance: ONLINE_COST_TOLERANCE,
+            marginals: Marginals::At(at),
         };
-        let information = prior.inverse();
-        let log_det_prior_information =
-            -2.0 * prior.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
-        problem
-            .candidates
+        let smoothed = smooth(problems, start, sigma, &noise, &options)?;
+        self.last = labelling
+            .labels
             .iter()
-            .map(|c| State {
-                rotation: c.pose.rotation,
-                centre: c.pose.center(),
-                ..predicted
-            })
-            .chain(std::iter::once(predicted))
-            .filter_map(|s| map_update(problem, s, &predicted, &information, sigma))
-            .filter_map(|u| {
-                let posterior = Cholesky::new(u.information)?;
-                let log_det = 2.0 * posterior.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
-                Some(Hypothesis {
-                    belief: Belief {
-                        state: u.state,
-                        covariance: posterior.inverse(),
-                        time: problem.time,
-                    },
-                    cost: h.cost + u.cost + 0.5 * (log_det - log_det_prior_information),
-                })
-            })
-            .collect()
-    }
-}
-
-/// Hypotheses started at this frame alone, one per minimum, at `base` plus the minimum's cost over the best's.
-fn started(problem: &FrameProblem<'_>, sigma: f64, base: f64) -> Vec<Hypothesis> {
-    let best = problem.candidates[0].cost;
-    problem
-        .candidates
-        .iter()
-        .map(|c: &Candidate| {
-            let mut covariance = Matrix12::zeros();
-            covariance
-                .fixed_view_mut::<6, 6>(0, 0)
-                .copy_from(&super::candidate_covariance(&c.normal, sigma));
-            for i in 0..3 {
-                covariance[(6 + i, 6 + i)] = UNKNOWN_ANGULAR_RATE * UNKNOWN_ANGULAR_RATE;
-                covariance[(9 + i, 9 + i)] = UNKNOWN_RATE * UNKNOWN_RATE;
-            }
-            Hypothesis {
-                belief: Belief {
-                    state: State::at(&c.pose, Vector3::zeros(), Vector3::zeros()),
-                    covariance,
-                    time: problem.time,
-                },
-                cost: base + (c.cost - best) / (sigma * sigma),
-            }
-        })
-        .collect()
-}
-
-/// The best [`HYPOTHESES`] of `children`, one per state.
-fn distinct_best(mut children: Vec<Hypothesis>) -> Vec<Hypothesis> {
-    children.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-    let mut kept: Vec<Hypothesis> = Vec::with_capacity(HYPOTHESES);
-    for c in children {
-        let same = |k: &Hypothesis| {
-            let (a, b) = (&k.belief.state, &c.belief.state);
-            rotation_angle(&a.rotation, &b.rotation) < SAME_STATE_RAD
-                && (a.centre - b.centre).norm() < SAME_CENTRE * a.centre.norm().max(1.0)
+            .copied()
+            .zip(smoothed.states.iter().copied())
+            .collect();
+        let found = Found {
+            pose: smoothed.states[at].pose(),
+            covariance: smoothed.covariances[at],
+            sigma,
+            undecided: undecided(labelling.gaps[at], &self.options),
+            gap: labelling.gaps[at],
+            iterations: smoothed.iterations,
+            termination: smoothed.termination,
+            path: PATH_ONLINE,
+            event: if single { "started" } else { "updated" },
         };
-        if !kept.iter().any(same) {
-            kept.push(c);
-            if kept.len() == HYPOTHESES {
-                break;
-            }
-        }
+        Some((
+            problems[at].index,
+            problems[at].report(&found, frame, &self.options),
+        ))
     }
-    kept
-}
-
-/// One maximum a posteriori update.
-struct Update {
-    state: State,
-    cost: f64,
-    information: Matrix12,
-}
-
-/// `c(pose) / sigma^2 + 0.5 d^T I d` with `d = state - predicted` and its Gauss-Newton normal equations.
-fn posterior_terms(
-    problem: &FrameProblem<'_>,
-    state: &State,
-    predicted: &State,
-    information: &Matrix12,
-    sigma: f64,
-) -> Option<(f64, Matrix12, Tangent)> {
-    let (cost, normal, gradient) = problem.linearized(&state.pose())?;
-    let (d, j) = state.difference(predicted);
-    let w = 1.0 / (sigma * sigma);
-    let jti = j.transpose() * information;
-    let mut h = jti * j;
-    let mut g = jti * d;
-    let mut hp = h.fixed_view_mut::<6, 6>(0, 0);
-    hp += normal * w;
-    let mut gp = g.fixed_rows_mut::<6>(0);
-    gp += gradient * w;
-    let total = cost * w + 0.5 * d.dot(&(information * d));
-    total.is_finite().then_some((total, h, g))
-}
-
-/// Gauss-Newton with step halving from `start` on [`posterior_terms`].
-fn map_update(
-    problem: &FrameProblem<'_>,
-    start: State,
-    predicted: &State,
-    information: &Matrix12,
-    sigma: f64,
-) -> Option<Update> {
-    let mut state = start;
-    let (mut cost, mut h, mut g) = posterior_terms(problem, &state, predicted, information, sigma)?;
-    let mut iterations = 0;
-    while iterations < MAX_STEPS {
-        iterations += 1;
-        let Some(ch) = Cholesky::new(h) else {
-            return None;
-        };
-        let mut step = -ch.solve(&g);
-        let mut accepted = None;
-        for _ in 0..10 {
-            let trial = state.moved(&step);
-            if let Some(t) = posterior_terms(problem, &trial, predicted, information, sigma) {
-                if t.0 <= cost {
-                    accepted = Some((trial, t));
-                    break;
-                }
-            }
-            step *= 0.5;
-        }
-        let Some((trial, (c, hn, gn))) = accepted else {
-            break;
-        };
-        let decrease = cost - c;
-        (state, cost, h, g) = (trial, c, hn, gn);
-        if decrease <= COST_TOLERANCE * cost.max(1.0) {
-            break;
-        }
-    }
-    Some(Update {
-        state,
-        cost,
-        information: h,
-    })
 }

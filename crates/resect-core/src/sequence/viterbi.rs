@@ -7,7 +7,6 @@
 //! next, and `S` its covariance: the process noise's `q^2 (dt_1 + dt_2) / 3` per axis and each minimum's own
 //! covariance, propagated. A frame whose minima are all flat (its attitude poorly determined) weighs little.
 
-use super::candidate_covariance;
 use super::frames::Candidate;
 use super::motion::ProcessNoise;
 use crate::pose::rvec_from_matrix;
@@ -63,11 +62,7 @@ pub fn label(
         .collect();
     let covs: Vec<Vec<Matrix6<f64>>> = candidates
         .iter()
-        .map(|f| {
-            f.iter()
-                .map(|c| candidate_covariance(&c.normal, sigma))
-                .collect()
-        })
+        .map(|f| f.iter().map(|c| c.cofactor * (sigma * sigma)).collect())
         .collect();
     if n <= 2 {
         return independent(&unary);
@@ -208,6 +203,7 @@ mod tests {
             pose: Pose::new(r, -r * Vector3::new(x, 0.0, -5.0)),
             cost,
             normal: Matrix6::identity() * 1e4,
+            cofactor: Matrix6::identity() * 1e-4,
         }
     }
 

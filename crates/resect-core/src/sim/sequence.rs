@@ -92,18 +92,15 @@ fn shake(rng: &mut Rng, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The rotation world -> camera of a camera at `centre` looking at `target`, rolled by `roll` about its axis.
-fn looking_at(centre: &Vector3<f64>, target: &Vector3<f64>, roll: f64) -> Matrix3<f64> {
-    let z = (target - centre).normalize();
-    let up = if z.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let x = up.cross(&z).normalize();
-    let y = z.cross(&x);
-    let look = Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]);
-    matrix_from_rvec(&Vector3::new(0.0, 0.0, roll)) * look
+/// The rotation world -> camera of a camera looking at the target from the direction `tilt` from its normal
+/// (+z) towards the azimuth `azimuth`, rolled by `roll` about its axis: the straight-down view `diag(1, -1, -1)`
+/// tilted about the horizontal axis across the azimuth, smooth over the whole hemisphere (a look-at with a fixed
+/// up vector twists fast near that vector).
+fn viewing(tilt: f64, azimuth: f64, roll: f64) -> Matrix3<f64> {
+    let axis = Vector3::new(-azimuth.sin(), azimuth.cos(), 0.0);
+    let camera_to_world =
+        matrix_from_rvec(&(axis * tilt)) * Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
+    matrix_from_rvec(&Vector3::new(0.0, 0.0, roll)) * camera_to_world.transpose()
 }
 
 /// A sequence about `target` (points in its own frame; a planar target in its z = 0 plane, seen from +z).
@@ -138,16 +135,13 @@ pub fn target_sequence(target: &[Vector3<f64>], spec: &SequenceSpec) -> Vec<Sequ
             let tilt = (0.5 * max_tilt * (1.0 + waves[1].at(t)) + 0.03 * shakes[1][k]).abs();
             let azimuth = azimuth0 + std::f64::consts::TAU * t / 600.0 + 0.3 * waves[2].at(t);
             let roll = 0.35 * waves[3].at(t) + 0.05 * shakes[2][k];
-            let normal = Vector3::new(
-                tilt.sin() * azimuth.cos(),
-                tilt.sin() * azimuth.sin(),
-                tilt.cos(),
-            );
+            let look = viewing(tilt, azimuth, roll);
+            // the camera's axis, -normal, points at the centroid
+            let normal = -look.row(2).transpose();
             let centre = centroid + normal * distance;
             // the target off the image centre by up to about 8 deg
             let aim = Vector3::new(0.14 * waves[4].at(t), 0.1 * waves[5].at(t), 0.0)
                 + Vector3::new(0.0, 0.02 * shakes[3][k], 0.0);
-            let look = looking_at(&centre, &centroid, roll);
             let rotation = matrix_from_rvec(&aim) * look;
             let pose_true = Pose::new(rotation, -rotation * centre);
             let (mut visible, mut pixels) = (Vec::new(), Vec::new());

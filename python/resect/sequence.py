@@ -1,0 +1,180 @@
+"""Poses of a sequence of frames: a camera moving smoothly while it sees a target. The frames together choose among
+each frame's local minima (the two-fold ambiguity of a planar target) and pool their noise.
+
+``track_pnp(frames, camera, mode="offline")`` solves a whole sequence: a Viterbi pass chooses one minimum per frame
+under a constant-velocity motion model, then every pose is refined jointly on all frames' residuals and the motion.
+``PoseTracker`` is the causal (online) tracker, one frame at a time; ``mode="online"`` runs it over a list.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+from numpy.typing import ArrayLike
+
+from . import _resect
+from ._validate import (MAX_ITERATIONS, as_count, as_finite_float, as_open_unit, as_points, as_positive_float,
+                        as_seed, input_error, instance_of)
+from .camera import Camera
+from .pose import Pose
+from .solve import solve_pnp
+
+#: The modes of :func:`track_pnp`.
+TRACK_MODES = ("offline", "online", "frame")
+#: The largest lag of the online tracker (its window holds 16 frames).
+MAX_LAG = 15
+
+
+def _process_noise(value: Any) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    try:
+        angular_deg, position = value
+    except (TypeError, ValueError):
+        raise input_error(f"process_noise must be (angular_deg, position), got {value!r}",
+                          argument="process_noise") from None
+    a = as_positive_float(angular_deg, "process_noise[0] (angular_deg)")
+    p = as_positive_float(position, "process_noise[1] (position)")
+    return math.radians(a), p
+
+
+def _ransac(ransac: bool, threshold_px: float, confidence: float, max_iterations: int,
+            seed: int | None) -> tuple[float, float, int, int] | None:
+    if not ransac:
+        return None
+    return (as_positive_float(threshold_px, "threshold_px"), as_open_unit(confidence, "confidence"),
+            as_count(max_iterations, "max_iterations", 1, MAX_ITERATIONS), as_seed(seed))
+
+
+def _frame_arrays(frame: Any, k: int) -> tuple[Any, Any] | None:
+    if frame is None:
+        return None
+    try:
+        obj, img = frame
+    except (TypeError, ValueError):
+        raise input_error(f"frames[{k}] must be (object_points, image_points) or None, got {type(frame).__name__}",
+                          argument="frames", frame=k) from None
+    return (as_points(obj, f"frames[{k}] object_points", 3), as_points(img, f"frames[{k}] image_points", 2))
+
+
+def track_pnp(frames: Sequence[Any], camera: Camera, mode: str = "offline", *,
+              times: ArrayLike | None = None, process_noise: tuple[float, float] | None = None,
+              sigma_px: float | None = None, ransac: bool = False, threshold_px: float = 2.0,
+              confidence: float = 0.9999, max_iterations: int = 10000, seed: int | None = 0,
+              ambiguity_significance: float = 0.05, lag: int = 0) -> list[Pose | None]:
+    """One pose per frame of a sequence seen by one camera.
+
+    ``frames``: a list of ``(object_points, image_points)`` pairs (``(N, 3)`` and ``(N, 2)``, OpenCV's layouts
+    too; frames may see different points) or ``None`` for a frame without observations. Returns one
+    :class:`Pose` per frame, ``None`` where a frame has none (no observations, too few or degenerate points).
+
+    ``mode``: ``"offline"`` (the whole sequence: a Viterbi choice among each frame's minima, then the joint
+    refinement of every pose under the motion model; each pose has the smoother's precision), ``"online"`` (the
+    causal :class:`PoseTracker` over the list: each pose from its frame and the ones before it, and with ``lag``
+    the ``lag`` frames after it), ``"frame"`` (``solve_pnp`` per frame, no motion).
+
+    ``times``: the time of each frame (increasing; default the frame numbers). ``process_noise``: ``(angular_deg,
+    position)``, how much the angular velocity (degrees per unit of time) and the velocity of the camera centre
+    (world units per unit of time) change over one unit of time, one standard deviation; default 0.29 deg and
+    0.2 % of the camera distance per frame interval. ``sigma_px``: the pixel noise (default: estimated from the
+    frames' residuals). ``ransac``: RANSAC on each frame first (``threshold_px``, ``confidence``,
+    ``max_iterations``, ``seed``), its inliers then form the frame.
+
+    Each pose keeps its verdicts: ``ambiguous`` when the sequence still cannot choose the frame's minimum (or
+    cannot pin its attitude down), ``fit_ok`` on the frame's own residuals; ``pose.stats["path"]`` is
+    ``sequence-offline`` or ``sequence-online``, ``pose.stats["track"]`` what the tracker did at the frame.
+    """
+    camera = instance_of(camera, Camera, "camera", "a resect.Camera")
+    if mode not in TRACK_MODES:
+        raise input_error(f"mode must be one of {', '.join(TRACK_MODES)}, got {mode!r}", argument="mode")
+    if isinstance(frames, (str, bytes)) or not hasattr(frames, "__len__"):
+        raise input_error(f"frames must be a list of (object_points, image_points) pairs, got {type(frames).__name__}",
+                          argument="frames")
+    arrays = [_frame_arrays(f, k) for k, f in enumerate(frames)]
+    time_list: list[float] | None = None
+    if times is not None:
+        time_list = [as_finite_float(t, f"times[{k}]") for k, t in enumerate(list(times))]  # type: ignore[call-overload]
+        if len(time_list) != len(arrays):
+            raise input_error(f"times has {len(time_list)} entries but frames has {len(arrays)}; give one per frame",
+                              argument="times")
+    noise = _process_noise(process_noise)
+    sigma = None if sigma_px is None else as_positive_float(sigma_px, "sigma_px")
+    significance = as_open_unit(ambiguity_significance, "ambiguity_significance")
+    robust = _ransac(ransac, threshold_px, confidence, max_iterations, seed)
+    held = as_count(lag, "lag", 0, MAX_LAG)
+    if mode == "frame":
+        return [_one_frame(a, camera, sigma, robust) for a in arrays]
+    poses, _info = _resect.track_pnp(arrays, camera._core, mode, time_list, noise, sigma, significance, robust, held)
+    return poses
+
+
+def _one_frame(arrays: tuple[Any, Any] | None, camera: Camera, sigma: float | None,
+               robust: tuple[float, float, int, int] | None) -> Pose | None:
+    from . import _resect as core
+    from .robust import ransac_pnp
+    if arrays is None:
+        return None
+    obj, img = arrays
+    try:
+        if robust is not None:
+            return ransac_pnp(obj, img, camera, threshold_px=robust[0], confidence=robust[1],
+                              max_iterations=robust[2], seed=robust[3], sigma_px=sigma)
+        return solve_pnp(obj, img, camera, sigma_px=sigma)
+    except (core.DegenerateError, core.NoSolutionError):
+        return None
+    except core.InputError as e:
+        if getattr(e, "reason", "") in ("too_few_points", "too_few_distinct_points"):
+            return None
+        raise
+
+
+class PoseTracker:
+    """The causal pose tracker: ``tracker.update(object_points, image_points) -> Pose | None``, one frame at a time.
+
+    Each update solves the latest 16 frames as :func:`track_pnp` solves a whole sequence (the choice of each
+    frame's minimum under the motion model, then the joint refinement), so that a track that met the mirror
+    branch of a planar target's two minima turns back as soon as the frames tell them apart. The options are
+    those of :func:`track_pnp`. With ``lag`` L, ``update`` returns the pose of the frame given L updates before
+    (None for the first L; ``pose.stats["frame"]`` is its number) and ``finish()`` the last L as ``(frame,
+    pose)`` pairs. ``update``'s ``time`` defaults to the frame's number; ``skip()`` marks a frame without
+    observations, ``reset()`` forgets the motion.
+    """
+
+    def __init__(self, camera: Camera, *, process_noise: tuple[float, float] | None = None,
+                 sigma_px: float | None = None, ransac: bool = False, threshold_px: float = 2.0,
+                 confidence: float = 0.9999, max_iterations: int = 10000, seed: int | None = 0,
+                 ambiguity_significance: float = 0.05, lag: int = 0):
+        camera = instance_of(camera, Camera, "camera", "a resect.Camera")
+        self.camera = camera
+        self._inner = _resect._PoseTracker(
+            camera._core, _process_noise(process_noise),
+            None if sigma_px is None else as_positive_float(sigma_px, "sigma_px"),
+            as_open_unit(ambiguity_significance, "ambiguity_significance"),
+            _ransac(ransac, threshold_px, confidence, max_iterations, seed), as_count(lag, "lag", 0, MAX_LAG))
+
+    def update(self, object_points: ArrayLike, image_points: ArrayLike, time: float | None = None) -> Pose | None:
+        """The pose of the next frame, ``None`` when the frame has none (too few or degenerate points)."""
+        obj = as_points(object_points, "object_points", 3)
+        img = as_points(image_points, "image_points", 2)
+        t = None if time is None else as_finite_float(time, "time")
+        result: Pose | None = self._inner.update(obj, img, t)
+        return result
+
+    def finish(self) -> list[tuple[int, Pose]]:
+        """The poses the lag still holds back, oldest first, as ``(frame, pose)`` pairs."""
+        return [(int(k), p) for k, p in self._inner.finish()]
+
+    def skip(self) -> None:
+        """A frame without observations: the motion carries on."""
+        self._inner.skip()
+
+    def reset(self) -> None:
+        """Forget the motion: the next frame starts the track anew."""
+        self._inner.reset()
+
+    @property
+    def frames(self) -> int:
+        """The frames given so far (skipped ones included)."""
+        return int(self._inner.frames)
+
