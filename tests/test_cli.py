@@ -352,6 +352,8 @@ COMMANDS = [
     ("_cmd_bench_speed", ["bench", "speed"]),
     ("_cmd_bench_real", ["bench", "real", "model"]),
     ("_cmd_bench_unproject", ["bench", "unproject"]),
+    ("_cmd_track", ["track", "v.mp4", "--markers", "m.json", "--camera", "c.json", "--out", "p.csv"]),
+    ("_cmd_bench_track", ["bench", "track"]),
 ]
 
 

@@ -158,4 +158,4 @@ def test_a_lag_uses_the_frames_after_and_gives_every_frame_its_pose():
     assert [p.stats["frame"] for p in got[3:]] == list(range(7))
     assert [k for k, _ in tracker.finish()] == [7, 8, 9]
     with pytest.raises(rs.InputError, match="lag"):
-        rs.PoseTracker(CAM, lag=16)
+        rs.PoseTracker(CAM, lag=12)

@@ -22,8 +22,8 @@ from .solve import solve_pnp
 
 #: The modes of :func:`track_pnp`.
 TRACK_MODES = ("offline", "online", "frame")
-#: The largest lag of the online tracker (its window holds 16 frames).
-MAX_LAG = 15
+#: The largest lag of the online tracker (its window holds 12 frames).
+MAX_LAG = 11
 
 
 def _process_noise(value: Any) -> tuple[float, float] | None:
@@ -132,7 +132,7 @@ def _one_frame(arrays: tuple[Any, Any] | None, camera: Camera, sigma: float | No
 class PoseTracker:
     """The causal pose tracker: ``tracker.update(object_points, image_points) -> Pose | None``, one frame at a time.
 
-    Each update solves the latest 16 frames as :func:`track_pnp` solves a whole sequence (the choice of each
+    Each update solves the latest 12 frames as :func:`track_pnp` solves a whole sequence (the choice of each
     frame's minimum under the motion model, then the joint refinement), so that a track that met the mirror
     branch of a planar target's two minima turns back as soon as the frames tell them apart. The options are
     those of :func:`track_pnp`. With ``lag`` L, ``update`` returns the pose of the frame given L updates before

@@ -20,8 +20,8 @@ pub struct BlockTridiagonal<const D: usize> {
 
 /// The elimination of a [`BlockTridiagonal`] system: the Schur complements `S_k = L_k L_k^T` and the couplings
 /// `X_k = L_k^-1 B_k`.
-pub struct Factored<const D: usize> {
-    upper: Vec<Block<D>>,
+pub struct Factored<'a, const D: usize> {
+    upper: &'a [Block<D>],
     schur: Vec<Cholesky<f64, nalgebra::Const<D>>>,
     coupling: Vec<Block<D>>,
 }
@@ -36,14 +36,24 @@ impl<const D: usize> BlockTridiagonal<D> {
     }
 
     /// The block Cholesky elimination along the chain; `None` when a Schur complement is not positive definite.
-    pub fn factor(&self) -> Option<Factored<D>> {
+    pub fn factor(&self) -> Option<Factored<'_, D>> {
+        self.factor_shifted(|_, d| *d)
+    }
+
+    /// [`BlockTridiagonal::factor`] of the system with each diagonal block `D_k` replaced by `shift(k, D_k)` (a
+    /// damping), the system itself unchanged.
+    pub fn factor_shifted(
+        &self,
+        shift: impl Fn(usize, &Block<D>) -> Block<D>,
+    ) -> Option<Factored<'_, D>> {
         let n = self.diagonal.len();
         let mut schur: Vec<Cholesky<f64, nalgebra::Const<D>>> = Vec::with_capacity(n);
         let mut coupling: Vec<Block<D>> = Vec::with_capacity(n.saturating_sub(1));
         for (k, d) in self.diagonal.iter().enumerate() {
             // S_k = D_k - B_(k-1)^T S_(k-1)^-1 B_(k-1) = D_k - X_(k-1)^T X_(k-1)
+            let d = shift(k, d);
             let s = match k {
-                0 => *d,
+                0 => d,
                 _ => d - coupling[k - 1].transpose() * coupling[k - 1],
             };
             let ch = Cholesky::new(s)?;
@@ -53,7 +63,7 @@ impl<const D: usize> BlockTridiagonal<D> {
             schur.push(ch);
         }
         Some(Factored {
-            upper: self.upper.clone(),
+            upper: &self.upper,
             schur,
             coupling,
         })
@@ -76,7 +86,7 @@ impl<const D: usize> BlockTridiagonal<D> {
     }
 }
 
-impl<const D: usize> Factored<D> {
+impl<const D: usize> Factored<'_, D> {
     /// The solution of `A x = b`.
     pub fn solve(&self, b: &[SVector<f64, D>]) -> Vec<SVector<f64, D>> {
         let n = self.schur.len();
@@ -123,6 +133,22 @@ impl<const D: usize> Factored<D> {
             sigma = self.backward_step(j, Some(&sigma));
         }
         sigma
+    }
+
+    /// The blocks `k..n` of `A^-1` on and above the diagonal: `(Sigma_jj, Sigma_j(j+1))` for `j` in `k..n`, the last
+    /// without the second (`Sigma_j(j+1) = -S_j^-1 B_j Sigma_(j+1)(j+1)`).
+    pub fn inverse_blocks_from(&self, k: usize) -> Vec<(Block<D>, Option<Block<D>>)> {
+        let n = self.schur.len();
+        let mut out: Vec<(Block<D>, Option<Block<D>>)> = Vec::with_capacity(n - k);
+        let mut next: Option<Block<D>> = None;
+        for j in (k..n).rev() {
+            let diagonal = self.backward_step(j, next.as_ref());
+            let above = next.map(|s| -(self.schur[j].solve(&self.upper[j])) * s);
+            out.push((diagonal, above));
+            next = Some(diagonal);
+        }
+        out.reverse();
+        out
     }
 
     /// `Sigma_k` from `Sigma_(k+1)` (none for the last block).

@@ -294,22 +294,15 @@ pub fn track_offline(
         });
     }
     let times: Vec<f64> = problems.iter().map(|p| p.time).collect();
-    let candidates: Vec<Vec<frames::Candidate>> =
-        problems.iter().map(|p| p.candidates.clone()).collect();
-    let labelling = viterbi::label(&candidates, &times, sigma, &noise);
-    let chosen: Vec<_> = labelling
-        .labels
-        .iter()
-        .zip(&candidates)
-        .map(|(&l, c)| c[l].pose)
-        .collect();
-    let start = initial_states(&chosen, &times);
-    let smooth_options = smoother::SmoothOptions {
-        cost_tolerance: OFFLINE_COST_TOLERANCE,
-        absolute_tolerance: 0.0,
-        marginals: smoother::Marginals::All,
+    let candidates: Vec<&[frames::Candidate]> =
+        problems.iter().map(|p| p.candidates.as_slice()).collect();
+    let estimated = options.process_noise.is_none();
+    let (labelling, chosen, smoothed, noise) =
+        labelled_and_smoothed(&problems, &candidates, &times, sigma, noise, estimated);
+    let reported_noise = ProcessNoise {
+        angular: noise.angular,
+        position: noise.position / frame.scale,
     };
-    let smoothed = smoother::smooth(&problems, start, sigma, &noise, &smooth_options);
     for (k, p) in problems.iter().enumerate() {
         let found = match &smoothed {
             Some(s) => Found {
@@ -344,6 +337,63 @@ pub fn track_offline(
         sigma,
         process_noise: reported_noise,
     })
+}
+
+/// The rounds of the expectation-maximization of the process noise when none is given.
+const NOISE_ROUNDS: usize = 6;
+/// The largest factor by which one round changes the process noise's variance.
+const NOISE_STEP: f64 = 100.0;
+
+/// The Viterbi labelling and the joint refinement, with the process noise re-estimated from the smoothed motion
+/// (`estimated`) until it settles: each round scales each group's variance by its expected whitened energy.
+#[allow(clippy::type_complexity)]
+fn labelled_and_smoothed(
+    problems: &[FrameProblem],
+    candidates: &[&[frames::Candidate]],
+    times: &[f64],
+    sigma: f64,
+    mut noise: ProcessNoise,
+    estimated: bool,
+) -> (
+    viterbi::Labelling,
+    Vec<crate::pose::Pose>,
+    Option<smoother::Smoothed>,
+    ProcessNoise,
+) {
+    let options = smoother::SmoothOptions {
+        cost_tolerance: OFFLINE_COST_TOLERANCE,
+        absolute_tolerance: 0.0,
+        marginals: smoother::Marginals::All,
+        energy_from: estimated.then_some(0),
+    };
+    let mut previous: Option<(Vec<usize>, Vec<State>)> = None;
+    let mut round = 0;
+    loop {
+        let labelling = viterbi::label(candidates, times, sigma, &noise);
+        let chosen: Vec<_> = labelling
+            .labels
+            .iter()
+            .zip(candidates)
+            .map(|(&l, c)| c[l].pose)
+            .collect();
+        let start = match previous.take() {
+            Some((labels, states)) if labels == labelling.labels => states,
+            _ => initial_states(&chosen, times),
+        };
+        let smoothed = smoother::smooth(problems, start, sigma, &noise, &options);
+        round += 1;
+        let energy = smoothed.as_ref().and_then(|s| s.motion_energy);
+        let Some(energy) = energy.filter(|_| estimated && round < NOISE_ROUNDS) else {
+            return (labelling, chosen, smoothed, noise);
+        };
+        let ratio = energy.map(|e| e.clamp(1.0 / NOISE_STEP, NOISE_STEP));
+        if ratio.iter().all(|r| (r - 1.0).abs() < 0.05) {
+            return (labelling, chosen, smoothed, noise);
+        }
+        noise.angular *= ratio[0].sqrt();
+        noise.position *= ratio[1].sqrt();
+        previous = smoothed.map(|s| (labelling.labels.clone(), s.states));
+    }
 }
 
 /// The poses of a sequence by the causal [`Tracker`], frame after frame, each `lag` frames late (with the `lag`

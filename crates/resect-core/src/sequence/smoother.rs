@@ -5,7 +5,7 @@
 
 use super::frames::FrameProblem;
 use super::motion::{transition, Matrix12, ProcessNoise, State, Tangent};
-use crate::geometry::block_tridiagonal::BlockTridiagonal;
+use crate::geometry::block_tridiagonal::{BlockTridiagonal, Factored};
 use crate::refine::Termination;
 use nalgebra::Matrix6;
 
@@ -28,6 +28,8 @@ pub struct SmoothOptions {
     pub absolute_tolerance: f64,
     /// The covariances wanted.
     pub marginals: Marginals,
+    /// The expected motion energy ([`Smoothed::motion_energy`]) over the transitions from this frame on.
+    pub energy_from: Option<usize>,
 }
 
 /// The smoothed states, their pose covariances and how the refinement ended.
@@ -40,6 +42,11 @@ pub struct Smoothed {
     pub iterations: usize,
     /// Why it stopped.
     pub termination: Termination,
+    /// The expected squared whitened motion residual per dimension, of the rotation and of the position
+    /// (`E[|z_g|^2] / 6` under the smoother's posterior, averaged over the transitions asked for): 1 when the
+    /// process noise fits the motion; the expectation-maximization update of the process noise multiplies its
+    /// variance by it (Shumway & Stoffer, J. Time Series Analysis 3(4), 1982).
+    pub motion_energy: Option<[f64; 2]>,
 }
 
 /// The most Levenberg-Marquardt steps of a sequence.
@@ -89,26 +96,27 @@ fn evaluate(
     total.is_finite().then_some((total, system, gradient))
 }
 
-/// The system with the floor on the first frame's rates and Marquardt's damping `lambda diag(A)`.
-fn damped(system: &BlockTridiagonal<12>, lambda: f64) -> BlockTridiagonal<12> {
-    let mut out = system.clone();
+/// The elimination of the system with the floor on the first frame's rates and Marquardt's damping
+/// `lambda diag(A)`.
+fn factor_damped(system: &BlockTridiagonal<12>, lambda: f64) -> Option<Factored<'_, 12>> {
     let largest = system
         .diagonal
         .iter()
         .map(|d| d.diagonal().max())
         .fold(0.0_f64, f64::max)
         .max(f64::MIN_POSITIVE);
-    for d in &mut out.diagonal {
+    system.factor_shifted(|k, d| {
+        let mut out = *d;
         for i in 0..12 {
-            d[(i, i)] += lambda * d[(i, i)].max(largest * 1e-12);
+            out[(i, i)] += lambda * d[(i, i)].max(largest * 1e-12);
         }
-    }
-    if let Some(first) = out.diagonal.first_mut() {
-        for i in 6..12 {
-            first[(i, i)] += largest * RATE_FLOOR;
+        if k == 0 {
+            for i in 6..12 {
+                out[(i, i)] += largest * RATE_FLOOR;
+            }
         }
-    }
-    out
+        out
+    })
 }
 
 /// Levenberg-Marquardt from `start` (one state per frame), then the marginal covariances.
@@ -129,7 +137,7 @@ pub fn smooth(
     let mut iterations = 0;
     while iterations < MAX_STEPS {
         iterations += 1;
-        let Some(factor) = damped(&system, lambda).factor() else {
+        let Some(factor) = factor_damped(&system, lambda) else {
             lambda *= nu;
             nu *= 2.0;
             continue;
@@ -165,7 +173,7 @@ pub fn smooth(
             }
         }
     }
-    let factor = damped(&system, 0.0).factor()?;
+    let factor = factor_damped(&system, 0.0)?;
     let pose_block = |c: &Matrix12| c.fixed_view::<6, 6>(0, 0).into_owned();
     let covariances = match options.marginals {
         Marginals::All => factor.inverse_diagonal().iter().map(pose_block).collect(),
@@ -175,10 +183,60 @@ pub fn smooth(
             all
         }
     };
+    let motion_energy = options
+        .energy_from
+        .filter(|&from| from + 1 < states.len())
+        .map(|from| {
+            expected_energy(
+                frames,
+                &states,
+                &factor.inverse_blocks_from(from),
+                from,
+                noise,
+            )
+        });
     Some(Smoothed {
         states,
         covariances,
         iterations,
         termination,
+        motion_energy,
     })
+}
+
+/// [`Smoothed::motion_energy`] from the inverse's blocks of the transitions `from..`.
+fn expected_energy(
+    frames: &[FrameProblem],
+    states: &[State],
+    blocks: &[(Matrix12, Option<Matrix12>)],
+    from: usize,
+    noise: &ProcessNoise,
+) -> [f64; 2] {
+    let mut sums = [0.0; 2];
+    let mut count = 0usize;
+    for j in 0..blocks.len() - 1 {
+        let k = from + j;
+        let dt = frames[k + 1].time - frames[k].time;
+        let (z, ja, jb) = transition(&states[k], &states[k + 1], dt, noise);
+        let (saa, sab) = (&blocks[j].0, blocks[j].1.as_ref().unwrap_or(&blocks[j].0));
+        let sbb = &blocks[j + 1].0;
+        // E[z z^T] = z z^T + Ja Saa Ja^T + Jb Sbb Jb^T + Ja Sab Jb^T + (Ja Sab Jb^T)^T
+        let cross = ja * sab * jb.transpose();
+        let spread =
+            ja * saa * ja.transpose() + jb * sbb * jb.transpose() + cross + cross.transpose();
+        for (g, offset) in [(0usize, 0usize), (1, 3)] {
+            for i in [
+                offset,
+                offset + 1,
+                offset + 2,
+                offset + 6,
+                offset + 7,
+                offset + 8,
+            ] {
+                sums[g] += z[i] * z[i] + spread[(i, i)];
+            }
+        }
+        count += 1;
+    }
+    sums.map(|s| s / (6.0 * count.max(1) as f64))
 }

@@ -5,8 +5,8 @@
 //! target faces the camera) turns back as soon as the frames after the meeting tell them apart: a filter carrying
 //! one state forward could not. The states of the last update start the next one.
 
-use super::frames::{Found, FrameInput, FrameProblem};
-use super::motion::State;
+use super::frames::{Candidate, Found, FrameInput, FrameProblem};
+use super::motion::{ProcessNoise, State};
 use super::smoother::{smooth, Marginals, SmoothOptions};
 use super::viterbi::label;
 use super::{
@@ -20,12 +20,14 @@ use crate::pose::rotation_angle;
 use std::collections::VecDeque;
 
 /// The frames of the window (the latest one included).
-pub const WINDOW: usize = 16;
+pub const WINDOW: usize = 12;
 /// The decrease of the cost (a negative log-likelihood) at which a window's refinement has converged: a step of
 /// about 0.03 standard deviations. Each window starts from the last one's states, a step or two from its optimum.
 const ONLINE_COST_TOLERANCE: f64 = 1e-3;
 /// A state of the last update starts this one when it is this close to the minimum chosen now (radians).
 const SAME_BASIN_RAD: f64 = 0.05;
+/// The weight of each update's estimate in the running estimate of the process noise (when none is given).
+const NOISE_RATE: f64 = 0.05;
 /// The degrees of freedom of the residuals pooled before their sigma replaces the default (1 px) when no noise
 /// is given.
 const POOLED_DOF: usize = 30;
@@ -42,6 +44,8 @@ pub struct Tracker {
     pooled: (f64, usize),
     /// The first interval between frames: the frame interval of the default process noise.
     interval: Option<f64>,
+    /// The factors on the default process noise (rotation, position) estimated so far.
+    noise_factor: [f64; 2],
 }
 
 impl Tracker {
@@ -53,7 +57,7 @@ impl Tracker {
             return Err(Error::OutOfRange {
                 parameter: "lag",
                 value: lag as f64,
-                requirement: "below the tracker's window of 16 frames",
+                requirement: "below the tracker's window of 12 frames",
             });
         }
         Ok(Self {
@@ -64,6 +68,7 @@ impl Tracker {
             last: Vec::new(),
             pooled: (0.0, 0),
             interval: None,
+            noise_factor: [1.0, 1.0],
         })
     }
 
@@ -162,9 +167,15 @@ impl Tracker {
         let interval = self.interval.unwrap_or(1.0);
         let problems: &[FrameProblem] = self.window.make_contiguous();
         let latest = &problems[problems.len() - 1];
-        let noise = normalized_noise(&self.options, frame, interval, latest);
+        let base = normalized_noise(&self.options, frame, interval, latest);
+        let estimated = self.options.process_noise.is_none();
+        let noise = ProcessNoise {
+            angular: base.angular * self.noise_factor[0],
+            position: base.position * self.noise_factor[1],
+        };
         let times: Vec<f64> = problems.iter().map(|p| p.time).collect();
-        let candidates: Vec<Vec<_>> = problems.iter().map(|p| p.candidates.clone()).collect();
+        let candidates: Vec<&[Candidate]> =
+            problems.iter().map(|p| p.candidates.as_slice()).collect();
         let labelling = label(&candidates, &times, sigma, &noise);
         let chosen: Vec<_> = labelling
             .labels
@@ -194,8 +205,15 @@ impl Tracker {
             cost_tolerance: 0.0,
             absolute_tolerance: ONLINE_COST_TOLERANCE,
             marginals: Marginals::At(at),
+            energy_from: estimated.then(|| problems.len().saturating_sub(2)),
         };
         let smoothed = smooth(problems, start, sigma, &noise, &options)?;
+        if let Some(energy) = smoothed.motion_energy {
+            // a running expectation-maximization of the process noise, one transition per update
+            for (factor, e) in self.noise_factor.iter_mut().zip(energy) {
+                *factor *= e.clamp(0.25, 4.0).powf(0.5 * NOISE_RATE);
+            }
+        }
         self.last = labelling
             .labels
             .iter()

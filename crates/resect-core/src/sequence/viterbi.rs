@@ -50,7 +50,7 @@ fn motion_cost(
 
 /// The labelling of least cost over the frames' candidates (each frame at least one), at times `times`.
 pub fn label(
-    candidates: &[Vec<Candidate>],
+    candidates: &[&[Candidate]],
     times: &[f64],
     sigma: f64,
     noise: &ProcessNoise,
@@ -230,6 +230,7 @@ mod tests {
             })
             .collect();
         let times: Vec<f64> = (0..8).map(|k| k as f64).collect();
+        let frames: Vec<&[Candidate]> = frames.iter().map(Vec::as_slice).collect();
         let found = label(&frames, &times, 1.0, &noise);
         assert_eq!(found.labels, vec![1; 8]);
         assert!(found.gaps.iter().all(|g| *g > 1.0), "{:?}", found.gaps);
