@@ -22,6 +22,8 @@ from .solve import solve_pnp
 
 #: The modes of :func:`track_pnp`.
 TRACK_MODES = ("offline", "online", "frame")
+#: The inlier threshold of the per-frame RANSAC when none is given (``ransac_pnp``'s default).
+DEFAULT_THRESHOLD_PX = 3.5
 #: The largest lag of the online tracker (its window holds 12 frames).
 MAX_LAG = 11
 
@@ -39,11 +41,12 @@ def _process_noise(value: Any) -> tuple[float, float] | None:
     return math.radians(a), p
 
 
-def _ransac(ransac: bool, threshold_px: float, confidence: float, max_iterations: int,
+def _ransac(ransac: bool, threshold_px: float | None, confidence: float, max_iterations: int,
             seed: int | None) -> tuple[float, float, int, int] | None:
     if not ransac:
         return None
-    return (as_positive_float(threshold_px, "threshold_px"), as_open_unit(confidence, "confidence"),
+    threshold = DEFAULT_THRESHOLD_PX if threshold_px is None else threshold_px
+    return (as_positive_float(threshold, "threshold_px"), as_open_unit(confidence, "confidence"),
             as_count(max_iterations, "max_iterations", 1, MAX_ITERATIONS), as_seed(seed))
 
 
@@ -60,7 +63,7 @@ def _frame_arrays(frame: Any, k: int) -> tuple[Any, Any] | None:
 
 def track_pnp(frames: Sequence[Any], camera: Camera, mode: str = "offline", *,
               times: ArrayLike | None = None, process_noise: tuple[float, float] | None = None,
-              sigma_px: float | None = None, ransac: bool = False, threshold_px: float = 2.0,
+              sigma_px: float | None = None, ransac: bool = False, threshold_px: float | None = None,
               confidence: float = 0.9999, max_iterations: int = 10000, seed: int | None = 0,
               ambiguity_significance: float = 0.05, lag: int = 0) -> list[Pose | None]:
     """One pose per frame of a sequence seen by one camera.
@@ -78,7 +81,7 @@ def track_pnp(frames: Sequence[Any], camera: Camera, mode: str = "offline", *,
     position)``, how much the angular velocity (degrees per unit of time) and the velocity of the camera centre
     (world units per unit of time) change over one unit of time, one standard deviation; default 0.29 deg and
     0.2 % of the camera distance per frame interval. ``sigma_px``: the pixel noise (default: estimated from the
-    frames' residuals). ``ransac``: RANSAC on each frame first (``threshold_px``, ``confidence``,
+    frames' residuals). ``ransac``: RANSAC on each frame first (``threshold_px``, default 3.5, ``confidence``,
     ``max_iterations``, ``seed``), its inliers then form the frame.
 
     Each pose keeps its verdicts: ``ambiguous`` when the sequence still cannot choose the frame's minimum (or
@@ -142,7 +145,7 @@ class PoseTracker:
     """
 
     def __init__(self, camera: Camera, *, process_noise: tuple[float, float] | None = None,
-                 sigma_px: float | None = None, ransac: bool = False, threshold_px: float = 2.0,
+                 sigma_px: float | None = None, ransac: bool = False, threshold_px: float | None = None,
                  confidence: float = 0.9999, max_iterations: int = 10000, seed: int | None = 0,
                  ambiguity_significance: float = 0.05, lag: int = 0):
         camera = instance_of(camera, Camera, "camera", "a resect.Camera")

@@ -28,6 +28,8 @@ const ONLINE_COST_TOLERANCE: f64 = 1e-3;
 const SAME_BASIN_RAD: f64 = 0.05;
 /// The weight of each update's estimate in the running estimate of the process noise (when none is given).
 const NOISE_RATE: f64 = 0.05;
+/// The largest factor by which one update changes the process noise's variance.
+const NOISE_STEP: f64 = 16.0;
 /// The degrees of freedom of the residuals pooled before their sigma replaces the default (1 px) when no noise
 /// is given.
 const POOLED_DOF: usize = 30;
@@ -44,8 +46,10 @@ pub struct Tracker {
     pooled: (f64, usize),
     /// The first interval between frames: the frame interval of the default process noise.
     interval: Option<f64>,
-    /// The factors on the default process noise (rotation, position) estimated so far.
+    /// The factors on the default process noise (rotation, position) estimated so far, and the updates that
+    /// estimated them.
     noise_factor: [f64; 2],
+    noise_updates: usize,
 }
 
 impl Tracker {
@@ -69,6 +73,7 @@ impl Tracker {
             pooled: (0.0, 0),
             interval: None,
             noise_factor: [1.0, 1.0],
+            noise_updates: 0,
         })
     }
 
@@ -205,13 +210,17 @@ impl Tracker {
             cost_tolerance: 0.0,
             absolute_tolerance: ONLINE_COST_TOLERANCE,
             marginals: Marginals::At(at),
-            energy_from: estimated.then(|| problems.len().saturating_sub(2)),
+            // two or three frames fit any velocity: the motion's energy is read from four on
+            energy_from: (estimated && problems.len() >= 4).then(|| problems.len() - 2),
         };
         let smoothed = smooth(problems, start, sigma, &noise, &options)?;
         if let Some(energy) = smoothed.motion_energy {
-            // a running expectation-maximization of the process noise, one transition per update
+            // a running expectation-maximization of the process noise, one transition per update, with the
+            // weight 1/k of a running mean for the first updates
+            self.noise_updates += 1;
+            let weight = NOISE_RATE.max(1.0 / self.noise_updates as f64);
             for (factor, e) in self.noise_factor.iter_mut().zip(energy) {
-                *factor *= e.clamp(0.25, 4.0).powf(0.5 * NOISE_RATE);
+                *factor *= e.clamp(1.0 / NOISE_STEP, NOISE_STEP).powf(0.5 * weight);
             }
         }
         self.last = labelling
