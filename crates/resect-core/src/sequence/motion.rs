@@ -202,6 +202,25 @@ fn whitening(noise: &ProcessNoise, dt: f64) -> Matrix12 {
     w
 }
 
+/// The tangent's coordinates of the rotation group `(dtheta, dw)` and of the position group `(dC, dv)`: the
+/// transition's residuals and Jacobians never mix them.
+const GROUPS: [[usize; 6]; 2] = [[0, 1, 2, 6, 7, 8], [3, 4, 5, 9, 10, 11]];
+
+/// `a^T b` for two of the transition's Jacobians, by group (6 x 6 products instead of one 12 x 12).
+pub fn grouped_gram(a: &Matrix12, b: &Matrix12) -> Matrix12 {
+    let mut out = Matrix12::zeros();
+    for g in &GROUPS {
+        let pick = |m: &Matrix12| Matrix6::from_fn(|r, c| m[(g[r], g[c])]);
+        let product = pick(a).transpose() * pick(b);
+        for (r, &gr) in g.iter().enumerate() {
+            for (c, &gc) in g.iter().enumerate() {
+                out[(gr, gc)] = product[(r, c)];
+            }
+        }
+    }
+    out
+}
+
 /// `J^T J` and `J^T r` of a pose's residuals in the refinement's `(w, t)` taken to the state's `(dtheta, dC)`:
 /// `t = -R C`, so `dt = -[t]x w - R dC`.
 pub fn normal_in_state(
@@ -261,6 +280,21 @@ mod tests {
         // the exact prediction has no position residual
         let (z0, _, _) = transition(&a, &a.predicted(2.0), 2.0, &noise);
         assert!(z0.norm() < 1e-12, "{z0}");
+    }
+
+    #[test]
+    fn the_grouped_products_equal_the_full_ones() {
+        let a = state();
+        let b = a.predicted(1.0).moved(&(tangent(0.4) * 1e4));
+        let noise = ProcessNoise {
+            angular: 0.02,
+            position: 0.1,
+        };
+        let (_, ja, jb) = transition(&a, &b, 1.0, &noise);
+        for (x, y) in [(&ja, &ja), (&jb, &jb), (&ja, &jb)] {
+            let full = x.transpose() * y;
+            assert!((grouped_gram(x, y) - full).norm() <= 1e-12 * full.norm());
+        }
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! smoother's (Rauch, Tung & Striebel, AIAA Journal 3(8), 1965), from the same equations.
 
 use super::frames::FrameProblem;
-use super::motion::{transition, Matrix12, ProcessNoise, State, Tangent};
+use super::motion::{grouped_gram, transition, Matrix12, ProcessNoise, State, Tangent};
 use crate::geometry::block_tridiagonal::{BlockTridiagonal, Factored};
 use crate::refine::Termination;
 use nalgebra::Matrix6;
@@ -38,6 +38,8 @@ pub struct Smoothed {
     pub states: Vec<State>,
     /// The covariance of each state's `(dtheta, dC)` (those asked for).
     pub covariances: Vec<Matrix6<f64>>,
+    /// The whole state's covariance of the frame asked for by [`Marginals::At`].
+    pub state_covariance: Option<Matrix12>,
     /// Steps solved.
     pub iterations: usize,
     /// Why it stopped.
@@ -86,9 +88,9 @@ fn evaluate(
         let (z, ja, jb) = transition(&states[k], &states[k + 1], dt, noise);
         total += 0.5 * z.norm_squared();
         if linearize {
-            system.diagonal[k] += ja.transpose() * ja;
-            system.diagonal[k + 1] += jb.transpose() * jb;
-            system.upper[k] += ja.transpose() * jb;
+            system.diagonal[k] += grouped_gram(&ja, &ja);
+            system.diagonal[k + 1] += grouped_gram(&jb, &jb);
+            system.upper[k] += grouped_gram(&ja, &jb);
             gradient[k] += ja.transpose() * z;
             gradient[k + 1] += jb.transpose() * z;
         }
@@ -145,11 +147,13 @@ pub fn smooth(
         let rhs: Vec<Tangent> = gradient.iter().map(|g| -g).collect();
         let step = factor.solve(&rhs);
         let trial: Vec<State> = states.iter().zip(&step).map(|(s, d)| s.moved(d)).collect();
-        let predicted: f64 = step
-            .iter()
-            .zip(&gradient)
-            .map(|(d, g)| -d.dot(g))
-            .sum::<f64>();
+        // the decrease the linearization predicts, -g^T d / 2 for a Gauss-Newton step
+        let predicted: f64 = -0.5
+            * step
+                .iter()
+                .zip(&gradient)
+                .map(|(d, g)| d.dot(g))
+                .sum::<f64>();
         let accepted = evaluate(frames, &trial, sigma, noise, true).filter(|(c, _, _)| *c < cost);
         match accepted {
             Some((c, sys, g)) => {
@@ -175,12 +179,16 @@ pub fn smooth(
     }
     let factor = factor_damped(&system, 0.0)?;
     let pose_block = |c: &Matrix12| c.fixed_view::<6, 6>(0, 0).into_owned();
-    let covariances = match options.marginals {
-        Marginals::All => factor.inverse_diagonal().iter().map(pose_block).collect(),
+    let (covariances, state_covariance) = match options.marginals {
+        Marginals::All => (
+            factor.inverse_diagonal().iter().map(pose_block).collect(),
+            None,
+        ),
         Marginals::At(k) => {
             let mut all = vec![Matrix6::zeros(); states.len()];
-            all[k] = pose_block(&factor.inverse_diagonal_at(k));
-            all
+            let whole = factor.inverse_diagonal_at(k);
+            all[k] = pose_block(&whole);
+            (all, Some(whole))
         }
     };
     let motion_energy = options
@@ -198,6 +206,7 @@ pub fn smooth(
     Some(Smoothed {
         states,
         covariances,
+        state_covariance,
         iterations,
         termination,
         motion_energy,

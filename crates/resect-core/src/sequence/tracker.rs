@@ -4,9 +4,14 @@
 //! that took a wrong branch (the mirror minimum of a planar target moves smoothly too, and the two meet where the
 //! target faces the camera) turns back as soon as the frames after the meeting tell them apart: a filter carrying
 //! one state forward could not. The states of the last update start the next one.
+//!
+//! A frame whose own minimum is unambiguous (no other minimum the noise explains, its attitude pinned down) and
+//! that fits the prediction needs no new choice: it updates the last state alone, the maximum a posteriori
+//! state given the prediction from the last frame's state and covariance (an iterated extended Kalman filter
+//! update, Bell & Cathey, IEEE Trans. Automatic Control 38(2), 1993), at a few microseconds.
 
 use super::frames::{Candidate, Found, FrameInput, FrameProblem};
-use super::motion::{ProcessNoise, State};
+use super::motion::{process_covariance, Matrix12, ProcessNoise, State, Tangent};
 use super::smoother::{smooth, Marginals, SmoothOptions};
 use super::viterbi::label;
 use super::{
@@ -14,9 +19,12 @@ use super::{
     SequenceOptions, PATH_ONLINE,
 };
 use crate::error::Error;
+use crate::estimate::verdict::is_explained_by_noise;
 use crate::estimate::Solution;
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
 use crate::pose::rotation_angle;
+use crate::refine::Termination;
+use nalgebra::Cholesky;
 use std::collections::VecDeque;
 
 /// The frames of the window (the latest one included).
@@ -24,6 +32,8 @@ pub const WINDOW: usize = 12;
 /// The decrease of the cost (a negative log-likelihood) at which a window's refinement has converged: a step of
 /// about 0.03 standard deviations. Each window starts from the last one's states, a step or two from its optimum.
 const ONLINE_COST_TOLERANCE: f64 = 1e-3;
+/// The most Gauss-Newton steps of the update of one state.
+const MAX_UPDATE_STEPS: usize = 20;
 /// A state of the last update starts this one when it is this close to the minimum chosen now (radians).
 const SAME_BASIN_RAD: f64 = 0.05;
 /// The weight of each update's estimate in the running estimate of the process noise (when none is given).
@@ -50,6 +60,8 @@ pub struct Tracker {
     /// estimated them.
     noise_factor: [f64; 2],
     noise_updates: usize,
+    /// The last frame's state and its whole covariance, for the update of an unambiguous frame.
+    belief: Option<(State, Matrix12)>,
 }
 
 impl Tracker {
@@ -74,6 +86,7 @@ impl Tracker {
             interval: None,
             noise_factor: [1.0, 1.0],
             noise_updates: 0,
+            belief: None,
         })
     }
 
@@ -81,6 +94,7 @@ impl Tracker {
     pub fn reset(&mut self) {
         self.window.clear();
         self.last.clear();
+        self.belief = None;
     }
 
     /// The pose of the frame `lag` frames before this one (of this one without a lag), `None` while there is
@@ -161,7 +175,70 @@ impl Tracker {
     /// The window estimated, and the pose of the frame `lag` back.
     fn estimate(&mut self, frame: &Frame) -> Option<(usize, Solution)> {
         let n = self.window.len();
+        if self.lag == 0 && n >= 3 {
+            if let Some(found) = self.updated_alone(frame) {
+                return Some(found);
+            }
+        }
         (n > self.lag).then(|| self.estimate_at(frame, n - 1 - self.lag))?
+    }
+
+    /// The noise of the motion now (normalized frame).
+    fn noise(&self, frame: &Frame) -> ProcessNoise {
+        let interval = self.interval.unwrap_or(1.0);
+        let latest = self.window.back().expect("a frame in the window");
+        let base = normalized_noise(&self.options, frame, interval, latest);
+        ProcessNoise {
+            angular: base.angular * self.noise_factor[0],
+            position: base.position * self.noise_factor[1],
+        }
+    }
+
+    /// The latest frame's update of the last state alone, when the frame's own minimum is unambiguous and the
+    /// update fits the frame and stays at that minimum; `None` otherwise (the window is solved then).
+    fn updated_alone(&mut self, frame: &Frame) -> Option<(usize, Solution)> {
+        let n = self.window.len();
+        let (last_state, last_covariance) = self.belief.take()?;
+        let latest = &self.window[n - 1];
+        if latest.solutions[0].ambiguous || self.last.len() + 1 != n {
+            return None;
+        }
+        let sigma = self.sigma(latest.is_pixels());
+        let dt = latest.time - self.window[n - 2].time;
+        let noise = self.noise(frame);
+        let latest = &self.window[n - 1];
+        let predicted = last_state.predicted(dt);
+        let f = last_state.prediction_jacobian(dt);
+        let prior = f * last_covariance * f.transpose() + process_covariance(&noise, dt);
+        let information = Cholesky::new(prior)?.inverse();
+        let own = &latest.candidates[0];
+        let start = State {
+            rotation: own.pose.rotation,
+            centre: own.pose.center(),
+            ..predicted
+        };
+        let (state, h, iterations) = map_update(latest, start, &predicted, &information, sigma)?;
+        let pose = state.pose();
+        let significance = crate::estimate::auto::FIT_SIGNIFICANCE;
+        let fits = is_explained_by_noise(latest.cost(&pose), latest.len(), sigma, significance);
+        if !fits || rotation_angle(&state.rotation, &own.pose.rotation) > SAME_BASIN_RAD {
+            return None;
+        }
+        let covariance = Cholesky::new(h)?.inverse();
+        self.belief = Some((state, covariance));
+        self.last.push((0, state));
+        let found = Found {
+            pose,
+            covariance: covariance.fixed_view::<6, 6>(0, 0).into_owned(),
+            sigma,
+            undecided: false,
+            gap: f64::INFINITY,
+            iterations,
+            termination: Termination::CostTolerance,
+            path: PATH_ONLINE,
+            event: "updated",
+        };
+        Some((latest.index, latest.report(&found, frame, &self.options)))
     }
 
     /// The window estimated, and the pose of its frame `at`.
@@ -169,15 +246,9 @@ impl Tracker {
         let single = self.window.len() == 1;
         let pixels = self.window.back().is_some_and(|p| p.is_pixels());
         let sigma = self.sigma(pixels);
-        let interval = self.interval.unwrap_or(1.0);
-        let problems: &[FrameProblem] = self.window.make_contiguous();
-        let latest = &problems[problems.len() - 1];
-        let base = normalized_noise(&self.options, frame, interval, latest);
+        let noise = self.noise(frame);
         let estimated = self.options.process_noise.is_none();
-        let noise = ProcessNoise {
-            angular: base.angular * self.noise_factor[0],
-            position: base.position * self.noise_factor[1],
-        };
+        let problems: &[FrameProblem] = self.window.make_contiguous();
         let times: Vec<f64> = problems.iter().map(|p| p.time).collect();
         let candidates: Vec<&[Candidate]> =
             problems.iter().map(|p| p.candidates.as_slice()).collect();
@@ -229,6 +300,14 @@ impl Tracker {
             .copied()
             .zip(smoothed.states.iter().copied())
             .collect();
+        let newest = problems.len() - 1;
+        self.belief = (at == newest)
+            .then(|| {
+                smoothed
+                    .state_covariance
+                    .map(|c| (smoothed.states[newest], c))
+            })
+            .flatten();
         let found = Found {
             pose: smoothed.states[at].pose(),
             covariance: smoothed.covariances[at],
@@ -245,4 +324,64 @@ impl Tracker {
             problems[at].report(&found, frame, &self.options),
         ))
     }
+}
+
+/// `c(pose) / sigma^2 + 0.5 d^T I d` with `d = state - predicted`, and its Gauss-Newton normal equations.
+fn posterior_terms(
+    problem: &FrameProblem,
+    state: &State,
+    predicted: &State,
+    information: &Matrix12,
+    sigma: f64,
+) -> Option<(f64, Matrix12, Tangent)> {
+    let (cost, normal, gradient) = problem.linearized(&state.pose())?;
+    let (d, j) = state.difference(predicted);
+    let w = 1.0 / (sigma * sigma);
+    let jti = j.transpose() * information;
+    let mut h = jti * j;
+    let mut g = jti * d;
+    let mut hp = h.fixed_view_mut::<6, 6>(0, 0);
+    hp += normal * w;
+    let mut gp = g.fixed_rows_mut::<6>(0);
+    gp += gradient * w;
+    let total = cost * w + 0.5 * d.dot(&(information * d));
+    total.is_finite().then_some((total, h, g))
+}
+
+/// The maximum a posteriori state from `start`: Gauss-Newton with step halving on [`posterior_terms`]; the state,
+/// the normal matrix there (the posterior information) and the steps taken.
+fn map_update(
+    problem: &FrameProblem,
+    start: State,
+    predicted: &State,
+    information: &Matrix12,
+    sigma: f64,
+) -> Option<(State, Matrix12, usize)> {
+    let mut state = start;
+    let (mut cost, mut h, mut g) = posterior_terms(problem, &state, predicted, information, sigma)?;
+    let mut steps = 0;
+    while steps < MAX_UPDATE_STEPS {
+        steps += 1;
+        let mut step = -Cholesky::new(h)?.solve(&g);
+        let mut accepted = None;
+        for _ in 0..10 {
+            let trial = state.moved(&step);
+            if let Some(t) = posterior_terms(problem, &trial, predicted, information, sigma) {
+                if t.0 <= cost {
+                    accepted = Some((trial, t));
+                    break;
+                }
+            }
+            step *= 0.5;
+        }
+        let Some((trial, (c, hn, gn))) = accepted else {
+            break;
+        };
+        let decrease = cost - c;
+        (state, cost, h, g) = (trial, c, hn, gn);
+        if decrease <= ONLINE_COST_TOLERANCE {
+            break;
+        }
+    }
+    Some((state, h, steps))
 }
