@@ -159,3 +159,36 @@ def test_a_lag_uses_the_frames_after_and_gives_every_frame_its_pose():
     assert [k for k, _ in tracker.finish()] == [7, 8, 9]
     with pytest.raises(rs.InputError, match="lag"):
         rs.PoseTracker(CAM, lag=12)
+
+
+def _device_sequence(noise_rad, seed, frames=80):
+    """A two-camera rig 20 cm wide moving about a board of 16 points: per frame the board's points and the rays of
+    both cameras to every point (directions perturbed by ``noise_rad``)."""
+    board = np.array([[x, y, 0.0] for x in (-0.15, -0.05, 0.05, 0.15) for y in (-0.15, -0.05, 0.05, 0.15)])
+    seq = rs.sim.target_sequence(board, frames, noise_px=0.0, distance=(3.0, 8.0), seed=seed)
+    rng = np.random.default_rng(seed)
+    origins = np.array([[-0.1, 0.0, 0.0], [0.1, 0.0, 0.0]])
+    out = []
+    for f in seq:
+        in_device = board @ f.pose_true.R.T + f.pose_true.t
+        o = np.repeat(origins, len(board), axis=0)
+        d = np.vstack([in_device - c for c in origins])
+        d = d / np.linalg.norm(d, axis=1, keepdims=True) + rng.normal(0.0, noise_rad, d.shape)
+        out.append((np.vstack([board, board]), rs.Rays(o, d)))
+    return seq, out
+
+
+def test_a_generalized_device_sequence_is_tracked():
+    seq, frames = _device_sequence(0.0, 1, frames=30)
+    for mode in ("offline", "online"):
+        poses = rs.track_gpnp(frames, mode=mode, sigma_rad=None if mode == "offline" else 1e-9)
+        assert all(np.abs(p.R - f.pose_true.R).max() < 1e-8 for f, p in zip(seq, poses))
+    seq, frames = _device_sequence(2e-3, 2)
+    single = _errors(seq, rs.track_gpnp(frames, mode="frame"))
+    smoothed = _errors(seq, rs.track_gpnp(frames))
+    tracker = rs.PoseTracker(None)
+    online = _errors(seq, [tracker.update(*f) for f in frames])
+    assert np.median(smoothed) < 0.7 * np.median(single)
+    assert np.median(online) < np.median(single)
+    with pytest.raises(rs.InputError, match=r"frames\[0\] rays"):
+        rs.track_gpnp([(frames[0][0], "rays")])

@@ -16,7 +16,7 @@ from .minimal import p3p
 from .pose import Pose
 from .rays import Rays, Rig
 from .robust import ransac_gpnp, ransac_pnp
-from .sequence import TRACK_MODES, PoseTracker, track_pnp
+from .sequence import TRACK_MODES, PoseTracker, track_gpnp, track_pnp
 from .stereo import CatadioptricDevice, RayMap, distance_to_curve, matching_curve, triangulate
 from .solve import PNP_METHODS, PnpMethod, WangZhaoOptions, refine_pose, solve_pnp, solve_pnp_all
 
@@ -26,6 +26,6 @@ __all__ = [
     "PNP_METHODS", "PnpMethod", "GpnpMethod", "Np3pCase", "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "NP3P_CASES", "RayMap",
     "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp", "p3p",
-    "solve_pnp_batch", "pack_problems", "BatchResult", "track_pnp", "PoseTracker", "TRACK_MODES",
+    "solve_pnp_batch", "pack_problems", "BatchResult", "track_pnp", "track_gpnp", "PoseTracker", "TRACK_MODES",
     "intersect", "IntersectedPoint", "ResectError", "InputError", "InputTypeError", "DegenerateError", "NoSolutionError", "colmap", "crane", "io", "metrics", "sim", "__version__",
 ]

@@ -18,6 +18,7 @@ from ._validate import (MAX_ITERATIONS, as_count, as_finite_float, as_open_unit,
                         as_seed, input_error, instance_of)
 from .camera import Camera
 from .pose import Pose
+from .rays import Rays
 from .solve import solve_pnp
 
 #: The modes of :func:`track_pnp`.
@@ -61,6 +62,80 @@ def _frame_arrays(frame: Any, k: int) -> tuple[Any, Any] | None:
     return (as_points(obj, f"frames[{k}] object_points", 3), as_points(img, f"frames[{k}] image_points", 2))
 
 
+def _ray_frame(frame: Any, k: int) -> tuple[Any, Any, Any] | None:
+    if frame is None:
+        return None
+    try:
+        obj, rays = frame
+    except (TypeError, ValueError):
+        raise input_error(f"frames[{k}] must be (object_points, rays) or None, got {type(frame).__name__}",
+                          argument="frames", frame=k) from None
+    rays = instance_of(rays, Rays, f"frames[{k}] rays", "a resect.Rays")
+    return as_points(obj, f"frames[{k}] object_points", 3), rays.origins, rays.directions
+
+
+def _checked_sequence(frames: Any, mode: str, times: Any) -> list[float] | None:
+    if mode not in TRACK_MODES:
+        raise input_error(f"mode must be one of {', '.join(TRACK_MODES)}, got {mode!r}", argument="mode")
+    if isinstance(frames, (str, bytes)) or not hasattr(frames, "__len__"):
+        raise input_error(f"frames must be a list of observation pairs, got {type(frames).__name__}",
+                          argument="frames")
+    if times is None:
+        return None
+    time_list = [as_finite_float(t, f"times[{k}]") for k, t in enumerate(list(times))]
+    if len(time_list) != len(frames):
+        raise input_error(f"times has {len(time_list)} entries but frames has {len(frames)}; give one per frame",
+                          argument="times")
+    return time_list
+
+
+def track_gpnp(frames: Sequence[Any], mode: str = "offline", *, times: ArrayLike | None = None,
+               process_noise: tuple[float, float] | None = None, sigma_rad: float | None = None,
+               ransac: bool = False, threshold_rad: float = 0.01, confidence: float = 0.9999,
+               max_iterations: int = 10000, seed: int | None = 0, ambiguity_significance: float = 0.05,
+               lag: int = 0) -> list[Pose | None]:
+    """One pose (world -> device) per frame of a generalized device's sequence, as :func:`track_pnp` for a camera.
+
+    ``frames``: a list of ``(object_points, rays)`` pairs (:class:`Rays` in the device frame) or ``None``. The
+    residuals are the angles between each ray and its point (``sigma_rad``: their noise, default estimated;
+    ``threshold_rad``: the per-frame RANSAC's inlier bound). ``mode="frame"`` solves each frame with
+    ``solve_gpnp``.
+    """
+    time_list = _checked_sequence(frames, mode, times)
+    arrays = [_ray_frame(f, k) for k, f in enumerate(frames)]
+    noise = _process_noise(process_noise)
+    sigma = None if sigma_rad is None else as_positive_float(sigma_rad, "sigma_rad")
+    significance = as_open_unit(ambiguity_significance, "ambiguity_significance")
+    robust = _ransac(ransac, threshold_rad, confidence, max_iterations, seed)
+    held = as_count(lag, "lag", 0, MAX_LAG)
+    if mode == "frame":
+        return [_one_device_frame(a, sigma, robust) for a in arrays]
+    poses, _info = _resect.track_gpnp(arrays, mode, time_list, noise, sigma, significance, robust, held)
+    return poses
+
+
+def _one_device_frame(arrays: tuple[Any, Any, Any] | None, sigma: float | None,
+                      robust: tuple[float, float, int, int] | None) -> Pose | None:
+    from . import _resect as core
+    from .gpnp import solve_gpnp
+    from .robust import ransac_gpnp
+    if arrays is None:
+        return None
+    obj, origins, directions = arrays
+    rays = Rays(origins, directions)
+    try:
+        if robust is not None:
+            return ransac_gpnp(obj, rays, threshold=robust[0], confidence=robust[1], max_iterations=robust[2],
+                               seed=robust[3])
+        return solve_gpnp(obj, rays, sigma_rad=sigma)
+    except (core.DegenerateError, core.NoSolutionError):
+        return None
+    except core.InputError as e:
+        if getattr(e, "reason", "") in ("too_few_points", "too_few_distinct_points"):
+            return None
+        raise
+
+
 def track_pnp(frames: Sequence[Any], camera: Camera, mode: str = "offline", *,
               times: ArrayLike | None = None, process_noise: tuple[float, float] | None = None,
               sigma_px: float | None = None, ransac: bool = False, threshold_px: float | None = None,
@@ -89,18 +164,8 @@ def track_pnp(frames: Sequence[Any], camera: Camera, mode: str = "offline", *,
     ``sequence-offline`` or ``sequence-online``, ``pose.stats["track"]`` what the tracker did at the frame.
     """
     camera = instance_of(camera, Camera, "camera", "a resect.Camera")
-    if mode not in TRACK_MODES:
-        raise input_error(f"mode must be one of {', '.join(TRACK_MODES)}, got {mode!r}", argument="mode")
-    if isinstance(frames, (str, bytes)) or not hasattr(frames, "__len__"):
-        raise input_error(f"frames must be a list of (object_points, image_points) pairs, got {type(frames).__name__}",
-                          argument="frames")
+    time_list = _checked_sequence(frames, mode, times)
     arrays = [_frame_arrays(f, k) for k, f in enumerate(frames)]
-    time_list: list[float] | None = None
-    if times is not None:
-        time_list = [as_finite_float(t, f"times[{k}]") for k, t in enumerate(list(times))]  # type: ignore[call-overload]
-        if len(time_list) != len(arrays):
-            raise input_error(f"times has {len(time_list)} entries but frames has {len(arrays)}; give one per frame",
-                              argument="times")
     noise = _process_noise(process_noise)
     sigma = None if sigma_px is None else as_positive_float(sigma_px, "sigma_px")
     significance = as_open_unit(ambiguity_significance, "ambiguity_significance")
@@ -138,30 +203,37 @@ class PoseTracker:
     Each update solves the latest 12 frames as :func:`track_pnp` solves a whole sequence (the choice of each
     frame's minimum under the motion model, then the joint refinement), so that a track that met the mirror
     branch of a planar target's two minima turns back as soon as the frames tell them apart. The options are
-    those of :func:`track_pnp`. With ``lag`` L, ``update`` returns the pose of the frame given L updates before
+    those of :func:`track_pnp`; ``camera=None`` tracks a generalized device (``update(object_points, rays)``,
+    ``sigma_px`` then the rays' angular noise in radians). With ``lag`` L, ``update`` returns the pose of the frame given L updates before
     (None for the first L; ``pose.stats["frame"]`` is its number) and ``finish()`` the last L as ``(frame,
     pose)`` pairs. ``update``'s ``time`` defaults to the frame's number; ``skip()`` marks a frame without
     observations, ``reset()`` forgets the motion.
     """
 
-    def __init__(self, camera: Camera, *, process_noise: tuple[float, float] | None = None,
+    def __init__(self, camera: Camera | None, *, process_noise: tuple[float, float] | None = None,
                  sigma_px: float | None = None, ransac: bool = False, threshold_px: float | None = None,
                  confidence: float = 0.9999, max_iterations: int = 10000, seed: int | None = 0,
                  ambiguity_significance: float = 0.05, lag: int = 0):
-        camera = instance_of(camera, Camera, "camera", "a resect.Camera")
+        if camera is not None:
+            camera = instance_of(camera, Camera, "camera", "a resect.Camera or None (a generalized device)")
         self.camera = camera
         self._inner = _resect._PoseTracker(
-            camera._core, _process_noise(process_noise),
+            None if camera is None else camera._core, _process_noise(process_noise),
             None if sigma_px is None else as_positive_float(sigma_px, "sigma_px"),
             as_open_unit(ambiguity_significance, "ambiguity_significance"),
             _ransac(ransac, threshold_px, confidence, max_iterations, seed), as_count(lag, "lag", 0, MAX_LAG))
 
-    def update(self, object_points: ArrayLike, image_points: ArrayLike, time: float | None = None) -> Pose | None:
-        """The pose of the next frame, ``None`` when the frame has none (too few or degenerate points)."""
+    def update(self, object_points: ArrayLike, observations: Any, time: float | None = None) -> Pose | None:
+        """The pose of the next frame, ``None`` when the frame has none (too few or degenerate points).
+        ``observations``: the (N, 2) image points through the tracker's camera, or the :class:`Rays` of a
+        generalized device (a tracker made with ``camera=None``)."""
         obj = as_points(object_points, "object_points", 3)
-        img = as_points(image_points, "image_points", 2)
         t = None if time is None else as_finite_float(time, "time")
-        result: Pose | None = self._inner.update(obj, img, t)
+        if self.camera is None:
+            rays = instance_of(observations, Rays, "rays", "a resect.Rays")
+            result: Pose | None = self._inner.update(obj, (rays.origins, rays.directions), t)
+        else:
+            result = self._inner.update(obj, as_points(observations, "image_points", 2), t)
         return result
 
     def finish(self) -> list[tuple[int, Pose]]:

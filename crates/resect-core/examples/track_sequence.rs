@@ -7,7 +7,7 @@ use resect_core::camera::{Camera, CameraModel};
 use resect_core::estimate::{solve_pnp, Method, SolveOptions};
 use resect_core::pose::rotation_angle;
 use resect_core::refine::{refine_reprojection, LmOptions};
-use resect_core::sequence::{track_offline, track_online, FrameInput, SequenceOptions};
+use resect_core::sequence::{track_offline, track_online, FrameInput, Observed, SequenceOptions};
 use resect_core::sim::sequence::{
     sequence_camera, square_marker, target_sequence, Motion, SequenceSpec,
 };
@@ -54,24 +54,26 @@ fn main() {
             .map(|k| {
                 (points[k].len() >= 4).then(|| FrameInput {
                     object_points: &points[k],
-                    bearings: &bearings[k],
-                    camera: Some((&camera, &seq[k].pixels[..])),
+                    observed: Observed::Central {
+                        bearings: &bearings[k],
+                        camera: Some((&camera, &seq[k].pixels[..])),
+                    },
                     time: k as f64,
                 })
             })
             .collect();
         let options = SequenceOptions::default();
         let t0 = Instant::now();
-        let per_frame: Vec<_> = inputs
-            .iter()
-            .map(|f| {
-                f.as_ref().and_then(|f| {
+        let per_frame: Vec<_> = (0..seq.len())
+            .map(|k| {
+                inputs[k].as_ref().and_then(|_| {
+                    let px: &[nalgebra::Vector2<f64>] = &seq[k].pixels;
                     solve_pnp(
-                        f.object_points,
-                        f.bearings,
+                        &points[k],
+                        &bearings[k],
                         Method::Auto,
                         &SolveOptions::default(),
-                        f.camera.map(|(c, px)| (c as &dyn CameraModel, px)),
+                        Some((&camera as &dyn CameraModel, px)),
                     )
                     .ok()
                 })
@@ -84,15 +86,7 @@ fn main() {
         let t2 = Instant::now();
         let offline = track_offline(&inputs, &options).expect("offline");
         times[2] += t2.elapsed().as_secs_f64();
-        let mut starts = 0;
         for k in 0..seq.len() {
-            if let Some(s) = &online[k] {
-                if s.stats.iter().any(|(n, v)| {
-                    *n == "track" && *v == resect_core::report::Stat::Text("started".into())
-                }) {
-                    starts += 1;
-                }
-            }
             let Some(f) = &inputs[k] else { continue };
             counted += 1;
             let truth = seq[k].pose_true;
@@ -100,7 +94,7 @@ fn main() {
             let limit = refine_reprojection(
                 &truth,
                 f.object_points,
-                f.camera.unwrap().1,
+                &seq[k].pixels,
                 &camera,
                 &LmOptions::default(),
             );
@@ -118,7 +112,6 @@ fn main() {
                 *b += usize::from(e >= 10.0);
             }
         }
-        println!("online starts: {starts}");
         if seed == 0 {
             println!(
                 "sigma used {:.3}, process noise {:?}",

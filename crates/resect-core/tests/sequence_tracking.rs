@@ -1,15 +1,15 @@
 //! Sequences: exact poses on noise-free sequences, the accuracy against the single-frame limit on noisy ones, and
 //! the typed errors of bad times.
 
+use nalgebra::{Vector2, Vector3};
 use resect_core::camera::{Camera, CameraModel, Pinhole};
 use resect_core::pose::rotation_angle;
 use resect_core::refine::{refine_reprojection, LmOptions};
-use resect_core::sequence::{track_offline, track_online, FrameInput, SequenceOptions};
+use resect_core::sequence::{track_offline, track_online, FrameInput, Observed, SequenceOptions};
 use resect_core::sim::sequence::{
     sequence_camera, square_marker, target_sequence, Motion, SequenceFrame, SequenceSpec,
 };
 use resect_core::Error;
-use nalgebra::{Vector2, Vector3};
 
 struct Sequence {
     pinhole: Pinhole,
@@ -38,7 +38,12 @@ fn sequence(frames: usize, noise_px: f64, seed: u64) -> Sequence {
         .collect();
     let bearings = frames
         .iter()
-        .map(|f| f.pixels.iter().map(|p| pinhole.unproject(p).unwrap()).collect())
+        .map(|f| {
+            f.pixels
+                .iter()
+                .map(|p| pinhole.unproject(p).unwrap())
+                .collect()
+        })
         .collect();
     Sequence {
         pinhole,
@@ -55,18 +60,27 @@ impl Sequence {
             .map(|k| {
                 (self.points[k].len() == 4).then(|| FrameInput {
                     object_points: &self.points[k],
-                    bearings: &self.bearings[k],
-                    camera: Some((&self.camera, &self.frames[k].pixels[..])),
+                    observed: Observed::Central {
+                        bearings: &self.bearings[k],
+                        camera: Some((&self.camera, &self.frames[k].pixels[..])),
+                    },
                     time: k as f64,
                 })
             })
             .collect()
     }
 
-    fn attitude_errors_deg<'a>(&self, poses: impl Iterator<Item = Option<&'a resect_core::Pose>>) -> Vec<f64> {
+    fn attitude_errors_deg<'a>(
+        &self,
+        poses: impl Iterator<Item = Option<&'a resect_core::Pose>>,
+    ) -> Vec<f64> {
         poses
             .zip(&self.frames)
-            .map(|(p, f)| p.map_or(180.0, |p| rotation_angle(&p.rotation, &f.pose_true.rotation).to_degrees()))
+            .map(|(p, f)| {
+                p.map_or(180.0, |p| {
+                    rotation_angle(&p.rotation, &f.pose_true.rotation).to_degrees()
+                })
+            })
             .collect()
     }
 }
@@ -87,7 +101,10 @@ fn noise_free_sequences_give_the_true_poses_offline_and_online() {
     for (k, f) in seq.frames.iter().enumerate() {
         for s in [&offline.frames[k], &online[k]] {
             let s = s.as_ref().expect("a pose");
-            assert!((s.pose.rotation - f.pose_true.rotation).norm() < 1e-9, "frame {k}");
+            assert!(
+                (s.pose.rotation - f.pose_true.rotation).norm() < 1e-9,
+                "frame {k}"
+            );
             let c = f.pose_true.center();
             assert!((s.pose.center() - c).norm() < 1e-9 * c.norm(), "frame {k}");
         }
@@ -109,17 +126,30 @@ fn the_sequence_beats_the_single_frame_limit() {
             .map(|(i, f)| {
                 i.as_ref().map(|i| {
                     let pixels: &[Vector2<f64>] = &f.pixels;
-                    refine_reprojection(&f.pose_true, i.object_points, pixels, &seq.pinhole, &LmOptions::default()).pose
+                    refine_reprojection(
+                        &f.pose_true,
+                        i.object_points,
+                        pixels,
+                        &seq.pinhole,
+                        &LmOptions::default(),
+                    )
+                    .pose
                 })
             })
             .collect();
         limit += bad(&seq.attitude_errors_deg(from_truth.iter().map(Option::as_ref)));
-        online_bad += bad(&seq.attitude_errors_deg(online.iter().map(|s| s.as_ref().map(|s| &s.pose))));
-        offline_bad += bad(&seq.attitude_errors_deg(offline.frames.iter().map(|s| s.as_ref().map(|s| &s.pose))));
+        online_bad +=
+            bad(&seq.attitude_errors_deg(online.iter().map(|s| s.as_ref().map(|s| &s.pose))));
+        offline_bad +=
+            bad(&seq
+                .attitude_errors_deg(offline.frames.iter().map(|s| s.as_ref().map(|s| &s.pose))));
     }
     assert!(limit > 30, "the scenes are hard enough: {limit}");
     assert!(online_bad <= limit, "online {online_bad}, limit {limit}");
-    assert!(2 * offline_bad <= limit, "offline {offline_bad}, limit {limit}");
+    assert!(
+        2 * offline_bad <= limit,
+        "offline {offline_bad}, limit {limit}"
+    );
 }
 
 #[test]
@@ -138,6 +168,16 @@ fn missing_frames_have_no_pose_and_bad_times_name_the_frame() {
         track_online(&inputs, &SequenceOptions::default(), 0).unwrap_err(),
     ] {
         assert_eq!(error.index, 7);
-        assert!(matches!(error.error, Error::OutOfRange { parameter: "times", .. }), "{:?}", error.error);
+        assert!(
+            matches!(
+                error.error,
+                Error::OutOfRange {
+                    parameter: "times",
+                    ..
+                }
+            ),
+            "{:?}",
+            error.error
+        );
     }
 }

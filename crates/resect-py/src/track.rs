@@ -9,19 +9,55 @@ use nalgebra::{Vector2, Vector3};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use resect_core::camera::{Camera, Rays};
 use resect_core::estimate::SolveOptions;
 use resect_core::sequence::{
-    track_offline, track_online, FrameError, FrameInput, ProcessNoise, SequenceOptions, Tracker,
+    track_offline, track_online, FrameError, FrameInput, Observed, ProcessNoise, SequenceOptions,
+    Tracker,
 };
 
 /// The poses of a sequence (None where a frame has none) and what the sequence used.
 type Tracked = (Vec<Option<Py<PyAny>>>, Py<PyAny>);
 
-/// One frame's arrays read and checked, with its bearings.
+/// One frame's arrays read and checked: with its bearings through a camera, or the rays of a device.
 struct FrameArrays {
     points: Vec<Vector3<f64>>,
     pixels: Vec<Vector2<f64>>,
     bearings: Vec<Vector3<f64>>,
+    rays: Option<Rays>,
+}
+
+/// One frame of a generalized device: object points, ray origins, ray directions.
+type RayFrame<'py> = (
+    PyReadonlyArray2<'py, f64>,
+    PyReadonlyArray2<'py, f64>,
+    PyReadonlyArray2<'py, f64>,
+);
+
+/// `e` with its message prefixed by the frame.
+fn in_frame(e: PyErr, index: usize) -> PyErr {
+    Python::attach(|py| {
+        let message = format!("frames[{index}]: {}", e.value(py));
+        let _ = e.value(py).setattr("args", (message,));
+    });
+    e
+}
+
+fn read_ray_frame(frame: &RayFrame<'_>, index: usize) -> PyResult<FrameArrays> {
+    let named = |e: PyErr| in_frame(e, index);
+    let points = points3(&frame.0, "object_points").map_err(named)?;
+    let rays = Rays::new(
+        points3(&frame.1, "origins").map_err(named)?,
+        points3(&frame.2, "directions").map_err(named)?,
+    )
+    .map_err(|e| named(to_py_err(e)))?;
+    check_rows(points.len(), rays.origins.len()).map_err(named)?;
+    Ok(FrameArrays {
+        points,
+        pixels: Vec::new(),
+        bearings: Vec::new(),
+        rays: Some(rays),
+    })
 }
 
 /// The error of frame `index` as the exception of its kind, its message prefixed with the frame.
@@ -41,13 +77,7 @@ fn read_frame(
     camera: &PyCamera,
     index: usize,
 ) -> PyResult<FrameArrays> {
-    let named = |e: PyErr| {
-        Python::attach(|py| {
-            let message = format!("frames[{index}]: {}", e.value(py));
-            let _ = e.value(py).setattr("args", (message,));
-        });
-        e
-    };
+    let named = |e: PyErr| in_frame(e, index);
     let points = points3(object_points, "object_points").map_err(named)?;
     let pixels = points2(image_points, "image_points").map_err(named)?;
     check_rows(points.len(), pixels.len()).map_err(named)?;
@@ -56,27 +86,75 @@ fn read_frame(
         points,
         pixels,
         bearings,
+        rays: None,
     })
+}
+
+/// One frame as the core takes it: its rays, or its pixels through `cam`.
+fn input_of<'a>(a: &'a FrameArrays, cam: Option<&'a Camera>, time: f64) -> FrameInput<'a> {
+    let observed = match (&a.rays, cam) {
+        (Some(rays), _) => Observed::Rays(rays),
+        (None, camera) => Observed::Central {
+            bearings: &a.bearings,
+            camera: camera.map(|c| (c, &a.pixels[..])),
+        },
+    };
+    FrameInput {
+        object_points: &a.points,
+        observed,
+        time,
+    }
 }
 
 /// The frames as the core takes them.
 fn inputs_of<'a>(
     arrays: &'a [Option<FrameArrays>],
-    cam: &'a resect_core::camera::Camera,
+    cam: Option<&'a Camera>,
     times: Option<&[f64]>,
 ) -> Vec<Option<FrameInput<'a>>> {
     arrays
         .iter()
         .enumerate()
         .map(|(k, a)| {
-            a.as_ref().map(|a| FrameInput {
-                object_points: &a.points,
-                bearings: &a.bearings,
-                camera: Some((cam, &a.pixels[..])),
-                time: times.map_or(k as f64, |t| t[k]),
-            })
+            a.as_ref()
+                .map(|a| input_of(a, cam, times.map_or(k as f64, |t| t[k])))
         })
         .collect()
+}
+
+/// The poses of the frames' arrays by `mode`, and what the sequence used.
+fn tracked(
+    py: Python<'_>,
+    arrays: &[Option<FrameArrays>],
+    cam: Option<&Camera>,
+    mode: &str,
+    times: Option<&[f64]>,
+    options: &SequenceOptions,
+    lag: usize,
+) -> PyResult<Tracked> {
+    let info = PyDict::new(py);
+    let solutions = match mode {
+        "offline" => {
+            let found = py
+                .detach(|| track_offline(&inputs_of(arrays, cam, times), options))
+                .map_err(frame_err)?;
+            info.set_item("sigma", found.sigma)?;
+            info.set_item(
+                "process_noise",
+                (found.process_noise.angular, found.process_noise.position),
+            )?;
+            info.set_item("skipped", found.skipped.clone())?;
+            found.frames
+        }
+        _ => py
+            .detach(|| track_online(&inputs_of(arrays, cam, times), options, lag))
+            .map_err(frame_err)?,
+    };
+    let poses = solutions
+        .iter()
+        .map(|s| s.as_ref().map(|s| solution_result(py, s)).transpose())
+        .collect::<PyResult<_>>()?;
+    Ok((poses, info.into_any().unbind()))
 }
 
 /// The options of a sequence from the binding's arguments.
@@ -134,29 +212,47 @@ pub fn track_pnp<'py>(
             ransac,
         );
         let cam = camera.inner;
-        let info = PyDict::new(py);
-        let solutions = match mode {
-            "offline" => {
-                let found = py
-                    .detach(|| track_offline(&inputs_of(&arrays, &cam, times.as_deref()), &options))
-                    .map_err(frame_err)?;
-                info.set_item("sigma_px", found.sigma)?;
-                info.set_item(
-                    "process_noise",
-                    (found.process_noise.angular, found.process_noise.position),
-                )?;
-                info.set_item("skipped", found.skipped.clone())?;
-                found.frames
-            }
-            _ => py
-                .detach(|| track_online(&inputs_of(&arrays, &cam, times.as_deref()), &options, lag))
-                .map_err(frame_err)?,
-        };
-        let poses = solutions
+        tracked(
+            py,
+            &arrays,
+            Some(&cam),
+            mode,
+            times.as_deref(),
+            &options,
+            lag,
+        )
+    })
+}
+
+/// The poses of a generalized device's sequence: `frames` a list of `(object_points, origins, directions)` or
+/// None.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (frames, mode, times, process_noise, noise_sigma_rad, ambiguity_significance, ransac, lag=0))]
+pub fn track_gpnp<'py>(
+    py: Python<'py>,
+    frames: Vec<Option<RayFrame<'py>>>,
+    mode: &str,
+    times: Option<Vec<f64>>,
+    process_noise: Option<(f64, f64)>,
+    noise_sigma_rad: Option<f64>,
+    ambiguity_significance: f64,
+    ransac: Option<(f64, f64, usize, u64)>,
+    lag: usize,
+) -> PyResult<Tracked> {
+    crate::errors::guard(|| {
+        let arrays: Vec<Option<FrameArrays>> = frames
             .iter()
-            .map(|s| s.as_ref().map(|s| solution_result(py, s)).transpose())
+            .enumerate()
+            .map(|(k, f)| f.as_ref().map(|f| read_ray_frame(f, k)).transpose())
             .collect::<PyResult<_>>()?;
-        Ok((poses, info.into_any().unbind()))
+        let options = sequence_options(
+            process_noise,
+            noise_sigma_rad,
+            ambiguity_significance,
+            ransac,
+        );
+        tracked(py, &arrays, None, mode, times.as_deref(), &options, lag)
     })
 }
 
@@ -164,7 +260,8 @@ pub fn track_pnp<'py>(
 #[pyclass(name = "_PoseTracker", module = "resect._resect", unsendable)]
 pub struct PyPoseTracker {
     tracker: Tracker,
-    camera: resect_core::camera::Camera,
+    /// The camera; none for a generalized device (rays).
+    camera: Option<Camera>,
     frames: usize,
 }
 
@@ -173,7 +270,7 @@ impl PyPoseTracker {
     #[new]
     #[pyo3(signature = (camera, process_noise, noise_sigma_px, ambiguity_significance, ransac, lag=0))]
     fn new(
-        camera: PyRef<'_, PyCamera>,
+        camera: Option<PyRef<'_, PyCamera>>,
         process_noise: Option<(f64, f64)>,
         noise_sigma_px: Option<f64>,
         ambiguity_significance: f64,
@@ -189,42 +286,44 @@ impl PyPoseTracker {
         let tracker = Tracker::new(options, lag).map_err(to_py_err)?;
         Ok(Self {
             tracker,
-            camera: camera.inner,
+            camera: camera.map(|c| c.inner),
             frames: 0,
         })
     }
 
-    /// The pose of the next frame (None when the frame has none); `time` defaults to the frame's number.
-    #[pyo3(signature = (object_points, image_points, time=None))]
+    /// The pose of the next frame (None when the frame has none); `time` defaults to the frame's number. With a
+    /// camera, `observations` is the (N, 2) pixels; without, the rays' (origins, directions).
+    #[pyo3(signature = (object_points, observations, time=None))]
     fn update<'py>(
         &mut self,
         py: Python<'py>,
         object_points: PyReadonlyArray2<'py, f64>,
-        image_points: PyReadonlyArray2<'py, f64>,
+        observations: &Bound<'py, PyAny>,
         time: Option<f64>,
     ) -> PyResult<Option<Py<PyAny>>> {
         crate::errors::guard(|| {
             let index = self.frames;
             self.frames += 1;
-            let cam = PyCamera { inner: self.camera };
-            let a = read_frame(&object_points, &image_points, &cam, index)?;
-            let input = FrameInput {
-                object_points: &a.points,
-                bearings: &a.bearings,
-                camera: Some((&self.camera, &a.pixels[..])),
-                time: time.unwrap_or(index as f64),
+            let a = match &self.camera {
+                Some(camera) => {
+                    let pixels: PyReadonlyArray2<'py, f64> = observations.extract()?;
+                    read_frame(&object_points, &pixels, &PyCamera { inner: *camera }, index)?
+                }
+                None => {
+                    let (origins, directions): (
+                        PyReadonlyArray2<'py, f64>,
+                        PyReadonlyArray2<'py, f64>,
+                    ) = observations.extract()?;
+                    read_ray_frame(&(object_points, origins, directions), index)?
+                }
             };
+            let input = input_of(&a, self.camera.as_ref(), time.unwrap_or(index as f64));
             let found = self.tracker.update(index, &input).map_err(frame_err)?;
             found
                 .as_ref()
                 .map(|(_, s)| solution_result(py, s))
                 .transpose()
         })
-    }
-
-    /// A frame without observations: the motion carries on.
-    fn skip(&mut self) {
-        self.frames += 1;
     }
 
     /// The poses held back by the lag, oldest first, as (frame, pose) pairs.
@@ -251,6 +350,7 @@ impl PyPoseTracker {
 /// Register the functions of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(track_pnp, m)?)?;
+    m.add_function(wrap_pyfunction!(track_gpnp, m)?)?;
     m.add_class::<PyPoseTracker>()?;
     Ok(())
 }

@@ -137,7 +137,11 @@ def _online_with_times(frames: list[tuple[Any, Any] | None]) -> tuple[list[Pose 
         single = min(single, time.perf_counter() - start)
         tracker = PoseTracker(cam)
         start = time.perf_counter()
-        poses = [tracker.update(*f) if f is not None else tracker.skip() for f in frames]
+        poses = []
+        for f in frames:
+            if f is None:
+                tracker.skip()
+            poses.append(None if f is None else tracker.update(*f))
         online = min(online, time.perf_counter() - start)
     return poses, online, single
 

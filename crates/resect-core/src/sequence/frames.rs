@@ -3,17 +3,20 @@
 
 use super::motion::normal_in_state;
 use super::SequenceOptions;
-use crate::camera::{Camera, CameraModel};
+use crate::camera::{Camera, CameraModel, Rays};
 use crate::error::Result;
 use crate::estimate::precision::PosePrecision;
 use crate::estimate::verdict::{
     attitude_pinned, fit_verdict, state_warnings, with_precision_stats, ResidualUnits,
 };
-use crate::estimate::{ransac_pnp, solve_pnp_all, Method, Solution};
+use crate::estimate::{
+    ransac_gpnp, ransac_pnp, solve_gpnp, solve_pnp_all, GpnpMethod, GpnpOptions, Method, Solution,
+};
 use crate::geometry::frame::Frame;
 use crate::geometry::unit_direction;
 use crate::pose::Pose;
 use crate::refine::frame_change::normal_to_original;
+use crate::refine::rays::{angular_errors, normalized_rays, AngularRays};
 use crate::refine::{
     bearing_residual, linearize_observations, reported_residuals, reprojection_error, Observations,
     Termination,
@@ -23,18 +26,38 @@ use nalgebra::{Matrix6, Vector2, Vector3, Vector6};
 
 type V3 = Vector3<f64>;
 
-/// The observations of one frame: world points, their bearings in the camera frame and, through a camera, their
-/// pixels (as [`solve_pnp`](crate::estimate::solve_pnp) takes them).
+/// The observations of one frame: the world points it sees and how it sees them.
 #[derive(Clone, Copy)]
 pub struct FrameInput<'a> {
     /// The world points seen in the frame.
     pub object_points: &'a [V3],
-    /// Their directions in the camera frame (any positive length).
-    pub bearings: &'a [V3],
-    /// The camera and the pixels, when the residuals are in pixels.
-    pub camera: Option<(&'a Camera, &'a [Vector2<f64>])>,
+    /// Their observations.
+    pub observed: Observed<'a>,
     /// The time of the frame (any unit; the process noise is per this unit).
     pub time: f64,
+}
+
+/// How a frame observes its points.
+#[derive(Clone, Copy)]
+pub enum Observed<'a> {
+    /// A central camera, as [`solve_pnp`](crate::estimate::solve_pnp) takes it: the directions in the camera
+    /// frame (any positive length) and, through a camera, the pixels (the residuals are then pixels).
+    Central {
+        /// The directions.
+        bearings: &'a [V3],
+        /// The camera and the pixels.
+        camera: Option<(&'a Camera, &'a [Vector2<f64>])>,
+    },
+    /// The rays of a generalized device, as [`solve_gpnp`] takes them (the residuals are angles).
+    Rays(&'a Rays),
+}
+
+/// A frame's observations as the sequence keeps them (the inliers only after RANSAC).
+enum Kept {
+    Pixels(Camera, Vec<Vector2<f64>>),
+    Bearings(Vec<V3>),
+    /// The rays and the same in the sequence's normalized frame.
+    Rays(Rays, Rays),
 }
 
 /// A local minimum of one frame alone, in the sequence's normalized frame.
@@ -56,15 +79,16 @@ pub struct FrameProblem {
     pub index: usize,
     /// Its time.
     pub time: f64,
-    camera: Option<Camera>,
+    kept: Kept,
     points: Vec<V3>,
     normalized: Vec<V3>,
-    pixels: Vec<Vector2<f64>>,
-    unit_bearings: Vec<V3>,
     inliers: Option<Vec<bool>>,
-    /// The frame's own solutions, best first.
-    pub solutions: Vec<Solution>,
-    /// The same as candidates.
+    /// The poses of the frame's own minima, best first.
+    pub own: Vec<Pose>,
+    /// Whether the frame's own best pose is ambiguous (another minimum the noise explains, or its attitude not
+    /// pinned down).
+    pub own_ambiguous: bool,
+    /// The same minima in the sequence's normalized frame, with their fits.
     pub candidates: Vec<Candidate>,
 }
 
@@ -76,49 +100,78 @@ impl FrameProblem {
         options: &SequenceOptions,
         frame: &Frame,
     ) -> Result<Self> {
-        let mut keep: Option<Vec<bool>> = None;
-        if let Some(ransac) = &options.ransac {
-            let camera = input.camera.map(|(c, px)| (c as &dyn CameraModel, px));
-            let found = ransac_pnp(input.object_points, input.bearings, camera, ransac)?;
-            keep = Some(found.inliers);
-        }
-        let pick = |i: &usize| keep.as_ref().is_none_or(|k| k[*i]);
-        let rows: Vec<usize> = (0..input.object_points.len()).filter(pick).collect();
-        let points: Vec<V3> = rows.iter().map(|&i| input.object_points[i]).collect();
-        let bearings: Vec<V3> = rows.iter().map(|&i| input.bearings[i]).collect();
-        let pixels: Vec<Vector2<f64>> = input
-            .camera
-            .map_or_else(Vec::new, |(_, px)| rows.iter().map(|&i| px[i]).collect());
-        let camera = input.camera.map(|c| *c.0);
-        let solutions = solve_pnp_all(
-            &points,
-            &bearings,
-            Method::Auto,
-            &options.solve,
-            camera
-                .as_ref()
-                .map(|c| (c as &dyn CameraModel, pixels.as_slice())),
-        )?;
-        let unit_bearings = bearings
-            .iter()
-            .map(|b| unit_direction(b).unwrap_or(*b))
+        let keep: Option<Vec<bool>> = match (&options.ransac, input.observed) {
+            (None, _) => None,
+            (Some(ransac), Observed::Central { bearings, camera }) => {
+                let camera = camera.map(|(c, px)| (c as &dyn CameraModel, px));
+                Some(ransac_pnp(input.object_points, bearings, camera, ransac)?.inliers)
+            }
+            (Some(ransac), Observed::Rays(rays)) => {
+                Some(ransac_gpnp(input.object_points, rays, ransac)?.inliers)
+            }
+        };
+        let rows: Vec<usize> = (0..input.object_points.len())
+            .filter(|i| keep.as_ref().is_none_or(|k| k[*i]))
             .collect();
+        let points: Vec<V3> = rows.iter().map(|&i| input.object_points[i]).collect();
+        let (kept, own, own_ambiguous) = match input.observed {
+            Observed::Central { bearings, camera } => {
+                let bearings: Vec<V3> = rows.iter().map(|&i| bearings[i]).collect();
+                let pixels: Option<(Camera, Vec<Vector2<f64>>)> =
+                    camera.map(|(c, px)| (*c, rows.iter().map(|&i| px[i]).collect()));
+                let solutions = solve_pnp_all(
+                    &points,
+                    &bearings,
+                    Method::Auto,
+                    &options.solve,
+                    pixels
+                        .as_ref()
+                        .map(|(c, px)| (c as &dyn CameraModel, px.as_slice())),
+                )?;
+                let ambiguous = solutions[0].ambiguous;
+                let own = solutions.iter().map(|s| s.pose).collect();
+                let kept = match pixels {
+                    Some((c, px)) => Kept::Pixels(c, px),
+                    None => Kept::Bearings(
+                        bearings
+                            .iter()
+                            .map(|b| unit_direction(b).unwrap_or(*b))
+                            .collect(),
+                    ),
+                };
+                (kept, own, ambiguous)
+            }
+            Observed::Rays(rays) => {
+                let rays = Rays {
+                    origins: rows.iter().map(|&i| rays.origins[i]).collect(),
+                    directions: rows.iter().map(|&i| rays.directions[i]).collect(),
+                };
+                let gpnp = GpnpOptions {
+                    noise_sigma: options.solve.noise_sigma,
+                    ..GpnpOptions::default()
+                };
+                let solutions = solve_gpnp(&points, &rays, GpnpMethod::Auto, &gpnp)?;
+                let own = solutions.iter().map(|s| s.pose).collect();
+                let normalized = normalized_rays(frame, &rays);
+                (Kept::Rays(rays, normalized), own, false)
+            }
+        };
         let mut problem = Self {
             index,
             time: input.time,
-            camera,
+            kept,
             normalized: frame.apply_all(&points),
             points,
-            pixels,
-            unit_bearings,
             inliers: keep,
-            solutions: Vec::new(),
+            own,
+            own_ambiguous,
             candidates: Vec::new(),
         };
-        problem.candidates = solutions
+        problem.candidates = problem
+            .own
             .iter()
-            .filter_map(|s| {
-                let pose = frame.pose_to_normalized(&s.pose);
+            .filter_map(|p| {
+                let pose = frame.pose_to_normalized(p);
                 let (cost, normal, _) = problem.linearized(&pose)?;
                 let cofactor = super::regularized_cofactor(&normal);
                 Some(Candidate {
@@ -129,7 +182,6 @@ impl FrameProblem {
                 })
             })
             .collect();
-        problem.solutions = solutions;
         Ok(problem)
     }
 
@@ -143,22 +195,27 @@ impl FrameProblem {
         self.points.is_empty()
     }
 
-    /// Whether the residuals are pixels (else tangent units of bearings).
+    /// Whether the residuals are pixels (else angles: tangent units of bearings or rays).
     pub fn is_pixels(&self) -> bool {
-        self.camera.is_some()
-    }
-
-    fn observations(&self) -> Observations<'_> {
-        match &self.camera {
-            Some(c) => Observations::Pixels(&self.pixels, c),
-            None => Observations::Bearings(&self.unit_bearings),
-        }
+        matches!(self.kept, Kept::Pixels(..))
     }
 
     /// The cost, `J^T J` and `J^T r` at `pose` (normalized frame) in the state's `(dtheta, dC)`; `None` when a
     /// point has no Jacobian there (behind the camera, outside the model's domain).
     pub fn linearized(&self, pose: &Pose) -> Option<(f64, Matrix6<f64>, Vector6<f64>)> {
-        let l = linearize_observations(pose, &self.normalized, self.observations())?;
+        let l = match &self.kept {
+            Kept::Pixels(camera, pixels) => linearize_observations(
+                pose,
+                &self.normalized,
+                Observations::Pixels(pixels, camera),
+            )?,
+            Kept::Bearings(unit) => {
+                linearize_observations(pose, &self.normalized, Observations::Bearings(unit))?
+            }
+            Kept::Rays(_, normalized) => {
+                AngularRays::new(&self.normalized, normalized).linearize(pose)
+            }
+        };
         if !l.complete || !l.cost.is_finite() {
             return None;
         }
@@ -173,14 +230,16 @@ impl FrameProblem {
 
     /// The residual norm of every point at `pose` (original frame).
     fn residual_norms(&self, pose: &Pose) -> Vec<f64> {
-        (0..self.points.len())
-            .map(|i| match &self.camera {
-                Some(c) => reprojection_error(pose, &self.points[i], &self.pixels[i], c).norm(),
-                None => bearing_residual(pose, &self.points[i], &self.unit_bearings[i])
-                    .0
-                    .norm(),
-            })
-            .collect()
+        let points = &self.points;
+        match &self.kept {
+            Kept::Pixels(c, px) => (0..points.len())
+                .map(|i| reprojection_error(pose, &points[i], &px[i], c).norm())
+                .collect(),
+            Kept::Bearings(unit) => (0..points.len())
+                .map(|i| bearing_residual(pose, &points[i], &unit[i]).0.norm())
+                .collect(),
+            Kept::Rays(rays, _) => angular_errors(pose, points, rays),
+        }
     }
 
     /// The report of the pose the sequence gives this frame: `pose` and `covariance` (of `(dtheta, dC)`, at the
@@ -199,9 +258,10 @@ impl FrameProblem {
         let sigma = found.sigma;
         let pinned = attitude_pinned(precision.as_ref(), sigma, options.solve.ambiguity_angle_deg);
         let ambiguous = found.undecided || !pinned;
-        let units = match self.camera {
-            Some(_) => ResidualUnits::Pixels,
-            None => ResidualUnits::Bearings,
+        let units = match self.kept {
+            Kept::Pixels(..) => ResidualUnits::Pixels,
+            Kept::Bearings(_) => ResidualUnits::Bearings,
+            Kept::Rays(..) => ResidualUnits::Rays,
         };
         let (fit_ok, mut warnings) = fit_verdict(&residuals, sigma, 0, units);
         let converged = termination.is_converged();
@@ -238,7 +298,7 @@ impl FrameProblem {
             ambiguous,
             fit_ok,
             warnings,
-            candidates: self.solutions.iter().map(|s| s.pose).collect(),
+            candidates: self.own.clone(),
             stats: with_precision_stats(stats, precision.as_ref()),
             precision,
         }

@@ -18,7 +18,7 @@ pub mod smoother;
 pub mod tracker;
 pub mod viterbi;
 
-pub use frames::FrameInput;
+pub use frames::{FrameInput, Observed};
 pub use motion::ProcessNoise;
 pub use tracker::Tracker;
 
@@ -214,6 +214,27 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The normalized frame of a sequence: its world points to mean distance sqrt 3 and, for a generalized device,
+/// the device frame centred on the mean ray origin; `None` without points.
+pub(crate) fn sequence_frame<'a, 'b: 'a>(
+    inputs: impl Iterator<Item = &'a FrameInput<'b>> + Clone,
+) -> Option<Frame> {
+    let points: Vec<Vector3<f64>> = inputs
+        .clone()
+        .flat_map(|f| f.object_points.iter().copied())
+        .collect();
+    let origins: Vec<Vector3<f64>> = inputs
+        .flat_map(|f| match f.observed {
+            frames::Observed::Rays(rays) => rays.origins.clone(),
+            frames::Observed::Central { .. } => Vec::new(),
+        })
+        .collect();
+    match origins.is_empty() {
+        true => Frame::normalizing(&points, MEAN_DISTANCE),
+        false => Frame::of_points_and_origins(&points, &origins),
+    }
+}
+
 /// The poses of a whole sequence (`None` entries: frames without observations). Times must increase.
 pub fn track_offline(
     inputs: &[Option<FrameInput<'_>>],
@@ -223,14 +244,9 @@ pub fn track_offline(
         .validate()
         .map_err(|error| FrameError { index: 0, error })?;
     check_times(inputs)?;
-    let all: Vec<Vector3<f64>> = inputs
-        .iter()
-        .flatten()
-        .flat_map(|f| f.object_points.iter().copied())
-        .collect();
     let mut out: Vec<Option<Solution>> = vec![None; inputs.len()];
     let mut skipped: Vec<(usize, String)> = Vec::new();
-    let Some(frame) = Frame::normalizing(&all, MEAN_DISTANCE) else {
+    let Some(frame) = sequence_frame(inputs.iter().flatten()) else {
         skipped.extend((0..inputs.len()).map(|i| (i, "no points".to_string())));
         return Ok(TrackedSequence {
             frames: out,

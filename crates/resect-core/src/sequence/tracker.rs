@@ -21,7 +21,7 @@ use super::{
 use crate::error::Error;
 use crate::estimate::verdict::is_explained_by_noise;
 use crate::estimate::Solution;
-use crate::geometry::frame::{Frame, MEAN_DISTANCE};
+use crate::geometry::frame::Frame;
 use crate::pose::rotation_angle;
 use crate::refine::Termination;
 use nalgebra::Cholesky;
@@ -118,7 +118,7 @@ impl Tracker {
         }
         let frame = match self.frame {
             Some(f) => f,
-            None => match Frame::normalizing(input.object_points, MEAN_DISTANCE) {
+            None => match super::sequence_frame(std::iter::once(input)) {
                 Some(f) => *self.frame.insert(f),
                 None => return Ok(None),
             },
@@ -200,7 +200,7 @@ impl Tracker {
         let n = self.window.len();
         let (last_state, last_covariance) = self.belief.take()?;
         let latest = &self.window[n - 1];
-        if latest.solutions[0].ambiguous || self.last.len() + 1 != n {
+        if latest.own_ambiguous || self.last.len() + 1 != n {
             return None;
         }
         let sigma = self.sigma(latest.is_pixels());
