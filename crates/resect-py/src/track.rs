@@ -326,6 +326,11 @@ impl PyPoseTracker {
         })
     }
 
+    /// A frame without observations: the motion carries on.
+    fn skip(&mut self) {
+        self.frames += 1;
+    }
+
     /// The poses held back by the lag, oldest first, as (frame, pose) pairs.
     fn finish(&mut self, py: Python<'_>) -> PyResult<Vec<(usize, Py<PyAny>)>> {
         self.tracker

@@ -171,7 +171,8 @@ def _background(shape: tuple[int, int], kind: str, rng: np.random.Generator) -> 
     smooth = cv2.resize(coarse, (shape[1], shape[0]), interpolation=cv2.INTER_CUBIC)
     fine = cv2.resize(rng.normal(0.0, 1.0, size=(shape[0] // 8, shape[1] // 8)).astype(np.float32),
                       (shape[1], shape[0]), interpolation=cv2.INTER_LINEAR)
-    return np.clip(128.0 + 35.0 * smooth + 12.0 * fine, 20.0, 235.0).astype(np.float32)
+    out: NDArray[np.float32] = np.clip(128.0 + 35.0 * smooth + 12.0 * fine, 20.0, 235.0).astype(np.float32)
+    return out
 
 
 def _in_image(pixels: _F64, width: int, height: int) -> bool:

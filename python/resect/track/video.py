@@ -132,9 +132,11 @@ def _bgr(image: NDArray[Any]) -> NDArray[np.uint8]:
     cv2 = _opencv.cv2()
     img = np.asarray(image, dtype=np.uint8)
     if img.ndim == 2:
-        return cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
+        converted: NDArray[np.uint8] = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
+        return converted
     if img.shape[2] == 4:
-        return cv2.cvtColor(img, cv2.COLOR_BGRA2BGR)
+        converted = cv2.cvtColor(img, cv2.COLOR_BGRA2BGR)
+        return converted
     return img.copy()
 
 
