@@ -111,6 +111,8 @@ def test_the_online_tracker_one_frame_at_a_time_equals_the_online_mode():
         p = tracker.update(*fr)
         assert np.allclose(p.R, listed[k].R, atol=1e-12)
     assert tracker.frames == len(frames)
+    tracker.skip()  # a frame without observations counts
+    assert tracker.frames == len(frames) + 1
     tracker.reset()
     assert tracker.update(*frames[0]).stats["track"] == "started"
 
