@@ -194,3 +194,18 @@ def test_a_generalized_device_sequence_is_tracked():
     assert np.median(online) < np.median(single)
     with pytest.raises(rs.InputError, match=r"frames\[0\] rays"):
         rs.track_gpnp([(frames[0][0], "rays")])
+
+
+def test_trusted_poses_are_rarely_bad():
+    counts = {"offline": [0, 0], "online": [0, 0]}
+    for seed in (0, 1):
+        seq = rs.sim.target_sequence(MARKER, 300, noise_px=2.0, seed=seed)
+        frames = _frames(seq)
+        for mode in counts:
+            poses = rs.track_pnp(frames, CAM, mode=mode)
+            trusted = [e for e, p in zip(_errors(seq, poses), poses) if p is not None and p.trusted]
+            counts[mode][0] += sum(e >= 10 for e in trusted)
+            counts[mode][1] += len(trusted)
+    # per frame at 2 px, a quarter of the marker's poses are trusted and 16 % of those are 10 deg or more off
+    assert counts["offline"][1] > 0.6 * 600 and counts["offline"][0] <= 0.02 * counts["offline"][1]
+    assert counts["online"][1] > 0.3 * 600 and counts["online"][0] <= 0.08 * counts["online"][1]

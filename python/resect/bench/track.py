@@ -151,6 +151,7 @@ def _case(name: str, target: NDArray[np.float64], distance: tuple[float, float],
     """Every method on ``sequences`` seeded sequences of one target, motion and noise."""
     cam = sequence_camera()
     errors: dict[str, list[float | None]] = {m: [] for m in METHODS}
+    trusted: dict[str, list[float]] = {m: [] for m in METHODS}
     flips = {m: 0 for m in METHODS}
     online_s = single_s = 0.0
     for seed in range(sequences):
@@ -167,7 +168,9 @@ def _case(name: str, target: NDArray[np.float64], distance: tuple[float, float],
         }
         for method, run in runs.items():
             poses = run()
-            errors[method].extend(_errors(seq, poses))
+            errs = _errors(seq, poses)
+            errors[method].extend(errs)
+            trusted[method].extend(e for e, p in zip(errs, poses) if e is not None and p is not None and p.trusted)
             flips[method] += _flips(seq, poses)
     frames_total = sum(e is not None for e in errors["LM from the truth"])
     out: dict[str, Any] = {"target": name, "motion": motion, "noise_px": noise, "frames": frames_total,
@@ -177,10 +180,13 @@ def _case(name: str, target: NDArray[np.float64], distance: tuple[float, float],
     for method in METHODS:
         posed = np.array([e for e in errors[method] if e is not None])
         missing = sum(e is None for e in errors[method]) - sum(e is None for e in errors["LM from the truth"])
+        good = np.array(trusted[method])
         out["methods"][method] = {
             "bad_share": float(np.mean(posed >= BAD_ATTITUDE_DEG)) if posed.size else None,
             "median_attitude_deg": float(np.median(posed)) if posed.size else None,
-            "flips": flips[method], "no_pose": int(missing)}
+            "flips": flips[method], "no_pose": int(missing),
+            "trusted_share": good.size / posed.size if posed.size else None,
+            "bad_share_of_trusted": float(np.mean(good >= BAD_ATTITUDE_DEG)) if good.size else None}
     return out
 
 
@@ -228,6 +234,14 @@ def table(report: dict[str, Any]) -> str:
         lines.append(f"| {c['target']} | {c['motion']} | {c['noise_px']:g} | {c['frames']} | {bad} | "
                      f"{m['resect online']['flips']} / {m['resect offline']['flips']} | "
                      f"{'-' if ratio is None else f'{ratio:.2f}'} |")
+    trust = [k for k in METHODS if k.startswith("resect")]
+    lines += ["", "Trusted poses (`pose.trusted`): their share, and the share of bad ones among them.", "",
+              "| target | motion | sigma (px) | " + " | ".join(trust) + " |", "|---|---|---|" + "---|" * len(trust)]
+    for c in report["cases"]:
+        m = c["methods"]
+        cells = " | ".join(f"{_pct(m[k].get('trusted_share'))} ({_pct(m[k].get('bad_share_of_trusted'))})"
+                           for k in trust)
+        lines.append(f"| {c['target']} | {c['motion']} | {c['noise_px']:g} | {cells} |")
     if "rendered" in report:
         from .track_images import table as images_table
 

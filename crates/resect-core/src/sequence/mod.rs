@@ -171,9 +171,20 @@ fn regularized_cofactor(normal: &Matrix6<f64>) -> Matrix6<f64> {
 
 /// Whether a cost gap (in `0.5 chi^2`) leaves the choice undecided.
 fn undecided(gap: f64, options: &SequenceOptions) -> bool {
-    let quantile = crate::stats::chi_square_quantile(1.0 - options.ambiguity_significance, 1.0);
+    undecided_at(gap, options.ambiguity_significance)
+}
+
+/// Whether a cost gap leaves the choice undecided at the significance `significance`.
+fn undecided_at(gap: f64, significance: f64) -> bool {
+    let quantile = crate::stats::chi_square_quantile(1.0 - significance, 1.0);
     gap < 0.5 * quantile
 }
+
+/// The online tracker tests its choices at this share of the significance: its window holds few frames, and its
+/// labelling reads the motion through a Gaussian approximation, so that a track on the wrong branch of a planar
+/// target's ambiguity can lead by a few units (at 2 px on a 10 cm marker, the 0.05 level left 12 % of its
+/// trusted poses 10 deg or more off, the 0.001 level 6 %).
+pub const ONLINE_SIGNIFICANCE_SHARE: f64 = 0.02;
 
 /// The process noise in the normalized frame, per unit of time: the given one scaled, or the default for a frame
 /// interval `interval` and the camera distance of `problem`'s best minimum.

@@ -15,8 +15,8 @@ use super::motion::{process_covariance, Matrix12, ProcessNoise, State, Tangent};
 use super::smoother::{smooth, Marginals, SmoothOptions};
 use super::viterbi::label;
 use super::{
-    frame_error, initial_states, normalized_noise, pooled_sigma, undecided, FrameError,
-    SequenceOptions, PATH_ONLINE,
+    frame_error, initial_states, normalized_noise, pooled_sigma, undecided_at, FrameError,
+    SequenceOptions, ONLINE_SIGNIFICANCE_SHARE, PATH_ONLINE,
 };
 use crate::error::Error;
 use crate::estimate::verdict::is_explained_by_noise;
@@ -312,7 +312,10 @@ impl Tracker {
             pose: smoothed.states[at].pose(),
             covariance: smoothed.covariances[at],
             sigma,
-            undecided: undecided(labelling.gaps[at], &self.options),
+            undecided: undecided_at(
+                labelling.gaps[at],
+                self.options.ambiguity_significance * ONLINE_SIGNIFICANCE_SHARE,
+            ),
             gap: labelling.gaps[at],
             iterations: smoothed.iterations,
             termination: smoothed.termination,
