@@ -176,6 +176,14 @@ def test_a_charuco_board_gives_its_corners():
     _assert_close([t.pose for t in tracked], seq.poses)
 
 
+def test_an_apriltag_is_tracked():
+    tag_map = marker_map_from_dict({"dictionary": "DICT_APRILTAG_36h11", "markers": [{"id": 7, "size": 0.1}]})
+    seq = render_sequence(tag_map, 6, seed=6)
+    tracked = track_images(seq.frames, tag_map, seq.camera, "offline")
+    assert all(tuple(t.detection.marker_ids) == (7,) for t in tracked)
+    _assert_close([t.pose for t in tracked], seq.poses)
+
+
 def test_marker_corners_in_opencvs_order():
     # top-left, top-right, bottom-right, bottom-left with y up, as cv2.SOLVEPNP_IPPE_SQUARE takes them
     assert marker_corners(2.0).tolist() == [[-1, 1, 0], [1, 1, 0], [1, -1, 0], [-1, -1, 0]]
