@@ -46,6 +46,18 @@ fn similarity() -> impl Strategy<Value = Similarity> {
         })
 }
 
+/// The span of the crane paper's simulated points, [-2, 2]^2 x [0, 4].
+const CRANE_SCENE_SIZE: f64 = 4.0;
+/// How much a pose from 8 points (coplanar too) amplifies a relative change of its points.
+const INPUT_AMPLIFICATION: f64 = 1e4;
+
+/// The relative precision the moved points keep: they carry the offset in the same 53 bits as the scene, so a
+/// scene of `size` scaled by `s` and moved `|d|` away keeps `eps |d| / (s size)` of its shape (at s = 1e-3 and
+/// |d| = 8,000, 4e-10: a pose can follow the similarity only to that).
+fn input_precision(sim: &Similarity, size: f64) -> f64 {
+    f64::EPSILON * sim.offset.norm() / (sim.scale * size)
+}
+
 /// The same pose up to the solvers' convergence: rotation and centre (relative to the scene's scale).
 fn assert_same(a: &Pose, b: &Pose, scale: f64, what: &str) -> Result<(), TestCaseError> {
     assert_within(a, b, scale, 1e-7, what)
@@ -144,7 +156,9 @@ proptest! {
             let moved: Vec<V3> = p.points.iter().map(|x| sim.point(x)).collect();
             let got = solve_central(method, &p, &moved, &p.pixels);
             let scale = sim.scale * base.center().norm().max(1.0);
-            assert_same(&got, &sim.pose(&base), scale, &format!("{method} coplanar={coplanar}"))?;
+            let tolerance = 1e-7 + INPUT_AMPLIFICATION * input_precision(&sim, CRANE_SCENE_SIZE);
+            let what = format!("{method} coplanar={coplanar}");
+            assert_within(&got, &sim.pose(&base), scale, tolerance, &what)?;
         }
     }
 
