@@ -352,7 +352,7 @@ def target_sequence(target: _F64, frames: int, motion: str, noise_px: float, dis
                                                              list[list[float]]]]: ...
 
 _RansacTuple = tuple[float, float, int, int]
-_Tracked = tuple[list[Pose | None], dict[str, object]]
+_Tracked = list[Pose | None]
 
 def track_pnp(frames: list[tuple[_F64, _F64] | None], camera: Camera, mode: str, times: list[float] | None,
               process_noise: tuple[float, float] | None, noise_sigma_px: float | None,

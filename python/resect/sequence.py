@@ -9,7 +9,7 @@ under a constant-velocity motion model, then every pose is refined jointly on al
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from numpy.typing import ArrayLike
 
@@ -17,8 +17,10 @@ from . import _resect
 from ._validate import (MAX_ITERATIONS, as_count, as_finite_float, as_open_unit, as_points, as_positive_float,
                         as_seed, input_error, instance_of)
 from .camera import Camera
+from .gpnp import solve_gpnp
 from .pose import Pose
 from .rays import Rays
+from .robust import ransac_gpnp, ransac_pnp
 from .solve import solve_pnp
 
 #: The modes of :func:`track_pnp`.
@@ -62,7 +64,7 @@ def _frame_arrays(frame: Any, k: int) -> tuple[Any, Any] | None:
     return (as_points(obj, f"frames[{k}] object_points", 3), as_points(img, f"frames[{k}] image_points", 2))
 
 
-def _ray_frame(frame: Any, k: int) -> tuple[Any, Any, Any] | None:
+def _ray_frame(frame: Any, k: int) -> tuple[Any, Rays] | None:
     if frame is None:
         return None
     try:
@@ -71,7 +73,7 @@ def _ray_frame(frame: Any, k: int) -> tuple[Any, Any, Any] | None:
         raise input_error(f"frames[{k}] must be (object_points, rays) or None, got {type(frame).__name__}",
                           argument="frames", frame=k) from None
     rays = instance_of(rays, Rays, f"frames[{k}] rays", "a resect.Rays")
-    return as_points(obj, f"frames[{k}] object_points", 3), rays.origins, rays.directions
+    return as_points(obj, f"frames[{k}] object_points", 3), rays
 
 
 def _checked_sequence(frames: Any, mode: str, times: Any) -> list[float] | None:
@@ -110,27 +112,30 @@ def track_gpnp(frames: Sequence[Any], mode: str = "offline", *, times: ArrayLike
     held = as_count(lag, "lag", 0, MAX_LAG)
     if mode == "frame":
         return [_one_device_frame(a, sigma, robust) for a in arrays]
-    poses, _info = _resect.track_gpnp(arrays, mode, time_list, noise, sigma, significance, robust, held)
+    rays = [None if a is None else (a[0], a[1].origins, a[1].directions) for a in arrays]
+    poses: list[Pose | None] = _resect.track_gpnp(rays, mode, time_list, noise, sigma, significance, robust, held)
     return poses
 
 
-def _one_device_frame(arrays: tuple[Any, Any, Any] | None, sigma: float | None,
+def _one_device_frame(arrays: tuple[Any, Rays] | None, sigma: float | None,
                       robust: tuple[float, float, int, int] | None) -> Pose | None:
-    from . import _resect as core
-    from .gpnp import solve_gpnp
-    from .robust import ransac_gpnp
     if arrays is None:
         return None
-    obj, origins, directions = arrays
-    rays = Rays(origins, directions)
+    obj, rays = arrays
+    if robust is not None:
+        return _unless_skipped(lambda: ransac_gpnp(obj, rays, threshold=robust[0], confidence=robust[1],
+                                                   max_iterations=robust[2], seed=robust[3], sigma_rad=sigma))
+    return _unless_skipped(lambda: solve_gpnp(obj, rays, sigma_rad=sigma))
+
+
+def _unless_skipped(solve: Callable[[], Pose]) -> Pose | None:
+    """``solve()``, or None where the frame has no pose of its own (degenerate, no solution, too few points), as
+    the sequence paths skip such a frame."""
     try:
-        if robust is not None:
-            return ransac_gpnp(obj, rays, threshold=robust[0], confidence=robust[1], max_iterations=robust[2],
-                               seed=robust[3])
-        return solve_gpnp(obj, rays, sigma_rad=sigma)
-    except (core.DegenerateError, core.NoSolutionError):
+        return solve()
+    except (_resect.DegenerateError, _resect.NoSolutionError):
         return None
-    except core.InputError as e:
+    except _resect.InputError as e:
         if getattr(e, "reason", "") in ("too_few_points", "too_few_distinct_points"):
             return None
         raise
@@ -173,28 +178,20 @@ def track_pnp(frames: Sequence[Any], camera: Camera, mode: str = "offline", *,
     held = as_count(lag, "lag", 0, MAX_LAG)
     if mode == "frame":
         return [_one_frame(a, camera, sigma, robust) for a in arrays]
-    poses, _info = _resect.track_pnp(arrays, camera._core, mode, time_list, noise, sigma, significance, robust, held)
+    poses: list[Pose | None] = _resect.track_pnp(arrays, camera._core, mode, time_list, noise, sigma, significance,
+                                                 robust, held)
     return poses
 
 
 def _one_frame(arrays: tuple[Any, Any] | None, camera: Camera, sigma: float | None,
                robust: tuple[float, float, int, int] | None) -> Pose | None:
-    from . import _resect as core
-    from .robust import ransac_pnp
     if arrays is None:
         return None
     obj, img = arrays
-    try:
-        if robust is not None:
-            return ransac_pnp(obj, img, camera, threshold_px=robust[0], confidence=robust[1],
-                              max_iterations=robust[2], seed=robust[3], sigma_px=sigma)
-        return solve_pnp(obj, img, camera, sigma_px=sigma)
-    except (core.DegenerateError, core.NoSolutionError):
-        return None
-    except core.InputError as e:
-        if getattr(e, "reason", "") in ("too_few_points", "too_few_distinct_points"):
-            return None
-        raise
+    if robust is not None:
+        return _unless_skipped(lambda: ransac_pnp(obj, img, camera, threshold_px=robust[0], confidence=robust[1],
+                                                  max_iterations=robust[2], seed=robust[3], sigma_px=sigma))
+    return _unless_skipped(lambda: solve_pnp(obj, img, camera, sigma_px=sigma))
 
 
 class PoseTracker:

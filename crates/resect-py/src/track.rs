@@ -8,7 +8,6 @@ use crate::solve::solution_result;
 use nalgebra::{Vector2, Vector3};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use resect_core::camera::{Camera, Rays};
 use resect_core::estimate::SolveOptions;
 use resect_core::sequence::{
@@ -16,8 +15,8 @@ use resect_core::sequence::{
     Tracker,
 };
 
-/// The poses of a sequence (None where a frame has none) and what the sequence used.
-type Tracked = (Vec<Option<Py<PyAny>>>, Py<PyAny>);
+/// The poses of a sequence, None where a frame has none.
+type Tracked = Vec<Option<Py<PyAny>>>;
 
 /// One frame's arrays read and checked: with its bearings through a camera, or the rays of a device.
 struct FrameArrays {
@@ -122,7 +121,7 @@ fn inputs_of<'a>(
         .collect()
 }
 
-/// The poses of the frames' arrays by `mode`, and what the sequence used.
+/// The poses of the frames' arrays by `mode`.
 fn tracked(
     py: Python<'_>,
     arrays: &[Option<FrameArrays>],
@@ -132,29 +131,20 @@ fn tracked(
     options: &SequenceOptions,
     lag: usize,
 ) -> PyResult<Tracked> {
-    let info = PyDict::new(py);
     let solutions = match mode {
         "offline" => {
-            let found = py
-                .detach(|| track_offline(&inputs_of(arrays, cam, times), options))
-                .map_err(frame_err)?;
-            info.set_item("sigma", found.sigma)?;
-            info.set_item(
-                "process_noise",
-                (found.process_noise.angular, found.process_noise.position),
-            )?;
-            info.set_item("skipped", found.skipped.clone())?;
-            found.frames
+            py.detach(|| track_offline(&inputs_of(arrays, cam, times), options))
+                .map_err(frame_err)?
+                .frames
         }
         _ => py
             .detach(|| track_online(&inputs_of(arrays, cam, times), options, lag))
             .map_err(frame_err)?,
     };
-    let poses = solutions
+    solutions
         .iter()
         .map(|s| s.as_ref().map(|s| solution_result(py, s)).transpose())
-        .collect::<PyResult<_>>()?;
-    Ok((poses, info.into_any().unbind()))
+        .collect()
 }
 
 /// The options of a sequence from the binding's arguments.
@@ -178,8 +168,8 @@ fn sequence_options(
     }
 }
 
-/// The poses of a sequence: `frames` a list of `(object_points, image_points)` pairs or None; returns the poses
-/// (None where a frame has none) and a dict of what the sequence used.
+/// The poses of a sequence: `frames` a list of `(object_points, image_points)` pairs or None; returns the poses,
+/// None where a frame has none.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (frames, camera, mode, times, process_noise, noise_sigma_px, ambiguity_significance, ransac, lag=0))]

@@ -19,6 +19,7 @@ from .. import _resect, _schema
 from .._schema import Field
 from .._validate import input_error, type_error
 from ..pose import Pose
+from ..sim import square_marker
 
 #: OpenCV's predefined dictionaries (``cv2.aruco.DICT_*``) and how many markers each holds.
 DICTIONARY_SIZES: dict[str, int] = {
@@ -69,8 +70,7 @@ def marker_corners(size: float) -> _F64:
     """The 4 corners (4, 3) of a square marker of side ``size`` in its own frame, in OpenCV's order: top-left,
     top-right, bottom-right, bottom-left, centred on the origin in the z = 0 plane, x right, y up, z out of the
     marker towards the viewer (as ``cv2.SOLVEPNP_IPPE_SQUARE`` takes them)."""
-    h = size / 2.0
-    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
+    return square_marker(size)
 
 
 @dataclass(frozen=True)

@@ -68,22 +68,6 @@ impl<const D: usize> BlockTridiagonal<D> {
             coupling,
         })
     }
-
-    /// `A x`.
-    pub fn multiply(&self, x: &[SVector<f64, D>]) -> Vec<SVector<f64, D>> {
-        (0..x.len())
-            .map(|k| {
-                let mut y = self.diagonal[k] * x[k];
-                if k > 0 {
-                    y += self.upper[k - 1].transpose() * x[k - 1];
-                }
-                if k + 1 < x.len() {
-                    y += self.upper[k] * x[k + 1];
-                }
-                y
-            })
-            .collect()
-    }
 }
 
 impl<const D: usize> Factored<'_, D> {
@@ -170,6 +154,22 @@ mod tests {
     use crate::rng::Rng;
     use nalgebra::DMatrix;
 
+    /// `A x`.
+    fn multiply(a: &BlockTridiagonal<3>, x: &[SVector<f64, 3>]) -> Vec<SVector<f64, 3>> {
+        (0..x.len())
+            .map(|k| {
+                let mut y = a.diagonal[k] * x[k];
+                if k > 0 {
+                    y += a.upper[k - 1].transpose() * x[k - 1];
+                }
+                if k + 1 < x.len() {
+                    y += a.upper[k] * x[k + 1];
+                }
+                y
+            })
+            .collect()
+    }
+
     fn random_system(rng: &mut Rng, n: usize) -> (BlockTridiagonal<3>, DMatrix<f64>) {
         let mut a = BlockTridiagonal::<3>::zeros(n);
         for k in 0..n {
@@ -206,7 +206,7 @@ mod tests {
                 .collect();
             let f = a.factor().expect("positive definite");
             let x = f.solve(&b);
-            let back = a.multiply(&x);
+            let back = multiply(&a, &x);
             for k in 0..n {
                 assert!((back[k] - b[k]).norm() < 1e-12);
             }

@@ -303,11 +303,6 @@ impl FrameProblem {
             precision,
         }
     }
-
-    /// Which of the frame's input correspondences were used (RANSAC's inliers), when RANSAC ran.
-    pub fn inliers(&self) -> Option<&[bool]> {
-        self.inliers.as_deref()
-    }
 }
 
 /// What the sequence found for one frame.

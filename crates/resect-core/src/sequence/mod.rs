@@ -23,6 +23,7 @@ pub use motion::ProcessNoise;
 pub use tracker::Tracker;
 
 use crate::error::{Error, ErrorKind, Result};
+use crate::estimate::central::default_sigma;
 use crate::estimate::{Solution, SolveOptions};
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
 use crate::refine::Termination;
@@ -152,13 +153,13 @@ fn frame_error(index: usize, error: Error) -> std::result::Result<(), FrameError
     }
 }
 
-/// The noise from pooled squared residuals `(sum r^2, dof)`: the default when there is no redundancy.
+/// The noise from pooled squared residuals `(sum r^2, dof)`: the single-frame default when there is no
+/// redundancy.
 fn pooled_sigma((sum, dof): (f64, usize), pixels: bool) -> f64 {
     let s = (sum / dof.max(1) as f64).sqrt();
     match dof > 0 && s.is_finite() && s > 0.0 {
         true => s,
-        false if pixels => 1.0,
-        false => 1e-3,
+        false => default_sigma(pixels),
     }
 }
 

@@ -57,26 +57,21 @@ const MAX_STEPS: usize = 100;
 /// the largest diagonal entry).
 const RATE_FLOOR: f64 = 1e-12;
 
-/// The total cost `sum c_k / sigma^2 + 0.5 sum |z|^2`, and the normal equations when `linearize`.
+/// The total cost `sum c_k / sigma^2 + 0.5 sum |z|^2` and its normal equations; `None` where a frame's pose
+/// has no Jacobian at some point or the cost is not finite.
 fn evaluate(
     frames: &[FrameProblem],
     states: &[State],
     sigma: f64,
     noise: &ProcessNoise,
-    linearize: bool,
 ) -> Option<(f64, BlockTridiagonal<12>, Vec<Tangent>)> {
     let n = frames.len();
     let w = 1.0 / (sigma * sigma);
-    let mut system = BlockTridiagonal::<12>::zeros(if linearize { n } else { 0 });
-    let mut gradient = vec![Tangent::zeros(); if linearize { n } else { 0 }];
+    let mut system = BlockTridiagonal::<12>::zeros(n);
+    let mut gradient = vec![Tangent::zeros(); n];
     let mut total = 0.0;
     for (k, (f, s)) in frames.iter().zip(states).enumerate() {
-        let pose = s.pose();
-        if !linearize {
-            total += f.cost(&pose) * w;
-            continue;
-        }
-        let (cost, normal, g) = f.linearized(&pose)?;
+        let (cost, normal, g) = f.linearized(&s.pose())?;
         total += cost * w;
         let mut block = system.diagonal[k].fixed_view_mut::<6, 6>(0, 0);
         block += normal * w;
@@ -87,13 +82,11 @@ fn evaluate(
         let dt = frames[k + 1].time - frames[k].time;
         let (z, ja, jb) = transition(&states[k], &states[k + 1], dt, noise);
         total += 0.5 * z.norm_squared();
-        if linearize {
-            system.diagonal[k] += grouped_gram(&ja, &ja);
-            system.diagonal[k + 1] += grouped_gram(&jb, &jb);
-            system.upper[k] += grouped_gram(&ja, &jb);
-            gradient[k] += ja.transpose() * z;
-            gradient[k + 1] += jb.transpose() * z;
-        }
+        system.diagonal[k] += grouped_gram(&ja, &ja);
+        system.diagonal[k + 1] += grouped_gram(&jb, &jb);
+        system.upper[k] += grouped_gram(&ja, &jb);
+        gradient[k] += ja.transpose() * z;
+        gradient[k + 1] += jb.transpose() * z;
     }
     total.is_finite().then_some((total, system, gradient))
 }
@@ -133,7 +126,7 @@ pub fn smooth(
         decrease <= options.cost_tolerance * cost.max(1.0) || decrease <= options.absolute_tolerance
     };
     let mut states = start;
-    let (mut cost, mut system, mut gradient) = evaluate(frames, &states, sigma, noise, true)?;
+    let (mut cost, mut system, mut gradient) = evaluate(frames, &states, sigma, noise)?;
     let (mut lambda, mut nu) = (1e-4, 2.0);
     let mut termination = Termination::MaxIterations;
     let mut iterations = 0;
@@ -154,7 +147,7 @@ pub fn smooth(
                 .zip(&gradient)
                 .map(|(d, g)| d.dot(g))
                 .sum::<f64>();
-        let accepted = evaluate(frames, &trial, sigma, noise, true).filter(|(c, _, _)| *c < cost);
+        let accepted = evaluate(frames, &trial, sigma, noise).filter(|(c, _, _)| *c < cost);
         match accepted {
             Some((c, sys, g)) => {
                 let decrease = cost - c;

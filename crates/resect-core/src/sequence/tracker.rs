@@ -19,6 +19,7 @@ use super::{
     SequenceOptions, ONLINE_SIGNIFICANCE_SHARE, PATH_ONLINE,
 };
 use crate::error::Error;
+use crate::estimate::central::default_sigma;
 use crate::estimate::verdict::is_explained_by_noise;
 use crate::estimate::Solution;
 use crate::geometry::frame::Frame;
@@ -168,7 +169,7 @@ impl Tracker {
         match (self.options.solve.noise_sigma, self.pooled.1 >= POOLED_DOF) {
             (Some(s), _) => s,
             (None, true) => pooled_sigma(self.pooled, pixels),
-            (None, false) => pooled_sigma((0.0, 0), pixels),
+            (None, false) => default_sigma(pixels),
         }
     }
 

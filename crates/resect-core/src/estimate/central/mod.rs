@@ -196,7 +196,7 @@ pub fn solve_pnp_all(
 pub const CROSS_CHECK_UP_TO: usize = 6;
 
 /// The noise the verdicts assume when the caller gives none: 1 px on pixels, 1e-3 rad on bearings.
-fn default_sigma(pixels: bool) -> f64 {
+pub(crate) fn default_sigma(pixels: bool) -> f64 {
     if pixels {
         1.0
     } else {
