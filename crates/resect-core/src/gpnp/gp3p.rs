@@ -1,6 +1,8 @@
 //! The generalized three-point pose (gP3P) by the intersection of three quadrics: Z. Kukelova, J. Heller,
 //! A. Fitzgibbon, "Efficient intersection of three quadrics and applications in computer vision", CVPR 2016 (the
-//! generalized absolute pose is one of its applications), on [`crate::geometry::three_quadrics`].
+//! generalized absolute pose is one of its applications), on [`crate::geometry::three_quadrics`]. The problem and
+//! its 8 solutions: D. Nister, H. Stewenius, "A minimal solution to the generalised 3-point pose problem",
+//! CVPR 2004.
 //!
 //! Three world points `X_i` lie on the rays `p_i + s_i d_i` of the device: `R X_i + t - p_i = s_i d_i`, `s_i > 0`.
 //! Each ray gives two equations (the components orthogonal to `d_i`), six in all, linear in `t` and in `R`:
@@ -450,6 +452,7 @@ pub(crate) mod tests {
         };
         let text = std::fs::read_to_string(path).unwrap();
         let (mut n, mut strict, mut loose, mut count) = (0, 0, 0, 0);
+        let mut errors = Vec::new();
         for line in text.lines() {
             let v: Vec<f64> = line
                 .split_whitespace()
@@ -476,12 +479,21 @@ pub(crate) mod tests {
             count += poses.len();
             strict += poses.iter().any(|p| close(p, &pose, size, 1e-9)) as usize;
             loose += poses.iter().any(|p| close(p, &pose, size, 1e-6)) as usize;
+            let error = |p: &Pose| {
+                rotation_angle(&p.rotation, &pose.rotation)
+                    .max((p.translation - pose.translation).norm() / size)
+            };
+            errors.push(poses.iter().map(error).fold(f64::INFINITY, f64::min));
         }
+        errors.sort_by(f64::total_cmp);
         eprintln!(
-            "gp3p: {n} instances, {:.2} poses each; true pose to 1e-9: {:.4} %, to 1e-6: {:.4} %",
+            "gp3p: {n} instances, {:.2} poses each; true pose to 1e-9: {:.4} %, to 1e-6: {:.4} %; error median {:.2e}, \
+             99 % {:.2e}",
             count as f64 / n as f64,
             100.0 * strict as f64 / n as f64,
-            100.0 * loose as f64 / n as f64
+            100.0 * loose as f64 / n as f64,
+            errors[n / 2],
+            errors[n * 99 / 100]
         );
     }
 }
