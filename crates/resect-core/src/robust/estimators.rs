@@ -4,7 +4,8 @@
 //!   the residual is the pixel reprojection error through a [`CameraModel`] (threshold in pixels) or the angle
 //!   between the bearing and the transformed point (threshold in radians); the local optimization is
 //!   Levenberg-Marquardt on the inliers ([`refine_reprojection`] with a camera, [`refine_bearings`] without).
-//! - [`GeneralizedPose`]: NP3P of Chen & Chang ([`crate::gpnp::np3p::np3p`], up to eight poses) on three rays; the
+//! - [`GeneralizedPose`]: the generalized P3P by three quadrics ([`crate::gpnp::gp3p::gp3p`], up to eight poses,
+//!   the solutions of Chen & Chang's NP3P at a fifth of its time) on three rays; the
 //!   residual is the angle between the ray and the direction from its origin to the transformed point (radians);
 //!   the local optimization is the angular Levenberg-Marquardt ([`refine_angular`]) on the inliers.
 //!
@@ -13,7 +14,7 @@
 use super::ransac::Estimator;
 use crate::camera::{CameraModel, Rays};
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
-use crate::gpnp::np3p::np3p;
+use crate::gpnp::gp3p::gp3p;
 use crate::pnp::p3p::p3p;
 use crate::pnp::p4pf;
 use crate::pnp::p5pfr::p5pf;
@@ -260,7 +261,7 @@ impl Estimator for GeneralizedPose<'_> {
             self.rays.directions[s[1]],
             self.rays.directions[s[2]],
         ];
-        models.extend(np3p(&p, (&c, &v)));
+        models.extend(gp3p(&p, &c, &v));
     }
 
     fn same_position(&self, a: usize, b: usize) -> bool {

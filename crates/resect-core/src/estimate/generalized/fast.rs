@@ -1,10 +1,11 @@
-//! The fast path of the generalized `auto`: a few exact NP3P starts (C.-S. Chen, W.-Y. Chang, "On pose recovery
-//! for generalized visual sensors", IEEE TPAMI 26(7), 2004, Section 3.1; [`crate::gpnp::np3p`]) ranked on the
+//! The fast path of the generalized `auto`: a few exact three-point starts (the solutions of NP3P, C.-S. Chen,
+//! W.-Y. Chang, "On pose recovery for generalized visual sensors", IEEE TPAMI 26(7), 2004, Section 3.1, found by
+//! the faster three-quadric formulation [`crate::gpnp::gp3p`] of Kukelova, Heller & Fitzgibbon) ranked on the
 //! data, the best of them refined on the angular error ([`AngularRays::refine`], the steps of
 //! [`crate::refine::rays::refine_angular`]), and a cheap test of whether the answer can be trusted. The central
 //! `auto` has the same shape and parameters ([`crate::estimate::central::fast`], [`crate::estimate::auto`]).
 //!
-//! Starts, in two stages ([`FastPath::first_minima`], [`FastPath::more_minima`]): NP3P on every triple of up to
+//! Starts, in two stages ([`FastPath::first_minima`], [`FastPath::more_minima`]): gP3P on every triple of up to
 //! [`FAST_ALL_TRIPLES_UP_TO`] points; above, on the widest triple first, and when its answer fails the test on
 //! [`GENERALIZED_RANDOM_TRIPLES`] seeded random ones (drawn in the canonical order of Algorithm 1's sampler, so that the order
 //! of the correspondences does not matter). Each pose is scored by the angular cost on at most [`SCORE_POINTS`]
@@ -29,7 +30,7 @@ use crate::estimate::rank::SAME_MINIMUM;
 use crate::estimate::verdict::{attitude_pinned, is_explained_by_noise};
 use crate::geometry::shape::widest_triple;
 use crate::gpnp::chen_chang_init::canonical_order;
-use crate::gpnp::np3p::np3p;
+use crate::gpnp::gp3p::gp3p;
 use crate::pose::{rotation_angle, Pose};
 use crate::refine::rays::{AngularMinimum, AngularRays};
 use crate::refine::LmOptions;
@@ -95,7 +96,7 @@ impl<'a> FastPath<'a> {
         self.refine_best(&triples, minima, options)
     }
 
-    /// The NP3P poses of `triples` scored on the subset, the best [`refined_starts`] distinct ones that are not
+    /// The gP3P poses of `triples` scored on the subset, the best [`refined_starts`] distinct ones that are not
     /// near a minimum of `minima` refined and merged into them.
     fn refine_best(
         &self,
@@ -109,7 +110,7 @@ impl<'a> FastPath<'a> {
             let p = t.map(|m| self.points[m]);
             let c = t.map(|m| self.rays.origins[m]);
             let v = t.map(|m| self.rays.directions[m]);
-            for pose in np3p(&p, (&c, &v)) {
+            for pose in gp3p(&p, &c, &v) {
                 let score = self.objective.cost_on(&pose, &self.subset);
                 if score.is_finite() {
                     scored.push((score, pose));
