@@ -23,7 +23,7 @@ class ResectError(ValueError):
     ``wrong_count`` (method, required, actual, hint),
     ``behind_image_plane`` (method, required, in_front, behind), ``invalid_input`` (none), and reason None with
     ``argument`` for a wrong type, dtype or shape. DegenerateError: ``degenerate_configuration`` (configuration:
-    ``coincident_points``, ``collinear_points``, ``collinear_generalized`` or ``parallel_rays``),
+    ``coincident_points``, ``collinear_points``, ``collinear_generalized``, ``parallel_rays`` or ``central_rays``),
     ``too_few_distinct_points`` (method, required, distinct, total, argument), ``wrong_scene_kind`` (method, coplanar), ``degenerate`` (none). NoSolutionError: ``no_pose_found`` (method,
     count, what), ``no_solution`` (none).
     """

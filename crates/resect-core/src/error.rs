@@ -183,6 +183,8 @@ pub enum Configuration {
     CollinearGeneralized,
     /// Every ray is parallel (Chen & Chang's orthographic singular case).
     ParallelRays,
+    /// Every ray leaves one point, with the world's scale unknown: the scale is undetermined.
+    CentralRays,
 }
 
 impl Configuration {
@@ -204,6 +206,10 @@ impl Configuration {
                 "all rays are parallel (the orthographic singular case of Chen & Chang, Section 3.2 Case 5): the \
                  translation along the rays is undetermined; a generalized pose needs rays in two directions at least"
             }
+            Configuration::CentralRays => {
+                "every ray leaves the same point: with the world's scale unknown, the scale is undetermined (a central \
+                 camera sees a scaled world alike); an unknown scale needs rays from two origins at least"
+            }
         }
     }
 
@@ -215,6 +221,7 @@ impl Configuration {
             Configuration::CollinearPoints => "collinear_points",
             Configuration::CollinearGeneralized => "collinear_generalized",
             Configuration::ParallelRays => "parallel_rays",
+            Configuration::CentralRays => "central_rays",
         }
     }
 }

@@ -211,6 +211,7 @@ fn configurations_have_distinct_names() {
         Configuration::CollinearPoints,
         Configuration::CollinearGeneralized,
         Configuration::ParallelRays,
+        Configuration::CentralRays,
     ];
     let names: Vec<&str> = all.iter().map(|c| c.name()).collect();
     assert_eq!(
@@ -219,7 +220,8 @@ fn configurations_have_distinct_names() {
             "coincident_points",
             "collinear_points",
             "collinear_generalized",
-            "parallel_rays"
+            "parallel_rays",
+            "central_rays"
         ]
     );
 }

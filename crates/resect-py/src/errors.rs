@@ -28,7 +28,7 @@ create_exception!(
      - distinct, total (int): the distinct object point positions and the rows given (too_few_distinct_points).\n\
      - coplanar (bool): whether the points given are coplanar (wrong_scene_kind).\n\
      - required, in_front (int), behind (list of int): the bearings with z > 0 a method needs and has.\n\
-     - configuration (str): coincident_points, collinear_points, collinear_generalized or parallel_rays.\n\
+     - configuration (str): coincident_points, collinear_points, collinear_generalized, parallel_rays or central_rays.\n\
      - method, count (int), what (str): the method that found no pose, on how many correspondences."
 );
 create_exception!(

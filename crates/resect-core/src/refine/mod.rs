@@ -14,6 +14,7 @@ pub mod pinhole;
 pub mod prior;
 pub mod rays;
 pub mod residuals;
+pub mod similarity;
 
 pub use lm::{LmOptions, Termination};
 pub use loss::{Loss, Weighting};

@@ -8,6 +8,7 @@
 pub mod fast;
 pub mod full;
 pub mod report;
+pub mod scaled;
 
 use super::checks::check_generalized;
 pub use super::methods::GpnpMethod;
