@@ -42,6 +42,27 @@ def test_each_solver_finds_the_truth() -> None:
     assert _has(minimal.ugp2p(X, rays, (y, y)), R, t)
 
 
+def test_focal_and_generalized_solvers_find_the_truth() -> None:
+    R, t, X, b = _scene(4, 2)
+    f = 1200.0
+    found = minimal.p4pf(X, f * b[:, :2] / b[:, 2:])
+    assert any(abs(focal - f) < 1e-6 * f and _has([p], R, t) for p, focal in found)
+    rng = np.random.default_rng(3)
+    R, t = rs.Pose.from_rvec(rng.normal(size=3), [0, 0, 0]).R, rng.uniform(-1, 1, 3)
+    origins = rng.uniform(-1, 1, (4, 3))
+    device = rng.uniform(-3, 3, (4, 3)) + [0, 0, 6]
+    directions = device - origins
+    X = (device - t) @ R
+    rays = rs.Rays(origins[:3], directions[:3])
+    assert _has(minimal.gp3p(X[:3], rays), R, t)
+    assert len(minimal.gp3p(X[:3], rays)) <= 8
+    scale = 0.25
+    scaled = minimal.gp4ps(X / scale, rs.Rays(origins, directions))
+    assert any(abs(s - scale) < 1e-9 and _has([p], R, t) for p, s in scaled)
+    with pytest.raises(rs.InputError, match="exactly 4"):
+        minimal.gp4ps(X[:3], rays)
+
+
 def test_wrong_counts_and_gravity_are_named() -> None:
     _, _, X, b = _scene(5)
     with pytest.raises(rs.InputError, match="exactly 5"):
@@ -55,7 +76,7 @@ def test_bench_solvers_compares_every_pair_with_poselib() -> None:
     pytest.importorskip("poselib")
     report = bench_solvers.run(quick=True)
     names = [r["solver"] for r in report["rows"]]
-    assert {"p3p", "p5p_radial", "up2p", "ugp2p", "ugp3ps", "up4pl", "up1p2pl", "p3ll", "p6lp", "p2p1ll", "p1p2ll"} <= set(names)
+    assert {"p3p", "p4pf", "gp3p", "gp4ps", "p5p_radial", "up2p", "ugp2p", "ugp3ps", "up4pl", "up1p2pl", "p3ll", "p6lp", "p2p1ll", "p1p2ll"} <= set(names)
     for r in report["rows"]:
         assert r["resect"]["exact"] >= r["poselib"]["exact"] - 0.01, r
     assert "| p3p | p3p |" in bench_solvers.table(report)

@@ -11,7 +11,8 @@ from . import colmap, crane, io, metrics, sim
 from .batch import BatchResult, pack_problems, solve_pnp_batch
 from .camera import Camera
 from .intersect import IntersectedPoint, intersect
-from .gpnp import GPNP_METHODS, NP3P_CASES, GpnpMethod, Np3pCase, np3p, refine_gpnp, solve_gpnp, solve_gpnp_all
+from .gpnp import (GPNP_METHODS, GPNP_SCALES, NP3P_CASES, GpnpMethod, GpnpScale, Np3pCase, np3p, refine_gpnp,
+                   solve_gpnp, solve_gpnp_all)
 from .minimal import p3p
 from .pose import Pose
 from .rays import Rays, Rig
@@ -24,7 +25,7 @@ from .solve import (LOSSES, PNP_METHODS, UNKNOWN_INTRINSICS, LossName, PnpMethod
 
 __all__ = [
     "Camera", "Pose", "PosePrior", "WangZhaoOptions", "Rays", "Rig", "solve_pnp", "solve_pnp_all", "refine_pose",
-    "PNP_METHODS", "PnpMethod", "LOSSES", "LossName", "UNKNOWN_INTRINSICS", "UnknownIntrinsics", "GpnpMethod", "Np3pCase", "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "NP3P_CASES", "RayMap",
+    "PNP_METHODS", "PnpMethod", "LOSSES", "LossName", "UNKNOWN_INTRINSICS", "UnknownIntrinsics", "GpnpMethod", "Np3pCase", "solve_gpnp", "solve_gpnp_all", "np3p", "refine_gpnp", "GPNP_METHODS", "NP3P_CASES", "GPNP_SCALES", "GpnpScale", "RayMap",
     "CatadioptricDevice",
     "triangulate", "matching_curve", "distance_to_curve", "ransac_pnp", "ransac_gpnp", "p3p",
     "solve_pnp_batch", "pack_problems", "BatchResult", "track_pnp", "track_gpnp", "PoseTracker", "TRACK_MODES",

@@ -24,6 +24,10 @@ Np3pCase: TypeAlias = Literal["auto", "general", "partially-parallel", "perspect
 GPNP_METHODS: tuple[GpnpMethod, ...] = cast("tuple[GpnpMethod, ...]", tuple(_resect.GPNP_METHODS))
 #: The cases of Chen & Chang's Sections 3.1-3.2 :func:`np3p` can be forced to ("auto" first: detected).
 NP3P_CASES: tuple[Np3pCase, ...] = cast("tuple[Np3pCase, ...]", tuple(_resect.NP3P_CASES))
+#: The ``scale`` of :func:`solve_gpnp`: the world points in the device's units, or in units of their own.
+GpnpScale: TypeAlias = Literal["known", "unknown"]
+#: The values ``scale`` takes.
+GPNP_SCALES: tuple[GpnpScale, ...] = ("known", "unknown")
 
 
 
@@ -69,18 +73,46 @@ def _solve(object_points: ArrayLike, rays: Rays, method: str, triples: int, max_
 _METHOD_SET = frozenset(GPNP_METHODS)
 
 
+def _scaled(object_points: ArrayLike, rays: Rays, method: str, sigma_rad: float | None,
+            first_only: bool) -> list[Pose]:
+    """The poses with the world's scale unknown, each with ``scale`` and ``scale_std`` set."""
+    if method != "auto":
+        raise input_error(f"scale='unknown' is solved by method 'auto' only, got method {method!r}",
+                          reason="invalid_input", argument="method")
+    instance_of(rays, Rays, "rays", "resect.Rays")
+    obj = as_points(object_points, "object_points", 3)
+    sigma = None if sigma_rad is None else as_float(sigma_rad, "sigma_rad")
+    poses = []
+    for pose, scale, scale_std in _resect.solve_gpnp_scaled(obj, rays.origins, rays.directions, sigma, first_only):
+        pose.scale, pose.scale_std = scale, scale_std
+        poses.append(pose)
+    return poses
+
+
+def _scale_is_unknown(scale: str) -> bool:
+    if scale.__class__ is str and scale in GPNP_SCALES:
+        return scale == "unknown"
+    if not isinstance(scale, str):
+        raise type_error(f"scale must be 'known' or 'unknown', got {scale!r}", argument="scale")
+    raise input_error(f"unknown scale {scale!r}; choose 'known' (world points in the device's units) or 'unknown'",
+                      reason="unknown_name", argument="scale", what="scale", name=scale, choices=list(GPNP_SCALES))
+
+
 def solve_gpnp_all(object_points: ArrayLike, rays: Rays, method: GpnpMethod = "auto", *, triples: int = 100,
                    max_starts: int = 20, refine: bool = False, seed: int = 0, sigma_rad: float | None = None,
-                   np3p_case: Np3pCase = "auto") -> list[Pose]:
+                   np3p_case: Np3pCase = "auto", scale: GpnpScale = "known") -> list[Pose]:
     """Every pose the method finds, best first (see :func:`solve_gpnp`; ``np3p_case``: see :func:`np3p`)."""
     if not isinstance(np3p_case, str):
         raise type_error(f"np3p_case must be a name ({', '.join(NP3P_CASES)}), got {np3p_case!r}",
                          argument="np3p_case")
+    if _scale_is_unknown(scale):
+        return _scaled(object_points, rays, method, sigma_rad, False)
     return _solve(object_points, rays, method, triples, max_starts, refine, seed, sigma_rad, np3p_case, False)
 
 
 def solve_gpnp(object_points: ArrayLike, rays: Rays, method: GpnpMethod = "auto", *, triples: int = 100,
-               max_starts: int = 20, refine: bool = False, seed: int = 0, sigma_rad: float | None = None) -> Pose:
+               max_starts: int = 20, refine: bool = False, seed: int = 0, sigma_rad: float | None = None,
+               scale: GpnpScale = "known") -> Pose:
     """The pose world -> device from world points (N, 3) and the rays (device frame) that observe them.
 
     ``method``: one of :data:`GPNP_METHODS`: ``auto`` (a fast path of a few exact NP3P starts refined on the
@@ -94,7 +126,18 @@ def solve_gpnp(object_points: ArrayLike, rays: Rays, method: GpnpMethod = "auto"
     angular error (rad); ``pose.stats`` has both objectives. ``pose.covariance`` (rotation increment, device origin
     in the world; see :class:`Pose`) is first order on the angular residuals, with ``sigma_rad`` when given, else
     the a-posteriori variance factor.
+
+    ``scale="unknown"``: the world points are in units of their own (a SLAM or SfM map without metric scale); the
+    device sees ``pose.scale * R X + t``. Four points at least, and rays from two origins at least (a central
+    camera cannot see the scale: ``DegenerateError`` with configuration ``central_rays``). Starts from the
+    four-point solver gP4Ps on four-point subsets, refined on the angular error with the scale. ``pose.scale_std``
+    is the scale's standard deviation; ``pose.ambiguous`` is also set when the scale is not pinned to 25 % (two
+    standard deviations: a rig whose baseline is small against its distance to the points barely sees the scale),
+    or when another minimum or a loose attitude explains the data. ``pose.covariance`` is the pose's with the scale
+    eliminated. ``method`` must be ``auto``; ``triples``, ``max_starts``, ``refine`` and ``seed`` do not apply.
     """
+    if _scale_is_unknown(scale):
+        return _scaled(object_points, rays, method, sigma_rad, True)[0]
     return _solve(object_points, rays, method, triples, max_starts, refine, seed, sigma_rad, "auto", True)[0]
 
 

@@ -1,6 +1,7 @@
 """The minimal solvers on their own, every real solution without refinement or ranking (for RANSAC loops and
 benchmarks): Lambda Twist P3P (Persson & Nordberg, ECCV 2018), the 1D radial camera, the focal length with and
-without a division distortion, the upright (known gravity) solvers."""
+without a division distortion, the generalized three-point pose and the pose with the world's scale, the upright
+(known gravity) solvers and the solvers with lines."""
 
 from __future__ import annotations
 
@@ -79,6 +80,15 @@ def p5p_radial(object_points: ArrayLike, image_points: ArrayLike) -> list[Pose]:
     return found
 
 
+def p4pf(object_points: ArrayLike, image_points: ArrayLike) -> list[tuple[Pose, float]]:
+    """Every pose with the focal length (px) of 4 world points (not coplanar) and their pixels relative to the
+    principal point (square pixels): ``(pose, focal)`` pairs. Bujnak, Kukelova & Pajdla 2008, solved by the
+    intersection of three quadrics (Kukelova, Heller & Fitzgibbon, CVPR 2016)."""
+    found: list[tuple[Pose, float]] = _resect.p4pf(_rows(object_points, "object_points", 3),
+                                                   _rows(image_points, "image_points", 2))
+    return found
+
+
 def p5pf(object_points: ArrayLike, image_points: ArrayLike) -> list[tuple[Pose, float]]:
     """Every pose with the focal length (px) of 5 world points and their pixels relative to the principal point
     (square pixels): ``(pose, focal)`` pairs. Kukelova, Bujnak & Pajdla, ICCV 2013."""
@@ -154,6 +164,25 @@ def p1p2ll(bearings: ArrayLike, object_points: ArrayLike, lines: ArrayLike, line
     """Every pose of 1 point (a row each) and 2 image lines of world lines."""
     return _lines_call("p1p2ll", {"bearings": bearings, "object_points": object_points, "lines": lines,
                                   "line_points": line_points, "line_directions": line_directions})
+
+
+def gp3p(object_points: ArrayLike, rays: Rays) -> list[Pose]:
+    """Every pose (0 to 8) of a generalized device from 3 world points on 3 of its rays: the solutions of
+    :func:`resect.np3p` (Chen & Chang) by the faster intersection of three quadrics (Kukelova, Heller &
+    Fitzgibbon, CVPR 2016)."""
+    instance_of(rays, Rays, "rays", "resect.Rays")
+    found: list[Pose] = _resect.gp3p(_rows(object_points, "object_points", 3), rays.origins, rays.directions)
+    return found
+
+
+def gp4ps(object_points: ArrayLike, rays: Rays) -> list[tuple[Pose, float]]:
+    """Every pose with the world's scale of a generalized device from 4 world points on 4 of its rays:
+    ``(pose, scale)``, the device seeing ``scale R X + t`` (the minimal case of
+    ``solve_gpnp(..., scale="unknown")``)."""
+    instance_of(rays, Rays, "rays", "resect.Rays")
+    found: list[tuple[Pose, float]] = _resect.gp4ps(_rows(object_points, "object_points", 3), rays.origins,
+                                                    rays.directions)
+    return found
 
 
 def ugp3ps(object_points: ArrayLike, rays: Rays, gravity: ArrayLike) -> list[tuple[Pose, float]]:

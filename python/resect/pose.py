@@ -76,6 +76,11 @@ class Pose:
     camera: Camera | None = None
     #: The standard deviations of those intrinsics (``fx``, ``fy``, ``k``), else ``None``.
     intrinsics_std: dict[str, float] | None = None
+    #: The world's scale estimated with the pose (``solve_gpnp(..., scale="unknown")``: the device sees
+    #: ``scale * R X + t``), else ``None``.
+    scale: float | None = None
+    #: The standard deviation of that scale, else ``None``.
+    scale_std: float | None = None
 
     def __init__(self, R: ArrayLike, t: ArrayLike, *, cost: float | None = None, rms: float | None = None,
                  residuals: ArrayLike | None = None, iterations: int = 0, converged: bool = True,

@@ -13,6 +13,14 @@ use resect_core::gpnp::np3p::Np3pCase;
 /// A solution as a `resect.Pose`: `rms` is the angular RMS (rad); the stats hold both objectives and the
 /// precision's source.
 fn solution_result(py: Python<'_>, s: &GpnpSolution) -> PyResult<Py<PyAny>> {
+    solution_with_ambiguity(py, s, false)
+}
+
+fn solution_with_ambiguity(
+    py: Python<'_>,
+    s: &GpnpSolution,
+    ambiguous: bool,
+) -> PyResult<Py<PyAny>> {
     let stats = crate::convert::stats_dict(py, &s.stats)?;
     stats.set_item("point_to_ray_rms", s.point_to_ray_rms)?;
     stats.set_item("angular_rms_rad", s.angular_rms_rad)?;
@@ -25,6 +33,7 @@ fn solution_result(py: Python<'_>, s: &GpnpSolution) -> PyResult<Py<PyAny>> {
             iterations: s.iterations,
             converged: s.converged,
             fit_ok: s.fit_ok,
+            ambiguous,
             warnings: Some(&s.warnings),
             stats: Some(stats),
             covariance: s
@@ -78,6 +87,43 @@ pub fn solve_gpnp<'py>(
         found[..keep]
             .iter()
             .map(|s| solution_result(py, s))
+            .collect()
+    })
+}
+
+/// The pose with the world's scale unknown, every distinct minimum best first (only the best with
+/// `first_only`), as `(pose, scale, scale_std)`; the device sees `scale * R X + t`.
+#[pyfunction]
+#[pyo3(signature = (object_points, origins, directions, sigma_rad=None, first_only=false))]
+pub fn solve_gpnp_scaled<'py>(
+    py: Python<'py>,
+    object_points: PyReadonlyArray2<'py, f64>,
+    origins: PyReadonlyArray2<'py, f64>,
+    directions: PyReadonlyArray2<'py, f64>,
+    sigma_rad: Option<f64>,
+    first_only: bool,
+) -> PyResult<Vec<(Py<PyAny>, f64, Option<f64>)>> {
+    crate::errors::guard(|| {
+        let obj = points3(&object_points, "object_points")?;
+        let rays = Rays::new(
+            points3(&origins, "origins")?,
+            points3(&directions, "directions")?,
+        )
+        .map_err(to_py_err)?;
+        let options = GpnpOptions {
+            noise_sigma: sigma_rad,
+            ..GpnpOptions::default()
+        };
+        let found = py
+            .detach(|| estimate::solve_gpnp_scaled(&obj, &rays, &options))
+            .map_err(|e| to_py_err(e.renamed("noise_sigma", "sigma_rad")))?;
+        let keep = if first_only { 1 } else { found.len() };
+        found[..keep]
+            .iter()
+            .map(|s| {
+                let pose = solution_with_ambiguity(py, &s.solution, s.ambiguous)?;
+                Ok((pose, s.scale, s.scale_std))
+            })
             .collect()
     })
 }
@@ -151,6 +197,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let cases: Vec<&str> = Np3pCase::ALL.iter().map(|c| c.name()).collect();
     m.add("NP3P_CASES", PyTuple::new(m.py(), cases)?)?;
     m.add_function(wrap_pyfunction!(solve_gpnp, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_gpnp_scaled, m)?)?;
     m.add_function(wrap_pyfunction!(refine_gpnp_angular, m)?)?;
     Ok(())
 }

@@ -9,10 +9,10 @@ use crate::results::{new_pose, Reported};
 use nalgebra::{Vector2, Vector3};
 use pyo3::intern;
 use pyo3::prelude::*;
-use resect_core::gpnp::{ugp2p::ugp2p, ugp3ps::ugp3ps};
+use resect_core::gpnp::{gp3p::gp3p, gp4ps::gp4ps, ugp2p::ugp2p, ugp3ps::ugp3ps};
 use resect_core::pnp::{
-    p1p2ll::p1p2ll, p2p1ll::p2p1ll, p3ll::p3ll, p5p_radial::p5p_radial, p5pfr, p6lp::p6lp,
-    up1p2pl::up1p2pl, up2p::up2p, up4pl::up4pl,
+    p1p2ll::p1p2ll, p2p1ll::p2p1ll, p3ll::p3ll, p4pf::p4pf, p5p_radial::p5p_radial, p5pfr,
+    p6lp::p6lp, up1p2pl::up1p2pl, up2p::up2p, up4pl::up4pl,
 };
 use resect_core::Pose;
 
@@ -260,6 +260,64 @@ pub fn ugp3ps_py<'py>(
     })
 }
 
+/// The poses with the focal length of 4 points and their pixels relative to the principal point:
+/// `(pose, focal)`.
+#[pyfunction]
+#[pyo3(name = "p4pf")]
+pub fn p4pf_py<'py>(
+    py: Python<'py>,
+    object_points: &Bound<'py, PyAny>,
+    image_points: &Bound<'py, PyAny>,
+) -> PyResult<Vec<(Py<PyAny>, f64)>> {
+    crate::errors::guard(|| {
+        let x = points::<4>(object_points, "object_points", "p4pf")?;
+        let u = pixels::<4>(image_points, "image_points", "p4pf")?;
+        let name = intern!(py, "p4pf");
+        p4pf(&x, &u)
+            .iter()
+            .map(|s| Ok((new_pose(py, &s.pose, name, Reported::default())?, s.focal)))
+            .collect()
+    })
+}
+
+/// Every generalized pose of 3 points on 3 rays (the three-quadric gP3P).
+#[pyfunction]
+#[pyo3(name = "gp3p")]
+pub fn gp3p_py<'py>(
+    py: Python<'py>,
+    object_points: &Bound<'py, PyAny>,
+    origins: &Bound<'py, PyAny>,
+    directions: &Bound<'py, PyAny>,
+) -> PyResult<Vec<Py<PyAny>>> {
+    crate::errors::guard(|| {
+        let x = points::<3>(object_points, "object_points", "gp3p")?;
+        let o = points::<3>(origins, "origins", "gp3p")?;
+        let d = points::<3>(directions, "directions", "gp3p")?;
+        raw(py, &gp3p(&x, &o, &d), intern!(py, "gp3p"))
+    })
+}
+
+/// Every generalized pose with the world's scale of 4 points on 4 rays: `(pose, scale)`.
+#[pyfunction]
+#[pyo3(name = "gp4ps")]
+pub fn gp4ps_py<'py>(
+    py: Python<'py>,
+    object_points: &Bound<'py, PyAny>,
+    origins: &Bound<'py, PyAny>,
+    directions: &Bound<'py, PyAny>,
+) -> PyResult<Vec<(Py<PyAny>, f64)>> {
+    crate::errors::guard(|| {
+        let x = points::<4>(object_points, "object_points", "gp4ps")?;
+        let o = points::<4>(origins, "origins", "gp4ps")?;
+        let d = points::<4>(directions, "directions", "gp4ps")?;
+        let name = intern!(py, "gp4ps");
+        gp4ps(&x, &o, &d)
+            .iter()
+            .map(|s| Ok((new_pose(py, &s.pose, name, Reported::default())?, s.scale)))
+            .collect()
+    })
+}
+
 /// The upright poses of 4 bearings of points on 4 world lines (a point and a direction each).
 #[pyfunction]
 #[pyo3(name = "up4pl")]
@@ -318,6 +376,9 @@ pub fn up1p2pl_py<'py>(
 /// Register the functions of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ugp3ps_py, m)?)?;
+    m.add_function(wrap_pyfunction!(p4pf_py, m)?)?;
+    m.add_function(wrap_pyfunction!(gp3p_py, m)?)?;
+    m.add_function(wrap_pyfunction!(gp4ps_py, m)?)?;
     m.add_function(wrap_pyfunction!(up4pl_py, m)?)?;
     m.add_function(wrap_pyfunction!(up1p2pl_py, m)?)?;
     m.add_function(wrap_pyfunction!(p3ll_py, m)?)?;

@@ -142,9 +142,26 @@ def _on_lines(rng: np.random.Generator, points: int, lines: int, noise: float, g
     return inst
 
 
+def _with_focal(rng: np.random.Generator, noise: float) -> _Instance:
+    """Four points and their pixels about the principal point at a focal length in [100, 1000] px."""
+    inst = _central(rng, 4, noise)
+    inst["f"] = rng.uniform(100, 1000)
+    inst["u"] = inst["f"] * inst["b"][:, :2] / inst["b"][:, 2:]
+    return inst
+
+
+def _scaled_generalized(rng: np.random.Generator, noise: float) -> _Instance:
+    """Four points on rays, the world scaled by a random factor in [0.5, 2]."""
+    inst = _generalized(rng, 4, noise)
+    scale = rng.uniform(0.5, 2.0)
+    inst["X"] = inst["X"] / scale
+    inst["scale"] = scale
+    return inst
+
+
 def _for_poselib(inst: _Instance) -> _Instance:
     """The instance's arrays as the lists of vectors PoseLib's bindings take."""
-    for key in ("X", "b", "p", "d", "l", "LX", "V", "LB"):
+    for key in ("X", "b", "p", "d", "l", "LX", "V", "LB", "u"):
         if key in inst:
             inst["pl_" + key] = list(inst[key])
     return inst
@@ -176,6 +193,13 @@ def _pairs() -> list[_Pair]:
         _Pair("p5p_radial", "p5lp_radial", lambda rng, s: _radial(rng, s),
               lambda i: minimal.p5p_radial(i["X"], i["u"]),
               lambda pl, i: pl.p5lp_radial(i["lines"], i["pl_X"]), radial=True),
+        _Pair("p4pf", "p4pf", lambda rng, s: _with_focal(rng, s), lambda i: minimal.p4pf(i["X"], i["u"]),
+              lambda pl, i: pl.p4pf(i["pl_u"], i["pl_X"], True)),
+        _Pair("gp3p", "gp3p", lambda rng, s: _generalized(rng, 3, s), lambda i: minimal.gp3p(i["X"], i["rays"]),
+              lambda pl, i: pl.gp3p(i["pl_p"], i["pl_d"], i["pl_X"])),
+        _Pair("gp4ps", "gp4ps", lambda rng, s: _scaled_generalized(rng, s),
+              lambda i: minimal.gp4ps(i["X"], i["rays"]),
+              lambda pl, i: pl.gp4ps(i["pl_p"], i["pl_d"], i["pl_X"], True), peer_scales_device=True),
         _Pair("up2p", "up2p", lambda rng, s: _central(rng, 2, s, upright=True),
               lambda i: minimal.up2p(i["X"], i["b"], _GRAVITY_Y),
               lambda pl, i: pl.up2p(i["pl_b"], i["pl_X"])),

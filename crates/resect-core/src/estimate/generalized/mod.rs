@@ -111,15 +111,7 @@ pub fn solve_gpnp(
     method: GpnpMethod,
     options: &GpnpOptions,
 ) -> Result<Vec<GpnpSolution>> {
-    if let Some(sigma) = options.noise_sigma {
-        if !(sigma.is_finite() && sigma > 0.0) {
-            return Err(Error::OutOfRange {
-                parameter: "noise_sigma",
-                value: sigma,
-                requirement: "finite and > 0 (radians)",
-            });
-        }
-    }
+    check_noise_sigma(options)?;
     check_at_most("triples", options.init.triples, MAX_TRIPLES, "<= 100000")?;
     check_at_most(
         "triples * points",
@@ -152,6 +144,18 @@ pub fn solve_gpnp(
         }
     }
     full::solve(&problem, method, options)
+}
+
+/// `options.noise_sigma` finite and positive when given.
+pub(crate) fn check_noise_sigma(options: &GpnpOptions) -> Result<()> {
+    match options.noise_sigma {
+        Some(sigma) if !(sigma.is_finite() && sigma > 0.0) => Err(Error::OutOfRange {
+            parameter: "noise_sigma",
+            value: sigma,
+            requirement: "finite and > 0 (radians)",
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// A validated problem in its original and its normalized frame.

@@ -17,7 +17,7 @@
 //! pinned to [`SCALE_AMBIGUOUS_SHARE`] (two standard deviations; a rig whose baseline is small against the scene
 //! barely sees the scale); the precision of the pose with the scale eliminated, and the scale's standard deviation.
 
-use super::{GpnpMethod, GpnpOptions, GpnpSolution};
+use super::{check_noise_sigma, GpnpMethod, GpnpOptions, GpnpSolution};
 use crate::camera::Rays;
 use crate::error::{Configuration, Error, Result};
 use crate::estimate::auto::{
@@ -33,6 +33,7 @@ use crate::estimate::verdict::{
 use crate::geometry::spd::invert_equilibrated;
 use crate::gpnp::chen_chang_init::canonical_order;
 use crate::gpnp::gp4ps::gp4ps;
+use crate::limits::check_iterations;
 use crate::metrics::point_to_ray_rms;
 use crate::pose::{distinct_by, rotation_angle, Pose};
 use crate::refine::rays::{angular_errors, AngularRays};
@@ -81,6 +82,8 @@ pub fn solve_gpnp_scaled(
     rays: &Rays,
     options: &GpnpOptions,
 ) -> Result<Vec<ScaledGpnpSolution>> {
+    check_noise_sigma(options)?;
+    check_iterations(options.lm.max_iterations)?;
     let rays = check_generalized(object_points, rays, GpnpMethod::Auto)?;
     let n = object_points.len();
     check_distinct(object_points, METHOD, 4)?;
