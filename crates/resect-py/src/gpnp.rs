@@ -91,6 +91,9 @@ pub fn solve_gpnp<'py>(
     })
 }
 
+/// A pose with its scale and the scale's standard deviation.
+type ScaledResult = (Py<PyAny>, f64, Option<f64>);
+
 /// The pose with the world's scale unknown, every distinct minimum best first (only the best with
 /// `first_only`), as `(pose, scale, scale_std)`; the device sees `scale * R X + t`.
 #[pyfunction]
@@ -102,7 +105,7 @@ pub fn solve_gpnp_scaled<'py>(
     directions: PyReadonlyArray2<'py, f64>,
     sigma_rad: Option<f64>,
     first_only: bool,
-) -> PyResult<Vec<(Py<PyAny>, f64, Option<f64>)>> {
+) -> PyResult<Vec<ScaledResult>> {
     crate::errors::guard(|| {
         let obj = points3(&object_points, "object_points")?;
         let rays = Rays::new(
