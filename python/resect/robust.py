@@ -82,7 +82,8 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
 def ransac_gpnp(object_points: ArrayLike, rays: Rays, threshold: float = 0.01, confidence: float = 0.9999,
                 max_iterations: int = 10000, min_iterations: int = 20, scores: ArrayLike | None = None,
                 seed: int | None = 0, sigma_rad: float | None = None) -> Pose:
-    """The pose of a generalized device from point-ray matches with outliers (NP3P samples, angular LM).
+    """The pose of a generalized device from point-ray matches with outliers (gP3P samples, the solutions of NP3P;
+    angular LM).
     ``seed``: default 0, as for :func:`ransac_pnp`.
     ``threshold``: inlier bound on the angle between a ray and its point (radians). ``pose.covariance`` on the
     inliers' angular residuals, with ``sigma_rad`` when given, else the a-posteriori variance factor."""

@@ -156,6 +156,19 @@ def _inputs(object_points: ArrayLike, image_points: ArrayLike,
     return as_points(object_points, "object_points", 3), as_points(image_points, "image_points", 2)
 
 
+def _plain_rows(a: ArrayLike) -> ArrayLike:
+    """OpenCV's layouts, (N, 1, C) arrays and float32 values, as the (N, C) float64 rows the core reads directly (a
+    view where one will do); anything else unchanged, for the checks and conversions of :func:`_inputs`."""
+    if a.__class__ is np.ndarray:
+        arr = cast("np.ndarray", a)
+        if arr.ndim == 3 and arr.shape[1] == 1:
+            arr = arr.reshape(arr.shape[0], arr.shape[2])
+        if arr.dtype != np.float64 and arr.dtype.kind == "f":
+            arr = arr.astype(np.float64)
+        return arr
+    return a
+
+
 def _method(method: str) -> str:
     if not isinstance(method, str):
         raise type_error(f"method must be a name ({', '.join(PNP_METHODS)}), got {method!r}", argument="method")
@@ -203,8 +216,8 @@ def _solve(object_points: ArrayLike, image_points: ArrayLike, camera: Camera, me
         extra: tuple[str, float, NDArray[np.float64] | None] = ("squared", 1.0, None)
     else:
         extra = (*_loss(loss, loss_scale, sigma), _weights(weights))
-    try:  # float64 arrays go straight to the core, which checks their shapes and values
-        found = _resect.solve_pnp(object_points, image_points, core, name, refine, max_iterations, sigma, alpha, wz,
+    try:  # float64 rows go straight to the core, which checks their shapes and values
+        found = _resect.solve_pnp(_plain_rows(object_points), _plain_rows(image_points), core, name, refine, max_iterations, sigma, alpha, wz,
                                   prior, first_only, fast_path, *extra)
     except (TypeError, _resect.InputError):
         # anything else is converted (or refused with the argument's name) first; the core's own error on
