@@ -71,3 +71,17 @@ def test_bad_scale_arguments_name_them() -> None:
     assert d.value.configuration == "central_rays"
     with pytest.raises(rs.InputError):
         rs.solve_gpnp(world[:3], rs.Rays(rays.origins[:3], rays.directions[:3]), scale="unknown")
+
+
+def test_ransac_with_the_scale_unknown_finds_the_inliers() -> None:
+    world, rays, truth, scale = _rig_scene(150, 1.5, 5e-4, 8)
+    rng = np.random.default_rng(8)
+    bad = rng.random(150) < 0.5
+    directions = rays.directions.copy()
+    directions[bad] = rng.normal(size=(int(bad.sum()), 3))
+    pose = rs.ransac_gpnp(world, rs.Rays(rays.origins, directions), threshold=2e-3, sigma_rad=5e-4, scale="unknown")
+    assert pose.inliers is not None and pose.scale is not None and pose.scale_std is not None
+    assert np.sum(pose.inliers & ~bad) >= 0.97 * np.sum(~bad) and np.sum(pose.inliers & bad) <= 1
+    assert abs(pose.scale - scale) <= 4 * pose.scale_std
+    assert np.degrees(np.arccos(np.clip((np.trace(pose.R.T @ truth.R) - 1) / 2, -1, 1))) < 0.2
+    assert pose.fit_ok and not pose.ambiguous, pose.warnings

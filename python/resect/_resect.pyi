@@ -376,6 +376,10 @@ def solve_pnp_batch(object_points: _F64, image_points: _F64, offsets: npt.NDArra
 def ransac_gpnp(object_points: _F64, origins: _F64, directions: _F64, threshold_rad: float, confidence: float,
                 max_iterations: int, min_iterations: int, seed: int, scores: list[float] | None = None,
                 sigma_rad: float | None = None) -> Pose: ...
+def ransac_gpnp_scaled(object_points: _F64, origins: _F64, directions: _F64, threshold_rad: float,
+                       confidence: float, max_iterations: int, min_iterations: int, seed: int,
+                       scores: list[float] | None = None,
+                       sigma_rad: float | None = None) -> tuple[Pose, float, float | None, bool]: ...
 
 def target_sequence(target: _F64, frames: int, motion: str, noise_px: float, distance: tuple[float, float],
                     max_tilt_deg: float, seed: int) -> list[tuple[list[list[float]], list[float], list[int],

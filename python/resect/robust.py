@@ -12,6 +12,7 @@ from . import _resect
 from ._validate import (MAX_ITERATIONS, as_array, as_count, as_float, as_points, as_positive_float, as_seed,
                         input_error, instance_of)
 from .camera import Camera
+from .gpnp import GpnpScale, _scale_is_unknown
 from .pose import Pose
 from .prior import with_gravity
 from .rays import Rays
@@ -81,13 +82,22 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
 
 def ransac_gpnp(object_points: ArrayLike, rays: Rays, threshold: float = 0.01, confidence: float = 0.9999,
                 max_iterations: int = 10000, min_iterations: int = 20, scores: ArrayLike | None = None,
-                seed: int | None = 0, sigma_rad: float | None = None) -> Pose:
+                seed: int | None = 0, sigma_rad: float | None = None, scale: GpnpScale = "known") -> Pose:
     """The pose of a generalized device from point-ray matches with outliers (gP3P samples, the solutions of NP3P;
     angular LM).
     ``seed``: default 0, as for :func:`ransac_pnp`.
     ``threshold``: inlier bound on the angle between a ray and its point (radians). ``pose.covariance`` on the
-    inliers' angular residuals, with ``sigma_rad`` when given, else the a-posteriori variance factor."""
+    inliers' angular residuals, with ``sigma_rad`` when given, else the a-posteriori variance factor.
+    ``scale="unknown"``: the world points in units of their own, as :func:`solve_gpnp`: gP4Ps samples of four,
+    then the pose with the scale on the inliers; ``pose.scale``, ``pose.scale_std`` and ``pose.ambiguous`` (a
+    scale not pinned to 25 %) are set. Five correspondences at least."""
     instance_of(rays, Rays, "rays", "resect.Rays")
     obj = as_points(object_points, "object_points", 3)  # the core checks the values and one ray per point
     opts = _options(threshold, confidence, max_iterations, min_iterations, seed, scores, "threshold")
-    return _resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, _sigma(sigma_rad, "sigma_rad"))
+    sigma = _sigma(sigma_rad, "sigma_rad")
+    if _scale_is_unknown(scale):
+        pose, estimated, std, ambiguous = _resect.ransac_gpnp_scaled(obj, rays.origins, rays.directions, *opts,
+                                                                     sigma)
+        pose.scale, pose.scale_std, pose.ambiguous = estimated, std, ambiguous
+        return pose
+    return _resect.ransac_gpnp(obj, rays.origins, rays.directions, *opts, sigma)

@@ -7,9 +7,10 @@ use common::{median, rotation_and_translation_error};
 use nalgebra::Vector3;
 use resect_core::camera::Rays;
 use resect_core::error::{Configuration, Error};
-use resect_core::estimate::{solve_gpnp_scaled, GpnpOptions};
+use resect_core::estimate::{ransac_gpnp_scaled, solve_gpnp_scaled, GpnpOptions};
 use resect_core::pose::Pose;
 use resect_core::rng::Rng;
+use resect_core::robust::RansacOptions;
 
 type V3 = Vector3<f64>;
 
@@ -199,4 +200,47 @@ fn bad_input_gives_typed_errors() {
     let mut nan = s.points.clone();
     nan[2].y = f64::NAN;
     assert!(solve_gpnp_scaled(&nan, &s.rays, &GpnpOptions::default()).is_err());
+}
+
+#[test]
+fn ransac_recovers_the_inliers_and_the_scale_at_half_outliers() {
+    let mut rng = Rng::new(23);
+    let sigma = 5e-4;
+    for _ in 0..5 {
+        let mut s = scene(&mut rng, 120, 1.5, sigma);
+        let outlier: Vec<bool> = (0..120).map(|i| i % 2 == 1).collect();
+        for (i, d) in s.rays.directions.iter_mut().enumerate() {
+            if outlier[i] {
+                *d = rng.unit_vector();
+            }
+        }
+        let options = RansacOptions {
+            threshold: 4.0 * sigma,
+            ..RansacOptions::default()
+        };
+        let gpnp = GpnpOptions {
+            noise_sigma: Some(sigma),
+            ..GpnpOptions::default()
+        };
+        let found = ransac_gpnp_scaled(&s.points, &s.rays, &options, &gpnp).unwrap();
+        let recovered = (0..120)
+            .filter(|&i| !outlier[i] && found.robust.inliers[i])
+            .count();
+        let wrong = (0..120)
+            .filter(|&i| outlier[i] && found.robust.inliers[i])
+            .count();
+        assert!(
+            recovered >= 58 && wrong <= 1,
+            "{recovered} inliers, {wrong} outliers kept"
+        );
+        let e = &found.estimate;
+        assert!(
+            (e.scale - s.scale).abs() <= 4.0 * e.scale_std.unwrap(),
+            "scale {} against {} (std {:?})",
+            e.scale,
+            s.scale,
+            e.scale_std
+        );
+        assert!(found.robust.fit_ok, "{:?}", found.robust.warnings);
+    }
 }

@@ -153,9 +153,63 @@ pub fn ransac_gpnp<'py>(
     })
 }
 
+/// A robust pose with its scale, the scale's standard deviation and the estimate's ambiguity.
+type ScaledRobust = (Py<PyAny>, f64, Option<f64>, bool);
+
+/// Robust generalized pose with the world's scale unknown (angular threshold in radians): `(pose, scale,
+/// scale_std, ambiguous)`.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (object_points, origins, directions, threshold_rad, confidence, max_iterations, min_iterations, seed, scores=None, sigma_rad=None))]
+pub fn ransac_gpnp_scaled<'py>(
+    py: Python<'py>,
+    object_points: PyReadonlyArray2<'py, f64>,
+    origins: PyReadonlyArray2<'py, f64>,
+    directions: PyReadonlyArray2<'py, f64>,
+    threshold_rad: f64,
+    confidence: f64,
+    max_iterations: usize,
+    min_iterations: usize,
+    seed: u64,
+    scores: Option<Vec<f64>>,
+    sigma_rad: Option<f64>,
+) -> PyResult<ScaledRobust> {
+    crate::errors::guard(|| {
+        let obj = points3(&object_points, "object_points")?;
+        let rays = Rays::new(
+            points3(&origins, "origins")?,
+            points3(&directions, "directions")?,
+        )
+        .map_err(to_py_err)?;
+        let opts = options(
+            threshold_rad,
+            confidence,
+            max_iterations,
+            min_iterations,
+            seed,
+            scores,
+        );
+        let gpnp = estimate::GpnpOptions {
+            noise_sigma: sigma_rad,
+            ..estimate::GpnpOptions::default()
+        };
+        let s = py
+            .detach(|| estimate::ransac_gpnp_scaled(&obj, &rays, &opts, &gpnp))
+            .map_err(|e| to_py_err(e.renamed("noise_sigma", "sigma_rad")))?;
+        let pose = solution_result(py, &s.robust, sigma_rad)?;
+        Ok((
+            pose,
+            s.estimate.scale,
+            s.estimate.scale_std,
+            s.estimate.ambiguous,
+        ))
+    })
+}
+
 /// Register the functions of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ransac_pnp, m)?)?;
     m.add_function(wrap_pyfunction!(ransac_gpnp, m)?)?;
+    m.add_function(wrap_pyfunction!(ransac_gpnp_scaled, m)?)?;
     Ok(())
 }

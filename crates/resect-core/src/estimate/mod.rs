@@ -17,7 +17,9 @@ pub mod robust;
 pub mod verdict;
 
 pub use central::{solve_pnp, solve_pnp_all, solve_pnp_weighted, Method, Solution, SolveOptions};
-pub use generalized::scaled::{solve_gpnp_scaled, ScaledGpnpSolution};
+pub use generalized::scaled::{
+    ransac_gpnp_scaled, solve_gpnp_scaled, RobustScaled, ScaledGpnpSolution,
+};
 pub use generalized::{solve_gpnp, GpnpMethod, GpnpOptions, GpnpSolution};
 pub use intrinsics::{
     ransac_pnp_intrinsics, solve_pnp_intrinsics, IntrinsicsSolution, RobustIntrinsics, Unknown,

@@ -90,7 +90,11 @@ pub(crate) fn validate_options(options: &RansacOptions, n: usize) -> Result<()> 
     Ok(())
 }
 
-fn validate_points(object_points: &[V3], required: usize, method: &'static str) -> Result<()> {
+pub(crate) fn validate_points(
+    object_points: &[V3],
+    required: usize,
+    method: &'static str,
+) -> Result<()> {
     if object_points.len() >= required {
         if let Some(e) = not_finite("object_points", object_points) {
             return Err(e);
@@ -100,13 +104,13 @@ fn validate_points(object_points: &[V3], required: usize, method: &'static str) 
 }
 
 /// The RMS of the residual norms over the inliers.
-fn inlier_rms<E: Estimator<Model = Pose>>(est: &E, pose: &Pose, inliers: &[bool]) -> f64 {
+pub(crate) fn inlier_rms<E: Estimator>(est: &E, model: &E::Model, inliers: &[bool]) -> f64 {
     let (sum, count) = inliers
         .iter()
         .enumerate()
         .filter(|(_, &b)| b)
         .fold((0.0, 0usize), |(s, c), (i, _)| {
-            (s + est.residual(pose, i), c + 1)
+            (s + est.residual(model, i), c + 1)
         });
     if count == 0 {
         f64::NAN

@@ -36,7 +36,7 @@ pub const SAMPLE_COINCIDENT_BEARING: f64 = 1e-9;
 
 /// The Levenberg-Marquardt options of a local optimization (fewer steps than a final refinement: the loop refits
 /// again on the final inliers).
-fn lo_options() -> LmOptions {
+pub(crate) fn lo_options() -> LmOptions {
     LmOptions {
         max_iterations: 10,
         ..LmOptions::default()
@@ -55,12 +55,12 @@ pub fn degenerate_points(p: &[V3; 3]) -> bool {
 }
 
 /// Whether two world points are one position (to 1e-12 of their size).
-fn same_point(a: &V3, b: &V3) -> bool {
+pub(crate) fn same_point(a: &V3, b: &V3) -> bool {
     (a - b).norm() <= 1e-12 * a.amax().max(b.amax())
 }
 
 /// The angle between two non-zero vectors (robust near 0 and pi).
-fn angle(a: &V3, b: &V3) -> f64 {
+pub(crate) fn angle(a: &V3, b: &V3) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
 }
 

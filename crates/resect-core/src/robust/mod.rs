@@ -4,5 +4,6 @@
 
 pub mod estimators;
 pub mod ransac;
+pub mod scaled;
 
 pub use ransac::{adaptive_iterations, RansacOptions, RansacResult, RansacStats};

@@ -26,6 +26,9 @@ use crate::estimate::auto::{
 use crate::estimate::checks::{check_distinct, check_generalized};
 use crate::estimate::precision::PosePrecision;
 use crate::estimate::rank::SAME_MINIMUM;
+use crate::estimate::robust::{
+    consensus_verdict, inlier_rms, validate_options, validate_points, RobustSolution,
+};
 use crate::estimate::verdict::{
     attitude_pinned, fit_verdict, is_explained_with_dof, state_warnings, with_precision_stats,
     ResidualUnits,
@@ -40,6 +43,8 @@ use crate::refine::rays::{angular_errors, AngularRays};
 use crate::refine::similarity::{refine_scaled, ScaledMinimum, Similarity};
 use crate::report::Stat;
 use crate::rng::Rng;
+use crate::robust::ransac::{ransac, RansacOptions};
+use crate::robust::scaled::ScaledGeneralizedPose;
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3};
 
 type V3 = Vector3<f64>;
@@ -84,14 +89,30 @@ pub fn solve_gpnp_scaled(
 ) -> Result<Vec<ScaledGpnpSolution>> {
     check_noise_sigma(options)?;
     check_iterations(options.lm.max_iterations)?;
+    let rays = check_scaled(object_points, rays)?;
+    solve_from(object_points, &rays, options, None)
+}
+
+/// The checks of a scaled problem: those of any generalized one, 4 distinct points, rays from two origins.
+fn check_scaled(object_points: &[V3], rays: &Rays) -> Result<Rays> {
     let rays = check_generalized(object_points, rays, GpnpMethod::Auto)?;
-    let n = object_points.len();
     check_distinct(object_points, METHOD, 4)?;
     if central(&rays.origins) {
         return Err(Error::DegenerateConfiguration {
             configuration: Configuration::CentralRays,
         });
     }
+    Ok(rays)
+}
+
+/// The solutions of a checked problem, `extra` (a similarity of the original frames) among the starts.
+fn solve_from(
+    object_points: &[V3],
+    rays: &Rays,
+    options: &GpnpOptions,
+    extra: Option<&Similarity>,
+) -> Result<Vec<ScaledGpnpSolution>> {
+    let n = object_points.len();
     let frames = TwoFrames::of(object_points, &rays.origins);
     let xs: Vec<V3> = object_points.iter().map(|p| frames.world(p)).collect();
     let nr = Rays {
@@ -99,7 +120,8 @@ pub fn solve_gpnp_scaled(
         directions: rays.directions.clone(),
     };
     let objective = AngularRays::new(&xs, &nr);
-    let starts = starts(&xs, &nr, &objective);
+    let mut starts = starts(&xs, &nr, &objective);
+    starts.extend(extra.map(|s| frames.to_normalized(s)));
     let mut minima: Vec<ScaledMinimum> = starts
         .iter()
         .filter_map(|s| refine_scaled(*s, &xs, &nr, &options.lm))
@@ -122,7 +144,7 @@ pub fn solve_gpnp_scaled(
         .count();
     let report = Report {
         object_points,
-        rays: &rays,
+        rays,
         frames: &frames,
         options,
         sigma,
@@ -133,6 +155,79 @@ pub fn solve_gpnp_scaled(
         .iter()
         .map(|m| report.solution(m, explained > 1))
         .collect())
+}
+
+/// A robust pose with the world's scale: the RANSAC outcome, and the estimate on its inliers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustScaled {
+    /// The pose, the inliers, what the loop did, its verdicts (the estimate's pose and precision).
+    pub robust: RobustSolution,
+    /// The estimate on the inliers ([`solve_gpnp_scaled`]): the scale and its precision, the verdicts.
+    pub estimate: ScaledGpnpSolution,
+}
+
+/// Robust generalized pose with the world's scale unknown: LO-RANSAC over gP4Ps samples
+/// ([`crate::robust::scaled::ScaledGeneralizedPose`], `options.threshold` in radians), then
+/// [`solve_gpnp_scaled`] on the inliers with the consensus among its starts. Needs 5 or more correspondences.
+pub fn ransac_gpnp_scaled(
+    object_points: &[V3],
+    rays: &Rays,
+    options: &RansacOptions,
+    gpnp: &GpnpOptions,
+) -> Result<RobustScaled> {
+    let n = object_points.len();
+    rays.check_count(n)?;
+    validate_points(object_points, 5, "ransac_gpnp (scale unknown)")?;
+    check_noise_sigma(gpnp)?;
+    let rays = check_scaled(object_points, rays)?;
+    validate_options(options, n)?;
+    let est = ScaledGeneralizedPose::new(object_points, &rays);
+    let r = ransac(&est, options).ok_or_else(|| {
+        Error::NoSolution(
+            "ransac_gpnp (scale unknown) found no pose: every sample drawn was degenerate or had no solution; \
+             check the correspondences or raise max_iterations"
+                .to_string(),
+        )
+    })?;
+    let kept: Vec<usize> = (0..n).filter(|&i| r.inliers[i]).collect();
+    let (mut fit_ok, mut warnings) = consensus_verdict(&r.inliers);
+    if kept.len() < 4 {
+        return Err(Error::NoSolution(format!(
+            "ransac_gpnp (scale unknown) found only {} inliers; a pose with the scale needs 4",
+            kept.len()
+        )));
+    }
+    let pts: Vec<V3> = kept.iter().map(|&i| object_points[i]).collect();
+    let sub = Rays {
+        origins: kept.iter().map(|&i| rays.origins[i]).collect(),
+        directions: kept.iter().map(|&i| rays.directions[i]).collect(),
+    };
+    let sub = check_scaled(&pts, &sub)?;
+    // never empty: the consensus is among the starts
+    let best = solve_from(&pts, &sub, gpnp, Some(&r.model))?.swap_remove(0);
+    fit_ok &= best.solution.fit_ok;
+    warnings.extend(best.solution.warnings.iter().cloned());
+    let why = (!r.converged).then_some(
+        "the confidence was not reached within max_iterations, or the final refit did not converge",
+    );
+    warnings.extend(state_warnings(why, false));
+    let model = Similarity {
+        pose: best.solution.pose,
+        log_scale: best.scale.ln(),
+    };
+    Ok(RobustScaled {
+        robust: RobustSolution {
+            pose: best.solution.pose,
+            inliers: r.inliers.clone(),
+            stats: r.stats,
+            rms: inlier_rms(&est, &model, &r.inliers),
+            converged: r.converged && best.solution.converged,
+            fit_ok,
+            warnings,
+            precision: best.solution.precision,
+        },
+        estimate: best,
+    })
 }
 
 const METHOD: &str = "auto (scale unknown)";
@@ -172,6 +267,20 @@ impl TwoFrames {
 
     fn device(&self, c: &V3) -> V3 {
         (c - self.device_centre) / self.device_scale
+    }
+
+    /// The similarity of the normalized frames from that of the original ones (the inverse of
+    /// [`TwoFrames::to_original`]): `s_n = s k_w / k_d`, `t_n = (s R c_w + t - c_d) / k_d`.
+    fn to_normalized(&self, original: &Similarity) -> Similarity {
+        let scale = original.scale();
+        let rotation = original.pose.rotation;
+        let translation = (scale * (rotation * self.world_centre) + original.pose.translation
+            - self.device_centre)
+            / self.device_scale;
+        Similarity {
+            pose: Pose::new(rotation, translation),
+            log_scale: original.log_scale + (self.world_scale / self.device_scale).ln(),
+        }
     }
 
     /// The similarity of the original frames from that of the normalized ones: `d = k_d d_n + c_d` and
@@ -403,6 +512,9 @@ mod tests {
             log_scale: 0.7,
         };
         let original = frames.to_original(&normalized);
+        let back = frames.to_normalized(&original);
+        assert!((back.log_scale - normalized.log_scale).abs() < 1e-12);
+        assert!((back.pose.translation - normalized.pose.translation).norm() < 1e-12);
         for p in &points {
             let d_n = normalized.scaled_pose().transform(&frames.world(p));
             let d = original.scaled_pose().transform(p);
