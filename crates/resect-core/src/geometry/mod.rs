@@ -23,13 +23,41 @@ pub mod vertical_turn;
 
 use nalgebra::Vector3;
 
-/// `d` at unit length, scaled by its largest component first so that no finite non-zero direction overflows or
-/// underflows on the way (1e200 or 1e-200 in every component); `None` for a zero or non-finite one.
+/// `d` at unit length; `None` for a zero or non-finite one (a NaN or infinite component). A direction whose squared
+/// norm would overflow or underflow (1e200 or 1e-200 in every component) is scaled by its largest component first.
 pub fn unit_direction(d: &Vector3<f64>) -> Option<Vector3<f64>> {
-    let largest = d.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    if !(largest.is_finite() && largest > 0.0) {
+    let n2 = d.norm_squared();
+    if n2 > f64::MIN_POSITIVE && n2 < f64::MAX {
+        // every component finite, and the squares neither overflow nor underflow
+        return Some(d * (1.0 / n2.sqrt()));
+    }
+    if !d.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let largest = d.amax();
+    if largest == 0.0 {
         return None;
     }
     let scaled = d / largest;
     Some(scaled / scaled.norm())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unit_direction;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn unit_direction_refuses_zero_and_non_finite_and_keeps_extreme_scales() {
+        assert!(unit_direction(&Vector3::new(0.0, 0.0, 0.0)).is_none());
+        assert!(unit_direction(&Vector3::new(1.0, f64::NAN, 0.0)).is_none());
+        assert!(unit_direction(&Vector3::new(f64::INFINITY, 1.0, 0.0)).is_none());
+        for scale in [1e-200, 1.0, 1e200] {
+            let u = unit_direction(&(Vector3::new(3.0, -4.0, 12.0) * scale)).unwrap();
+            assert!(
+                (u - Vector3::new(3.0, -4.0, 12.0) / 13.0).norm() < 1e-15,
+                "{scale}: {u}"
+            );
+        }
+    }
 }

@@ -30,19 +30,6 @@ const DOUBLE_ROOT_RATIO: f64 = 1e-12;
 /// (the rays): the angle is then not determined, and rounding alone would make up a pose.
 const DEGENERATE_SINE: f64 = 1e-10;
 
-/// `v` at unit length; `None` for a zero or non-finite vector.
-pub fn finite_unit(v: &V3) -> Option<V3> {
-    let n2 = v.norm_squared();
-    if n2 > f64::MIN_POSITIVE && n2 < f64::MAX {
-        // No component is infinite or NaN, and the squares neither overflow nor underflow.
-        Some(v * (1.0 / n2.sqrt()))
-    } else if v.iter().all(|x| x.is_finite()) {
-        unit_direction(v)
-    } else {
-        None
-    }
-}
-
 /// The rotations taking gravity onto +z in the device frame and in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GravityFrames {
@@ -55,8 +42,8 @@ impl GravityFrames {
     /// a zero or non-finite one.
     pub fn new(gravity_device: &V3, gravity_world: &V3) -> Option<Self> {
         Some(Self {
-            device: rotation_to_z(&finite_unit(gravity_device)?),
-            world: rotation_to_z(&finite_unit(gravity_world)?),
+            device: rotation_to_z(&unit_direction(gravity_device)?),
+            world: rotation_to_z(&unit_direction(gravity_world)?),
         })
     }
 

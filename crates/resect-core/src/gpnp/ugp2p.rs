@@ -15,7 +15,8 @@
 //! input gives none: a zero or non-finite vector, both rays horizontal, parallel rays (the translation along them
 //! is free), or both points on one vertical line.
 
-use crate::geometry::upright::{finite_unit, two_point_poses, GravityFrames};
+use crate::geometry::unit_direction;
+use crate::geometry::upright::{two_point_poses, GravityFrames};
 use crate::pose::Pose;
 use nalgebra::Vector3;
 
@@ -34,7 +35,10 @@ pub fn ugp2p(
     let Some(frames) = GravityFrames::new(gravity_device, gravity_world) else {
         return Vec::new();
     };
-    let (Some(v0), Some(v1)) = (finite_unit(&directions[0]), finite_unit(&directions[1])) else {
+    let (Some(v0), Some(v1)) = (
+        unit_direction(&directions[0]),
+        unit_direction(&directions[1]),
+    ) else {
         return Vec::new();
     };
     let finite = |x: &V3| x.iter().all(|v| v.is_finite());

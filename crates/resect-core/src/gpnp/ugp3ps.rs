@@ -32,7 +32,8 @@
 
 use super::ScaledPose;
 use crate::geometry::quartic::quartic_falling_roots;
-use crate::geometry::upright::{finite_unit, turn_about_z, GravityFrames};
+use crate::geometry::unit_direction;
+use crate::geometry::upright::{turn_about_z, GravityFrames};
 use nalgebra::{Matrix3, Vector3};
 
 type V3 = Vector3<f64>;
@@ -74,7 +75,7 @@ fn solve(
     }
     let mut v = [V3::zeros(); 3];
     for k in 0..3 {
-        v[k] = frames.device(&finite_unit(&directions[k])?);
+        v[k] = frames.device(&unit_direction(&directions[k])?);
     }
     let (x, x_mean, x_extent) = normalized(&points.map(|p| frames.world(&p)))?;
     let (c, c_mean, c_extent) = normalized(&origins.map(|o| frames.device(&o)))?;

@@ -13,7 +13,8 @@
 //! both bearings horizontal (perpendicular to gravity: the angle is then not fixed by two points), coincident
 //! bearings, or both points on one vertical line (e.g. on the gravity axis through the camera).
 
-use crate::geometry::upright::{finite_unit, two_point_poses, GravityFrames};
+use crate::geometry::unit_direction;
+use crate::geometry::upright::{two_point_poses, GravityFrames};
 use crate::pose::Pose;
 use nalgebra::Vector3;
 
@@ -31,7 +32,7 @@ pub fn up2p(
     let Some(frames) = GravityFrames::new(gravity_camera, gravity_world) else {
         return Vec::new();
     };
-    let (Some(b0), Some(b1)) = (finite_unit(&bearings[0]), finite_unit(&bearings[1])) else {
+    let (Some(b0), Some(b1)) = (unit_direction(&bearings[0]), unit_direction(&bearings[1])) else {
         return Vec::new();
     };
     if !points.iter().all(|p| p.iter().all(|v| v.is_finite())) {
