@@ -47,6 +47,16 @@ impl GravityFrames {
         })
     }
 
+    /// `A_d`, the rotation taking gravity onto +z in the device frame.
+    pub fn device_rotation(&self) -> &Matrix3<f64> {
+        &self.device
+    }
+
+    /// `A_w`, the rotation taking gravity onto +z in the world frame.
+    pub fn world_rotation(&self) -> &Matrix3<f64> {
+        &self.world
+    }
+
     /// A device-frame vector in the aligned device frame (`A_d v`).
     pub fn device(&self, v: &V3) -> V3 {
         self.device * v
@@ -75,6 +85,11 @@ impl GravityFrames {
 /// `R_z X` for the rotation by the angle of cosine `cos` and sine `sin` about +z.
 pub fn turn_about_z(cos: f64, sin: f64, x: &V3) -> V3 {
     V3::new(cos * x.x - sin * x.y, sin * x.x + cos * x.y, x.z)
+}
+
+/// `R_z`, the rotation about +z of cosine `c` and sine `s`.
+pub fn rotation_z(c: f64, s: f64) -> Matrix3<f64> {
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// A pose in the aligned frames: `x' = R_z X' + translation`, `R_z` by its cosine and sine.

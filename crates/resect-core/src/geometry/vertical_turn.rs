@@ -1,7 +1,8 @@
-//! The one unknown angle of an upright pose (known gravity direction), for the upright minimal solvers.
+//! The one unknown angle of an upright pose (known gravity direction) as polynomials in its half-angle tangent,
+//! for the upright minimal solvers with lines; the gravity frames are those of [`super::upright`].
 //!
 //! Gravity fixes two degrees of the rotation: with `A_c`, `A_w` rotations taking the camera and the world gravity
-//! directions onto `+z` ([`rotation_to_z`]), every rotation with `R g_w = g_c` is `R = A_c^T R_z(phi) W`,
+//! directions onto `+z` ([`GravityFrames`]), every rotation with `R g_w = g_c` is `R = A_c^T R_z(phi) W`,
 //! `W = R_z(phi_0) A_w`. The fixed pre-rotation `phi_0 = pi / 4` ([`PRE_ROTATION`]) keeps the singularity of the
 //! half-angle parametrization `q = tan(phi / 2)` (`phi = pi`, `q` infinite) away from the quarter and half turns
 //! that aligned scenes often have. Only a rotation exactly at `phi = pi` (an angle of `5 pi / 4` about the
@@ -12,8 +13,8 @@
 //! `1 + q^2` it is a quadratic in `q` ([`half_angle_quadratic`]), so the constraints of the upright solvers become
 //! polynomials in `q`.
 
-use crate::geometry::tangent::rotation_to_z;
-use crate::geometry::unit_direction;
+pub use crate::geometry::upright::rotation_z;
+use crate::geometry::upright::GravityFrames;
 use nalgebra::{Matrix3, Vector3};
 
 type V3 = Vector3<f64>;
@@ -27,15 +28,12 @@ pub fn upright_frames(
     gravity_camera: &V3,
     gravity_world: &V3,
 ) -> Option<(Matrix3<f64>, Matrix3<f64>)> {
-    let g_c = unit_direction(gravity_camera)?;
-    let g_w = unit_direction(gravity_world)?;
+    let frames = GravityFrames::new(gravity_camera, gravity_world)?;
     let (c, s) = (PRE_ROTATION.cos(), PRE_ROTATION.sin());
-    Some((rotation_to_z(&g_c), rotation_z(c, s) * rotation_to_z(&g_w)))
-}
-
-/// The rotation about `+z` of cosine `c` and sine `s`.
-pub fn rotation_z(c: f64, s: f64) -> Matrix3<f64> {
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+    Some((
+        *frames.device_rotation(),
+        rotation_z(c, s) * frames.world_rotation(),
+    ))
 }
 
 /// The cosine and sine of `phi` at `q = tan(phi / 2)`.
