@@ -151,6 +151,30 @@ pub enum Error {
         /// Which configuration.
         configuration: Configuration,
     },
+    /// Fewer features than a pose from points and lines needs.
+    #[error(
+        "{method} needs 3 features or more (3 points, 2 points and a line, a point and 2 lines, or 3 lines), got \
+         {points} points and {lines} lines; add correspondences"
+    )]
+    TooFewFeatures {
+        /// The method.
+        method: &'static str,
+        /// How many points were given.
+        points: usize,
+        /// How many lines were given.
+        lines: usize,
+    },
+    /// A line whose two points coincide: two world points, or the two image points of a segment.
+    #[error(
+        "{argument}[{index}] has two coincident points; a line needs two distinct points (a segment of non-zero \
+         length in the image)"
+    )]
+    ZeroLengthLine {
+        /// The argument (`line_points`, `line_pixels`, `line_bearings`).
+        argument: &'static str,
+        /// The line.
+        index: usize,
+    },
     /// The method found no pose.
     #[error("{method} found no pose for these {count} {what}; check the correspondences or try another method")]
     NoPoseFound {
@@ -183,6 +207,10 @@ pub enum Configuration {
     CollinearGeneralized,
     /// Every ray is parallel (Chen & Chang's orthographic singular case).
     ParallelRays,
+    /// Lines without points, all parallel: the translation along them is undetermined.
+    ParallelLines,
+    /// Lines through one point, and every point at it: the distance to that point is undetermined.
+    ConcurrentLines,
 }
 
 impl Configuration {
@@ -204,6 +232,14 @@ impl Configuration {
                 "all rays are parallel (the orthographic singular case of Chen & Chang, Section 3.2 Case 5): the \
                  translation along the rays is undetermined; a generalized pose needs rays in two directions at least"
             }
+            Configuration::ParallelLines => {
+                "the lines are all parallel and there are no points: the translation along the lines is \
+                 undetermined; add a point or a line of another direction"
+            }
+            Configuration::ConcurrentLines => {
+                "the lines all pass through one point (and every point is at it): the camera's distance to that \
+                 point is undetermined; add a point or a line elsewhere"
+            }
         }
     }
 
@@ -215,6 +251,8 @@ impl Configuration {
             Configuration::CollinearPoints => "collinear_points",
             Configuration::CollinearGeneralized => "collinear_generalized",
             Configuration::ParallelRays => "parallel_rays",
+            Configuration::ParallelLines => "parallel_lines",
+            Configuration::ConcurrentLines => "concurrent_lines",
         }
     }
 }
@@ -266,7 +304,7 @@ pub enum FieldValue<'a> {
 impl Error {
     /// The stable snake_case name of the variant: `length_mismatch`, `not_finite`, `not_a_direction`,
     /// `out_of_range`, `unknown_name`, `too_few_points`, `wrong_count`, `too_few_distinct_points`, `wrong_scene_kind`,
-    /// `behind_image_plane`, `degenerate_configuration`, `no_pose_found`, and `invalid_input`, `degenerate`,
+    /// `behind_image_plane`, `degenerate_configuration`, `too_few_features`, `zero_length_line`, `no_pose_found`, and `invalid_input`, `degenerate`,
     /// `no_solution` for the errors known by their message only (Python's `reason` attribute).
     pub fn reason(&self) -> &'static str {
         match self {
@@ -281,6 +319,8 @@ impl Error {
             Error::WrongSceneKind { .. } => "wrong_scene_kind",
             Error::BehindImagePlane { .. } => "behind_image_plane",
             Error::DegenerateConfiguration { .. } => "degenerate_configuration",
+            Error::TooFewFeatures { .. } => "too_few_features",
+            Error::ZeroLengthLine { .. } => "zero_length_line",
             Error::NoPoseFound { .. } => "no_pose_found",
             Error::InvalidInput(_) => "invalid_input",
             Error::Degenerate(_) => "degenerate",
@@ -385,6 +425,18 @@ impl Error {
             Error::DegenerateConfiguration { configuration } => {
                 vec![("configuration", Str(configuration.name()))]
             }
+            Error::TooFewFeatures {
+                method,
+                points,
+                lines,
+            } => vec![
+                ("method", Str(method)),
+                ("points", Int(*points)),
+                ("lines", Int(*lines)),
+            ],
+            Error::ZeroLengthLine { argument, index } => {
+                vec![("argument", Str(argument)), ("index", Int(*index))]
+            }
             Error::NoPoseFound {
                 method,
                 count,
@@ -415,7 +467,8 @@ impl Error {
         match self {
             Error::LengthMismatch { argument, .. }
             | Error::NotFinite { argument, .. }
-            | Error::NotADirection { argument, .. } => Some(argument),
+            | Error::NotADirection { argument, .. }
+            | Error::ZeroLengthLine { argument, .. } => Some(argument),
             Error::OutOfRange { parameter, .. } => Some(parameter),
             Error::TooFewDistinctPoints { .. } => Some("object_points"),
             _ => None,
@@ -430,6 +483,7 @@ impl Error {
             Error::LengthMismatch { argument, .. }
             | Error::NotFinite { argument, .. }
             | Error::NotADirection { argument, .. }
+            | Error::ZeroLengthLine { argument, .. }
             | Error::OutOfRange {
                 parameter: argument,
                 ..

@@ -1,6 +1,6 @@
 //! Levenberg-Marquardt refinement of a pose with analytic Jacobians, in parts: the minimization ([`lm`]), the
 //! residuals ([`residuals`]), the written-out pinhole loops behind one kernel dispatch ([`pinhole`]), the angular
-//! residuals of rays ([`rays`]), soft priors ([`prior`]), robust losses and per-point weights ([`loss`]) and the
+//! residuals of rays ([`rays`]), the plane residuals of lines and the joint objective of points and lines ([`lines`]), soft priors ([`prior`]), robust losses and per-point weights ([`loss`]) and the
 //! change of frame of normal matrices ([`frame_change`]).
 //!
 //! The world points are centred and scaled internally ([`Frame`]; a central camera images `s p` like `p` for
@@ -8,6 +8,7 @@
 
 pub mod frame_change;
 pub mod intrinsics;
+pub mod lines;
 pub mod lm;
 pub mod loss;
 pub mod pinhole;
@@ -232,7 +233,7 @@ pub(crate) fn polish_in_frame(
 
 /// How [`run`] minimizes: Levenberg-Marquardt with its options, or the Newton steps of [`newton_polish`].
 #[derive(Clone, Copy)]
-enum Minimizer<'o> {
+pub(crate) enum Minimizer<'o> {
     Lm(&'o LmOptions),
     Polish,
 }
@@ -479,7 +480,7 @@ where
 
 /// The refinement of one pose on the normalized scene: `linearize_all` gives the cost, `J^T J` and `J^T r` over
 /// all points at a pose, `residual_norms` the norm of every point's residual, `weighting` what each costs.
-fn run<L, E>(
+pub(crate) fn run<L, E>(
     start: &Pose,
     (sim, xs): (&Frame, &[Vector3<f64>]),
     options: Minimizer<'_>,

@@ -1,8 +1,9 @@
 //! Robust estimation: one generic LO-RANSAC loop ([`ransac`]) over an estimator trait, and the estimators of
-//! central and generalized absolute pose ([`estimators`]). The validated entry points are
+//! central and generalized absolute pose ([`estimators`]) and of the pose from points and lines ([`pnpl`]). The validated entry points are
 //! [`crate::estimate::ransac_pnp`] and [`crate::estimate::ransac_gpnp`].
 
 pub mod estimators;
+pub mod pnpl;
 pub mod ransac;
 
 pub use ransac::{adaptive_iterations, RansacOptions, RansacResult, RansacStats};

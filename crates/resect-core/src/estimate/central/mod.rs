@@ -533,7 +533,7 @@ fn other_explaining_minimum<'w>(
 
 /// The minima (best first) without those within [`SAME_WITHIN_STD`] standard deviations (at noise `sigma`) of the
 /// best's attitude, with their precisions.
-fn merged_within_precision(
+pub(crate) fn merged_within_precision(
     minima: Vec<(bool, LmResult)>,
     precisions: Vec<Option<PosePrecision>>,
     sigma: f64,
