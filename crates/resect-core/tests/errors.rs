@@ -76,6 +76,15 @@ fn one_of_each() -> Vec<Error> {
             count: 4,
             what: "points",
         },
+        Error::TooFewFeatures {
+            method: "solve_pnpl",
+            points: 1,
+            lines: 1,
+        },
+        Error::ZeroLengthLine {
+            argument: "line_pixels",
+            index: 2,
+        },
         Error::InvalidInput("bad".into()),
         Error::Degenerate("flat".into()),
         Error::NoSolution("none".into()),
@@ -98,16 +107,18 @@ fn variant(e: &Error) -> usize {
         Error::BehindImagePlane { .. } => 9,
         Error::DegenerateConfiguration { .. } => 10,
         Error::NoPoseFound { .. } => 11,
-        Error::InvalidInput(_) => 12,
-        Error::Degenerate(_) => 13,
-        Error::NoSolution(_) => 14,
+        Error::TooFewFeatures { .. } => 12,
+        Error::ZeroLengthLine { .. } => 13,
+        Error::InvalidInput(_) => 14,
+        Error::Degenerate(_) => 15,
+        Error::NoSolution(_) => 16,
     }
 }
 
 #[test]
 fn the_examples_are_one_of_each_variant() {
     let positions: Vec<usize> = one_of_each().iter().map(variant).collect();
-    assert_eq!(positions, (0..15).collect::<Vec<_>>());
+    assert_eq!(positions, (0..17).collect::<Vec<_>>());
 }
 
 fn field<'a>(e: &'a Error, name: &str) -> Option<FieldValue<'a>> {
@@ -172,7 +183,7 @@ fn the_fields_are_the_variants_fields_in_order() {
         field(&errors[10], "configuration"),
         Some(FieldValue::Str("parallel_rays"))
     );
-    for e in &errors[12..] {
+    for e in &errors[14..] {
         assert!(e.fields().is_empty(), "{e:?}");
     }
     for e in &errors {

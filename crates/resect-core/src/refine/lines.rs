@@ -59,7 +59,7 @@ impl LineObservation {
         ];
         let cross = ends[0].cross(&ends[1]);
         let sine = cross.norm();
-        if !(sine.atan2(ends[0].dot(&ends[1])) > SEGMENT_MIN_ANGLE) {
+        if sine.atan2(ends[0].dot(&ends[1])) <= SEGMENT_MIN_ANGLE {
             return None;
         }
         Some(Self {
@@ -297,7 +297,7 @@ pub fn refine_points_and_lines(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::{CameraModel as _, OpenCv, Pinhole};
+    use crate::camera::{OpenCv, Pinhole};
     use crate::refine::lm::apply_step;
     use crate::rng::Rng;
     use nalgebra::Vector6;
