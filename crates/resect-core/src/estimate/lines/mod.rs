@@ -53,10 +53,10 @@ pub struct PnplPixels<'a> {
 }
 
 /// Up to this many samples of three features, every one is solved; above, [`RANDOM_SAMPLES`] seeded random ones.
-pub const ALL_SAMPLES_UP_TO: usize = 200;
+pub const ALL_SAMPLES_UP_TO: usize = 60;
 
 /// The random samples of a large problem.
-pub const RANDOM_SAMPLES: usize = 100;
+pub const RANDOM_SAMPLES: usize = 40;
 
 /// The best-scoring distinct starts that are refined.
 pub const REFINED_STARTS: usize = 8;
@@ -343,11 +343,19 @@ pub(crate) fn solve_checked(
         .filter(|(_, cost, _)| cost.is_finite())
         .collect();
     scored.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.total_cmp(&b.1)));
-    let starts: Vec<Pose> = distinct_by(scored, SAME_START, |s| frame.pose_to_normalized(&s.2))
-        .into_iter()
-        .take(REFINED_STARTS)
-        .map(|s| s.2)
-        .collect();
+    // the best distinct starts, the search stopped once there are enough (hundreds of candidates)
+    let mut starts: Vec<Pose> = Vec::with_capacity(REFINED_STARTS);
+    let mut kept: Vec<Pose> = Vec::with_capacity(REFINED_STARTS);
+    for (_, _, pose) in scored {
+        let normalized = frame.pose_to_normalized(&pose);
+        if starts.len() == REFINED_STARTS {
+            break;
+        }
+        if normalized.is_finite() && !kept.iter().any(|k| k.same_as(&normalized, SAME_START)) {
+            kept.push(normalized);
+            starts.push(pose);
+        }
+    }
     let refined: Vec<LmResult> = starts.iter().map(|s| problem.refined(s)).collect();
     let stats = vec![
         ("points", Stat::Count(object_points.len())),
