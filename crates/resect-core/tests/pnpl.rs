@@ -10,6 +10,7 @@ use resect_core::estimate::{
     ransac_pnpl, solve_pnp, solve_pnpl, Method, PnplPixels, Solution, SolveOptions,
 };
 use resect_core::pose::{rotation_angle, rvec_from_matrix, Pose};
+use resect_core::refine::Loss;
 use resect_core::rng::Rng;
 use resect_core::robust::RansacOptions;
 
@@ -264,10 +265,11 @@ fn the_edges_of_a_steel_frame_beat_its_four_points_and_their_verdicts_hold() {
 }
 
 #[test]
-fn a_wrong_line_fails_the_fit_test() {
+fn a_wrong_line_fails_the_fit_test_and_a_robust_loss_bounds_it() {
     let mut rng = Rng::new(3);
     let camera = pinhole();
     let options = SolveOptions::default();
+    let (mut squared, mut bounded) = (Vec::new(), Vec::new());
     for _ in 0..10 {
         let mut s = Scene::new(&mut rng, &camera, 4, frame_edges(), 0.5);
         assert!(s.solve(&camera, &options)[0].fit_ok);
@@ -283,7 +285,21 @@ fn a_wrong_line_fails_the_fit_test() {
             "{:?}",
             best.warnings
         );
+        // a robust loss on every feature bounds what the wrong line pulls
+        let cauchy = SolveOptions {
+            loss: Loss::Cauchy(2.0),
+            ..SolveOptions::default()
+        };
+        let robust = &s.solve(&camera, &cauchy)[0];
+        let error = |p: &Pose| rotation_angle(&p.rotation, &s.pose.rotation);
+        squared.push(error(&best.pose));
+        bounded.push(error(&robust.pose));
     }
+    let (sq, cy) = (median(squared), median(bounded));
+    eprintln!(
+        "a wrong line: median rotation error least squares {sq:.2e} rad, Cauchy {cy:.2e} rad"
+    );
+    assert!(cy < 0.5 * sq, "{cy} vs {sq}");
 }
 
 #[test]
