@@ -208,6 +208,49 @@ fn noise_free_data_give_the_exact_pose_for_every_composition() {
     }
 }
 
+#[test]
+fn bearings_without_a_camera_give_the_exact_pose_and_residuals_in_radians() {
+    let mut rng = Rng::new(6);
+    let camera = pinhole();
+    for (np, nl) in [(0, 14), (5, 6), (2, 1)] {
+        let lines = match nl {
+            14 => frame_edges(),
+            _ => random_lines(&mut rng, nl),
+        };
+        let s = Scene::new(&mut rng, &camera, np, lines, 0.0);
+        let all = solve_pnpl(
+            &s.points,
+            &s.bearings,
+            &s.lines,
+            &s.line_bearings,
+            None,
+            &SolveOptions::default(),
+        )
+        .unwrap();
+        assert!(
+            all.iter().any(|sol| sol.pose.same_as(&s.pose, 1e-9)),
+            "{np} {nl}"
+        );
+        // 0.5 px of noise is about 6e-4 rad at this focal length: within the default 1e-3 rad
+        let noisy = Scene::new(&mut rng, &camera, np, s.lines.clone(), 0.5);
+        let best = &solve_pnpl(
+            &noisy.points,
+            &noisy.bearings,
+            &noisy.lines,
+            &noisy.line_bearings,
+            None,
+            &SolveOptions::default(),
+        )
+        .unwrap()[0];
+        // (three features fit exactly)
+        assert!(
+            best.rms < 2e-3 && (np + nl == 3 || best.rms > 1e-5),
+            "{}",
+            best.rms
+        );
+    }
+}
+
 /// The rotation errors (degrees) of `scenes` steel frames with 4 points, solved with the frame's lines and with
 /// the points alone, and the best solutions with the lines.
 fn frame_errors(scenes: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<(Scene, Solution)>) {

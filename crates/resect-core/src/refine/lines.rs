@@ -271,8 +271,10 @@ impl<'a> PointsAndLines<'a> {
 }
 
 /// Refine a pose on points and lines together: the reprojection (or bearing) residuals of `object_points`
-/// against `observations` and the plane residuals of `lines`, each feature's squared residual norm under `loss`.
-/// The result's residuals are the points' norms, then the lines'.
+/// against `observations` (pixels through a camera, or unit bearings; the weighting of weighted observations is
+/// not read) and the plane residuals of `lines`, each feature's squared residual norm under `loss`. The result's
+/// residuals are the points' norms, then the lines'; an invalid result for mismatched lengths, no features or
+/// coincident world points.
 pub fn refine_points_and_lines(
     pose: &Pose,
     object_points: &[V3],
@@ -283,11 +285,7 @@ pub fn refine_points_and_lines(
 ) -> LmResult {
     let n = object_points.len() + lines.len();
     let (plain, _) = observations.split();
-    let fits = match plain {
-        Observations::Pixels(pixels, _) => pixels.len() == object_points.len(),
-        Observations::Bearings(bearings) => bearings.len() == object_points.len(),
-        Observations::Weighted(..) => false,
-    };
+    let fits = plain.len() == object_points.len();
     match PointsAndLines::new(object_points, plain, lines, loss) {
         Some(problem) if fits && n > 0 => problem.refine(pose, options),
         _ => LmResult::invalid(pose, n),

@@ -123,7 +123,7 @@ impl<'a> Observations<'a> {
     }
 
     /// The number of observations.
-    fn len(self) -> usize {
+    pub(crate) fn len(self) -> usize {
         match self {
             Self::Pixels(pixels, _) => pixels.len(),
             Self::Bearings(bearings) => bearings.len(),
