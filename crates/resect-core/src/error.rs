@@ -153,12 +153,15 @@ pub enum Error {
     },
     /// Fewer features than a pose from points and lines needs.
     #[error(
-        "{method} needs 3 features or more (3 points, 2 points and a line, a point and 2 lines, or 3 lines), got \
-         {points} points and {lines} lines; add correspondences"
+        "{method} needs at least {required} features, points and lines together (a pose needs 3: 3 points, 2 \
+         points and a line, a point and 2 lines, or 3 lines), got {points} points and {lines} lines; add \
+         correspondences"
     )]
     TooFewFeatures {
         /// The method.
         method: &'static str,
+        /// How many features it needs.
+        required: usize,
         /// How many points were given.
         points: usize,
         /// How many lines were given.
@@ -427,10 +430,12 @@ impl Error {
             }
             Error::TooFewFeatures {
                 method,
+                required,
                 points,
                 lines,
             } => vec![
                 ("method", Str(method)),
+                ("required", Int(*required)),
                 ("points", Int(*points)),
                 ("lines", Int(*lines)),
             ],

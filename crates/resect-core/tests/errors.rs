@@ -78,6 +78,7 @@ fn one_of_each() -> Vec<Error> {
         },
         Error::TooFewFeatures {
             method: "solve_pnpl",
+            required: 3,
             points: 1,
             lines: 1,
         },

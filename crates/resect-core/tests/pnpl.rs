@@ -550,7 +550,18 @@ fn bad_arguments_give_typed_errors_naming_them() {
         &RansacOptions::default(),
     )
     .unwrap_err();
-    assert!(matches!(e, Error::TooFewPoints { required: 4, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            Error::TooFewFeatures {
+                required: 4,
+                points: 2,
+                lines: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let bad_threshold = RansacOptions {
         threshold: -1.0,
         ..RansacOptions::default()

@@ -97,7 +97,13 @@ pub fn solve_pnpl(
     pixels: Option<PnplPixels<'_>>,
     options: &SolveOptions,
 ) -> Result<Vec<Solution>> {
-    let checked = check_pnpl(object_points, bearings, line_points, line_bearings, pixels)?;
+    let checked = check_pnpl(
+        "solve_pnpl",
+        3,
+        (object_points, bearings),
+        (line_points, line_bearings),
+        pixels,
+    )?;
     check_options(options)?;
     solve_checked(object_points, &checked, pixels, options, &[])
 }
@@ -124,12 +130,13 @@ pub(crate) fn check_options(options: &SolveOptions) -> Result<()> {
     Ok(())
 }
 
-/// Every input check of the points and the lines, in argument order.
+/// Every input check of the points and the lines, in argument order, for `method`, which needs `required`
+/// features.
 pub(crate) fn check_pnpl(
-    object_points: &[V3],
-    bearings: &[V3],
-    line_points: &[[V3; 2]],
-    line_bearings: &[[V3; 2]],
+    method: &'static str,
+    required: usize,
+    (object_points, bearings): (&[V3], &[V3]),
+    (line_points, line_bearings): (&[[V3; 2]], &[[V3; 2]]),
     pixels: Option<PnplPixels<'_>>,
 ) -> Result<Checked> {
     let (np, nl) = (object_points.len(), line_points.len());
@@ -178,9 +185,10 @@ pub(crate) fn check_pnpl(
     let lines = (0..nl)
         .map(|j| line_observation(j, line_points[j], line_bearings[j], pixels))
         .collect::<Result<Vec<_>>>()?;
-    if np + nl < 3 {
+    if np + nl < required {
         return Err(Error::TooFewFeatures {
-            method: "solve_pnpl",
+            method,
+            required,
             points: np,
             lines: nl,
         });

@@ -55,16 +55,15 @@ pub fn ransac_pnpl(
     pixels: Option<PnplPixels<'_>>,
     options: &RansacOptions,
 ) -> Result<RobustPnplSolution> {
-    let checked = check_pnpl(object_points, bearings, line_points, line_bearings, pixels)?;
-    let (np, nl) = (object_points.len(), line_points.len());
     // three features fit a pose exactly: nothing to tell inliers from outliers
-    if np + nl < 4 {
-        return Err(Error::TooFewPoints {
-            method: "ransac_pnpl",
-            required: 4,
-            actual: np + nl,
-        });
-    }
+    let checked = check_pnpl(
+        "ransac_pnpl",
+        4,
+        (object_points, bearings),
+        (line_points, line_bearings),
+        pixels,
+    )?;
+    let (np, nl) = (object_points.len(), line_points.len());
     validate_options(options, np + nl)?;
     let estimator = PointsAndLinesPose::new(
         object_points,
