@@ -456,6 +456,11 @@ fn bad_arguments_give_typed_errors_naming_them() {
     let mut bad = lb.clone();
     bad[0][0] = V3::zeros();
     assert_eq!(argument(run(x, b, l, &bad)), Some("line_bearings"));
+    bad[0][0] = V3::new(f64::NAN, 0.0, 1.0);
+    assert_eq!(argument(run(x, b, l, &bad)), Some("line_bearings"));
+    let mut bad = b.clone();
+    bad[1] = V3::new(0.0, f64::NAN, 1.0);
+    assert_eq!(argument(run(&x[..], &bad, l, lb)), Some("bearings"));
     let e = run(&x[..1], &b[..1], &l[..1], &lb[..1]);
     assert!(
         matches!(

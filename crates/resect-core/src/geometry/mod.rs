@@ -26,8 +26,9 @@ use nalgebra::Vector3;
 /// `d` at unit length, scaled by its largest component first so that no finite non-zero direction overflows or
 /// underflows on the way (1e200 or 1e-200 in every component); `None` for a zero or non-finite one.
 pub fn unit_direction(d: &Vector3<f64>) -> Option<Vector3<f64>> {
+    // `max` passes over a NaN: a direction with one is caught by the finiteness of every component
     let largest = d.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    if !(largest.is_finite() && largest > 0.0) {
+    if !(largest.is_finite() && largest > 0.0 && d.iter().all(|v| v.is_finite())) {
         return None;
     }
     let scaled = d / largest;

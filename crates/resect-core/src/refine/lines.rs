@@ -59,7 +59,8 @@ impl LineObservation {
         ];
         let cross = ends[0].cross(&ends[1]);
         let sine = cross.norm();
-        if sine.atan2(ends[0].dot(&ends[1])) <= SEGMENT_MIN_ANGLE {
+        let angle = sine.atan2(ends[0].dot(&ends[1]));
+        if angle.is_nan() || angle <= SEGMENT_MIN_ANGLE {
             return None;
         }
         Some(Self {
