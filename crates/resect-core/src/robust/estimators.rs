@@ -11,7 +11,8 @@
 //!
 //! Degenerate samples (coincident or nearly collinear world points, coincident bearings) give no model.
 
-use super::ransac::Estimator;
+use super::pinhole_score::PinholeMatches;
+use super::ransac::{residual_msac_score, Estimator};
 use crate::camera::{CameraModel, Rays};
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
 use crate::gpnp::gp3p::gp3p;
@@ -96,17 +97,26 @@ pub struct CentralPose<'a> {
     residual: CentralResidual<'a>,
     /// The gravity prior (only its gravity part is read) and the image sigma that weighs it.
     gravity: Option<(PosePrior, f64)>,
+    /// The matches laid out for the written-out reprojection, when the camera is a plain pinhole.
+    pinhole: Option<PinholeMatches>,
 }
 
 impl<'a> CentralPose<'a> {
     /// An estimator on `points[i]` seen along `bearings[i]` (unit vectors, same length as `points`, and the same
     /// length for the pixels of a reprojection residual).
     pub fn new(points: &'a [V3], bearings: &'a [V3], residual: CentralResidual<'a>) -> Self {
+        let pinhole = match residual {
+            CentralResidual::Reprojection { camera, pixels } => camera
+                .as_pinhole()
+                .map(|k| PinholeMatches::new(&k, points, pixels)),
+            CentralResidual::Angular => None,
+        };
         Self {
             points,
             bearings,
             residual,
             gravity: None,
+            pinhole,
         }
     }
 
@@ -193,6 +203,9 @@ impl Estimator for CentralPose<'_> {
     }
 
     fn residual(&self, model: &Pose, i: usize) -> f64 {
+        if let Some(m) = &self.pinhole {
+            return m.residual(model, i);
+        }
         let p = model.transform(&self.points[i]);
         match self.residual {
             CentralResidual::Reprojection { camera, pixels } => match camera.project(&p) {
@@ -200,6 +213,13 @@ impl Estimator for CentralPose<'_> {
                 None => f64::INFINITY,
             },
             CentralResidual::Angular => angle(&p, &self.bearings[i]).powi(2),
+        }
+    }
+
+    fn msac_score(&self, model: &Pose, t2: f64, bound: f64) -> f64 {
+        match &self.pinhole {
+            Some(m) => m.msac_score(model, t2, bound),
+            None => residual_msac_score(self, model, t2, bound),
         }
     }
 

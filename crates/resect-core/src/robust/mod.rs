@@ -3,6 +3,7 @@
 //! [`crate::estimate::ransac_pnp`] and [`crate::estimate::ransac_gpnp`].
 
 pub mod estimators;
+pub mod pinhole_score;
 pub mod ransac;
 
 pub use ransac::{adaptive_iterations, RansacOptions, RansacResult, RansacStats};

@@ -55,6 +55,12 @@ pub trait Estimator {
     /// model cannot explain it at all).
     fn residual(&self, model: &Self::Model, i: usize) -> f64;
 
+    /// The MSAC score `sum_i min(e_i^2, t2)` of `model` over all data, or `INFINITY` once a partial sum exceeds
+    /// `bound` (the sum only grows). Default: the residuals one by one.
+    fn msac_score(&self, model: &Self::Model, t2: f64, bound: f64) -> f64 {
+        residual_msac_score(self, model, t2, bound)
+    }
+
     /// A non-linear refit of `model` on the data `inliers`; `None` when it fails.
     fn local_optimize(&self, model: &Self::Model, inliers: &[usize]) -> Option<Self::Model>;
 
@@ -63,6 +69,24 @@ pub trait Estimator {
     fn final_refit(&self, model: &Self::Model, inliers: &[usize]) -> Option<(Self::Model, bool)> {
         self.local_optimize(model, inliers).map(|m| (m, true))
     }
+}
+
+/// [`Estimator::msac_score`] from the residuals one by one.
+pub fn residual_msac_score<E: Estimator + ?Sized>(
+    est: &E,
+    model: &E::Model,
+    t2: f64,
+    bound: f64,
+) -> f64 {
+    let mut score = 0.0;
+    for i in 0..est.num_data() {
+        let r = est.residual(model, i);
+        score += if r < t2 { r } else { t2 };
+        if score > bound {
+            return f64::INFINITY;
+        }
+    }
+    score
 }
 
 /// Options of the RANSAC loop.
@@ -257,19 +281,6 @@ fn draw_distinct(rng: &mut Rng, n: usize, out: &mut [usize]) {
     }
 }
 
-/// The MSAC score of `model` (`INFINITY` once it exceeds `bound`).
-fn msac_score<E: Estimator>(est: &E, model: &E::Model, t2: f64, bound: f64) -> f64 {
-    let mut score = 0.0;
-    for i in 0..est.num_data() {
-        let r = est.residual(model, i);
-        score += if r < t2 { r } else { t2 };
-        if score > bound {
-            return f64::INFINITY;
-        }
-    }
-    score
-}
-
 /// The indices whose residual is within the threshold.
 fn inlier_indices<E: Estimator>(est: &E, model: &E::Model, t2: f64, out: &mut Vec<usize>) {
     out.clear();
@@ -295,7 +306,7 @@ fn local_optimization<E: Estimator>(est: &E, best: &mut Best<E::Model>, t2: f64)
         let Some(model) = est.local_optimize(&best.model, &best.inliers) else {
             break;
         };
-        let score = msac_score(est, &model, t2, f64::INFINITY);
+        let score = est.msac_score(&model, t2, f64::INFINITY);
         if score.partial_cmp(&best.score) != Some(std::cmp::Ordering::Less) {
             break;
         }
@@ -339,7 +350,7 @@ fn keep_best<E: Estimator>(
     let mut improved = false;
     for model in models.drain(..) {
         let limit = best.as_ref().map_or(f64::INFINITY, |b| b.score);
-        let score = msac_score(est, &model, t2, limit);
+        let score = est.msac_score(&model, t2, limit);
         if score < limit {
             let mut inliers = best
                 .take()
@@ -387,7 +398,7 @@ fn final_refit<E: Estimator>(est: &E, best: &mut Best<E::Model>, t2: f64) -> boo
         let Some((model, converged)) = est.final_refit(&best.model, &best.inliers) else {
             break;
         };
-        let score = msac_score(est, &model, t2, f64::INFINITY);
+        let score = est.msac_score(&model, t2, f64::INFINITY);
         // A least-squares refit on the inliers may raise the truncated score a little; reject only a divergence.
         if !(score.is_finite() && score <= best.score * 1.01 + f64::MIN_POSITIVE) {
             break;

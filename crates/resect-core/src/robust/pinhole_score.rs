@@ -1,0 +1,347 @@
+//! The MSAC score of a pose over the matches of a [`Pinhole`] camera, four matches a step.
+//!
+//! The RANSAC loop scores every hypothesis on every match, so the reprojection is written out here instead of
+//! going through [`crate::camera::CameraModel::project`]: the world points and pixels are held one coordinate per
+//! array ([`PinholeMatches`]), and the formula of [`lane_residual`] is evaluated on four matches at a time, on AVX2
+//! registers where the processor has them ([`Kernel::active`]) and on portable lanes (SSE2 pairs) otherwise. Both
+//! loops evaluate the operations of the scalar residual in its order (no fused multiply-adds), so their residuals
+//! are those of [`PinholeMatches::residual`] bit for bit, and both sum them in the same order.
+//!
+//! The residual is `|K (p / p_z) - u|^2` with `p = R X + t`, `INFINITY` where `p_z <= 0` (the camera cannot image
+//! the point), as in [`Pinhole::project`]; the score is `sum_i min(e_i^2, T^2)` (P. H. S. Torr, A. Zisserman,
+//! "MLESAC", CVIU 78(1), 2000), abandoned as `INFINITY` once a partial sum exceeds the bound.
+
+use crate::camera::Pinhole;
+use crate::pose::Pose;
+use crate::refine::pinhole::Kernel;
+use nalgebra::{Vector2, Vector3};
+use wide::f64x4;
+
+/// Matches a step of the vector loop.
+const LANES: usize = 4;
+/// Steps between two comparisons of the partial score with the bound.
+const STEPS_PER_CHECK: usize = 4;
+
+/// World points and their pixels, one coordinate per array (padded to a whole number of steps).
+#[derive(Debug, Clone)]
+pub struct PinholeMatches {
+    camera: Pinhole,
+    len: usize,
+    /// `x`, `y`, `z` of the points and `u`, `v` of the pixels.
+    columns: [Vec<f64>; 5],
+}
+
+/// The pose and camera as the constants of [`lane_residual`].
+#[derive(Clone, Copy)]
+struct Projection {
+    r: [[f64; 3]; 3],
+    t: [f64; 3],
+    camera: Pinhole,
+}
+
+impl Projection {
+    fn new(pose: &Pose, camera: &Pinhole) -> Self {
+        let (r, t) = (&pose.rotation, &pose.translation);
+        Self {
+            r: std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)])),
+            t: [t.x, t.y, t.z],
+            camera: *camera,
+        }
+    }
+}
+
+/// The squared reprojection error of the point `(x, y, z)` observed at `(u, v)`; `INFINITY` behind the camera.
+#[inline(always)]
+fn lane_residual(p: &Projection, x: f64, y: f64, z: f64, u: f64, v: f64) -> f64 {
+    let (r, t, k) = (&p.r, &p.t, &p.camera);
+    let p0 = r[0][0] * x + r[0][1] * y + r[0][2] * z + t[0];
+    let p1 = r[1][0] * x + r[1][1] * y + r[1][2] * z + t[1];
+    let p2 = r[2][0] * x + r[2][1] * y + r[2][2] * z + t[2];
+    let iz = 1.0 / p2;
+    let (nx, ny) = (p0 * iz, p1 * iz);
+    let e0 = k.fx * nx + k.skew * ny + k.cx - u;
+    let e1 = k.fy * ny + k.cy - v;
+    let sq = e0 * e0 + e1 * e1;
+    if p2 > 0.0 {
+        sq
+    } else {
+        f64::INFINITY
+    }
+}
+
+impl PinholeMatches {
+    /// The matches of `points[i]` imaged at `pixels[i]` through `camera` (the shorter length of the two).
+    pub fn new(camera: &Pinhole, points: &[Vector3<f64>], pixels: &[Vector2<f64>]) -> Self {
+        let len = points.len().min(pixels.len());
+        let padded = len.div_ceil(LANES) * LANES;
+        let column = |f: &dyn Fn(usize) -> f64| {
+            let mut c: Vec<f64> = (0..len).map(f).collect();
+            c.resize(padded, 0.0);
+            c
+        };
+        let columns = [
+            column(&|i| points[i].x),
+            column(&|i| points[i].y),
+            column(&|i| points[i].z),
+            column(&|i| pixels[i].x),
+            column(&|i| pixels[i].y),
+        ];
+        Self {
+            camera: *camera,
+            len,
+            columns,
+        }
+    }
+
+    /// The number of matches.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are no matches.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The squared reprojection error of match `i` under `pose` (`INFINITY` behind the camera).
+    pub fn residual(&self, pose: &Pose, i: usize) -> f64 {
+        let c = &self.columns;
+        lane_residual(
+            &Projection::new(pose, &self.camera),
+            c[0][i],
+            c[1][i],
+            c[2][i],
+            c[3][i],
+            c[4][i],
+        )
+    }
+
+    /// The MSAC score `sum_i min(e_i^2, t2)` of `pose`, or `INFINITY` once a partial sum exceeds `bound`.
+    #[allow(unsafe_code)]
+    pub fn msac_score(&self, pose: &Pose, t2: f64, bound: f64) -> f64 {
+        let p = Projection::new(pose, &self.camera);
+        match Kernel::active() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the only requirement is a processor with AVX2 and FMA, which `Kernel::active` checked.
+            Kernel::Avx2 => unsafe { score_avx2(&p, self, t2, bound) },
+            _ => score_lanes(&p, self, t2, bound),
+        }
+    }
+}
+
+/// The lanes of the last step that hold matches (all of them but in a short last step).
+#[inline(always)]
+fn valid_lanes(len: usize, at: usize) -> usize {
+    (len - at).min(LANES)
+}
+
+/// [`PinholeMatches::msac_score`] on portable lanes (SSE2 pairs on x86_64), four matches a step, the bound
+/// compared every [`STEPS_PER_CHECK`] steps.
+fn score_lanes(p: &Projection, m: &PinholeMatches, t2: f64, bound: f64) -> f64 {
+    let lanes =
+        |c: &[f64], at: usize| f64x4::new(c[at..at + LANES].try_into().expect("four values"));
+    let s = f64x4::splat;
+    let [x, y, z, u, v] = &m.columns;
+    let (r, t, k) = (&p.r, &p.t, &p.camera);
+    let row = |i: usize, x: f64x4, y: f64x4, z: f64x4| {
+        s(r[i][0]) * x + s(r[i][1]) * y + s(r[i][2]) * z + s(t[i])
+    };
+    let (zero, t2v, inf) = (s(0.0), s(t2), s(f64::INFINITY));
+    let mut score = 0.0;
+    let mut at = 0;
+    while at < m.len {
+        let mut acc = zero;
+        for _ in 0..STEPS_PER_CHECK {
+            if at >= m.len {
+                break;
+            }
+            let (xv, yv, zv) = (lanes(x, at), lanes(y, at), lanes(z, at));
+            let (p0, p1, p2) = (row(0, xv, yv, zv), row(1, xv, yv, zv), row(2, xv, yv, zv));
+            let iz = s(1.0) / p2;
+            let (nx, ny) = (p0 * iz, p1 * iz);
+            let e0 = s(k.fx) * nx + s(k.skew) * ny + s(k.cx) - lanes(u, at);
+            let e1 = s(k.fy) * ny + s(k.cy) - lanes(v, at);
+            let sq = e0 * e0 + e1 * e1;
+            let residual = p2.simd_gt(zero).select(sq, inf);
+            let truncated = residual.simd_lt(t2v).select(residual, t2v);
+            let valid = valid_lanes(m.len, at);
+            let kept = f64x4::new(std::array::from_fn(|l| if l < valid { 1.0 } else { 0.0 }));
+            acc += truncated * kept;
+            at += LANES;
+        }
+        let a = acc.to_array();
+        score += (a[0] + a[1]) + (a[2] + a[3]);
+        if score > bound {
+            return f64::INFINITY;
+        }
+    }
+    score
+}
+
+/// [`score_lanes`] on AVX2 registers, the same operations in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn score_avx2(p: &Projection, m: &PinholeMatches, t2: f64, bound: f64) -> f64 {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd, _mm256_castpd256_pd128,
+        _mm256_cmp_pd, _mm256_div_pd, _mm256_extractf128_pd, _mm256_mul_pd, _mm256_set1_pd,
+        _mm256_setr_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm_add_pd, _mm_cvtsd_f64,
+        _mm_unpackhi_pd, _mm_unpacklo_pd, _CMP_GT_OQ, _CMP_LT_OQ,
+    };
+    let lanes = |c: &[f64], at: usize| -> __m256d {
+        let four: [f64; 4] = c[at..at + LANES].try_into().expect("four values");
+        bytemuck::cast(four)
+    };
+    let s = _mm256_set1_pd;
+    let (add, sub, mul) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd);
+    let [x, y, z, u, v] = &m.columns;
+    let (r, t, k) = (&p.r, &p.t, &p.camera);
+    let rows: [[__m256d; 4]; 3] =
+        std::array::from_fn(|i| [s(r[i][0]), s(r[i][1]), s(r[i][2]), s(t[i])]);
+    let row = |c: &[__m256d; 4], x: __m256d, y: __m256d, z: __m256d| {
+        add(add(add(mul(c[0], x), mul(c[1], y)), mul(c[2], z)), c[3])
+    };
+    let (fx, fy, skew, cx, cy) = (s(k.fx), s(k.fy), s(k.skew), s(k.cx), s(k.cy));
+    let (zero, one, t2v, inf) = (_mm256_setzero_pd(), s(1.0), s(t2), s(f64::INFINITY));
+    let all = f64::from_bits(u64::MAX);
+    let mut score = 0.0;
+    let mut at = 0;
+    while at < m.len {
+        let mut acc = zero;
+        for _ in 0..STEPS_PER_CHECK {
+            if at >= m.len {
+                break;
+            }
+            let (xv, yv, zv) = (lanes(x, at), lanes(y, at), lanes(z, at));
+            let (p0, p1, p2) = (
+                row(&rows[0], xv, yv, zv),
+                row(&rows[1], xv, yv, zv),
+                row(&rows[2], xv, yv, zv),
+            );
+            let iz = _mm256_div_pd(one, p2);
+            let (nx, ny) = (mul(p0, iz), mul(p1, iz));
+            let e0 = sub(add(add(mul(fx, nx), mul(skew, ny)), cx), lanes(u, at));
+            let e1 = sub(add(mul(fy, ny), cy), lanes(v, at));
+            let sq = add(mul(e0, e0), mul(e1, e1));
+            let residual = _mm256_blendv_pd(inf, sq, _mm256_cmp_pd::<_CMP_GT_OQ>(p2, zero));
+            let truncated =
+                _mm256_blendv_pd(t2v, residual, _mm256_cmp_pd::<_CMP_LT_OQ>(residual, t2v));
+            let kept = match valid_lanes(m.len, at) {
+                LANES => truncated,
+                valid => {
+                    let mask = |l: usize| if l < valid { all } else { 0.0 };
+                    _mm256_and_pd(
+                        truncated,
+                        _mm256_setr_pd(mask(0), mask(1), mask(2), mask(3)),
+                    )
+                }
+            };
+            acc = add(acc, kept);
+            at += LANES;
+        }
+        let (low, high) = (_mm256_castpd256_pd128(acc), _mm256_extractf128_pd::<1>(acc));
+        // (a0 + a1, a2 + a3), then their sum, as the portable loop sums its lanes
+        let pairs = _mm_add_pd(_mm_unpacklo_pd(low, high), _mm_unpackhi_pd(low, high));
+        score += _mm_cvtsd_f64(pairs) + _mm_cvtsd_f64(_mm_unpackhi_pd(pairs, pairs));
+        if score > bound {
+            return f64::INFINITY;
+        }
+    }
+    score
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::CameraModel;
+    use crate::rng::Rng;
+    use nalgebra::{Rotation3, Vector3};
+
+    fn case(n: usize, seed: u64) -> (Pinhole, Pose, Vec<Vector3<f64>>, Vec<Vector2<f64>>) {
+        let mut rng = Rng::new(seed);
+        let camera = Pinhole {
+            fx: 800.0,
+            fy: 790.0,
+            cx: 320.0,
+            cy: 240.0,
+            skew: 1.5,
+        };
+        let axis = Vector3::new(rng.normal(), rng.normal(), rng.normal());
+        let pose = Pose::new(
+            *Rotation3::new(axis * 0.3).matrix(),
+            Vector3::new(0.1, -0.2, 3.0),
+        );
+        // Some points behind the camera, some pixels far off.
+        let points = (0..n)
+            .map(|_| {
+                Vector3::new(
+                    rng.uniform_in(-2.0, 2.0),
+                    rng.uniform_in(-2.0, 2.0),
+                    rng.uniform_in(-5.0, 2.0),
+                )
+            })
+            .collect();
+        let pixels = (0..n)
+            .map(|_| Vector2::new(rng.uniform_in(0.0, 640.0), rng.uniform_in(0.0, 480.0)))
+            .collect();
+        (camera, pose, points, pixels)
+    }
+
+    fn reference(camera: &Pinhole, pose: &Pose, x: &Vector3<f64>, u: &Vector2<f64>) -> f64 {
+        camera
+            .project(&pose.transform(x))
+            .map_or(f64::INFINITY, |px| (px - u).norm_squared())
+    }
+
+    #[test]
+    fn residuals_are_the_projections() {
+        let (camera, pose, points, pixels) = case(37, 1);
+        let m = PinholeMatches::new(&camera, &points, &pixels);
+        for i in 0..points.len() {
+            let (ours, theirs) = (
+                m.residual(&pose, i),
+                reference(&camera, &pose, &points[i], &pixels[i]),
+            );
+            assert!(
+                ours == theirs || (ours - theirs).abs() <= 1e-12 * theirs,
+                "{i}: {ours} against {theirs}"
+            );
+        }
+    }
+
+    #[test]
+    fn every_kernel_gives_the_same_score() {
+        for n in [1, 5, 16, 17, 63, 200] {
+            let (camera, pose, points, pixels) = case(n, 40 + n as u64);
+            let m = PinholeMatches::new(&camera, &points, &pixels);
+            let p = Projection::new(&pose, &camera);
+            let t2 = 150.0 * 150.0;
+            let portable = score_lanes(&p, &m, t2, f64::INFINITY);
+            #[cfg(target_arch = "x86_64")]
+            if Kernel::Avx2.is_available() {
+                #[allow(unsafe_code)]
+                // SAFETY: the processor has AVX2 and FMA.
+                let avx2 = unsafe { score_avx2(&p, &m, t2, f64::INFINITY) };
+                assert_eq!(avx2.to_bits(), portable.to_bits(), "n {n}");
+            }
+            assert!(portable.is_finite() && portable > 0.0);
+        }
+    }
+
+    #[test]
+    fn score_is_the_truncated_sum_and_stops_at_the_bound() {
+        for n in [1, 3, 4, 5, 16, 17, 63] {
+            let (camera, pose, points, pixels) = case(n, 2 + n as u64);
+            let m = PinholeMatches::new(&camera, &points, &pixels);
+            let t2 = 150.0 * 150.0;
+            let sum: f64 = (0..n).map(|i| m.residual(&pose, i).min(t2)).sum();
+            let score = m.msac_score(&pose, t2, f64::INFINITY);
+            assert!(
+                (score - sum).abs() <= 1e-9 * sum,
+                "n {n}: {score} against {sum}"
+            );
+            assert_eq!(m.msac_score(&pose, t2, 0.5 * sum), f64::INFINITY, "n {n}");
+            assert_eq!(m.msac_score(&pose, t2, sum * (1.0 + 1e-9)), score, "n {n}");
+        }
+    }
+}
