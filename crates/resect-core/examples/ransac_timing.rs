@@ -2,8 +2,9 @@
 //! `cargo run --release --example ransac_timing -- write FILE` writes crane scenes (sigma 1 px, outliers uniform in
 //! the 640 x 480 image) for 100, 1,000 and 10,000 matches at 80 % and 90 % outliers;
 //! `cargo run --release --example ransac_timing -- time FILE [THRESHOLD_PX]` runs `ransac_pnp` on every scene and
-//! prints, per cell, the mean time per call, the median samples drawn, the inlier recall and the median rotation
-//! error against the truth.
+//! prints, per cell, the mean time per call (the thread's CPU time, from `/proc/thread-self/schedstat` on Linux,
+//! so that waiting for a shared processor does not count; wall time elsewhere), the median samples drawn, the
+//! inlier recall and the median rotation error against the truth.
 //!
 //! File layout (little-endian): `u64` scene count, then per scene `u64 n`, `f64 outlier ratio`, `f64 fx fy cx cy`,
 //! the true pose as `f64` R (row-major) and t, `n` world points (`3 n f64`), `n` pixels (`2 n f64`) and `n`
@@ -154,6 +155,15 @@ fn read(path: &str) -> Vec<Scene> {
         .collect()
 }
 
+/// The CPU time of this thread (seconds), or the wall time since the first call where it is not available.
+fn cpu_seconds() -> f64 {
+    static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or_else(|| START.get_or_init(Instant::now).elapsed().as_secs_f64(), |ns| ns * 1e-9)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -186,9 +196,9 @@ fn time(path: &str, threshold: f64) {
                 .map(|p| s.camera.unproject(p).unwrap())
                 .collect();
             let obs = Some((&s.camera as &dyn CameraModel, s.pixels.as_slice()));
-            let start = Instant::now();
+            let start = cpu_seconds();
             let r = ransac_pnp(&s.points, &bearings, obs, &options).unwrap();
-            seconds += start.elapsed().as_secs_f64();
+            seconds += cpu_seconds() - start;
             samples.push(r.stats.iterations as f64);
             errors.push(rotation_angle_deg(&r.pose.rotation, &s.truth.rotation));
             truth += s.inlier.iter().filter(|&&b| b).count();

@@ -20,15 +20,17 @@ use wide::f64x4;
 /// Matches a step of the vector loop.
 const LANES: usize = 4;
 /// Steps between two comparisons of the partial score with the bound.
-const STEPS_PER_CHECK: usize = 4;
+const STEPS_PER_CHECK: usize = 8;
 
-/// World points and their pixels, one coordinate per array (padded to a whole number of steps).
+/// Four matches of a step: `x`, `y`, `z` of the points and `u`, `v` of the pixels, one match to a lane.
+type Step = [[f64; LANES]; 5];
+
+/// World points and their pixels, four matches to a [`Step`] (the last one padded with zeros).
 #[derive(Debug, Clone)]
 pub struct PinholeMatches {
     camera: Pinhole,
     len: usize,
-    /// `x`, `y`, `z` of the points and `u`, `v` of the pixels.
-    columns: [Vec<f64>; 5],
+    steps: Vec<Step>,
 }
 
 /// The pose and camera as the constants of [`lane_residual`].
@@ -73,23 +75,17 @@ impl PinholeMatches {
     /// The matches of `points[i]` imaged at `pixels[i]` through `camera` (the shorter length of the two).
     pub fn new(camera: &Pinhole, points: &[Vector3<f64>], pixels: &[Vector2<f64>]) -> Self {
         let len = points.len().min(pixels.len());
-        let padded = len.div_ceil(LANES) * LANES;
-        let column = |f: &dyn Fn(usize) -> f64| {
-            let mut c: Vec<f64> = (0..len).map(f).collect();
-            c.resize(padded, 0.0);
-            c
-        };
-        let columns = [
-            column(&|i| points[i].x),
-            column(&|i| points[i].y),
-            column(&|i| points[i].z),
-            column(&|i| pixels[i].x),
-            column(&|i| pixels[i].y),
-        ];
+        let mut steps = vec![[[0.0; LANES]; 5]; len.div_ceil(LANES)];
+        for (i, (x, u)) in points.iter().zip(pixels).enumerate() {
+            let (step, lane) = (&mut steps[i / LANES], i % LANES);
+            for (c, value) in [x.x, x.y, x.z, u.x, u.y].into_iter().enumerate() {
+                step[c][lane] = value;
+            }
+        }
         Self {
             camera: *camera,
             len,
-            columns,
+            steps,
         }
     }
 
@@ -105,14 +101,14 @@ impl PinholeMatches {
 
     /// The squared reprojection error of match `i` under `pose` (`INFINITY` behind the camera).
     pub fn residual(&self, pose: &Pose, i: usize) -> f64 {
-        let c = &self.columns;
+        let (c, k) = (&self.steps[i / LANES], i % LANES);
         lane_residual(
             &Projection::new(pose, &self.camera),
-            c[0][i],
-            c[1][i],
-            c[2][i],
-            c[3][i],
-            c[4][i],
+            c[0][k],
+            c[1][k],
+            c[2][k],
+            c[3][k],
+            c[4][k],
         )
     }
 
@@ -129,53 +125,56 @@ impl PinholeMatches {
     }
 }
 
-/// The lanes of the last step that hold matches (all of them but in a short last step).
-#[inline(always)]
-fn valid_lanes(len: usize, at: usize) -> usize {
-    (len - at).min(LANES)
+/// The steps of `m` whose four lanes all hold matches, then the short last one with its number of matches.
+fn split_steps(m: &PinholeMatches) -> (&[Step], Option<(&Step, usize)>) {
+    let full = m.len / LANES;
+    let (steps, rest) = m.steps.split_at(full);
+    (steps, rest.first().map(|last| (last, m.len - full * LANES)))
 }
 
-/// [`PinholeMatches::msac_score`] on portable lanes (SSE2 pairs on x86_64), four matches a step, the bound
-/// compared every [`STEPS_PER_CHECK`] steps.
+/// [`PinholeMatches::msac_score`] on portable lanes (SSE2 pairs on x86_64): the steps summed lane by lane, the
+/// lanes summed `(a0 + a1) + (a2 + a3)` and the partial score compared with the bound every [`STEPS_PER_CHECK`]
+/// steps.
 fn score_lanes(p: &Projection, m: &PinholeMatches, t2: f64, bound: f64) -> f64 {
-    let lanes =
-        |c: &[f64], at: usize| f64x4::new(c[at..at + LANES].try_into().expect("four values"));
-    let s = f64x4::splat;
-    let [x, y, z, u, v] = &m.columns;
+    let sp = f64x4::splat;
     let (r, t, k) = (&p.r, &p.t, &p.camera);
-    let row = |i: usize, x: f64x4, y: f64x4, z: f64x4| {
-        s(r[i][0]) * x + s(r[i][1]) * y + s(r[i][2]) * z + s(t[i])
+    let rows: [[f64x4; 4]; 3] =
+        std::array::from_fn(|i| [sp(r[i][0]), sp(r[i][1]), sp(r[i][2]), sp(t[i])]);
+    let (fx, fy, skew, cx, cy) = (sp(k.fx), sp(k.fy), sp(k.skew), sp(k.cx), sp(k.cy));
+    let (zero, one, t2v, inf) = (sp(0.0), sp(1.0), sp(t2), sp(f64::INFINITY));
+    let truncated = |s: &Step| {
+        let [x, y, z, u, v] = s.map(f64x4::new);
+        let row = |c: &[f64x4; 4]| c[0] * x + c[1] * y + c[2] * z + c[3];
+        let (p0, p1, p2) = (row(&rows[0]), row(&rows[1]), row(&rows[2]));
+        let iz = one / p2;
+        let (nx, ny) = (p0 * iz, p1 * iz);
+        let e0 = fx * nx + skew * ny + cx - u;
+        let e1 = fy * ny + cy - v;
+        let residual = p2.simd_gt(zero).select(e0 * e0 + e1 * e1, inf);
+        residual.simd_lt(t2v).select(residual, t2v)
     };
-    let (zero, t2v, inf) = (s(0.0), s(t2), s(f64::INFINITY));
+    let lane_sum = |a: f64x4| {
+        let a = a.to_array();
+        (a[0] + a[1]) + (a[2] + a[3])
+    };
+    let (steps, last) = split_steps(m);
     let mut score = 0.0;
-    let mut at = 0;
-    while at < m.len {
-        let mut acc = zero;
-        for _ in 0..STEPS_PER_CHECK {
-            if at >= m.len {
-                break;
-            }
-            let (xv, yv, zv) = (lanes(x, at), lanes(y, at), lanes(z, at));
-            let (p0, p1, p2) = (row(0, xv, yv, zv), row(1, xv, yv, zv), row(2, xv, yv, zv));
-            let iz = s(1.0) / p2;
-            let (nx, ny) = (p0 * iz, p1 * iz);
-            let e0 = s(k.fx) * nx + s(k.skew) * ny + s(k.cx) - lanes(u, at);
-            let e1 = s(k.fy) * ny + s(k.cy) - lanes(v, at);
-            let sq = e0 * e0 + e1 * e1;
-            let residual = p2.simd_gt(zero).select(sq, inf);
-            let truncated = residual.simd_lt(t2v).select(residual, t2v);
-            let valid = valid_lanes(m.len, at);
-            let kept = f64x4::new(std::array::from_fn(|l| if l < valid { 1.0 } else { 0.0 }));
-            acc += truncated * kept;
-            at += LANES;
-        }
-        let a = acc.to_array();
-        score += (a[0] + a[1]) + (a[2] + a[3]);
+    for block in steps.chunks(STEPS_PER_CHECK) {
+        let acc = block.iter().fold(zero, |acc, s| acc + truncated(s));
+        score += lane_sum(acc);
         if score > bound {
             return f64::INFINITY;
         }
     }
-    score
+    if let Some((s, valid)) = last {
+        let kept = f64x4::new(std::array::from_fn(|l| if l < valid { 1.0 } else { 0.0 }));
+        score += lane_sum(truncated(s) * kept);
+    }
+    if score > bound {
+        f64::INFINITY
+    } else {
+        score
+    }
 }
 
 /// [`score_lanes`] on AVX2 registers, the same operations in the same order.
@@ -188,66 +187,50 @@ fn score_avx2(p: &Projection, m: &PinholeMatches, t2: f64, bound: f64) -> f64 {
         _mm256_setr_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm_add_pd, _mm_cvtsd_f64,
         _mm_unpackhi_pd, _mm_unpacklo_pd, _CMP_GT_OQ, _CMP_LT_OQ,
     };
-    let lanes = |c: &[f64], at: usize| -> __m256d {
-        let four: [f64; 4] = c[at..at + LANES].try_into().expect("four values");
-        bytemuck::cast(four)
-    };
-    let s = _mm256_set1_pd;
+    let sp = _mm256_set1_pd;
     let (add, sub, mul) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd);
-    let [x, y, z, u, v] = &m.columns;
     let (r, t, k) = (&p.r, &p.t, &p.camera);
     let rows: [[__m256d; 4]; 3] =
-        std::array::from_fn(|i| [s(r[i][0]), s(r[i][1]), s(r[i][2]), s(t[i])]);
-    let row = |c: &[__m256d; 4], x: __m256d, y: __m256d, z: __m256d| {
-        add(add(add(mul(c[0], x), mul(c[1], y)), mul(c[2], z)), c[3])
+        std::array::from_fn(|i| [sp(r[i][0]), sp(r[i][1]), sp(r[i][2]), sp(t[i])]);
+    let (fx, fy, skew, cx, cy) = (sp(k.fx), sp(k.fy), sp(k.skew), sp(k.cx), sp(k.cy));
+    let (zero, one, t2v, inf) = (_mm256_setzero_pd(), sp(1.0), sp(t2), sp(f64::INFINITY));
+    let truncated = |s: &Step| {
+        let [x, y, z, u, v] = s.map(bytemuck::cast::<[f64; LANES], __m256d>);
+        let row = |c: &[__m256d; 4]| add(add(add(mul(c[0], x), mul(c[1], y)), mul(c[2], z)), c[3]);
+        let (p0, p1, p2) = (row(&rows[0]), row(&rows[1]), row(&rows[2]));
+        let iz = _mm256_div_pd(one, p2);
+        let (nx, ny) = (mul(p0, iz), mul(p1, iz));
+        let e0 = sub(add(add(mul(fx, nx), mul(skew, ny)), cx), u);
+        let e1 = sub(add(mul(fy, ny), cy), v);
+        let sq = add(mul(e0, e0), mul(e1, e1));
+        let residual = _mm256_blendv_pd(inf, sq, _mm256_cmp_pd::<_CMP_GT_OQ>(p2, zero));
+        _mm256_blendv_pd(t2v, residual, _mm256_cmp_pd::<_CMP_LT_OQ>(residual, t2v))
     };
-    let (fx, fy, skew, cx, cy) = (s(k.fx), s(k.fy), s(k.skew), s(k.cx), s(k.cy));
-    let (zero, one, t2v, inf) = (_mm256_setzero_pd(), s(1.0), s(t2), s(f64::INFINITY));
-    let all = f64::from_bits(u64::MAX);
-    let mut score = 0.0;
-    let mut at = 0;
-    while at < m.len {
-        let mut acc = zero;
-        for _ in 0..STEPS_PER_CHECK {
-            if at >= m.len {
-                break;
-            }
-            let (xv, yv, zv) = (lanes(x, at), lanes(y, at), lanes(z, at));
-            let (p0, p1, p2) = (
-                row(&rows[0], xv, yv, zv),
-                row(&rows[1], xv, yv, zv),
-                row(&rows[2], xv, yv, zv),
-            );
-            let iz = _mm256_div_pd(one, p2);
-            let (nx, ny) = (mul(p0, iz), mul(p1, iz));
-            let e0 = sub(add(add(mul(fx, nx), mul(skew, ny)), cx), lanes(u, at));
-            let e1 = sub(add(mul(fy, ny), cy), lanes(v, at));
-            let sq = add(mul(e0, e0), mul(e1, e1));
-            let residual = _mm256_blendv_pd(inf, sq, _mm256_cmp_pd::<_CMP_GT_OQ>(p2, zero));
-            let truncated =
-                _mm256_blendv_pd(t2v, residual, _mm256_cmp_pd::<_CMP_LT_OQ>(residual, t2v));
-            let kept = match valid_lanes(m.len, at) {
-                LANES => truncated,
-                valid => {
-                    let mask = |l: usize| if l < valid { all } else { 0.0 };
-                    _mm256_and_pd(
-                        truncated,
-                        _mm256_setr_pd(mask(0), mask(1), mask(2), mask(3)),
-                    )
-                }
-            };
-            acc = add(acc, kept);
-            at += LANES;
-        }
-        let (low, high) = (_mm256_castpd256_pd128(acc), _mm256_extractf128_pd::<1>(acc));
-        // (a0 + a1, a2 + a3), then their sum, as the portable loop sums its lanes
+    let lane_sum = |a: __m256d| {
+        let (low, high) = (_mm256_castpd256_pd128(a), _mm256_extractf128_pd::<1>(a));
         let pairs = _mm_add_pd(_mm_unpacklo_pd(low, high), _mm_unpackhi_pd(low, high));
-        score += _mm_cvtsd_f64(pairs) + _mm_cvtsd_f64(_mm_unpackhi_pd(pairs, pairs));
+        _mm_cvtsd_f64(pairs) + _mm_cvtsd_f64(_mm_unpackhi_pd(pairs, pairs))
+    };
+    let (steps, last) = split_steps(m);
+    let mut score = 0.0;
+    for block in steps.chunks(STEPS_PER_CHECK) {
+        let acc = block.iter().fold(zero, |acc, s| add(acc, truncated(s)));
+        score += lane_sum(acc);
         if score > bound {
             return f64::INFINITY;
         }
     }
-    score
+    if let Some((s, valid)) = last {
+        let all = f64::from_bits(u64::MAX);
+        let mask = |l: usize| if l < valid { all } else { 0.0 };
+        let kept = _mm256_setr_pd(mask(0), mask(1), mask(2), mask(3));
+        score += lane_sum(_mm256_and_pd(truncated(s), kept));
+    }
+    if score > bound {
+        f64::INFINITY
+    } else {
+        score
+    }
 }
 
 #[cfg(test)]
