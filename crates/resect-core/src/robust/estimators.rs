@@ -3,7 +3,9 @@
 //! - [`CentralPose`]: Lambda Twist P3P ([`crate::pnp::p3p::p3p`], up to four poses, no heap) on three bearings;
 //!   the residual is the pixel reprojection error through a [`CameraModel`] (threshold in pixels) or the angle
 //!   between the bearing and the transformed point (threshold in radians); the local optimization is
-//!   Levenberg-Marquardt on the inliers ([`refine_reprojection`] with a camera, [`refine_bearings`] without).
+//!   Levenberg-Marquardt on the inliers ([`refine_reprojection`] with a camera, [`refine_bearings`] without). With a
+//!   plain pinhole camera ([`CameraModel::as_pinhole`]) the reprojection is written out on matches laid out for
+//!   it, four a step ([`PinholeMatches`]), rather than called through the camera model for every match.
 //! - [`GeneralizedPose`]: the generalized P3P by three quadrics ([`crate::gpnp::gp3p::gp3p`], up to eight poses,
 //!   the solutions of Chen & Chang's NP3P at a fifth of its time) on three rays; the
 //!   residual is the angle between the ray and the direction from its origin to the transformed point (radians);
@@ -57,7 +59,17 @@ pub fn degenerate_points(p: &[V3; 3]) -> bool {
 
 /// Whether two world points are one position (to 1e-12 of their size).
 fn same_point(a: &V3, b: &V3) -> bool {
-    (a - b).norm() <= 1e-12 * a.amax().max(b.amax())
+    let tolerance = 1e-12 * a.amax().max(b.amax());
+    (a - b).norm_squared() <= tolerance * tolerance
+}
+
+/// Whether two bearings are closer than [`SAMPLE_COINCIDENT_BEARING`]: `atan2(|a x b|, a . b)` below it, that is
+/// `a . b > 0` and `|a x b| < tan(angle) a . b`, where `tan(angle)` is `angle` to rounding (the next term,
+/// `angle^3 / 3`, is 1e-18 of it). No arc tangent.
+fn coincident_bearings(a: &V3, b: &V3) -> bool {
+    let c = a.dot(b);
+    let bound = SAMPLE_COINCIDENT_BEARING * c;
+    c > 0.0 && a.cross(b).norm_squared() < bound * bound
 }
 
 /// The angle between two non-zero vectors (robust near 0 and pi).
@@ -156,7 +168,7 @@ impl<'a> CentralPose<'a> {
         };
         let p = [self.points[s[0]], self.points[s[1]]];
         let b = [self.bearings[s[0]], self.bearings[s[1]]];
-        if same_point(&p[0], &p[1]) || angle(&b[0], &b[1]) < SAMPLE_COINCIDENT_BEARING {
+        if same_point(&p[0], &p[1]) || coincident_bearings(&b[0], &b[1]) {
             return;
         }
         models.extend(up2p(&p, &b, &g.in_camera, &g.in_world));
@@ -189,9 +201,9 @@ impl Estimator for CentralPose<'_> {
             self.bearings[s[2]],
         ];
         if degenerate_points(&p)
-            || angle(&b[0], &b[1]) < SAMPLE_COINCIDENT_BEARING
-            || angle(&b[0], &b[2]) < SAMPLE_COINCIDENT_BEARING
-            || angle(&b[1], &b[2]) < SAMPLE_COINCIDENT_BEARING
+            || coincident_bearings(&b[0], &b[1])
+            || coincident_bearings(&b[0], &b[2])
+            || coincident_bearings(&b[1], &b[2])
         {
             return;
         }
