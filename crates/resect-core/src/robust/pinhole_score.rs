@@ -1,8 +1,9 @@
 //! The MSAC score of a pose over the matches of a [`Pinhole`] camera, four matches a step.
 //!
 //! The RANSAC loop scores every hypothesis on every match, so the reprojection is written out here instead of
-//! going through [`crate::camera::CameraModel::project`]: the world points and pixels are held one coordinate per
-//! array ([`PinholeMatches`]), and the formula of [`lane_residual`] is evaluated on four matches at a time, on AVX2
+//! going through [`crate::camera::CameraModel::project`]: the world points and pixels are held four matches to a
+//! step, one coordinate per lane ([`PinholeMatches`]), and the formula of [`lane_residual`] is evaluated on a step at
+//! a time, on AVX2
 //! registers where the processor has them ([`Kernel::active`]) and on portable lanes (SSE2 pairs) otherwise. Both
 //! loops evaluate the operations of the scalar residual in its order (no fused multiply-adds), so their residuals
 //! are those of [`PinholeMatches::residual`] bit for bit, and both sum them in the same order.
@@ -290,6 +291,71 @@ mod tests {
                 "{i}: {ours} against {theirs}"
             );
         }
+    }
+
+    /// The pinhole seen only through `project`, so that the estimator takes the generic path.
+    struct Opaque(Pinhole);
+
+    impl CameraModel for Opaque {
+        fn project(&self, p: &Vector3<f64>) -> Option<Vector2<f64>> {
+            self.0.project(p)
+        }
+        fn project_with_jacobian(
+            &self,
+            p: &Vector3<f64>,
+        ) -> Option<(Vector2<f64>, nalgebra::Matrix2x3<f64>)> {
+            self.0.project_with_jacobian(p)
+        }
+        fn unproject(
+            &self,
+            u: &Vector2<f64>,
+        ) -> Result<Vector3<f64>, crate::camera::UnprojectError> {
+            self.0.unproject(u)
+        }
+    }
+
+    #[test]
+    fn ransac_answers_as_through_the_camera_model() {
+        use crate::robust::estimators::{CentralPose, CentralResidual};
+        use crate::robust::ransac::{ransac, RansacOptions};
+        let s = crate::sim::wang_zhao_scene(150, 1.0, false, None, 5).unwrap();
+        let mut rng = Rng::new(6);
+        let pixels: Vec<Vector2<f64>> = s
+            .pixels
+            .iter()
+            .map(|p| {
+                if rng.uniform() < 0.7 {
+                    Vector2::new(rng.uniform_in(0.0, 640.0), rng.uniform_in(0.0, 480.0))
+                } else {
+                    *p
+                }
+            })
+            .collect();
+        let bearings: Vec<Vector3<f64>> = pixels
+            .iter()
+            .map(|p| s.camera.unproject(p).unwrap())
+            .collect();
+        let options = RansacOptions {
+            threshold: 3.5,
+            ..RansacOptions::default()
+        };
+        let opaque = Opaque(s.camera);
+        let run = |camera: &dyn CameraModel| {
+            let residual = CentralResidual::Reprojection {
+                camera,
+                pixels: &pixels,
+            };
+            ransac(
+                &CentralPose::new(&s.object_points, &bearings, residual),
+                &options,
+            )
+            .unwrap()
+        };
+        let (fast, generic) = (run(&s.camera), run(&opaque));
+        assert_eq!(fast.inliers, generic.inliers);
+        assert_eq!(fast.stats.iterations, generic.stats.iterations);
+        assert!((fast.model.rotation - generic.model.rotation).amax() < 1e-12);
+        assert!((fast.model.translation - generic.model.translation).amax() < 1e-12);
     }
 
     #[test]
