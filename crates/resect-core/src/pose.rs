@@ -119,7 +119,7 @@ impl Pose {
     /// `tolerance` radians apart and translations less than `tolerance (1 + the larger norm)` apart.
     pub fn same_as(&self, other: &Pose, tolerance: f64) -> bool {
         let scale = 1.0 + self.translation.norm().max(other.translation.norm());
-        rotation_angle(&self.rotation, &other.rotation) < tolerance
+        rotations_within(&self.rotation, &other.rotation, tolerance)
             && (self.translation - other.translation).norm() < tolerance * scale
     }
 }
@@ -341,6 +341,14 @@ pub fn rotation_angle(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
     rvec_from_matrix(&(a.transpose() * b)).norm()
 }
 
+/// Whether the rotation taking `a` to `b` turns by less than `angle` (radians, at most pi): [`rotation_angle`]
+/// `< angle` without its logarithm, from `|a - b|_F^2 = 8 sin^2(theta / 2)` (accurate for small angles, where
+/// it reads the differences of the entries directly).
+pub fn rotations_within(a: &Matrix3<f64>, b: &Matrix3<f64>, angle: f64) -> bool {
+    let half = (0.5 * angle).sin();
+    (a - b).norm_squared() < 8.0 * half * half
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -363,6 +371,25 @@ mod tests {
             // a turn about the vector's own axis
             let axis = r / r.amax();
             assert!((m * axis - axis).amax() < 1e-12, "{r:?}: {m:?}");
+        }
+    }
+
+    #[test]
+    fn rotations_within_an_angle_agree_with_the_rotation_angle() {
+        let mut rng = crate::rng::Rng::new(7);
+        for k in 0..2000 {
+            let a = rng.rotation();
+            // turns from 1e-9 to 3 rad, each tested against bounds 1 % either side of it
+            let theta = 1e-9 * (3e9f64).powf(k as f64 / 2000.0);
+            let axis = Vector3::new(rng.normal(), rng.normal(), rng.normal()).normalize();
+            let b = matrix_from_rvec(&(axis * theta)) * a;
+            let angle = rotation_angle(&a, &b);
+            assert!(
+                (angle - theta).abs() <= 1e-6 * theta + 1e-15,
+                "{theta:e}: {angle:e}"
+            );
+            assert!(rotations_within(&a, &b, 1.01 * theta), "{theta:e}");
+            assert!(!rotations_within(&a, &b, 0.99 * theta), "{theta:e}");
         }
     }
 }

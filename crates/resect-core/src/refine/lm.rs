@@ -304,11 +304,31 @@ where
     if !at.cost.is_finite() {
         return None;
     }
-    Some(if damped {
-        levenberg_marquardt(start, at, options, final_step, &linearize)
-    } else {
-        gauss_newton(start, at, options, &linearize, &cost_at)
-    })
+    match damped {
+        true => levenberg_marquardt(start, at, options, final_step, &linearize, |_, _, _| false),
+        false => Some(gauss_newton(start, at, options, &linearize, &cost_at)),
+    }
+}
+
+/// The damped [`minimize_pose`] (with its unverified last correction) that gives up as soon as
+/// `abandon(pose, cost, iterations)` holds after an accepted step: `None` then, or when the cost at the start is
+/// not finite. A caller that knows where a refinement is going (next to a minimum found from another start)
+/// saves the steps left.
+pub(crate) fn minimize_pose_until<L, A>(
+    start: Pose,
+    options: &LmOptions,
+    linearize: L,
+    abandon: A,
+) -> Option<Minimum>
+where
+    L: Fn(&Pose) -> Linearization,
+    A: Fn(&Pose, f64, usize) -> bool,
+{
+    let at = linearize(&start);
+    if !at.cost.is_finite() {
+        return None;
+    }
+    levenberg_marquardt(start, at, options, true, &linearize, abandon)
 }
 
 /// Why to stop before solving another step at `at`: a zero cost or a gradient within tolerance, the iteration
@@ -389,17 +409,20 @@ where
     }
 }
 
-/// Levenberg-Marquardt from `pose` (linearized at `at`), with the unverified last correction of `final_step`.
-fn levenberg_marquardt<S, const D: usize, L>(
+/// Levenberg-Marquardt from `pose` (linearized at `at`), with the unverified last correction of `final_step`;
+/// `None` when `abandon(state, cost, iterations)` holds after an accepted step.
+fn levenberg_marquardt<S, const D: usize, L, A>(
     mut pose: S,
     mut at: Linearization<D>,
     options: &LmOptions,
     final_step: bool,
     linearize: &L,
-) -> Minimum<S, D>
+    abandon: A,
+) -> Option<Minimum<S, D>>
 where
     S: Manifold<D>,
     L: Fn(&S) -> Linearization<D>,
+    A: Fn(&S, f64, usize) -> bool,
 {
     let mut lambda = options.initial_lambda.max(0.0);
     let mut nu = 2.0;
@@ -448,6 +471,9 @@ where
             if decrease <= options.relative_cost_tolerance * cost {
                 break Termination::CostTolerance;
             }
+            if abandon(&pose, at.cost, iterations) {
+                return None;
+            }
         } else {
             match raised_damping(lambda, nu) {
                 Some(raised) => (lambda, nu) = raised,
@@ -467,13 +493,13 @@ where
             pose = next;
         }
     }
-    Minimum {
+    Some(Minimum {
         pose,
         iterations,
         termination,
         at,
         corrected,
-    }
+    })
 }
 
 /// Up to `steps` Newton steps from `start` without damping or a line search, each kept while the cost stays

@@ -28,7 +28,8 @@ use crate::pose::Pose;
 use frame_change::normal_to_original;
 pub(crate) use lm::Linearization;
 use lm::{
-    minimize, minimize_pose, newton_polish, restricted_to_axis, AboutAxis, Minimum, NormalSums,
+    minimize, minimize_pose, minimize_pose_until, newton_polish, restricted_to_axis, AboutAxis,
+    Minimum, NormalSums,
 };
 use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector3};
 use pinhole::{linearize_pinhole, pinhole_residual_norms};
@@ -217,6 +218,31 @@ pub(crate) fn refine_in_frame(
     minimize_in_frame(pose, (sim, xs), observations, prior, Minimizer::Lm(options))
 }
 
+/// [`refine_in_frame`] without a prior that gives up as soon as `abandon(pose, cost, iterations)` holds after an
+/// accepted step (`pose` of the normalized scene): `None` then.
+pub(crate) fn refine_in_frame_until(
+    pose: &Pose,
+    (sim, xs): (&Frame, &[Vector3<f64>]),
+    observations: Observations<'_>,
+    options: &LmOptions,
+    abandon: &dyn Fn(&Pose, f64, usize) -> bool,
+) -> Option<LmResult> {
+    let abandoned = std::cell::Cell::new(false);
+    let watched = |p: &Pose, cost: f64, iterations: usize| {
+        let stop = abandon(p, cost, iterations);
+        abandoned.set(stop);
+        stop
+    };
+    let found = minimize_in_frame(
+        pose,
+        (sim, xs),
+        observations,
+        None,
+        Minimizer::LmUntil(options, &watched),
+    );
+    (!abandoned.get()).then_some(found)
+}
+
 /// A converged `pose` (original frame) taken on to the minimum to rounding by [`newton_polish`], on the scene of
 /// [`refine_in_frame`]: refinements stopped by their tolerances at different places near one minimum (about
 /// 1e-6 of a standard deviation from it) give one pose.
@@ -234,6 +260,8 @@ pub(crate) fn polish_in_frame(
 #[derive(Clone, Copy)]
 enum Minimizer<'o> {
     Lm(&'o LmOptions),
+    /// Levenberg-Marquardt that gives up when the check says so ([`refine_in_frame_until`]).
+    LmUntil(&'o LmOptions, &'o dyn Fn(&Pose, f64, usize) -> bool),
     Polish,
 }
 
@@ -460,7 +488,7 @@ where
     let state = AboutAxis { pose: start, axis };
     let restricted = |s: &AboutAxis| restricted_to_axis(&linearized_at(&s.pose), &axis);
     let found = match options {
-        Minimizer::Lm(options) => {
+        Minimizer::Lm(options) | Minimizer::LmUntil(options, _) => {
             minimize(state, options, true, true, restricted, |s: &AboutAxis| {
                 cost_at(&s.pose)
             })
@@ -527,6 +555,9 @@ where
                 // the damped iteration takes the cost from the linearization of each trial
                 cost_at,
             ),
+            Minimizer::LmUntil(options, abandon) => {
+                minimize_pose_until(normalized_start, options, linearized_at, abandon)
+            }
             Minimizer::Polish => newton_polish(normalized_start, POLISH_STEPS, linearized_at),
         },
     };

@@ -14,7 +14,7 @@
 //! other refined minimum the noise explains, an attitude the noise pins down). Otherwise `auto` runs its full
 //! multi-start ([`super::full`]), so the hard problems get the same answer as with the full search alone.
 
-use super::{Problem, Solution};
+use super::{rank_minima, Problem, Solution};
 use crate::estimate::auto::{
     all_triples, pre_refine_indices, refined_starts, score_indices, CENTRAL_RANDOM_TRIPLES,
     CENTRAL_RANDOM_TRIPLES_PRE_REFINED, DISTINCT_START_ANGLE, FAST_ALL_TRIPLES_UP_TO,
@@ -26,8 +26,8 @@ use crate::geometry::frame::Frame;
 use crate::geometry::shape::widest_triple;
 use crate::pnp::ippe::ippe;
 use crate::pnp::p3p::p3p;
-use crate::pose::{rotation_angle, Pose};
-use crate::refine::{refine_in_frame, LmOptions, Observations};
+use crate::pose::{rotations_within, Pose};
+use crate::refine::{refine_in_frame, refine_in_frame_until, LmOptions, LmResult, Observations};
 use crate::report::Stat;
 use crate::rng::Rng;
 use nalgebra::{Vector2, Vector3};
@@ -60,12 +60,46 @@ pub(crate) fn solve(problem: &Problem<'_>) -> Option<Vec<Solution>> {
         (&prepared.frame, normalized),
         problem.observations,
     );
-    // the refinement reads the observations only (the unit bearings are never needed here)
-    let no_bearings = || -> &[Vector3<f64>] { &[] };
-    let found = problem
-        .refine_and_rank(&polished, &[], candidates, stats, no_bearings)
-        .ok()?;
+    let refined = refined_distinct(problem, &polished);
+    let found = rank_minima(refined, Vec::new(), candidates, stats, problem).ok()?;
     is_easy(&found[0], problem).then_some(found)
+}
+
+/// A refinement of the fast path is given up once it comes within this ([`Pose::same_as`], normalized frame) of
+/// a minimum an earlier start reached, at no lower cost: it is on its way there. Refinements bound for another
+/// minimum passed no closer than 1e-3 to a found one (2,000 crane scenes per case, 4-6 points, coplanar and not,
+/// 1-3 px), and two minima this close are one within the precision of any pose from 4-6 points.
+const MERGE_RADIUS: f64 = 1e-4;
+
+/// Each start refined (best score first) on all points, except those that come within [`MERGE_RADIUS`] of a
+/// converged minimum found before them: the minima the full refinement of every start reaches, without the
+/// steps spent on copies of them (at 4-6 points, all but one or two of the 8-16 starts are copies).
+fn refined_distinct(problem: &Problem<'_>, starts: &[Pose]) -> Vec<LmResult> {
+    let frame = &problem.prepared.frame;
+    let scene = (frame, problem.prepared.normalized.as_slice());
+    let mut minima: Vec<(Pose, f64)> = Vec::with_capacity(4);
+    let mut found: Vec<LmResult> = Vec::with_capacity(starts.len());
+    for start in starts {
+        let known = |pose: &Pose, cost: f64, _: usize| {
+            minima
+                .iter()
+                .any(|(m, c)| cost >= *c && m.same_as(pose, MERGE_RADIUS))
+        };
+        let Some(r) = refine_in_frame_until(
+            start,
+            scene,
+            problem.observations,
+            &problem.options.lm,
+            &known,
+        ) else {
+            continue;
+        };
+        if r.converged && r.cost.is_finite() {
+            minima.push((frame.pose_to_normalized(&r.pose), r.cost));
+        }
+        found.push(r);
+    }
+    found
 }
 
 /// The most P3P starts refined beside the two IPPE poses on coplanar points: with 8, the fast path's verdicts
@@ -199,7 +233,7 @@ pub fn fast_starts(points: &[Vector3<f64>], bearings: &[Vector3<f64>], keep: usi
         }
         if !out
             .iter()
-            .any(|q| rotation_angle(&q.rotation, &pose.rotation) < DISTINCT_START_ANGLE)
+            .any(|q| rotations_within(&q.rotation, &pose.rotation, DISTINCT_START_ANGLE))
         {
             out.push(pose);
         }
