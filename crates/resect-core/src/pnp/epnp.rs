@@ -25,7 +25,7 @@ use crate::geometry::frame::Frame;
 use crate::geometry::rigid::fit_rigid;
 use crate::geometry::shape::{is_coplanar, principal_axes};
 use crate::pose::{rotation_angle as rotation_angle_between, Pose};
-use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix4, SymmetricEigen, Vector3, Vector4};
 
 /// Gauss-Newton iterations on the betas (the paper's code uses 5; exact data converges quadratically).
 const BETA_GN_ITERATIONS: usize = 50;
@@ -366,18 +366,25 @@ fn relinearized(diffs: &NullDiffs, rho: &[f64]) -> Option<Vec<f64>> {
 /// instead of stopping at the first step that does not decrease the cost.
 fn gauss_newton(diffs: &NullDiffs, rho: &[f64], betas: &mut [f64]) {
     let (np, nv) = (diffs.pairs(), diffs.vectors());
-    let mut jac = DMatrix::<f64>::zeros(np, nv);
-    let mut res = DVector::<f64>::zeros(np);
-    let eval = |betas: &[f64], jac: &mut DMatrix<f64>, res: &mut DVector<f64>| {
-        for p in 0..np {
-            let w: Vector3<f64> = (0..nv).map(|k| diffs.d[k][p] * betas[k]).sum();
-            res[p] = w.norm_squared() - rho[p];
-            for k in 0..nv {
-                jac[(p, k)] = 2.0 * w.dot(&diffs.d[k][p]);
+    if np > MAX_PAIRS || nv > MAX_VECTORS || betas.len() != nv {
+        return;
+    }
+    // the residuals and their Jacobian in fixed-size arrays (at most 6 pairs and 4 betas): no allocation per step
+    let eval =
+        |betas: &[f64], jac: &mut [[f64; MAX_VECTORS]; MAX_PAIRS], res: &mut [f64; MAX_PAIRS]| {
+            let mut sum = 0.0;
+            for p in 0..np {
+                let w: Vector3<f64> = (0..nv).map(|k| diffs.d[k][p] * betas[k]).sum();
+                res[p] = w.norm_squared() - rho[p];
+                for k in 0..nv {
+                    jac[p][k] = 2.0 * w.dot(&diffs.d[k][p]);
+                }
+                sum += res[p] * res[p];
             }
-        }
-        res.norm_squared()
-    };
+            sum
+        };
+    let mut jac = [[0.0; MAX_VECTORS]; MAX_PAIRS];
+    let mut res = [0.0; MAX_PAIRS];
     let mut cost = eval(betas, &mut jac, &mut res);
     let mut lambda = 0.0;
     let mut rejected = 0;
@@ -385,22 +392,30 @@ fn gauss_newton(diffs: &NullDiffs, rho: &[f64], betas: &mut [f64]) {
         if cost == 0.0 || rejected > 12 {
             return;
         }
-        let jtj = jac.transpose() * &jac;
-        let mut damped = jtj.clone();
+        // J^T J and J^T r; the betas beyond `nv` get an identity block and no gradient (a zero step)
+        let mut jtj = Matrix4::<f64>::identity();
+        let mut jtr = Vector4::<f64>::zeros();
+        for k in 0..nv {
+            for l in 0..nv {
+                jtj[(k, l)] = (0..np).map(|p| jac[p][k] * jac[p][l]).sum();
+            }
+            jtr[k] = (0..np).map(|p| jac[p][k] * res[p]).sum();
+        }
+        let mut damped = jtj;
         for k in 0..nv {
             damped[(k, k)] += lambda * jtj[(k, k)].max(1e-300);
         }
-        let Some(step) = damped
-            .cholesky()
-            .map(|c| c.solve(&(-(jac.transpose() * &res))))
-        else {
+        let Some(step) = damped.cholesky().map(|c| c.solve(&(-jtr))) else {
             lambda = if lambda == 0.0 { 1e-6 } else { lambda * 10.0 };
             rejected += 1;
             continue;
         };
-        let trial: Vec<f64> = betas.iter().zip(step.iter()).map(|(b, s)| b + s).collect();
-        let (mut jt, mut rt) = (jac.clone(), res.clone());
-        let trial_cost = eval(&trial, &mut jt, &mut rt);
+        let mut trial = [0.0; MAX_VECTORS];
+        for k in 0..nv {
+            trial[k] = betas[k] + step[k];
+        }
+        let (mut jt, mut rt) = (jac, res);
+        let trial_cost = eval(&trial[..nv], &mut jt, &mut rt);
         if trial_cost.is_nan() || trial_cost >= cost {
             lambda = if lambda == 0.0 { 1e-6 } else { lambda * 10.0 };
             rejected += 1;
@@ -408,7 +423,7 @@ fn gauss_newton(diffs: &NullDiffs, rho: &[f64], betas: &mut [f64]) {
         }
         rejected = 0;
         lambda *= 0.1;
-        betas.copy_from_slice(&trial);
+        betas.copy_from_slice(&trial[..nv]);
         (jac, res, cost) = (jt, rt, trial_cost);
         let size = betas.iter().map(|b| b * b).sum::<f64>().sqrt();
         if step.norm() <= 1e-15 * size {
@@ -416,6 +431,11 @@ fn gauss_newton(diffs: &NullDiffs, rho: &[f64], betas: &mut [f64]) {
         }
     }
 }
+
+/// The most control-point pairs of the Gauss-Newton on the betas (four control points).
+const MAX_PAIRS: usize = 6;
+/// The most null vectors, and betas, of the Gauss-Newton on the betas.
+const MAX_VECTORS: usize = 4;
 
 /// The pose (of the normalized scene) from betas: camera control points, camera points (sign chosen so that
 /// most lie in front of their bearings), then absolute orientation.
