@@ -41,6 +41,7 @@
 //! not stationary, and [`wang_zhao`] returns every distinct local minimum it reached (first run and re-runs), best
 //! first.
 
+use crate::geometry::eigen::largest_symmetric_eigenvector4;
 use crate::geometry::shape::{is_coplanar, principal_axes};
 use crate::pose::{
     distinct_by, euler_yxz_from_matrix, matrix_from_euler_yxz, matrix_from_quaternion,
@@ -417,10 +418,11 @@ impl Problem {
         if !n.iter().all(|v| v.is_finite()) {
             return None;
         }
-        // Eq. 23-24: the eigenvector of the largest eigenvalue.
-        let eig = SymmetricEigen::new(n);
-        let k = eig.eigenvalues.imax();
-        let q = eig.eigenvectors.column(k);
+        // Eq. 23-24: the eigenvector of the largest eigenvalue (iteratively where it is nearly multiple).
+        let q = largest_symmetric_eigenvector4(&n).unwrap_or_else(|| {
+            let eig = SymmetricEigen::new(n);
+            eig.eigenvectors.column(eig.eigenvalues.imax()).into_owned()
+        });
         Some(matrix_from_quaternion([q[0], q[1], q[2], q[3]]))
     }
 
