@@ -21,7 +21,8 @@ class ResectError(ValueError):
     and ``not_a_direction`` (argument, index, value: the row's values), ``out_of_range`` (parameter, argument,
     value, requirement), ``unknown_name`` (what, name, choices), ``too_few_points`` (method, required, actual),
     ``wrong_count`` (method, required, actual, hint),
-    ``behind_image_plane`` (method, required, in_front, behind), ``invalid_input`` (none), and reason None with
+    ``behind_image_plane`` (method, required, in_front, behind), ``too_few_features`` (method, required, points,
+    lines), ``zero_length_line`` (argument, index), ``invalid_input`` (none), and reason None with
     ``argument`` for a wrong type, dtype or shape. DegenerateError: ``degenerate_configuration`` (configuration:
     ``coincident_points``, ``collinear_points``, ``collinear_generalized``, ``parallel_rays``, ``central_rays``, ``parallel_lines`` or ``concurrent_lines``),
     ``too_few_distinct_points`` (method, required, distinct, total, argument), ``wrong_scene_kind`` (method, coplanar), ``degenerate`` (none). NoSolutionError: ``no_pose_found`` (method,
@@ -73,6 +74,10 @@ class ResectError(ValueError):
     configuration: str | None
     #: How many correspondences the method had (``no_pose_found``).
     count: int | None
+    #: How many points were given (``too_few_features``).
+    points: int | None
+    #: How many lines were given (``too_few_features``).
+    lines: int | None
 
 class InputError(ResectError):
     """Wrong shapes, non-finite values, mismatched counts, too few points or bad parameters (see ResectError for
@@ -376,6 +381,12 @@ def solve_pnp_batch(object_points: _F64, image_points: _F64, offsets: npt.NDArra
 def ransac_gpnp(object_points: _F64, origins: _F64, directions: _F64, threshold_rad: float, confidence: float,
                 max_iterations: int, min_iterations: int, seed: int, scores: list[float] | None = None,
                 sigma_rad: float | None = None) -> Pose: ...
+def solve_pnpl(object_points: _F64, image_points: _F64, line_points: _F64, line_pixels: _F64, camera: Camera,
+               max_iterations: int, noise_sigma_px: float | None, ambiguity_significance: float,
+               first_only: bool = False, loss: str = "squared", loss_scale: float = 1.0) -> list[Pose]: ...
+def ransac_pnpl(object_points: _F64, image_points: _F64, line_points: _F64, line_pixels: _F64, camera: Camera,
+                threshold_px: float, confidence: float, max_iterations: int, min_iterations: int, seed: int,
+                scores: list[float] | None = None, sigma_px: float | None = None) -> tuple[Pose, list[bool], bool]: ...
 def ransac_gpnp_scaled(object_points: _F64, origins: _F64, directions: _F64, threshold_rad: float,
                        confidence: float, max_iterations: int, min_iterations: int, seed: int,
                        scores: list[float] | None = None,

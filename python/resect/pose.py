@@ -81,6 +81,8 @@ class Pose:
     scale: float | None = None
     #: The standard deviation of that scale, else ``None``.
     scale_std: float | None = None
+    #: Which lines are inliers (``ransac_pnp(..., lines=...)``), else ``None``.
+    line_inliers: NDArray[np.bool_] | None = None
 
     def __init__(self, R: ArrayLike, t: ArrayLike, *, cost: float | None = None, rms: float | None = None,
                  residuals: ArrayLike | None = None, iterations: int = 0, converged: bool = True,

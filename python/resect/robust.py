@@ -3,7 +3,7 @@ NP3P samples, local optimization by Levenberg-Marquardt, and a final refit on th
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike
 from . import _resect
 from ._validate import (MAX_ITERATIONS, as_array, as_count, as_float, as_points, as_positive_float, as_seed,
                         input_error, instance_of)
+from . import lines as _lines
 from .camera import Camera
 from .gpnp import GpnpScale, _scale_is_unknown
 from .pose import Pose
@@ -43,7 +44,7 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
                confidence: float = 0.9999, max_iterations: int = 10000, min_iterations: int = 20,
                scores: ArrayLike | None = None, seed: int | None = 0, sigma_px: float | None = None,
                gravity: ArrayLike | None = None, gravity_sigma_deg: float = 1.0,
-               unknown: Literal["focal"] | None = None) -> Pose:
+               unknown: Literal["focal"] | None = None, lines: Any = None) -> Pose:
     """The pose of a central camera from matches with outliers. ``threshold_px``: inlier bound on the
     reprojection error (px; 3.5 keeps 99.8 % of inliers under 1 px Gaussian noise). ``scores``: match qualities
     (higher is better) for PROSAC ordering. ``seed`` (default 0, as every seed of resect): the same seed gives the
@@ -59,8 +60,18 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
 
     ``unknown="focal"``: the focal length is estimated too (``camera`` a pinhole guess; samples of five points
     through P5Pf, then the pose with the focal length on the inliers): ``pose.camera`` and ``pose.intrinsics_std``
-    as in :func:`solve_pnp`."""
+    as in :func:`solve_pnp`.
+
+    ``lines=(line_points, line_pixels)`` as in :func:`solve_pnp`: samples of three features (3 points, 2 points
+    and a line, a point and 2 lines or 3 lines), a line an inlier when both its ends are within ``threshold_px``
+    of the plane of its world line, then the pose on every inlier; ``pose.inliers`` is the points' mask and
+    ``pose.line_inliers`` the lines'. ``scores`` then hold the points' scores, then the lines'. Four features at
+    least."""
     instance_of(camera, Camera, "camera", "resect.Camera")
+    if lines is not None:
+        _lines.refuse_with_lines(unknown=unknown is not None, gravity=gravity is not None)
+        opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores, "threshold_px")
+        return _lines.ransac(object_points, image_points, camera, lines, opts, _sigma(sigma_px, "sigma_px"))
     obj = as_points(object_points, "object_points", 3)  # the compiled module checks the values and the counts
     img = as_points(image_points, "image_points", 2)
     opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores, "threshold_px")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Literal, cast
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _resect
 from ._validate import (MAX_ITERATIONS, as_count, as_finite_float, as_flag, as_open_unit, as_points, as_positive_float,
                         input_error, instance_of, type_error)
+from . import lines as _lines
 from .camera import Camera
 from .pose import Pose
 from .prior import with_gravity
@@ -243,9 +244,15 @@ def solve_pnp_all(object_points: ArrayLike, image_points: ArrayLike, camera: Cam
                   prior: _resect.PosePrior | None = None, fast_path: bool = True, loss: LossName = "squared",
                   loss_scale: float | None = None, weights: ArrayLike | None = None,
                   unknown: UnknownIntrinsics | None = None, gravity: ArrayLike | None = None,
-                  gravity_sigma_deg: float = 1.0) -> list[Pose]:
+                  gravity_sigma_deg: float = 1.0, lines: Any = None) -> list[Pose]:
     """Every distinct pose the method finds (each refined by Levenberg-Marquardt on the reprojection error when
     ``refine``), poses with every point in front of the camera first, then by cost."""
+    if lines is not None:
+        _lines.refuse_with_lines(method=method != "auto", prior=prior is not None, weights=weights is not None,
+                                 unknown=unknown is not None, gravity=gravity is not None,
+                                 wang_zhao=wang_zhao is not None, refine=refine is not True)
+        return _lines.solve(object_points, image_points, camera, lines, max_iterations, sigma_px,
+                            ambiguity_significance, loss, loss_scale, False)
     if gravity is not None:
         if unknown is not None:
             raise input_error(f"gravity cannot be combined with unknown={unknown!r}", argument="gravity")
@@ -260,7 +267,7 @@ def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera,
               prior: _resect.PosePrior | None = None, fast_path: bool = True, loss: LossName = "squared",
               loss_scale: float | None = None, weights: ArrayLike | None = None,
               unknown: UnknownIntrinsics | None = None, gravity: ArrayLike | None = None,
-              gravity_sigma_deg: float = 1.0) -> Pose:
+              gravity_sigma_deg: float = 1.0, lines: Any = None) -> Pose:
     """The pose world -> camera from object points (N, 3) and their pixels (N, 2).
 
     ``method``: one of :data:`PNP_METHODS`. ``auto`` first tries a fast path (P3P starts on a few triples, the
@@ -303,9 +310,24 @@ def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera,
     gravity). It starts the search from the upright two-point solver as well and enters the refinement as a prior
     (:class:`PosePrior`), so it picks the minimum the inertial unit agrees with.
 
+    ``lines=(line_points, line_pixels)``: straight edges as well as (or instead of) points. ``line_points``
+    (M, 2, 3) holds two world points on each line (best the points the segment's ends see), ``line_pixels``
+    (M, 2, 2) the two pixels of each image segment (any two points of the imaged edge; with a distorting camera
+    the edge is straight in the world, not in the image). A line's residuals are its two ends' distances in pixels
+    from the plane through the camera centre and the world line. Three features make a pose (3 points, 2 points
+    and a line, a point and 2 lines, or 3 lines); ``object_points`` and ``image_points`` may be ``None`` for
+    lines alone. ``pose.residuals`` are the points' then the lines'; the verdicts and ``pose.covariance`` take
+    both. Only ``method="auto"``, ``loss`` and ``sigma_px`` apply with lines.
+
     Raises InputError (shapes, NaN, counts), DegenerateError (collinear points, a method given the wrong kind of
     scene) or NoSolutionError.
     """
+    if lines is not None:
+        _lines.refuse_with_lines(method=method != "auto", prior=prior is not None, weights=weights is not None,
+                                 unknown=unknown is not None, gravity=gravity is not None,
+                                 wang_zhao=wang_zhao is not None, refine=refine is not True)
+        return _lines.solve(object_points, image_points, camera, lines, max_iterations, sigma_px,
+                            ambiguity_significance, loss, loss_scale, True)[0]
     if gravity is not None:
         if unknown is not None:
             raise input_error(f"gravity cannot be combined with unknown={unknown!r}", argument="gravity")

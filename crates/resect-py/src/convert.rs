@@ -189,6 +189,23 @@ pub fn points2(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vector
     rows_of::<2, _>(a, name, true, Vector2::from)
 }
 
+/// An (M, 6) float64 array of finite values as two 3D points per row (a line's two world points).
+pub fn segments3(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<[Vector3<f64>; 2]>> {
+    rows_of::<6, _>(a, name, true, |r| {
+        [
+            Vector3::new(r[0], r[1], r[2]),
+            Vector3::new(r[3], r[4], r[5]),
+        ]
+    })
+}
+
+/// An (M, 4) float64 array of finite values as two 2D points per row (an image segment's two pixels).
+pub fn segments2(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<[Vector2<f64>; 2]>> {
+    rows_of::<4, _>(a, name, true, |r| {
+        [Vector2::new(r[0], r[1]), Vector2::new(r[2], r[3])]
+    })
+}
+
 /// InputError naming `name` and the index of the first non-finite coordinate of `points`, if any (the message of
 /// [`points3`] and [`points2`], for points read unchecked).
 pub fn check_finite<const C: usize>(

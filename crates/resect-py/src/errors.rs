@@ -14,7 +14,8 @@ create_exception!(
      Besides its message, an error says what was wrong in attributes, each None where the error does not know it:\n\
      \n\
      - reason: the cause, a stable snake_case name: length_mismatch, not_finite, not_a_direction, out_of_range,\n\
-       unknown_name, too_few_points, wrong_count, behind_image_plane (InputError), degenerate_configuration,\n\
+       unknown_name, too_few_points, wrong_count, behind_image_plane, too_few_features, zero_length_line\n\
+       (InputError), degenerate_configuration,\n\
        too_few_distinct_points, wrong_scene_kind (DegenerateError), no_pose_found (NoSolutionError), and\n\
        invalid_input, degenerate, no_solution for the errors known by their message only. None for the checks\n\
        made before conversion (types, dtypes, shapes), which set argument only.\n\
@@ -26,6 +27,7 @@ create_exception!(
      - what, name (str), choices (list of str): an unknown name and the names that exist.\n\
      - method (str), required, actual (int), hint (str): a method given too few points or the wrong count.\n\
      - distinct, total (int): the distinct object point positions and the rows given (too_few_distinct_points).\n\
+     - points, lines (int): the points and lines given (too_few_features).\n\
      - coplanar (bool): whether the points given are coplanar (wrong_scene_kind).\n\
      - required, in_front (int), behind (list of int): the bearings with z > 0 a method needs and has.\n\
      - configuration (str): coincident_points, collinear_points, collinear_generalized, parallel_rays, central_rays, parallel_lines or concurrent_lines.\n\
@@ -40,8 +42,9 @@ create_exception!(
      reason and its attributes: length_mismatch (argument, actual, reference, expected), not_finite (argument,\n\
      index, value), not_a_direction (argument, index, value), out_of_range (parameter, argument, value,\n\
      requirement), unknown_name (what, name, choices), too_few_points (method, required, actual), wrong_count\n\
-     (method, required, actual, hint), behind_image_plane (method, required, in_front, behind), invalid_input\n\
-     (none); None with argument for a wrong type, dtype or shape. See ResectError."
+     (method, required, actual, hint), behind_image_plane (method, required, in_front, behind), too_few_features\n\
+     (method, required, points, lines), zero_length_line (argument, index), invalid_input (none); None with\n\
+     argument for a wrong type, dtype or shape. See ResectError."
 );
 create_exception!(
     _resect,
@@ -62,7 +65,7 @@ create_exception!(
 );
 
 /// The attributes an error may carry (see ResectError's docstring), None on the class.
-pub const ATTRIBUTES: [&str; 22] = [
+pub const ATTRIBUTES: [&str; 24] = [
     "reason",
     "argument",
     "index",
@@ -85,6 +88,8 @@ pub const ATTRIBUTES: [&str; 22] = [
     "behind",
     "configuration",
     "count",
+    "points",
+    "lines",
 ];
 
 /// Add the four classes to the module, [`ATTRIBUTES`] None on ResectError.

@@ -12,6 +12,7 @@ mod errors;
 mod gpnp;
 mod intersect;
 mod intrinsics;
+mod lines;
 mod minimal;
 mod precision;
 mod results;
@@ -32,6 +33,7 @@ fn _resect(m: &Bound<'_, PyModule>) -> PyResult<()> {
     gpnp::register(m)?;
     intersect::register(m)?;
     intrinsics::register(m)?;
+    lines::register(m)?;
     precision::register(m)?;
     minimal::register(m)?;
     devices::register(m)?;
