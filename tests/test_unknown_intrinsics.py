@@ -65,3 +65,20 @@ def test_ransac_with_unknown_focal_length() -> None:
     assert pose.camera is not None and pose.intrinsics_std is not None and pose.inliers is not None
     assert not pose.inliers[bad].any() or pose.inliers[bad].sum() <= 2
     assert abs(pose.camera.params[0] - 2800.0) < 5 * pose.intrinsics_std["fx"]
+
+
+def test_ransac_with_unknown_focal_length_and_distortion() -> None:
+    rng = np.random.default_rng(4)
+    truth = rs.Pose.from_rvec([0.05, -0.1, 0.02], [0.2, -0.1, 0.5])
+    X = rng.uniform([-3, -2, 8], [3, 2, 14], size=(120, 3))
+    cam = rs.Camera.from_params("division", [3000.0, 3000.0, 2016.0, 1512.0, -0.05])
+    x = cam.project((truth.R @ X.T).T + truth.t) + rng.normal(0, 0.5, (120, 2))
+    bad = rng.choice(120, 40, replace=False)
+    x[bad] = rng.uniform([0, 0], [4032, 3024], (40, 2))
+    guess = rs.Camera.from_params("pinhole", [3600.0, 3600.0, 2016.0, 1512.0, 0.0])
+    pose = rs.ransac_pnp(X, x, guess, unknown="focal+radial", threshold_px=3.0)
+    assert pose.camera is not None and pose.camera.model == "division"
+    assert pose.inliers is not None and pose.inliers[bad].sum() <= 1 and pose.inliers.sum() >= 78
+    std = pose.intrinsics_std
+    assert std is not None and "k" in std
+    assert abs(pose.camera.params[0] - 3000.0) <= 4 * std["fx"] and abs(pose.camera.params[-1] + 0.05) <= 4 * std["k"]

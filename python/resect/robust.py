@@ -44,7 +44,7 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
                confidence: float = 0.9999, max_iterations: int = 10000, min_iterations: int = 20,
                scores: ArrayLike | None = None, seed: int | None = 0, sigma_px: float | None = None,
                gravity: ArrayLike | None = None, gravity_sigma_deg: float = 1.0,
-               unknown: Literal["focal"] | None = None, lines: Any = None) -> Pose:
+               unknown: Literal["focal", "focal+radial"] | None = None, lines: Any = None) -> Pose:
     """The pose of a central camera from matches with outliers. ``threshold_px``: inlier bound on the
     reprojection error (px; 3.5 keeps 99.8 % of inliers under 1 px Gaussian noise). ``scores``: match qualities
     (higher is better) for PROSAC ordering. ``seed`` (default 0, as every seed of resect): the same seed gives the
@@ -60,7 +60,8 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
 
     ``unknown="focal"``: the focal length is estimated too (``camera`` a pinhole guess; samples of five points
     through P5Pf, then the pose with the focal length on the inliers): ``pose.camera`` and ``pose.intrinsics_std``
-    as in :func:`solve_pnp`.
+    as in :func:`solve_pnp`. ``unknown="focal+radial"``: the division coefficient too (P5Pfr samples; seven
+    points at least).
 
     ``lines=(line_points, line_pixels)`` as in :func:`solve_pnp`: samples of three features (3 points, 2 points
     and a line, a point and 2 lines or 3 lines), a line an inlier when both its ends are within ``threshold_px``
@@ -76,16 +77,19 @@ def ransac_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera
     img = as_points(image_points, "image_points", 2)
     opts = _options(threshold_px, confidence, max_iterations, min_iterations, seed, scores, "threshold_px")
     if unknown is not None:
-        if unknown != "focal":
-            raise input_error(f"ransac_pnp estimates unknown='focal' only, got {unknown!r}", argument="unknown")
+        if unknown not in ("focal", "focal+radial"):
+            raise input_error(f"unknown must be 'focal' or 'focal+radial', got {unknown!r}", argument="unknown")
         if gravity is not None or scores is not None:
-            raise input_error("unknown='focal' cannot be combined with gravity or scores",
+            raise input_error(f"unknown={unknown!r} cannot be combined with gravity or scores",
                               argument="gravity" if gravity is not None else "scores")
         thr, conf, n_max, n_min, seed_value, _ = opts
-        pose, core, focal_std = _resect.ransac_pnp_intrinsics(obj, img, camera._core, thr, conf, n_max, n_min,
-                                                              seed_value)
+        pose, core, focal_std, division_std = _resect.ransac_pnp_intrinsics(
+            obj, img, camera._core, thr, conf, n_max, n_min, seed_value, unknown)
         pose.camera = Camera(core)
-        pose.intrinsics_std = None if focal_std is None else {"fx": focal_std, "fy": focal_std}
+        std = {} if focal_std is None else {"fx": focal_std, "fy": focal_std}
+        if unknown == "focal+radial" and division_std is not None:
+            std["k"] = division_std
+        pose.intrinsics_std = std or None
         return pose
     prior = None if gravity is None else with_gravity(None, gravity, gravity_sigma_deg)
     return _resect.ransac_pnp(obj, img, camera._core, *opts, _sigma(sigma_px, "sigma_px"), prior)

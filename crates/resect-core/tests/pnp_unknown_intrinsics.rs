@@ -228,7 +228,8 @@ fn ransac_with_unknown_focal_finds_the_inliers_and_the_focal_length() {
             seed,
             ..RansacOptions::default()
         };
-        let found = ransac_pnp_intrinsics(&obj, &px, &pinhole(800.0), &options).unwrap();
+        let found =
+            ransac_pnp_intrinsics(&obj, &px, &pinhole(800.0), Unknown::Focal, &options).unwrap();
         let recalled = found
             .robust
             .inliers
@@ -241,6 +242,62 @@ fn ransac_with_unknown_focal_finds_the_inliers_and_the_focal_length() {
         let s = found.estimate.focal_std.unwrap();
         assert!((f - 1200.0).abs() < 4.0 * s, "seed {seed}: {f} +- {s}");
         let (rot, _) = rotation_and_centre_error(&truth, &found.robust.pose);
+        assert!(rot.to_degrees() < 0.5, "seed {seed}: {rot}");
+    }
+}
+
+#[test]
+fn ransac_with_unknown_focal_and_distortion_finds_both() {
+    use resect_core::estimate::ransac_pnp_intrinsics;
+    use resect_core::robust::RansacOptions;
+    let mut rng = Rng::new(9);
+    for seed in 0..4 {
+        let (f_true, k) = (900.0 + 100.0 * seed as f64, -0.08 - 0.02 * seed as f64);
+        let truth = Camera::new(
+            Model::Division(Division {
+                pinhole: Pinhole::new(f_true, f_true, 320.0, 240.0),
+                k,
+            }),
+            None,
+        )
+        .unwrap();
+        let (obj, mut px, pose) = scene(150, false, 2100 + seed, &truth, 0.5, &mut rng);
+        let outlier: Vec<bool> = (0..150).map(|i| i % 3 == 0).collect();
+        for (p, &o) in px.iter_mut().zip(&outlier) {
+            if o {
+                *p = Vector2::new(rng.uniform_in(0.0, 640.0), rng.uniform_in(0.0, 480.0));
+            }
+        }
+        let options = RansacOptions {
+            threshold: 2.0,
+            seed,
+            ..RansacOptions::default()
+        };
+        let found =
+            ransac_pnp_intrinsics(&obj, &px, &pinhole(700.0), Unknown::FocalRadial, &options)
+                .unwrap();
+        let recalled = (0..150)
+            .filter(|&i| found.robust.inliers[i] && !outlier[i])
+            .count();
+        assert!(recalled >= 97, "seed {seed}: {recalled} of 100 inliers");
+        let Model::Division(d) = *found.estimate.camera.model() else {
+            panic!("a division camera")
+        };
+        let (fs, ks) = (
+            found.estimate.focal_std.unwrap(),
+            found.estimate.division_std.unwrap(),
+        );
+        assert!(
+            (d.pinhole.fx - f_true).abs() < 4.0 * fs,
+            "seed {seed}: {} +- {fs}",
+            d.pinhole.fx
+        );
+        assert!(
+            (d.k - k).abs() < 4.0 * ks,
+            "seed {seed}: {} +- {ks} against {k}",
+            d.k
+        );
+        let (rot, _) = rotation_and_centre_error(&pose, &found.robust.pose);
         assert!(rot.to_degrees() < 0.5, "seed {seed}: {rot}");
     }
 }

@@ -54,10 +54,14 @@ pub fn solve_pnp_intrinsics<'py>(
     })
 }
 
-/// Robust pose with the focal length: `(pose with inliers, camera, focal_std)`.
+/// A robust pose with its camera and the intrinsics' standard deviations.
+type RobustWithIntrinsics = (Py<PyAny>, PyCamera, Option<f64>, Option<f64>);
+
+/// Robust pose with the focal length (and the division coefficient with `unknown="focal+radial"`):
+/// `(pose with inliers, camera, focal_std, division_std)`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (object_points, image_points, camera, threshold_px, confidence, max_iterations, min_iterations, seed))]
+#[pyo3(signature = (object_points, image_points, camera, threshold_px, confidence, max_iterations, min_iterations, seed, unknown="focal"))]
 pub fn ransac_pnp_intrinsics<'py>(
     py: Python<'py>,
     object_points: PyReadonlyArray2<'py, f64>,
@@ -68,8 +72,10 @@ pub fn ransac_pnp_intrinsics<'py>(
     max_iterations: usize,
     min_iterations: usize,
     seed: u64,
-) -> PyResult<(Py<PyAny>, PyCamera, Option<f64>)> {
+    unknown: &str,
+) -> PyResult<RobustWithIntrinsics> {
     crate::errors::guard(|| {
+        let unknown = Unknown::from_name(unknown).map_err(to_py_err)?;
         let obj = points3(&object_points, "object_points")?;
         let px = points2(&image_points, "image_points")?;
         check_rows(obj.len(), px.len())?;
@@ -83,7 +89,7 @@ pub fn ransac_pnp_intrinsics<'py>(
         );
         let guess = camera.inner;
         let found = py
-            .detach(|| ransac_intrinsics(&obj, &px, &guess, &options))
+            .detach(|| ransac_intrinsics(&obj, &px, &guess, unknown, &options))
             .map_err(|e| to_py_err(e.renamed("threshold", "threshold_px")))?;
         let pose = crate::robust::solution_result(py, &found.robust, None)?;
         Ok((
@@ -92,6 +98,7 @@ pub fn ransac_pnp_intrinsics<'py>(
                 inner: found.estimate.camera,
             },
             found.estimate.focal_std,
+            found.estimate.division_std,
         ))
     })
 }

@@ -28,7 +28,7 @@ use crate::refine::intrinsics::{
 };
 use crate::refine::reported_residuals;
 use crate::report::{Stat, Stats};
-use crate::robust::estimators::FocalPose;
+use crate::robust::estimators::IntrinsicsPose;
 use crate::robust::{ransac, RansacOptions};
 use nalgebra::{Matrix6, Vector2, Vector3};
 
@@ -533,13 +533,15 @@ pub struct RobustIntrinsics {
     pub estimate: IntrinsicsSolution,
 }
 
-/// Robust PnP with an unknown focal length: LO-RANSAC over P5Pf samples (pixels relative to the guess's
-/// principal point), then [`solve_pnp_intrinsics`] on the inliers, started at the consensus's focal length.
-/// `options.threshold` is in pixels.
+/// Robust PnP with unknown intrinsics: LO-RANSAC over P5Pf samples (`Unknown::Focal`) or P5Pfr samples
+/// (`Unknown::FocalRadial`, the division coefficient too), on pixels relative to the guess's principal point;
+/// then [`solve_pnp_intrinsics`] on the inliers, started at the consensus's intrinsics. `options.threshold` is in
+/// pixels. Needs one point more than [`Unknown::min_points`].
 pub fn ransac_pnp_intrinsics(
     object_points: &[Vector3<f64>],
     pixels: &[Vector2<f64>],
     guess: &Camera,
+    unknown: Unknown,
     options: &RansacOptions,
 ) -> Result<RobustIntrinsics> {
     let n = object_points.len();
@@ -547,10 +549,13 @@ pub fn ransac_pnp_intrinsics(
     if let Some(e) = not_finite("object_points", object_points) {
         return Err(e);
     }
-    let unknown = Unknown::Focal;
+    let method = match unknown {
+        Unknown::Focal => "ransac_pnp with unknown focal",
+        Unknown::FocalRadial => "ransac_pnp with unknown focal and radial distortion",
+    };
     if n < unknown.min_points() + 1 {
         return Err(Error::TooFewPoints {
-            method: "ransac_pnp with unknown focal",
+            method,
             required: unknown.min_points() + 1,
             actual: n,
         });
@@ -559,22 +564,37 @@ pub fn ransac_pnp_intrinsics(
     guess.validate()?;
     validate_options(options, n)?;
     let (base, division) = base_of(guess, unknown)?;
-    if division != 0.0 {
-        return Err(Error::InvalidInput(
-            "camera: ransac_pnp with unknown focal needs a pinhole guess".into(),
-        ));
-    }
     let centred = centred_pixels(&base, pixels);
-    let est = FocalPose::new(object_points, &centred);
-    let found = ransac::ransac(&est, options).ok_or_else(|| {
-        Error::NoSolution(
-            "ransac_pnp with unknown focal found no pose: every sample was degenerate or had no solution".into(),
-        )
+    let found = match unknown {
+        Unknown::Focal if division != 0.0 => {
+            return Err(Error::InvalidInput(
+                "camera: ransac_pnp with unknown focal needs a pinhole guess (a division guess keeps its \
+                 distortion: use unknown=\"focal+radial\")"
+                    .into(),
+            ))
+        }
+        Unknown::Focal => ransac::ransac(&IntrinsicsPose::<7>::new(object_points, &centred), options),
+        Unknown::FocalRadial => {
+            ransac::ransac(&IntrinsicsPose::<8>::new(object_points, &centred), options)
+        }
+    }
+    .ok_or_else(|| {
+        Error::NoSolution(format!(
+            "{method} found no pose: every sample was degenerate or had no solution"
+        ))
     })?;
     let rows: Vec<usize> = (0..n).filter(|&i| found.inliers[i]).collect();
     let pts: Vec<Vector3<f64>> = rows.iter().map(|&i| object_points[i]).collect();
     let px: Vec<Vector2<f64>> = rows.iter().map(|&i| pixels[i]).collect();
-    let start = camera_with(&base, found.model.focal, 0.0, guess, false);
+    // the consensus's division coefficient is on coordinates normalized by its own focal length, as the camera's
+    let radial = unknown == Unknown::FocalRadial;
+    let start = camera_with(
+        &base,
+        found.model.focal,
+        found.model.division,
+        guess,
+        radial,
+    );
     let mut estimate =
         solve_pnp_intrinsics(&pts, &px, &start, unknown, &SolveOptions::default())?.swap_remove(0);
     let (consensus_ok, mut warnings) = consensus_verdict(&found.inliers);

@@ -19,8 +19,7 @@ use crate::camera::{CameraModel, Rays};
 use crate::geometry::frame::{Frame, MEAN_DISTANCE};
 use crate::gpnp::gp3p::gp3p;
 use crate::pnp::p3p::p3p;
-use crate::pnp::p4pf;
-use crate::pnp::p5pfr::p5pf;
+use crate::pnp::p5pfr::{p5pf, p5pfr, FocalRadialPose};
 use crate::pnp::up2p::up2p;
 use crate::pose::Pose;
 use crate::refine::intrinsics::{refine_with_intrinsics, BaseIntrinsics, WithIntrinsics};
@@ -315,14 +314,20 @@ impl Estimator for GeneralizedPose<'_> {
     }
 }
 
-/// Central absolute pose with an unknown focal length: world points and their pixels relative to the principal
-/// point (square pixels); samples of five through P5Pf (Kukelova et al. 2013), refits with the focal length.
-pub struct FocalPose<'a> {
+/// Central absolute pose with unknown intrinsics: world points and their pixels relative to the principal point
+/// (square pixels); samples of five through P5Pf (`D = 7`: the focal length) or P5Pfr (`D = 8`: the focal length
+/// and the division coefficient; Kukelova, Bujnak & Pajdla 2013), refits with those intrinsics
+/// ([`refine_with_intrinsics`]). The residual is the reprojection through the division model
+/// `(u, v) = f 2 (X, Y) / (Z + sqrt(Z^2 - 4 k (X^2 + Y^2)))` (the pinhole for `k = 0`).
+pub struct IntrinsicsPose<'a, const D: usize> {
     points: &'a [V3],
     centred: &'a [Vector2<f64>],
 }
 
-impl<'a> FocalPose<'a> {
+/// [`IntrinsicsPose`] with the focal length alone.
+pub type FocalPose<'a> = IntrinsicsPose<'a, 7>;
+
+impl<'a, const D: usize> IntrinsicsPose<'a, D> {
     /// An estimator on `points[i]` imaged at `centred[i]` (pixels from the principal point).
     pub fn new(points: &'a [V3], centred: &'a [Vector2<f64>]) -> Self {
         Self { points, centred }
@@ -330,10 +335,10 @@ impl<'a> FocalPose<'a> {
 
     fn refine(
         &self,
-        model: &p4pf::FocalPose,
+        model: &FocalRadialPose,
         inliers: &[usize],
         lm: &LmOptions,
-    ) -> Option<(p4pf::FocalPose, bool)> {
+    ) -> Option<(FocalRadialPose, bool)> {
         let pts: Vec<V3> = inliers.iter().map(|&i| self.points[i]).collect();
         let px: Vec<Vector2<f64>> = inliers.iter().map(|&i| self.centred[i]).collect();
         let frame = Frame::normalizing(&pts, MEAN_DISTANCE)?;
@@ -344,24 +349,33 @@ impl<'a> FocalPose<'a> {
             cx: 0.0,
             cy: 0.0,
         };
-        let start = WithIntrinsics::<7> {
+        let start = WithIntrinsics::<D> {
             pose: frame.pose_to_normalized(&model.pose),
             log_scale: 0.0,
-            division: 0.0,
+            division: model.division,
         };
         let found = refine_with_intrinsics(start, &base, &xs, &px, lm)?;
         let pose = frame.pose_to_original(&found.state.pose);
         let focal = model.focal * found.state.log_scale.exp();
-        let usable = found.cost.is_finite() && focal.is_finite() && focal > 0.0 && pose.is_finite();
+        let division = found.state.division;
+        let usable = found.cost.is_finite()
+            && focal.is_finite()
+            && focal > 0.0
+            && division.is_finite()
+            && pose.is_finite();
         usable.then_some((
-            p4pf::FocalPose { pose, focal },
+            FocalRadialPose {
+                pose,
+                focal,
+                division,
+            },
             found.termination.is_converged(),
         ))
     }
 }
 
-impl Estimator for FocalPose<'_> {
-    type Model = p4pf::FocalPose;
+impl<const D: usize> Estimator for IntrinsicsPose<'_, D> {
+    type Model = FocalRadialPose;
 
     fn num_data(&self) -> usize {
         self.points.len()
@@ -371,41 +385,40 @@ impl Estimator for FocalPose<'_> {
         5
     }
 
-    fn minimal_solve(&self, s: &[usize], models: &mut Vec<p4pf::FocalPose>) {
+    fn minimal_solve(&self, s: &[usize], models: &mut Vec<FocalRadialPose>) {
         let p: [V3; 5] = std::array::from_fn(|k| self.points[s[k]]);
         let u: [Vector2<f64>; 5] = std::array::from_fn(|k| self.centred[s[k]]);
-        models.extend(p5pf(&p, &u).into_iter().map(|f| p4pf::FocalPose {
-            pose: f.pose,
-            focal: f.focal,
-        }));
+        models.extend(if D > 7 { p5pfr(&p, &u) } else { p5pf(&p, &u) });
     }
 
     fn same_position(&self, a: usize, b: usize) -> bool {
         same_point(&self.points[a], &self.points[b])
     }
 
-    fn residual(&self, model: &p4pf::FocalPose, i: usize) -> f64 {
+    fn residual(&self, model: &FocalRadialPose, i: usize) -> f64 {
         let p = model.pose.transform(&self.points[i]);
-        if p.z <= 0.0 {
+        let root = p.z * p.z - 4.0 * model.division * (p.x * p.x + p.y * p.y);
+        let depth = p.z + root.max(0.0).sqrt();
+        if p.z <= 0.0 || root < 0.0 || depth <= 0.0 {
             return f64::INFINITY;
         }
-        let predicted = Vector2::new(p.x / p.z, p.y / p.z) * model.focal;
+        let predicted = Vector2::new(p.x, p.y) * (2.0 * model.focal / depth);
         (predicted - self.centred[i]).norm_squared()
     }
 
     fn local_optimize(
         &self,
-        model: &p4pf::FocalPose,
+        model: &FocalRadialPose,
         inliers: &[usize],
-    ) -> Option<p4pf::FocalPose> {
+    ) -> Option<FocalRadialPose> {
         self.refine(model, inliers, &lo_options()).map(|r| r.0)
     }
 
     fn final_refit(
         &self,
-        model: &p4pf::FocalPose,
+        model: &FocalRadialPose,
         inliers: &[usize],
-    ) -> Option<(p4pf::FocalPose, bool)> {
+    ) -> Option<(FocalRadialPose, bool)> {
         self.refine(model, inliers, &LmOptions::default())
     }
 }
