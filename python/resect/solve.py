@@ -301,7 +301,7 @@ def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera,
     distortion coefficient): ``camera`` is the guess (a pinhole or division camera; its principal point and aspect
     ratio are kept), ``pose.camera`` the camera with the estimates, ``pose.intrinsics_std`` their standard
     deviations (``fx``, ``fy``, ``k``) and ``pose.covariance`` the pose's with the intrinsics' uncertainty. Needs
-    5 points (6 with the distortion). A focal length the points cannot pin down to 25 % (2 sigma: a plane seen
+    4 points (5 with the distortion). A focal length the points cannot pin down to 25 % (2 sigma: a plane seen
     straight on, little depth) makes the pose ``ambiguous``; from 10 % a warning says so.
 
     ``gravity=(g_camera, g_world)``: the direction of gravity measured in the camera frame (as an inertial unit gives

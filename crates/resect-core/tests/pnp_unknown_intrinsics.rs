@@ -175,13 +175,13 @@ fn bad_input_is_a_typed_error_naming_the_argument() {
     let options = SolveOptions::default();
     let err = |r: resect_core::Result<Vec<IntrinsicsSolution>>| r.unwrap_err().to_string();
     assert!(err(solve_pnp_intrinsics(
-        &obj[..4],
-        &px[..4],
+        &obj[..3],
+        &px[..3],
         &pinhole(800.0),
         Unknown::Focal,
         &options
     ))
-    .contains("5"));
+    .contains("4"));
     assert!(err(solve_pnp_intrinsics(
         &obj,
         &px[..7],
@@ -300,4 +300,29 @@ fn ransac_with_unknown_focal_and_distortion_finds_both() {
         let (rot, _) = rotation_and_centre_error(&pose, &found.robust.pose);
         assert!(rot.to_degrees() < 0.5, "seed {seed}: {rot}");
     }
+}
+
+#[test]
+fn four_points_give_the_focal_length_and_the_pose() {
+    let mut rng = Rng::new(12);
+    let mut exact = 0;
+    for seed in 0..20 {
+        let f_true = 700.0 + 40.0 * seed as f64;
+        let (obj, px, pose) = scene(4, false, 400 + seed, &pinhole(f_true), 0.0, &mut rng);
+        let found = solve(&obj, &px, &pinhole(1000.0), Unknown::Focal, 1.0);
+        let (rot, centre) = rotation_and_centre_error(&pose, &found.solution.pose);
+        exact += usize::from(
+            rot < 1e-8 && centre < 1e-8 && (focal_of(&found.camera) - f_true).abs() < 1e-6 * f_true,
+        );
+    }
+    assert!(exact >= 19, "{exact} of 20 exact");
+    let (obj, px, _) = scene(3, false, 499, &pinhole(800.0), 0.0, &mut rng);
+    let few = solve_pnp_intrinsics(
+        &obj,
+        &px,
+        &pinhole(1000.0),
+        Unknown::Focal,
+        &SolveOptions::default(),
+    );
+    assert!(few.is_err());
 }

@@ -66,11 +66,12 @@ impl Unknown {
         }
     }
 
-    /// The fewest points: one more than the minimal problem's, so that the fit can be judged.
+    /// The fewest points: enough for the fit to be judged (four give the focal length and the pose with one
+    /// equation to spare, P4Pf's problem; five give the division coefficient too with two to spare).
     pub fn min_points(self) -> usize {
         match self {
-            Self::Focal => 5,
-            Self::FocalRadial => 6,
+            Self::Focal => 4,
+            Self::FocalRadial => 5,
         }
     }
 }
@@ -234,6 +235,9 @@ fn centred_pixels(base: &BaseIntrinsics, pixels: &[Vector2<f64>]) -> Vec<Vector2
 /// the image, greedily) and a few random ones from a fixed seed.
 fn subsets(pixels: &[Vector2<f64>], size: usize) -> Vec<Vec<usize>> {
     let n = pixels.len();
+    if n < size {
+        return Vec::new();
+    }
     let mut spread = vec![0usize];
     while spread.len() < size {
         let next = (0..n)
@@ -247,7 +251,7 @@ fn subsets(pixels: &[Vector2<f64>], size: usize) -> Vec<Vec<usize>> {
                 };
                 d(a).total_cmp(&d(b))
             })
-            .expect("n > size");
+            .expect("n >= size");
         spread.push(next);
     }
     let mut all = vec![spread];
@@ -533,10 +537,13 @@ pub struct RobustIntrinsics {
     pub estimate: IntrinsicsSolution,
 }
 
+/// The fewest points of [`ransac_pnp_intrinsics`]: a sample of five and one more.
+pub const RANSAC_MIN_POINTS: usize = 6;
+
 /// Robust PnP with unknown intrinsics: LO-RANSAC over P5Pf samples (`Unknown::Focal`) or P5Pfr samples
 /// (`Unknown::FocalRadial`, the division coefficient too), on pixels relative to the guess's principal point;
 /// then [`solve_pnp_intrinsics`] on the inliers, started at the consensus's intrinsics. `options.threshold` is in
-/// pixels. Needs one point more than [`Unknown::min_points`].
+/// pixels. Needs [`RANSAC_MIN_POINTS`].
 pub fn ransac_pnp_intrinsics(
     object_points: &[Vector3<f64>],
     pixels: &[Vector2<f64>],
@@ -553,10 +560,11 @@ pub fn ransac_pnp_intrinsics(
         Unknown::Focal => "ransac_pnp with unknown focal",
         Unknown::FocalRadial => "ransac_pnp with unknown focal and radial distortion",
     };
-    if n < unknown.min_points() + 1 {
+    // a five-point sample and one more to tell inliers from outliers
+    if n < RANSAC_MIN_POINTS {
         return Err(Error::TooFewPoints {
             method,
-            required: unknown.min_points() + 1,
+            required: RANSAC_MIN_POINTS,
             actual: n,
         });
     }
