@@ -7,9 +7,85 @@
 //! ```
 //! COLMAP writes θ = atan(ρ/z), the same angle for z > 0. The inverse takes `m` back to the unit bearing
 //! `(sin|m| m/|m|, cos|m|)`, for `|m| < π`.
+//!
+//! The models that distort the equidistant point before the pinhole ([`DistortedEquidistant`]) share their
+//! projection and unprojection here: [`project_distorted`], [`unproject_distorted`], and the batch's
+//! [`prepare_distorted`] and [`unproject_all_distorted`].
 
-use nalgebra::{Matrix2x3, Vector2, Vector3};
+use super::invert::{central_branch_radius, invert_distortion, invert_distortion_beyond};
+use super::pinhole::Pinhole;
+use super::{checked_bearing, none_settled, with_fallback, CameraModel, UnprojectError};
+use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 use std::f64::consts::PI;
+
+/// A camera that images a direction at its equidistant point `m`, distorts `m`, then applies a pinhole.
+pub trait DistortedEquidistant: CameraModel {
+    /// The focal lengths and principal point.
+    fn pinhole(&self) -> Pinhole;
+    /// Whether every parameter is finite and the focal lengths positive.
+    fn parameters_valid(&self) -> bool;
+    /// The distorted point of an equidistant point and the distortion's Jacobian; `None` where not finite.
+    fn distortion(&self, m: &Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)>;
+}
+
+/// The pixel of a camera-frame point and its Jacobian (2 x 3).
+pub fn project_distorted<C: DistortedEquidistant>(
+    camera: &C,
+    point: &Vector3<f64>,
+) -> Option<(Vector2<f64>, Matrix2x3<f64>)> {
+    let (m, jm) = equidistant_with_jacobian(point)?;
+    let (d, jd) = camera.distortion(&m)?;
+    let k = camera.pinhole();
+    Some((
+        k.pixel_from_normalized(&d),
+        k.normalized_jacobian() * jd * jm,
+    ))
+}
+
+/// The unit bearing of a pixel: the distortion inverted by Newton's method on its central branch.
+pub fn unproject_distorted<C: DistortedEquidistant>(
+    camera: &C,
+    pixel: &Vector2<f64>,
+) -> Result<Vector3<f64>, UnprojectError> {
+    if !pixel.iter().all(|v| v.is_finite()) || !camera.parameters_valid() {
+        return Err(UnprojectError::NotFinite);
+    }
+    let distorted = camera.pinhole().normalized_from_pixel(pixel);
+    let m = invert_distortion(|m| camera.distortion(m), &distorted)?;
+    bearing_from_equidistant(&m).ok_or(UnprojectError::NoConvergence)
+}
+
+/// [`central_branch_radius`] of the distortion out to an equidistant radius of π (every direction the model
+/// images), or 0 for a camera whose parameters are not finite: what the batch checks once.
+pub fn prepare_distorted<C: DistortedEquidistant>(camera: &C) -> f64 {
+    match camera.parameters_valid() {
+        true => central_branch_radius(|m| camera.distortion(m), PI),
+        false => 0.0,
+    }
+}
+
+/// Every pixel through the per-point solver, which checks the branch only beyond the prepared radius.
+pub fn unproject_all_distorted<C: DistortedEquidistant>(
+    camera: &C,
+    checked_radius: f64,
+    pixels: &[Vector2<f64>],
+) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
+    if !camera.parameters_valid() {
+        return with_fallback(camera, pixels, none_settled(pixels.len()));
+    }
+    let k = camera.pinhole();
+    pixels
+        .iter()
+        .enumerate()
+        .map(|(i, pixel)| {
+            let distorted = k.normalized_from_pixel(pixel);
+            invert_distortion_beyond(|m| camera.distortion(m), &distorted, checked_radius)
+                .and_then(|m| bearing_from_equidistant(&m).ok_or(UnprojectError::NoConvergence))
+                .and_then(checked_bearing)
+                .map_err(|e| (i, e))
+        })
+        .collect()
+}
 
 /// The equidistant point `m` of a camera-frame point and its Jacobian (2 x 3); `None` for the origin, a point
 /// that is not finite, or one on the negative optical axis (θ = π, where the direction of `m` is undefined).

@@ -13,11 +13,13 @@
 //! `project` images every direction less than π from the axis (for z > 0 exactly COLMAP's model);
 //! `unproject` inverts the distortion by Newton's method ([`super::invert`]) on its central branch.
 
-use super::equidistant::{bearing_from_equidistant, equidistant_with_jacobian};
-use super::invert::{central_branch_radius, invert_distortion, invert_distortion_beyond};
+use super::equidistant::{
+    prepare_distorted, project_distorted, unproject_all_distorted, unproject_distorted,
+    DistortedEquidistant,
+};
 use super::pinhole::Pinhole;
 use super::registry::{wrong_count, Colmap, ModelSpec, Positive, Source::*};
-use super::{checked_bearing, none_settled, with_fallback, CameraModel, UnprojectAll, UnprojectError};
+use super::{CameraModel, UnprojectAll, UnprojectError};
 
 use nalgebra::{Matrix2, Matrix2x3, Vector2, Vector3};
 
@@ -119,64 +121,49 @@ impl ModelSpec for ThinPrismFisheye {
 
 impl CameraModel for ThinPrismFisheye {
     fn project(&self, point: &Vector3<f64>) -> Option<Vector2<f64>> {
-        self.project_with_jacobian(point).map(|(p, _)| p)
+        project_distorted(self, point).map(|(p, _)| p)
     }
 
     fn project_with_jacobian(
         &self,
         point: &Vector3<f64>,
     ) -> Option<(Vector2<f64>, Matrix2x3<f64>)> {
-        let (m, jm) = equidistant_with_jacobian(point)?;
-        let (d, jd) = self.distort_with_jacobian(&m)?;
-        let k = self.pinhole;
-        Some((
-            k.pixel_from_normalized(&d),
-            k.normalized_jacobian() * jd * jm,
-        ))
+        project_distorted(self, point)
     }
 
     fn unproject(&self, pixel: &Vector2<f64>) -> Result<Vector3<f64>, UnprojectError> {
-        if !pixel.iter().all(|v| v.is_finite()) || !self.is_valid() {
-            return Err(UnprojectError::NotFinite);
-        }
-        let distorted = self.pinhole.normalized_from_pixel(pixel);
-        let m = invert_distortion(|m| self.distort_with_jacobian(m), &distorted)?;
-        bearing_from_equidistant(&m).ok_or(UnprojectError::NoConvergence)
+        unproject_distorted(self, pixel)
+    }
+}
+
+impl DistortedEquidistant for ThinPrismFisheye {
+    fn pinhole(&self) -> Pinhole {
+        self.pinhole
+    }
+
+    fn parameters_valid(&self) -> bool {
+        self.is_valid()
+    }
+
+    fn distortion(&self, m: &Vector2<f64>) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+        self.distort_with_jacobian(m)
     }
 }
 
 impl UnprojectAll for ThinPrismFisheye {
-    /// [`central_branch_radius`] of the distortion out to an equidistant radius of pi (every direction the
-    /// model images), or 0 for a camera whose parameters are not finite.
+    /// The distortion's central-branch radius ([`prepare_distorted`]).
     type Prepared = f64;
 
     fn prepare(&self) -> f64 {
-        match self.is_valid() {
-            true => central_branch_radius(|m| self.distort_with_jacobian(m), std::f64::consts::PI),
-            false => 0.0,
-        }
+        prepare_distorted(self)
     }
 
-    /// Every pixel through the per-point solver, which checks the branch only beyond the prepared radius.
     fn unproject_all(
         &self,
         checked_radius: &f64,
         pixels: &[Vector2<f64>],
     ) -> Result<Vec<Vector3<f64>>, (usize, UnprojectError)> {
-        if !self.is_valid() {
-            return with_fallback(self, pixels, none_settled(pixels.len()));
-        }
-        pixels
-            .iter()
-            .enumerate()
-            .map(|(i, pixel)| {
-                let distorted = self.pinhole.normalized_from_pixel(pixel);
-                invert_distortion_beyond(|m| self.distort_with_jacobian(m), &distorted, *checked_radius)
-                    .and_then(|m| bearing_from_equidistant(&m).ok_or(UnprojectError::NoConvergence))
-                    .and_then(checked_bearing)
-                    .map_err(|e| (i, e))
-            })
-            .collect()
+        unproject_all_distorted(self, *checked_radius, pixels)
     }
 }
 
