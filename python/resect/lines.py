@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _resect
-from ._validate import as_array, as_count, as_open_unit, as_points, as_positive_float, input_error, type_error
+from ._validate import as_array, as_count, as_open_unit, as_points, input_error, type_error
 from .camera import Camera
 from .pose import Pose
 
@@ -59,17 +59,15 @@ def refuse_with_lines(**given: Any) -> None:
 
 
 def solve(object_points: ArrayLike | None, image_points: ArrayLike | None, camera: Camera, lines: Any,
-          max_iterations: int, sigma_px: float | None, ambiguity_significance: float, loss: str,
-          loss_scale: float | None, first_only: bool) -> list[Pose]:
-    """Every distinct pose of the points and lines, best first (see :func:`resect.solve_pnp`)."""
-    from .solve import _loss  # the loss names and default scales of solve_pnp
-
+          max_iterations: int, sigma: float | None, ambiguity_significance: float, loss: tuple[str, float],
+          first_only: bool) -> list[Pose]:
+    """Every distinct pose of the points and lines, best first (see :func:`resect.solve_pnp`); ``sigma`` and the
+    loss (its name and scale in pixels) checked by the caller."""
     obj, img = _points(object_points, image_points)
     world, pixels = line_arrays(lines)
     n_max = as_count(max_iterations, "max_iterations", 1, 10**6)
-    sigma = None if sigma_px is None else as_positive_float(sigma_px, "sigma_px")
     alpha = as_open_unit(ambiguity_significance, "ambiguity_significance")
-    name, scale = _loss(loss, loss_scale, sigma)
+    name, scale = loss
     found: list[Pose] = _resect.solve_pnpl(obj, img, world, pixels, camera._core, n_max, sigma, alpha, first_only,
                                            name, scale)
     return found

@@ -251,8 +251,9 @@ def solve_pnp_all(object_points: ArrayLike, image_points: ArrayLike, camera: Cam
         _lines.refuse_with_lines(method=method != "auto", prior=prior is not None, weights=weights is not None,
                                  unknown=unknown is not None, gravity=gravity is not None,
                                  wang_zhao=wang_zhao is not None, refine=refine is not True)
-        return _lines.solve(object_points, image_points, camera, lines, max_iterations, sigma_px,
-                            ambiguity_significance, loss, loss_scale, False)
+        sigma = None if sigma_px is None else as_positive_float(sigma_px, "sigma_px")
+        return _lines.solve(object_points, image_points, camera, lines, max_iterations, sigma,
+                            ambiguity_significance, _loss(loss, loss_scale, sigma), False)
     if gravity is not None:
         if unknown is not None:
             raise input_error(f"gravity cannot be combined with unknown={unknown!r}", argument="gravity")
@@ -326,8 +327,9 @@ def solve_pnp(object_points: ArrayLike, image_points: ArrayLike, camera: Camera,
         _lines.refuse_with_lines(method=method != "auto", prior=prior is not None, weights=weights is not None,
                                  unknown=unknown is not None, gravity=gravity is not None,
                                  wang_zhao=wang_zhao is not None, refine=refine is not True)
-        return _lines.solve(object_points, image_points, camera, lines, max_iterations, sigma_px,
-                            ambiguity_significance, loss, loss_scale, True)[0]
+        sigma = None if sigma_px is None else as_positive_float(sigma_px, "sigma_px")
+        return _lines.solve(object_points, image_points, camera, lines, max_iterations, sigma,
+                            ambiguity_significance, _loss(loss, loss_scale, sigma), True)[0]
     if gravity is not None:
         if unknown is not None:
             raise input_error(f"gravity cannot be combined with unknown={unknown!r}", argument="gravity")
