@@ -1,7 +1,8 @@
 //! The time of the small closed-form minimal solvers (P3P, UP2P, UGP2P, UGP3PS) on random noise-free problems
 //! shared with a peer through files (`bench/native/run.sh` runs PoseLib's C++ on the same ones):
 //! `cargo run --release --example minimal_timing -- write DIR` writes `DIR/p3p.bin` and `DIR/upright.bin`;
-//! `cargo run --release --example minimal_timing -- time DIR [ROUNDS]` prints, per solver and round, the wall time
+//! `cargo run --release --example minimal_timing -- time DIR [ROUNDS [SOLVER]]` prints, per solver (or only
+//! `SOLVER`) and round, the wall time
 //! per call (steady clock, as the peer's harness) and the mean number of solutions.
 //!
 //! Files (little-endian `f64`, 100,000 problems each):
@@ -23,6 +24,8 @@ use std::io::{Read, Write};
 use std::time::Instant;
 
 const PROBLEMS: usize = 100_000;
+/// The one solver to time, if given.
+static ONLY: std::sync::OnceLock<String> = std::sync::OnceLock::new();
 
 type V3 = Vector3<f64>;
 
@@ -112,6 +115,9 @@ fn read<const N: usize>(path: &str) -> Vec<[V3; N]> {
 
 /// Times `rounds` passes of `solve` (returning its number of solutions) over the problems.
 fn report<P>(name: &str, problems: &[P], rounds: usize, solve: impl Fn(&P) -> usize) {
+    if ONLY.get().is_some_and(|only| only != name) {
+        return;
+    }
     for _ in 0..rounds {
         let start = Instant::now();
         let found: usize = problems.iter().map(|p| solve(black_box(p))).sum();
@@ -138,7 +144,14 @@ fn time(dir: &str, rounds: usize) {
         ugp2p(&[u[9], u[10]], &[u[0], u[1]], &[u[3], u[4]], &up, &up).len()
     });
     report("ugp3ps", &upright, rounds, |u| {
-        ugp3ps(&[u[12], u[13], u[14]], &[u[0], u[1], u[2]], &[u[3], u[4], u[5]], &up, &up).len()
+        ugp3ps(
+            &[u[12], u[13], u[14]],
+            &[u[0], u[1], u[2]],
+            &[u[3], u[4], u[5]],
+            &up,
+            &up,
+        )
+        .len()
     });
 }
 
@@ -146,10 +159,15 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("write") => write(&args[1]),
-        Some("time") => time(
-            &args[1],
-            args.get(2).and_then(|a| a.parse().ok()).unwrap_or(5),
-        ),
-        _ => eprintln!("usage: minimal_timing write DIR | time DIR [ROUNDS]"),
+        Some("time") => {
+            if let Some(only) = args.get(3) {
+                ONLY.set(only.clone()).unwrap();
+            }
+            time(
+                &args[1],
+                args.get(2).and_then(|a| a.parse().ok()).unwrap_or(5),
+            )
+        }
+        _ => eprintln!("usage: minimal_timing write DIR | time DIR [ROUNDS [SOLVER]]"),
     }
 }

@@ -41,10 +41,14 @@ impl GravityFrames {
     /// The frames of the gravity directions in the device and the world frame (any non-zero length); `None` for
     /// a zero or non-finite one.
     pub fn new(gravity_device: &V3, gravity_world: &V3) -> Option<Self> {
-        Some(Self {
-            device: rotation_to_z(&unit_direction(gravity_device)?),
-            world: rotation_to_z(&unit_direction(gravity_world)?),
-        })
+        let device = rotation_to_z(&unit_direction(gravity_device)?);
+        // The same vector in both frames (e.g. both y-up) has the same frame.
+        let world = if gravity_world == gravity_device {
+            device
+        } else {
+            rotation_to_z(&unit_direction(gravity_world)?)
+        };
+        Some(Self { device, world })
     }
 
     /// `A_d`, the rotation taking gravity onto +z in the device frame.
@@ -77,8 +81,7 @@ impl GravityFrames {
             (w.row(0) * sin + w.row(1) * cos),
             w.row(2).into_owned(),
         ]);
-        let back = self.device.transpose();
-        Pose::new(back * turned, back * translation)
+        Pose::new(self.device.tr_mul(&turned), self.device.tr_mul(translation))
     }
 }
 

@@ -17,48 +17,50 @@
 
 use crate::geometry::unit_direction;
 use crate::geometry::upright::{two_point_poses, GravityFrames};
-use crate::pose::Pose;
+use crate::pnp::p3p::PoseSet;
 use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;
 
 /// Every pose (0 to 2) world -> device with `R g_w = g_d` (`gravity_device`, `gravity_world`: the same physical
 /// direction in each frame, any non-zero length) that puts `points` on the rays `(origins[k], directions[k])`
-/// (device frame, directions of any non-zero length) at positive ray parameters.
+/// (device frame, directions of any non-zero length) at positive ray parameters, in a fixed-capacity set (no
+/// allocation).
 pub fn ugp2p(
     points: &[V3; 2],
     origins: &[V3; 2],
     directions: &[V3; 2],
     gravity_device: &V3,
     gravity_world: &V3,
-) -> Vec<Pose> {
+) -> PoseSet {
     let Some(frames) = GravityFrames::new(gravity_device, gravity_world) else {
-        return Vec::new();
+        return PoseSet::new();
     };
     let (Some(v0), Some(v1)) = (
         unit_direction(&directions[0]),
         unit_direction(&directions[1]),
     ) else {
-        return Vec::new();
+        return PoseSet::new();
     };
     let finite = |x: &V3| x.iter().all(|v| v.is_finite());
     if !(points.iter().all(finite) && origins.iter().all(finite)) {
-        return Vec::new();
+        return PoseSet::new();
     }
     let aligned_points = points.map(|p| frames.world(&p));
     let aligned_origins = origins.map(|c| frames.device(&c));
     let aligned_directions = [frames.device(&v0), frames.device(&v1)];
     let (poses, count) = two_point_poses(&aligned_points, &aligned_origins, &aligned_directions);
-    poses[..count]
-        .iter()
-        .map(|p| frames.pose(p.cos, p.sin, &p.translation))
-        .collect()
+    let mut out = PoseSet::new();
+    for p in &poses[..count] {
+        out.push(frames.pose(p.cos, p.sin, &p.translation));
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pose::rotation_angle;
+    use crate::pose::{rotation_angle, Pose};
     use crate::rng::Rng;
 
     /// A random upright generalized instance after PoseLib's protocol (origins standard normal, directions in a

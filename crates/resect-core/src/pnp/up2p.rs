@@ -15,42 +15,43 @@
 
 use crate::geometry::unit_direction;
 use crate::geometry::upright::{two_point_poses, GravityFrames};
-use crate::pose::Pose;
+use crate::pnp::p3p::PoseSet;
 use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;
 
 /// Every pose (0 to 2) world -> camera with `R g_w = g_c` (`gravity_camera`, `gravity_world`: the same physical
 /// direction in each frame, any non-zero length) that sees `points` along `bearings` (any non-zero directions,
-/// camera frame) at positive depths.
+/// camera frame) at positive depths, in a fixed-capacity set (no allocation).
 pub fn up2p(
     points: &[V3; 2],
     bearings: &[V3; 2],
     gravity_camera: &V3,
     gravity_world: &V3,
-) -> Vec<Pose> {
+) -> PoseSet {
     let Some(frames) = GravityFrames::new(gravity_camera, gravity_world) else {
-        return Vec::new();
+        return PoseSet::new();
     };
     let (Some(b0), Some(b1)) = (unit_direction(&bearings[0]), unit_direction(&bearings[1])) else {
-        return Vec::new();
+        return PoseSet::new();
     };
     if !points.iter().all(|p| p.iter().all(|v| v.is_finite())) {
-        return Vec::new();
+        return PoseSet::new();
     }
     let aligned_points = points.map(|p| frames.world(&p));
     let aligned_bearings = [frames.device(&b0), frames.device(&b1)];
     let (poses, count) = two_point_poses(&aligned_points, &[V3::zeros(); 2], &aligned_bearings);
-    poses[..count]
-        .iter()
-        .map(|p| frames.pose(p.cos, p.sin, &p.translation))
-        .collect()
+    let mut out = PoseSet::new();
+    for p in &poses[..count] {
+        out.push(frames.pose(p.cos, p.sin, &p.translation));
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pose::rotation_angle;
+    use crate::pose::{rotation_angle, Pose};
     use crate::rng::Rng;
 
     /// A random upright instance: a pose uniform over SO(3), gravity uniform in the world, two points in front
