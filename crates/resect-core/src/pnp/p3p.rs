@@ -11,18 +11,20 @@
 //! 1. A degenerate member `D0 = D1 + gamma D2` of their pencil: `gamma` is a real root of the cubic
 //!    `det(D1 + gamma D2) = 0`. One root suffices; it must make `D0` a pair of real lines (eigenvalues of
 //!    opposite signs beside the zero one). When the cubic has three real roots we take the one whose `D0` is the
-//!    most clearly such a pair (the most negative second invariant relative to its norm, both quadratics in the
-//!    root). When `|det D2|` is smaller than `|det D1|` the reversed pencil `mu D1 + D2` is solved instead, so that
-//!    the leading coefficient never vanishes. The roots come in closed form (Cardano for one real root; for three, the trigonometric form
+//!    most clearly such a pair (the most negative second invariant relative to its norm). When `|det D2|` is
+//!    smaller than `|det D1|` the reversed pencil `mu D1 + D2` is solved instead, so that the leading coefficient
+//!    never vanishes. The roots come in closed form (Cardano for one real root; for three, the trigonometric form
 //!    of the largest and the deflated quadratic for the other two), are ranked as they are, and only the chosen
 //!    one is polished by two Newton steps.
-//! 2. The two lines of `D0` without its eigen-decomposition: a pair of real lines `p . Lambda = 0`,
-//!    `q . Lambda = 0` is `D0 = p q^T + q p^T`, whose adjugate is `-v v^T` with `v = p x q`, so `v` is a column
-//!    of the adjugate over a square root, and `D0 + [v]_x = 2 q p^T` has `p` in its rows and `q` in its columns.
-//!    `v` lies on both lines; `p x v` and `q x v` complete them.
-//! 3. On each line `Lambda = alpha e_0 + beta w` (the paper's substitution, written homogeneously so that no
-//!    coordinate has to be divided by), `Lambda^T D Lambda = 0` for `D` one of the original conics is a quadratic in `alpha : beta`; its real roots give the directions of `Lambda`, the distances give the scale,
-//!    and only all-positive depths are kept. On these lines the two forms are proportional
+//! 2. The eigen-decomposition of `D0 = sigma_p e_p e_p^T + sigma_m e_m e_m^T` with the known zero eigenvalue
+//!    in closed form: `e_0` is a column of the adjugate `sigma_p sigma_m e_0 e_0^T`, the two other eigenvalues are
+//!    the roots of `sigma^2 - trace(D0) sigma + trace(adj D0)`, and their eigenvectors columns of
+//!    `adj(D0 - sigma I)`. `D0 = 0` splits into the two planes `e_p . Lambda = +- s e_m . Lambda`,
+//!    `s = sqrt(-sigma_m / sigma_p)`.
+//! 3. On each plane `Lambda = alpha e_0 + beta (e_m +- s e_p)` (the paper's substitution, written homogeneously
+//!    so that no coordinate has to be divided by), `Lambda^T D Lambda = 0` for `D` one of the original conics is
+//!    a quadratic in `alpha : beta`; its real roots give the directions of `Lambda`, the distances give the scale,
+//!    and only all-positive depths are kept. On these planes the two forms are proportional
 //!    (`Lambda^T D1 Lambda = -gamma Lambda^T D2 Lambda`), so only the larger, told by `|gamma|`, is evaluated.
 //! 4. Newton steps on the three distance equations polish the depths (the Jacobian inverted in closed form), until
 //!    the residuals reach their rounding floor.
@@ -91,10 +93,9 @@ pub fn p3p(points: &[V3; 3], bearings: &[V3; 3]) -> PoseSet {
     let Some((d0, adj0, conic)) = degenerate_member(&d1, &d2) else {
         return out;
     };
-    let Some(lines) = line_pair(&d0, &adj0, d0.dot(&d0)) else {
+    let Some((e0, u, v)) = line_pair(&d0, &adj0) else {
         return out;
     };
-    let e0 = lines.e0;
     let centroid_w = (points[0] + points[1] + points[2]) * (1.0 / 3.0);
     let fw_c = [
         fw[0].dot(&centroid_w),
@@ -103,8 +104,8 @@ pub fn p3p(points: &[V3; 3], bearings: &[V3; 3]) -> PoseSet {
     ];
     let scale = a_max.sqrt();
     let conic_e0 = conic.mul(&e0);
-    for w in &lines.w[..lines.count] {
-        let (dirs, count) = directions_on_line(&e0, &conic_e0, w, &conic);
+    for w in [u + v, u - v] {
+        let (dirs, count) = directions_on_line(&e0, &conic_e0, &w, &conic);
         for dir in &dirs[..count] {
             let Some(lambda) = depths_from_direction(dir, &y, &a) else {
                 continue;
@@ -134,6 +135,13 @@ pub fn p3p(points: &[V3; 3], bearings: &[V3; 3]) -> PoseSet {
         }
     }
     out
+}
+
+/// `v / |v|`; `None` for a zero or NaN vector.
+#[inline(always)]
+fn unit(v: &V3) -> Option<V3> {
+    let n2 = v.norm_squared();
+    (n2 > 0.0).then(|| v * (1.0 / n2.sqrt()))
 }
 
 /// The orthonormal frame of an edge `e1` and the normal `n = e1 x e2` of the triangle: the edge, the normal
@@ -244,6 +252,17 @@ impl Sym3 {
         }
     }
 
+    /// `self - k I`.
+    #[inline(always)]
+    fn shift(&self, k: f64) -> Sym3 {
+        Sym3 {
+            xx: self.xx - k,
+            yy: self.yy - k,
+            zz: self.zz - k,
+            ..*self
+        }
+    }
+
     #[inline(always)]
     fn col(&self, k: usize) -> V3 {
         match k {
@@ -308,27 +327,21 @@ fn degenerate_member(d1: &Sym3, d2: &Sym3) -> Option<(Sym3, Sym3, Sym3)> {
     } else {
         real_cubic_roots(c3, c2, c1, c0)
     };
-    // d0(g) = base + g scaled, and its invariants as polynomials in g: trace(adj d0) (the sum of the principal
-    // 2x2 minors, (tr^2 - |d0|^2) / 2) and |d0|^2.
-    let (base, scaled, adj_base, adj_scaled) = if reversed {
-        (d2, d1, &adj2, &adj1)
-    } else {
-        (d1, d2, &adj1, &adj2)
+    let member = |root: f64| {
+        let d0 = if reversed {
+            d1.scale_add(root, d2)
+        } else {
+            d2.scale_add(root, d1)
+        };
+        (d0, d0.adjugate())
     };
-    let cross = base.dot(scaled);
-    let m2_poly = [
-        adj_base.trace(),
-        base.trace() * scaled.trace() - cross,
-        adj_scaled.trace(),
-    ];
-    let norm2_poly = [base.dot(base), 2.0 * cross, scaled.dot(scaled)];
-    let quadratic = |c: &[f64; 3], g: f64| (c[2] * g + c[1]) * g + c[0];
     // The most clearly indefinite member: sigma_p sigma_m most negative relative to the norm. The roots are
     // ranked before their polish, which only the chosen one needs.
     let mut best: Option<(f64, f64, f64)> = None;
     for &root in &roots[..count] {
-        let m2 = quadratic(&m2_poly, root);
-        let norm2 = quadratic(&norm2_poly, root);
+        let (d0, adj) = member(root);
+        let m2 = adj.trace();
+        let norm2 = d0.dot(&d0);
         if !(norm2 > 0.0 && norm2.is_finite()) {
             continue;
         }
@@ -339,8 +352,7 @@ fn degenerate_member(d1: &Sym3, d2: &Sym3) -> Option<(Sym3, Sym3, Sym3)> {
     }
     let (_, _, root) = best?;
     let root = polish_cubic_root(root, &cubic);
-    let d0 = scaled.scale_add(root, base);
-    let adj = d0.adjugate();
+    let (d0, adj) = member(root);
     let conic = if (root.abs() <= 1.0) != reversed {
         *d2
     } else {
@@ -410,84 +422,75 @@ fn real_cubic_roots(c3: f64, c2: f64, c1: f64, c0: f64) -> ([f64; 3], [f64; 3], 
     (m, [r, r1, r2], 3)
 }
 
-/// The lines of a degenerate conic: a vector `e0` on all of them and, per line, a second one `w` (both unit,
-/// `e0 . w = 0`), so that the line is `Lambda = alpha e0 + beta w`; two lines, or one for a double line.
-struct Lines {
-    e0: V3,
-    w: [V3; 2],
-    count: usize,
-}
+/// `(e0, u, v)` of a degenerate conic, see [`line_pair`].
+type LinePair = (V3, V3, V3);
 
-/// The index of the largest of three values.
+/// The column of the largest diagonal entry of a (nearly) rank-1 symmetric matrix `c e e^T`: a multiple of `e`,
+/// the best conditioned one.
 #[inline(always)]
-fn largest_of(x: f64, y: f64, z: f64) -> usize {
-    if x >= y && x >= z {
+fn largest_column(m: &Sym3) -> V3 {
+    let (x, y, z) = (m.xx.abs(), m.yy.abs(), m.zz.abs());
+    let k = if x >= y && x >= z {
         0
     } else if y >= z {
         1
     } else {
         2
-    }
+    };
+    m.col(k)
 }
 
-/// `v / |v|` with `|v|^2` given; `None` when it is zero or not finite.
+/// `e` of a (nearly) rank-1 symmetric matrix `c e e^T`, normalized.
 #[inline(always)]
-fn scaled_unit(v: &V3, n2: f64) -> Option<V3> {
-    (n2 > 0.0 && n2.is_finite()).then(|| v * (1.0 / n2.sqrt()))
+fn rank_one_vector(m: &Sym3) -> Option<V3> {
+    let c = largest_column(m);
+    let n2 = c.norm_squared();
+    (n2 > 0.0 && n2.is_finite()).then(|| c * (1.0 / n2.sqrt()))
 }
 
-/// The lines of the degenerate conic `d0` with adjugate `adj0` (step 2), without its eigen-decomposition. A pair
-/// of real lines `p . Lambda = 0`, `q . Lambda = 0` is `d0 = p q^T + q p^T`, whose adjugate is `-v v^T` with
-/// `v = p x q` (so the diagonal of `-adj0` is positive): `v` is a column of `-adj0` over the square root of its
-/// diagonal entry, and `d0 + [v]_x = 2 q p^T`, whose largest row is a multiple of `p` and largest column a multiple
-/// of `q`. `v` lies on both lines; `p x v` and `q x v` are the second vectors. When `-adj0` vanishes relative to
-/// `|d0|^2` (`d0_norm2`) the pair is a tangent one, the double line of `d0`'s largest column. `None` when `d0` is
-/// not a pair of real lines.
+/// The known-zero eigen-decomposition of a degenerate conic `d0` with adjugate `adj0` (step 2):
+/// `d0 = sigma_p ep ep^T + sigma_m em em^T` with the null vector `e0` (a column of
+/// `adj0 = sigma_p sigma_m e0 e0^T`) splits into the lines through `e0` along `em +- s ep`,
+/// `s = sqrt(-sigma_m / sigma_p)`. Returns `e0` and the two halves `u`, `v` of the unit directions `u +- v` of the
+/// lines. The non-zero eigenvalues are the roots of `sigma^2 - trace(d0) sigma + trace(adj0)`. `None` when `d0`
+/// is not a pair of real lines.
 #[inline(always)]
-fn line_pair(d0: &Sym3, adj0: &Sym3, d0_norm2: f64) -> Option<Lines> {
-    let (nx, ny, nz) = (-adj0.xx, -adj0.yy, -adj0.zz);
-    let k = largest_of(nx, ny, nz);
-    let diag = [nx, ny, nz][k];
-    let tolerance = 1e-12 * d0_norm2;
-    if diag.is_nan() || diag < -tolerance {
+fn line_pair(d0: &Sym3, adj0: &Sym3) -> Option<LinePair> {
+    let e0 = rank_one_vector(adj0)?;
+    let m2 = adj0.trace();
+    let tr = d0.trace();
+    let disc = tr * tr - 4.0 * m2;
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
-    if diag <= tolerance {
-        // A double line p . Lambda = 0: p is the largest column of d0 = c p p^T.
-        let k = largest_of(d0.xx.abs(), d0.yy.abs(), d0.zz.abs());
-        let p = d0.col(k);
-        let p = scaled_unit(&p, p.norm_squared())?;
-        let (e0, w) = crate::geometry::tangent::tangent_basis(&p);
-        return Some(Lines {
-            e0,
-            w: [w, w],
-            count: 1,
-        });
+    let sq = disc.sqrt();
+    // The two non-zero eigenvalues, the larger in magnitude first (stable quadratic formula).
+    let big = if tr >= 0.0 {
+        0.5 * (tr + sq)
+    } else {
+        0.5 * (tr - sq)
+    };
+    if big == 0.0 {
+        return None;
     }
-    let v = -adj0.col(k) * (1.0 / diag.sqrt());
-    // The rows and columns of d0 + [v]_x.
-    let rows = [
-        V3::new(d0.xx, d0.xy - v.z, d0.xz + v.y),
-        V3::new(d0.xy + v.z, d0.yy, d0.yz - v.x),
-        V3::new(d0.xz - v.y, d0.yz + v.x, d0.zz),
-    ];
-    let cols = [
-        V3::new(rows[0].x, rows[1].x, rows[2].x),
-        V3::new(rows[0].y, rows[1].y, rows[2].y),
-        V3::new(rows[0].z, rows[1].z, rows[2].z),
-    ];
-    let row_n2 = rows.map(|r| r.norm_squared());
-    let col_n2 = cols.map(|c| c.norm_squared());
-    let i = largest_of(row_n2[0], row_n2[1], row_n2[2]);
-    let j = largest_of(col_n2[0], col_n2[1], col_n2[2]);
-    let e0 = scaled_unit(&v, v.norm_squared())?;
-    let p = scaled_unit(&rows[i], row_n2[i])?;
-    let q = scaled_unit(&cols[j], col_n2[j])?;
-    Some(Lines {
-        e0,
-        w: [p.cross(&e0), q.cross(&e0)],
-        count: 2,
-    })
+    let small = m2 / big;
+    // adj(d0 - big I) is a multiple of e_big e_big^T.
+    let e_big = largest_column(&d0.shift(big).adjugate());
+    // Orthogonalize against e0 (exact in theory), normalize and complete the frame.
+    let e_big = unit(&(e_big - e0 * e0.dot(&e_big)))?;
+    let e_small = e0.cross(&e_big);
+    let (sp, sm, ep, em) = if big > 0.0 {
+        (big, small, e_big, e_small)
+    } else {
+        (small, big, e_small, e_big)
+    };
+    // A tangent pair (sigma_m = 0 up to rounding) still gives its double line.
+    if !(sp > 0.0 && sm <= 1e-12 * sp && sp.is_finite() && sm.is_finite()) {
+        return None;
+    }
+    // The paper's em +- s ep with s = sqrt(-sm / sp), scaled to unit length by 1 / sqrt(1 + s^2).
+    let inv = 1.0 / (sp - sm);
+    Some((e0, em * (sp * inv).sqrt(), ep * (-sm * inv).max(0.0).sqrt()))
 }
 
 /// The directions `Lambda = alpha e0 + beta w` on one line where the original conic `d` vanishes (step 3): at most
