@@ -84,8 +84,10 @@ def p4pf(object_points: ArrayLike, image_points: ArrayLike) -> list[tuple[Pose, 
     """Every pose with the focal length (px) of 4 world points (not coplanar) and their pixels relative to the
     principal point (square pixels): ``(pose, focal)`` pairs. Bujnak, Kukelova & Pajdla 2008, solved by the
     intersection of three quadrics (Kukelova, Heller & Fitzgibbon, CVPR 2016)."""
-    found: list[tuple[Pose, float]] = _resect.p4pf(_rows(object_points, "object_points", 3),
-                                                   _rows(image_points, "image_points", 2))
+    try:  # float64 arrays go straight to the core
+        found: list[tuple[Pose, float]] = _resect.p4pf(object_points, image_points)
+    except (TypeError, _resect.InputError):
+        found = _resect.p4pf(_rows(object_points, "object_points", 3), _rows(image_points, "image_points", 2))
     return found
 
 
@@ -171,7 +173,10 @@ def gp3p(object_points: ArrayLike, rays: Rays) -> list[Pose]:
     :func:`resect.np3p` (Chen & Chang) by the faster intersection of three quadrics (Kukelova, Heller &
     Fitzgibbon, CVPR 2016)."""
     instance_of(rays, Rays, "rays", "resect.Rays")
-    found: list[Pose] = _resect.gp3p(_rows(object_points, "object_points", 3), rays.origins, rays.directions)
+    try:
+        found: list[Pose] = _resect.gp3p(object_points, rays.origins, rays.directions)
+    except (TypeError, _resect.InputError):
+        found = _resect.gp3p(_rows(object_points, "object_points", 3), rays.origins, rays.directions)
     return found
 
 
@@ -180,8 +185,10 @@ def gp4ps(object_points: ArrayLike, rays: Rays) -> list[tuple[Pose, float]]:
     ``(pose, scale)``, the device seeing ``scale R X + t`` (the minimal case of
     ``solve_gpnp(..., scale="unknown")``)."""
     instance_of(rays, Rays, "rays", "resect.Rays")
-    found: list[tuple[Pose, float]] = _resect.gp4ps(_rows(object_points, "object_points", 3), rays.origins,
-                                                    rays.directions)
+    try:
+        found: list[tuple[Pose, float]] = _resect.gp4ps(object_points, rays.origins, rays.directions)
+    except (TypeError, _resect.InputError):
+        found = _resect.gp4ps(_rows(object_points, "object_points", 3), rays.origins, rays.directions)
     return found
 
 
