@@ -13,7 +13,7 @@ pub use super::methods::Method;
 use super::auto::{refined_starts, AMBIGUITY_ANGLE_DEG, AMBIGUITY_SIGNIFICANCE};
 use super::checks::{check_weighting, prepare, Prepared};
 use super::precision::{information_matrix, max_rotation_std, PosePrecision};
-use super::rank::SAME_MINIMUM;
+use super::rank::{ranked_minima, SAME_MINIMUM};
 use super::verdict::{
     attitude_pinned, better_minimum_warning, fit_verdict, is_explained_with_dof, pixel_warnings,
     state_warnings, with_precision_stats, ResidualUnits,
@@ -22,7 +22,6 @@ use crate::camera::CameraModel;
 use crate::error::{Error, Result};
 use crate::limits::check_iterations;
 use crate::pnp::wang_zhao::WangZhaoOptions;
-use crate::pose::distinct_by;
 use crate::pose::{rotation_angle, Pose};
 use crate::refine::prior::PosePrior;
 use crate::refine::{
@@ -348,28 +347,7 @@ fn rank_minima(
         sigma,
         ..
     } = *problem;
-    let mut results: Vec<(bool, LmResult)> = results
-        .into_iter()
-        .filter(|r| r.cost.is_finite())
-        .map(|r| (problem.in_front(&r.pose), r))
-        .collect();
-    // Poses that put every point in front of the camera first, then by cost.
-    results.sort_by(|(fa, a), (fb, b)| fb.cmp(fa).then(a.cost.total_cmp(&b.cost)));
-    let frame = &problem.prepared.frame;
-    let mut distinct = distinct_by(results, SAME_MINIMUM, |(_, r)| {
-        frame.pose_to_normalized(&r.pose)
-    });
-    // a mirror pose with points behind the camera is no answer when a pose in front exists
-    if distinct.first().is_some_and(|(in_front, _)| *in_front) {
-        distinct.retain(|(in_front, _)| *in_front);
-    }
-    // a refinement stopped short (the iteration limit, no progress) is no second minimum; the best stands
-    // whatever it is, with its `converged`
-    let mut k = 0;
-    distinct.retain(|(_, r)| {
-        k += 1;
-        k == 1 || r.converged
-    });
+    let mut distinct = ranked_minima(results, |p| problem.in_front(p), &problem.prepared.frame);
     if distinct.is_empty() {
         return Err(Error::NoPoseFound {
             method: method.name(),

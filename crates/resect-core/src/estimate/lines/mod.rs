@@ -21,7 +21,7 @@ use super::central::{
 use super::checks::{check_not_collinear, check_weighting, degenerate};
 use super::methods::Method;
 use super::precision::PosePrecision;
-use super::rank::{SAME_MINIMUM, SAME_START};
+use super::rank::{ranked_minima, SAME_START};
 use super::verdict::{
     attitude_pinned, fit_verdict, is_explained_with_dof, pixel_warnings, state_warnings,
     with_precision_stats, ResidualUnits,
@@ -30,7 +30,7 @@ use crate::camera::CameraModel;
 use crate::error::{Configuration, Error, Result};
 use crate::geometry::unit_direction;
 use crate::limits::check_iterations;
-use crate::pose::{distinct_by, Pose};
+use crate::pose::Pose;
 use crate::refine::lines::{LineObservation, PointsAndLines};
 use crate::refine::{reported_residuals, LmResult, Observations, Termination, Weighting};
 use crate::report::Stat;
@@ -442,24 +442,7 @@ impl Problem<'_> {
         stats: crate::report::Stats,
     ) -> Result<Vec<Solution>> {
         let options = self.options;
-        let mut results: Vec<(bool, LmResult)> = results
-            .into_iter()
-            .filter(|r| r.cost.is_finite())
-            .map(|r| (self.in_front(&r.pose), r))
-            .collect();
-        results.sort_by(|(fa, a), (fb, b)| fb.cmp(fa).then(a.cost.total_cmp(&b.cost)));
-        let frame = &self.joint.frame;
-        let mut distinct = distinct_by(results, SAME_MINIMUM, |(_, r)| {
-            frame.pose_to_normalized(&r.pose)
-        });
-        if distinct.first().is_some_and(|(in_front, _)| *in_front) {
-            distinct.retain(|(in_front, _)| *in_front);
-        }
-        let mut k = 0;
-        distinct.retain(|(_, r)| {
-            k += 1;
-            k == 1 || r.converged
-        });
+        let mut distinct = ranked_minima(results, |p| self.in_front(p), &self.joint.frame);
         if distinct.is_empty() {
             return Err(Error::NoPoseFound {
                 method: "solve_pnpl",
